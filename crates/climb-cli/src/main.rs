@@ -1,0 +1,61 @@
+//! `climb`: the command-line front end of the climbing-robot workbench. Each subcommand is a
+//! thin layer over library calls: parse arguments, call, print.
+//!
+//! Exit codes: 0 success, 1 the job ran but failed its goal (for example the robot fell),
+//! 2 bad input (the error names the file, place and value).
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod cmd;
+
+#[derive(Parser)]
+#[command(name = "climb", version, about = "Physics workbench for the KHR-3HV climbing humanoid")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Summarise a URDF: DOF, mass, centre of mass, height and the joint table.
+    Inspect(cmd::inspect::Args),
+    /// Validate a scene file and print a short summary.
+    Check(cmd::check::Args),
+    /// Solve the four-limb statics of §5.2 (grip forces and equilibrium line).
+    Statics(cmd::statics::Args),
+    /// Detect ring holds in a Kinect depth image (§6.3).
+    Detect(cmd::detect::Args),
+    /// Plan a climb with the Right Hand Search Algorithm (§6.4) and the local planner (§6.5).
+    Plan(cmd::plan::Args),
+    /// Simulate a scene and write the trace, events and summary.
+    Run(cmd::run::Args),
+    /// Render a frame of a scene to PNG.
+    Render(cmd::render::Args),
+    /// Render the simulated Kinect depth image of a scene.
+    Depth(cmd::depth::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect(a) => cmd::inspect::run(a),
+        Command::Check(a) => cmd::check::run(a),
+        Command::Statics(a) => cmd::statics::run(a),
+        Command::Detect(a) => cmd::detect::run(a),
+        Command::Plan(a) => cmd::plan::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::Render(a) => cmd::render::run(a),
+        Command::Depth(a) => cmd::depth::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            match e.downcast_ref::<cmd::Failure>() {
+                Some(_) => ExitCode::from(1),
+                None => ExitCode::from(2),
+            }
+        }
+    }
+}

@@ -1,0 +1,511 @@
+//! Building a [`Model`] from a URDF file with urdf-rs, with checks that name the place at fault.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Location, ModelError};
+use crate::model::{
+    Geometry, Inertial, Joint, JointId, JointKind, Limits, Link, LinkId, Model, Shape,
+};
+
+/// Options for loading a URDF.
+#[derive(Debug, Clone, Default)]
+pub struct LoadOptions {
+    /// Extra folders searched for `package://NAME/...`: a folder named NAME, or holding a
+    /// `package.xml` that declares NAME, either the root itself or a direct child of it.
+    pub package_roots: Vec<PathBuf>,
+    /// Do not require mesh files to exist (their paths are still resolved where possible).
+    pub allow_missing_meshes: bool,
+}
+
+impl LoadOptions {
+    /// Options with the package roots of the `ROS_PACKAGE_PATH` environment variable added.
+    pub fn from_env() -> Self {
+        let mut o = LoadOptions::default();
+        if let Some(p) = std::env::var_os("ROS_PACKAGE_PATH") {
+            o.package_roots.extend(std::env::split_paths(&p));
+        }
+        o
+    }
+}
+
+impl Model {
+    /// Load a URDF file. Mesh paths are resolved against the file's folder and packages.
+    pub fn from_urdf_file(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut m = Model::from_urdf_str(&text, path, options)?;
+        m.source = Some(path.to_path_buf());
+        Ok(m)
+    }
+
+    /// Load URDF text; `path` names it in errors and anchors relative mesh paths.
+    pub fn from_urdf_str(text: &str, path: &Path, options: &LoadOptions) -> Result<Model, ModelError> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
+            path: path.to_path_buf(),
+            message: parse_message(text, &e.to_string()),
+        })?;
+        Builder {
+            text,
+            path,
+            options,
+        }
+        .build(robot)
+    }
+}
+
+/// Turn urdf-rs's message into one that names the joint type or value when it can.
+fn parse_message(text: &str, raw: &str) -> String {
+    let raw = raw.trim();
+    if raw.contains("unknown variant") {
+        // An unknown joint type: find it in the text to report where.
+        for t in find_attr_values(text, "type") {
+            if !matches!(
+                t.1.as_str(),
+                "revolute" | "continuous" | "prismatic" | "fixed" | "floating" | "planar" | "spherical"
+            ) && raw.contains(&format!("`{}`", t.1))
+            {
+                return format!(
+                    "line {}, column {}: unknown joint type `{}` (expected revolute, continuous, prismatic or fixed)",
+                    t.0.line, t.0.column, t.1
+                );
+            }
+        }
+    }
+    raw.to_string()
+}
+
+/// Every `attr="value"` in the text with its location.
+fn find_attr_values(text: &str, attr: &str) -> Vec<(Location, String)> {
+    let needle = format!("{attr}=\"");
+    let mut out = Vec::new();
+    let mut start = 0;
+    while let Some(i) = text[start..].find(&needle) {
+        let at = start + i;
+        let vstart = at + needle.len();
+        if let Some(end) = text[vstart..].find('"') {
+            out.push((locate_offset(text, at), text[vstart..vstart + end].to_string()));
+        }
+        start = vstart;
+    }
+    out
+}
+
+fn locate_offset(text: &str, offset: usize) -> Location {
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    Location { line, column }
+}
+
+struct Builder<'a> {
+    text: &'a str,
+    path: &'a Path,
+    options: &'a LoadOptions,
+}
+
+impl Builder<'_> {
+    /// Location of `<tag name="name"` in the text.
+    fn locate(&self, tag: &str, name: &str) -> Option<Location> {
+        let mut start = 0;
+        while let Some(i) = self.text[start..].find(&format!("<{tag}")) {
+            let at = start + i;
+            let end = self.text[at..].find('>').map(|e| at + e).unwrap_or(self.text.len());
+            let head = &self.text[at..end];
+            if head.contains(&format!("name=\"{name}\"")) || head.contains(&format!("name='{name}'")) {
+                return Some(locate_offset(self.text, at));
+            }
+            start = at + 1;
+        }
+        None
+    }
+
+    fn invalid(&self, tag: &str, name: &str, message: String) -> ModelError {
+        ModelError::Invalid {
+            path: self.path.to_path_buf(),
+            location: self.locate(tag, name),
+            message,
+        }
+    }
+
+    fn finite(&self, tag: &str, name: &str, what: &str, values: &[f64]) -> Result<(), ModelError> {
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(self.invalid(tag, name, format!("{tag} `{name}`: {what} has a non-finite value `{v}`")));
+        }
+        Ok(())
+    }
+
+    fn pose(&self, tag: &str, name: &str, what: &str, p: &urdf_rs::Pose) -> Result<Isometry3<f64>, ModelError> {
+        self.finite(tag, name, &format!("{what} xyz"), &p.xyz.0)?;
+        self.finite(tag, name, &format!("{what} rpy"), &p.rpy.0)?;
+        Ok(pose_to_iso(p))
+    }
+
+    fn build(&self, robot: urdf_rs::Robot) -> Result<Model, ModelError> {
+        if robot.links.is_empty() {
+            return Err(ModelError::Invalid {
+                path: self.path.to_path_buf(),
+                location: None,
+                message: "the robot has no links".into(),
+            });
+        }
+        // Names must be unique.
+        let mut link_index: HashMap<&str, usize> = HashMap::new();
+        for (i, l) in robot.links.iter().enumerate() {
+            if link_index.insert(l.name.as_str(), i).is_some() {
+                return Err(self.invalid("link", &l.name, format!("two links are named `{}`", l.name)));
+            }
+        }
+        let mut joint_names: HashMap<&str, usize> = HashMap::new();
+        for (i, j) in robot.joints.iter().enumerate() {
+            if joint_names.insert(j.name.as_str(), i).is_some() {
+                return Err(self.invalid("joint", &j.name, format!("two joints are named `{}`", j.name)));
+            }
+        }
+        // Parent and child must exist; each child has one parent.
+        let mut parent_of: Vec<Option<usize>> = vec![None; robot.links.len()];
+        for (ji, j) in robot.joints.iter().enumerate() {
+            let p = *link_index.get(j.parent.link.as_str()).ok_or_else(|| {
+                self.invalid("joint", &j.name, format!("joint `{}` names an unknown parent link `{}`", j.name, j.parent.link))
+            })?;
+            let c = *link_index.get(j.child.link.as_str()).ok_or_else(|| {
+                self.invalid("joint", &j.name, format!("joint `{}` names an unknown child link `{}`", j.name, j.child.link))
+            })?;
+            if p == c {
+                return Err(self.invalid("joint", &j.name, format!("joint `{}` connects link `{}` to itself", j.name, j.parent.link)));
+            }
+            if let Some(other) = parent_of[c] {
+                return Err(self.invalid(
+                    "joint",
+                    &j.name,
+                    format!(
+                        "link `{}` is the child of two joints, `{}` and `{}` (a URDF must be a tree)",
+                        j.child.link, robot.joints[other].name, j.name
+                    ),
+                ));
+            }
+            parent_of[c] = Some(ji);
+            let _ = p;
+        }
+        let roots: Vec<usize> = (0..robot.links.len()).filter(|&i| parent_of[i].is_none()).collect();
+        if roots.is_empty() {
+            return Err(ModelError::Invalid {
+                path: self.path.to_path_buf(),
+                location: None,
+                message: "the joints form a cycle: every link has a parent, so there is no root link".into(),
+            });
+        }
+        if roots.len() > 1 {
+            let names: Vec<String> = roots.iter().map(|&i| format!("`{}`", robot.links[i].name)).collect();
+            return Err(self.invalid(
+                "link",
+                &robot.links[roots[1]].name,
+                format!("the URDF has {} root links ({}); it must have exactly one", roots.len(), names.join(", ")),
+            ));
+        }
+        // Breadth-first order from the root; links not reached lie on a cycle.
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+        for (ji, j) in robot.joints.iter().enumerate() {
+            children[link_index[j.parent.link.as_str()]].push(ji);
+        }
+        let mut order = vec![roots[0]];
+        let mut k = 0;
+        while k < order.len() {
+            let l = order[k];
+            for &ji in &children[l] {
+                order.push(link_index[robot.joints[ji].child.link.as_str()]);
+            }
+            k += 1;
+        }
+        if order.len() != robot.links.len() {
+            let lost = (0..robot.links.len()).find(|i| !order.contains(i)).unwrap_or(0);
+            return Err(self.invalid(
+                "link",
+                &robot.links[lost].name,
+                format!("link `{}` lies on a cycle of joints and cannot be reached from the root `{}`", robot.links[lost].name, robot.links[roots[0]].name),
+            ));
+        }
+        let mut new_index = vec![0usize; robot.links.len()];
+        for (ni, &oi) in order.iter().enumerate() {
+            new_index[oi] = ni;
+        }
+
+        let mut links = Vec::with_capacity(order.len());
+        for &oi in &order {
+            links.push(self.link(&robot.links[oi])?);
+        }
+        // Joints in the order of their child links; DOFs in file order.
+        let mut joint_order: Vec<usize> = order.iter().skip(1).map(|&l| parent_of[l].expect("non-root has a parent")).collect();
+        let mut joints = Vec::with_capacity(joint_order.len());
+        let mut file_to_new = vec![0usize; robot.joints.len()];
+        for (ni, &ji) in joint_order.iter().enumerate() {
+            file_to_new[ji] = ni;
+        }
+        for &ji in &joint_order {
+            let j = &robot.joints[ji];
+            joints.push(self.joint(j, LinkId(new_index[link_index[j.parent.link.as_str()]]), LinkId(new_index[link_index[j.child.link.as_str()]]))?);
+        }
+        let mut dof_joints = Vec::new();
+        for ji in 0..robot.joints.len() {
+            let nj = file_to_new[ji];
+            if joints[nj].kind.is_movable() {
+                joints[nj].dof = Some(dof_joints.len());
+                dof_joints.push(JointId(nj));
+            }
+        }
+        for (i, j) in joints.iter().enumerate() {
+            links[j.child.0].parent_joint = Some(JointId(i));
+            links[j.parent.0].child_joints.push(JointId(i));
+        }
+        joint_order.clear();
+        Ok(Model {
+            name: robot.name.clone(),
+            links,
+            joints,
+            dof_joints,
+            source: None,
+        })
+    }
+
+    fn link(&self, l: &urdf_rs::Link) -> Result<Link, ModelError> {
+        let i = &l.inertial;
+        let m = i.mass.value;
+        let inertia = [i.inertia.ixx, i.inertia.ixy, i.inertia.ixz, i.inertia.iyy, i.inertia.iyz, i.inertia.izz];
+        self.finite("link", &l.name, "mass", &[m])?;
+        self.finite("link", &l.name, "inertia", &inertia)?;
+        let com = self.pose("link", &l.name, "inertial origin", &i.origin)?;
+        let i_local = Matrix3::new(
+            inertia[0], inertia[1], inertia[2], inertia[1], inertia[3], inertia[4], inertia[2], inertia[4], inertia[5],
+        );
+        let has_inertia = inertia.iter().any(|v| *v != 0.0);
+        if m < 0.0 || (m == 0.0 && has_inertia) {
+            return Err(self.invalid(
+                "link",
+                &l.name,
+                format!("link `{}` has a non-positive mass `{m}` kg (omit <inertial> for a massless frame)", l.name),
+            ));
+        }
+        if m > 0.0 {
+            // Positive semi-definite with the triangle inequality on the principal moments.
+            let eig = i_local.symmetric_eigen().eigenvalues;
+            let tol = 1e-12 * eig.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let (a, b, c) = (eig[0], eig[1], eig[2]);
+            if a < -tol || b < -tol || c < -tol || a + b < c - tol || a + c < b - tol || b + c < a - tol {
+                return Err(self.invalid(
+                    "link",
+                    &l.name,
+                    format!(
+                        "link `{}` has a physically impossible inertia (principal moments {a:.3e}, {b:.3e}, {c:.3e} kg·m² must be non-negative and obey the triangle inequality)",
+                        l.name
+                    ),
+                ));
+            }
+        }
+        let rot = com.rotation.to_rotation_matrix();
+        let inertia_kg_m2 = rot.matrix() * i_local * rot.matrix().transpose();
+        let mut visuals = Vec::new();
+        for v in &l.visual {
+            let rgba = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0);
+            visuals.push(self.geometry(&l.name, &v.origin, &v.geometry, rgba)?);
+        }
+        let mut collisions = Vec::new();
+        for c in &l.collision {
+            collisions.push(self.geometry(&l.name, &c.origin, &c.geometry, None)?);
+        }
+        Ok(Link {
+            name: l.name.clone(),
+            inertial: Inertial {
+                mass_kg: m,
+                com_in_link: Point3::from(com.translation.vector),
+                inertia_kg_m2,
+            },
+            visuals,
+            collisions,
+            parent_joint: None,
+            child_joints: Vec::new(),
+        })
+    }
+
+    fn geometry(&self, link: &str, origin: &urdf_rs::Pose, g: &urdf_rs::Geometry, rgba: Option<[f64; 4]>) -> Result<Geometry, ModelError> {
+        let iso = self.pose("link", link, "geometry origin", origin)?;
+        let positive = |what: &str, v: &[f64]| -> Result<(), ModelError> {
+            self.finite("link", link, what, v)?;
+            if let Some(x) = v.iter().find(|x| **x < 0.0) {
+                return Err(self.invalid("link", link, format!("link `{link}`: {what} must not be negative, got `{x}`")));
+            }
+            Ok(())
+        };
+        let shape = match g {
+            urdf_rs::Geometry::Box { size } => {
+                positive("box size", &size.0)?;
+                Shape::Box { size_m: Vector3::from(size.0) }
+            }
+            urdf_rs::Geometry::Cylinder { radius, length } => {
+                positive("cylinder", &[*radius, *length])?;
+                Shape::Cylinder { radius_m: *radius, length_m: *length }
+            }
+            urdf_rs::Geometry::Capsule { radius, length } => {
+                positive("capsule", &[*radius, *length])?;
+                Shape::Capsule { radius_m: *radius, length_m: *length }
+            }
+            urdf_rs::Geometry::Sphere { radius } => {
+                positive("sphere radius", &[*radius])?;
+                Shape::Sphere { radius_m: *radius }
+            }
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let scale = scale.as_ref().map(|s| s.0).unwrap_or([1.0; 3]);
+                self.finite("link", link, "mesh scale", &scale)?;
+                let path = self.resolve_mesh(link, filename)?;
+                Shape::Mesh { uri: filename.clone(), path, scale: Vector3::from(scale) }
+            }
+        };
+        Ok(Geometry { link_from_geometry: iso, shape, rgba })
+    }
+
+    fn resolve_mesh(&self, link: &str, uri: &str) -> Result<PathBuf, ModelError> {
+        let candidates = mesh_candidates(uri, self.path, &self.options.package_roots);
+        if let Some(found) = candidates.iter().find(|p| p.is_file()) {
+            return Ok(found.clone());
+        }
+        if self.options.allow_missing_meshes {
+            return Ok(candidates.into_iter().next().unwrap_or_else(|| PathBuf::from(uri)));
+        }
+        Err(ModelError::MissingMesh {
+            path: self.path.to_path_buf(),
+            location: self.locate("link", link),
+            link: link.to_string(),
+            uri: uri.to_string(),
+            looked: candidates,
+        })
+    }
+
+    fn joint(&self, j: &urdf_rs::Joint, parent: LinkId, child: LinkId) -> Result<Joint, ModelError> {
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            ref other => {
+                return Err(self.invalid(
+                    "joint",
+                    &j.name,
+                    format!("joint `{}` has type `{}`, which this model does not support (use revolute, continuous, prismatic or fixed)", j.name, format!("{other:?}").to_lowercase()),
+                ));
+            }
+        };
+        let origin = self.pose("joint", &j.name, "origin", &j.origin)?;
+        self.finite("joint", &j.name, "axis", &j.axis.xyz.0)?;
+        let axis_v = Vector3::from(j.axis.xyz.0);
+        let axis = if kind.is_movable() {
+            Unit::try_new(axis_v, 1e-12).ok_or_else(|| self.invalid("joint", &j.name, format!("joint `{}` has a zero axis", j.name)))?
+        } else {
+            Unit::try_new(axis_v, 1e-12).unwrap_or(Vector3::x_axis())
+        };
+        let l = &j.limit;
+        let (lower, upper) = match kind {
+            JointKind::Continuous | JointKind::Fixed => (f64::NEG_INFINITY, f64::INFINITY),
+            _ => {
+                if l.lower.is_nan() || l.upper.is_nan() {
+                    return Err(self.invalid("joint", &j.name, format!("joint `{}`: limit is not a number", j.name)));
+                }
+                if l.lower > l.upper {
+                    return Err(self.invalid(
+                        "joint",
+                        &j.name,
+                        format!("joint `{}`: lower limit `{}` is above upper limit `{}`", j.name, l.lower, l.upper),
+                    ));
+                }
+                (l.lower, l.upper)
+            }
+        };
+        if l.effort.is_nan() || l.velocity.is_nan() || l.effort < 0.0 || l.velocity < 0.0 {
+            return Err(self.invalid(
+                "joint",
+                &j.name,
+                format!("joint `{}`: effort `{}` and velocity `{}` must be non-negative numbers", j.name, l.effort, l.velocity),
+            ));
+        }
+        let (damping, friction) = j.dynamics.as_ref().map(|d| (d.damping, d.friction)).unwrap_or((0.0, 0.0));
+        self.finite("joint", &j.name, "dynamics", &[damping, friction])?;
+        Ok(Joint {
+            name: j.name.clone(),
+            kind,
+            parent,
+            child,
+            parent_from_joint: origin,
+            axis,
+            limits: Limits { lower, upper, effort: l.effort, velocity: l.velocity },
+            damping,
+            friction,
+            dof: None,
+        })
+    }
+}
+
+fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [r, pi, y] = p.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+        UnitQuaternion::from_euler_angles(r, pi, y),
+    )
+}
+
+/// Where a mesh URI may live, most likely first.
+///
+/// `package://NAME/rest` is looked for under: an ancestor folder of the URDF named NAME or
+/// holding a `package.xml` that declares NAME; then each extra root (the root itself when it is
+/// that package, or `root/NAME`, or a direct child declaring NAME). `file://` and plain paths
+/// are taken relative to the URDF's folder.
+pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<PathBuf> {
+    let urdf_dir = urdf_path.parent().map(Path::to_path_buf).unwrap_or_default();
+    if let Some(rest) = uri.strip_prefix("package://") {
+        let (pkg, rel) = rest.split_once('/').unwrap_or((rest, ""));
+        let mut out = Vec::new();
+        let abs_dir = std::fs::canonicalize(&urdf_dir).unwrap_or(urdf_dir.clone());
+        for anc in abs_dir.ancestors() {
+            if package_name(anc).as_deref() == Some(pkg)
+                || anc.file_name().map(|n| n == pkg).unwrap_or(false)
+            {
+                out.push(anc.join(rel));
+            }
+        }
+        for root in roots {
+            if package_name(root).as_deref() == Some(pkg) || root.file_name().map(|n| n == pkg).unwrap_or(false) {
+                out.push(root.join(rel));
+            }
+            out.push(root.join(pkg).join(rel));
+            if let Ok(rd) = std::fs::read_dir(root) {
+                let mut kids: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+                kids.sort();
+                for k in kids {
+                    if package_name(&k).as_deref() == Some(pkg) {
+                        out.push(k.join(rel));
+                    }
+                }
+            }
+        }
+        // Last resort: the URDF's folder and its parent, as many exported description packages expect.
+        out.push(urdf_dir.join(rel));
+        if let Some(up) = urdf_dir.parent() {
+            out.push(up.join(rel));
+        }
+        out.dedup();
+        out
+    } else {
+        let p = uri.strip_prefix("file://").unwrap_or(uri);
+        let p = Path::new(p);
+        if p.is_absolute() { vec![p.to_path_buf()] } else { vec![urdf_dir.join(p)] }
+    }
+}
+
+/// The `<name>` declared by `dir/package.xml`, if there is one.
+fn package_name(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("package.xml")).ok()?;
+    let start = text.find("<name>")? + "<name>".len();
+    let end = text[start..].find("</name>")? + start;
+    Some(text[start..end].trim().to_string())
+}

@@ -1,0 +1,470 @@
+//! Scene files: the TOML description of a climb (robot, wall and ring holds, servos,
+//! simulation, planning, camera, outputs), read with serde and validated once.
+//!
+//! Units in the file are the ones a user speaks: millimetres on the wall, degrees for joint
+//! angles and camera angles, seconds for time. [`Scene`] converts them to SI once
+//! ([`Scene::holds_world`], [`Wall::wall_to_world`]).
+//!
+//! World frame: Z up; the wall's climbing face is the plane y = 0 and the robot climbs on the
+//! y < 0 side, facing +Y. Wall coordinates (x_mm, y_mm) have their origin at the top-left
+//! corner A of the board as the climber sees it, x to the right, y downwards (eq. 6.2);
+//! the board's left edge is at world x = 0 and its bottom edge at world z = `bottom_mm`.
+
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+mod error;
+pub mod trajectory;
+pub use error::SceneError;
+
+/// The four limbs that grip holds, in the dissertation's order (LH, RH, LF, RF).
+pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
+
+/// A whole scene as written in the file (units as written), after validation.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Free-text name shown in summaries.
+    #[serde(default)]
+    pub name: String,
+    pub robot: Robot,
+    pub wall: Wall,
+    #[serde(default)]
+    pub servos: Servos,
+    #[serde(default)]
+    pub simulation: Simulation,
+    #[serde(default)]
+    pub planning: Planning,
+    #[serde(default)]
+    pub camera: Camera,
+    #[serde(default)]
+    pub outputs: Outputs,
+    /// The file the scene was read from (not a key of the file).
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+/// `[robot]`: which URDF, and where it starts.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Robot {
+    /// URDF path, relative to the scene file.
+    pub urdf: PathBuf,
+    /// Initial joint angles, degrees, by joint name; joints not named start at 0.
+    #[serde(default)]
+    pub joints_deg: BTreeMap<String, f64>,
+    /// Holds gripped at the start, by limb (`l_hand`, `r_hand`, `l_foot`, `r_foot`) → hold id.
+    /// The simulator solves the initial pose from these when given.
+    #[serde(default)]
+    pub start_holds: BTreeMap<String, String>,
+    /// Initial position of the root link in the world, m (optional: derived from the start holds).
+    #[serde(default)]
+    pub base_position_m: Option<[f64; 3]>,
+    /// Initial orientation of the root link as roll, pitch, yaw in degrees (default: facing the wall, yaw 90°).
+    #[serde(default = "default_base_rpy")]
+    pub base_rpy_deg: [f64; 3],
+}
+
+fn default_base_rpy() -> [f64; 3] {
+    [0.0, 0.0, 90.0]
+}
+
+/// `[wall]`: the pegboard and its ring holds.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Wall {
+    /// Board width (side AB), mm.
+    pub width_mm: f64,
+    /// Board height (side AC), mm.
+    pub height_mm: f64,
+    /// Board thickness, mm (behind the face y = 0).
+    #[serde(default = "default_thickness")]
+    pub thickness_mm: f64,
+    /// Height of the board's bottom edge above the floor, mm.
+    #[serde(default)]
+    pub bottom_mm: f64,
+    /// Spacing of the drilled hole grid, mm; holds must sit on it (within `hole_tolerance_mm`).
+    pub hole_pitch_mm: f64,
+    /// Offset of the first hole from the top-left corner along x and y, mm.
+    #[serde(default)]
+    pub hole_offset_mm: [f64; 2],
+    /// How far a hold may sit off the hole grid, mm.
+    #[serde(default = "default_hole_tolerance")]
+    pub hole_tolerance_mm: f64,
+    /// Ring geometry shared by all holds.
+    #[serde(default)]
+    pub ring: Ring,
+    /// Numbering of holds without an explicit id: `distance` (§6.3.3: by distance from the
+    /// top-left corner, nearest is H1) or `file` (in the order written).
+    #[serde(default)]
+    pub numbering: Numbering,
+    /// The ring holds.
+    #[serde(default)]
+    pub holds: Vec<HoldSpec>,
+}
+
+fn default_thickness() -> f64 {
+    18.0
+}
+fn default_hole_tolerance() -> f64 {
+    0.5
+}
+
+/// Hold numbering rule.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Numbering {
+    #[default]
+    Distance,
+    File,
+}
+
+/// Ring hold geometry (a metal ring standing out of the board on a bolt).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Ring {
+    /// Radius of the ring's centre line, mm.
+    pub radius_mm: f64,
+    /// Radius of the ring's wire, mm.
+    pub wire_radius_mm: f64,
+    /// Distance of the ring's centre in front of the wall face, mm.
+    pub standoff_mm: f64,
+}
+
+impl Default for Ring {
+    fn default() -> Self {
+        Ring {
+            radius_mm: 12.0,
+            wire_radius_mm: 2.5,
+            standoff_mm: 20.0,
+        }
+    }
+}
+
+/// One `[[wall.holds]]` entry.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HoldSpec {
+    /// Identifier such as `H17`; assigned by the numbering rule when absent.
+    #[serde(default)]
+    pub id: Option<String>,
+    /// Position from the top-left corner, x to the right, mm.
+    pub x_mm: f64,
+    /// Position from the top-left corner, y downwards, mm.
+    pub y_mm: f64,
+}
+
+/// A validated hold: id and wall position in mm (top-left origin, y down).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Hold {
+    pub id: String,
+    pub x_mm: f64,
+    pub y_mm: f64,
+}
+
+/// `[servos]`: the servo model (§4.4.3.2) and its gains, for every joint unless overridden.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Servos {
+    /// Stall torque, N·m (KRS-2552HV: 14 kgf·cm = 1.373 N·m).
+    pub stall_torque_nm: f64,
+    /// No-load speed, rad/s (0.14 s/60° = 7.48 rad/s).
+    pub no_load_speed_rad_s: f64,
+    /// Proportional gain, N·m/rad.
+    pub kp_nm_per_rad: f64,
+    /// Derivative gain, N·m·s/rad.
+    pub kd_nm_s_per_rad: f64,
+    /// Gravity compensation on/off.
+    pub gravity_compensation: bool,
+    /// Angular-speed feed-forward on/off.
+    pub speed_feed_forward: bool,
+    /// Per-joint gain overrides by joint name.
+    pub overrides: BTreeMap<String, ServoOverride>,
+}
+
+impl Default for Servos {
+    fn default() -> Self {
+        Servos {
+            stall_torque_nm: 1.373,
+            no_load_speed_rad_s: 7.48,
+            kp_nm_per_rad: 6.0,
+            kd_nm_s_per_rad: 0.08,
+            gravity_compensation: true,
+            speed_feed_forward: true,
+            overrides: BTreeMap::new(),
+        }
+    }
+}
+
+/// Per-joint servo override.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ServoOverride {
+    #[serde(default)]
+    pub kp_nm_per_rad: Option<f64>,
+    #[serde(default)]
+    pub kd_nm_s_per_rad: Option<f64>,
+    #[serde(default)]
+    pub stall_torque_nm: Option<f64>,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Simulation {
+    /// Simulated duration, s (a trajectory may extend it).
+    pub duration_s: f64,
+    /// Physics time step, s.
+    pub dt_s: f64,
+    /// Solver substeps per step.
+    pub substeps: usize,
+    /// Gravity, m/s² (world frame).
+    pub gravity_m_s2: [f64; 3],
+    /// A grip engages when the limb's frame is within this distance of a ring's centre, mm.
+    pub capture_radius_mm: f64,
+    /// A grip breaks when its pull exceeds this force, N.
+    pub grip_break_force_n: f64,
+    /// Trajectory JSON to replay, relative to the scene file.
+    pub trajectory: Option<PathBuf>,
+    /// Whether the robot's own links collide with each other (`none`, `non_adjacent`).
+    pub self_collision: SelfCollision,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Simulation {
+            duration_s: 10.0,
+            dt_s: 0.001,
+            substeps: 4,
+            gravity_m_s2: [0.0, 0.0, -9.80665],
+            capture_radius_mm: 15.0,
+            grip_break_force_n: 40.0,
+            trajectory: None,
+            self_collision: SelfCollision::None,
+        }
+    }
+}
+
+/// Self-collision policy.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SelfCollision {
+    #[default]
+    None,
+    NonAdjacent,
+}
+
+/// `[planning]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Planning {
+    /// Planner: `rhsa` (the dissertation's Right Hand Search Algorithm).
+    pub planner: String,
+    /// Spacing of the scan grid O, mm.
+    pub scan_step_mm: f64,
+    /// Reach of a hand from its shoulder, mm (defaults from the robot when 0).
+    pub arm_reach_mm: f64,
+    /// Reach of a foot from its hip, mm (defaults from the robot when 0).
+    pub leg_reach_mm: f64,
+    /// Duration of one limb move, s.
+    pub move_duration_s: f64,
+    /// Goal: the route must end on a hold at most this far below the top edge, mm.
+    pub top_margin_mm: f64,
+}
+
+impl Default for Planning {
+    fn default() -> Self {
+        Planning {
+            planner: "rhsa".into(),
+            scan_step_mm: 10.0,
+            arm_reach_mm: 0.0,
+            leg_reach_mm: 0.0,
+            move_duration_s: 2.0,
+            top_margin_mm: 200.0,
+        }
+    }
+}
+
+/// `[camera]`: the render camera and the simulated Kinect.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Camera {
+    /// Eye position, m (world).
+    pub eye_m: [f64; 3],
+    /// Point looked at, m (world).
+    pub target_m: [f64; 3],
+    /// Vertical field of view, degrees.
+    pub fov_deg: f64,
+    /// Image size, pixels.
+    pub width_px: u32,
+    pub height_px: u32,
+    /// Kinect pose (looks at the wall from the climber's side), m.
+    pub kinect_eye_m: [f64; 3],
+    pub kinect_target_m: [f64; 3],
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            eye_m: [0.455, -1.6, 0.75],
+            target_m: [0.455, 0.0, 0.45],
+            fov_deg: 40.0,
+            width_px: 640,
+            height_px: 480,
+            kinect_eye_m: [0.455, -1.25, 0.455],
+            kinect_target_m: [0.455, 0.0, 0.455],
+        }
+    }
+}
+
+/// `[outputs]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Outputs {
+    /// Trace sampling rate, Hz.
+    pub trace_rate_hz: f64,
+    /// Times at which to render snapshot PNGs, s.
+    pub snapshots_s: Vec<f64>,
+    /// Whether to draw the CoG plot.
+    pub cog_plot: bool,
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Outputs {
+            trace_rate_hz: 100.0,
+            snapshots_s: Vec::new(),
+            cog_plot: true,
+        }
+    }
+}
+
+impl Scene {
+    /// Read and validate a scene file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scene::from_str_at(&text, path)
+    }
+
+    /// Parse and validate scene text; `path` names it in errors and anchors relative paths.
+    pub fn from_str_at(text: &str, path: &Path) -> Result<Scene, SceneError> {
+        let mut scene: Scene = toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, &e))?;
+        scene.path = path.to_path_buf();
+        scene.validate(text)?;
+        Ok(scene)
+    }
+
+    /// The URDF path resolved against the scene's folder.
+    pub fn urdf_path(&self) -> PathBuf {
+        self.resolve(&self.robot.urdf)
+    }
+
+    /// The trajectory path resolved against the scene's folder, if one is given.
+    pub fn trajectory_path(&self) -> Option<PathBuf> {
+        self.simulation.trajectory.as_ref().map(|p| self.resolve(p))
+    }
+
+    /// A path from the file, relative to the scene's folder.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new("")).join(p)
+        }
+    }
+
+    /// The holds with ids assigned (explicit ids kept; the rest numbered by the wall's rule),
+    /// sorted by id number.
+    pub fn holds(&self) -> Vec<Hold> {
+        self.wall.numbered_holds()
+    }
+
+    /// A hold by id.
+    pub fn hold(&self, id: &str) -> Option<Hold> {
+        self.holds().into_iter().find(|h| h.id == id)
+    }
+
+    /// Ring centres in the world frame, m, with their ids.
+    pub fn holds_world(&self) -> Vec<(String, Point3<f64>)> {
+        self.holds()
+            .into_iter()
+            .map(|h| {
+                let p = self.wall.wall_to_world(h.x_mm, h.y_mm);
+                (h.id, p)
+            })
+            .collect()
+    }
+
+    /// Gravity as a vector, m/s².
+    pub fn gravity(&self) -> Vector3<f64> {
+        Vector3::from(self.simulation.gravity_m_s2)
+    }
+}
+
+impl Wall {
+    /// World position (m) of the ring centre of a hold at wall coordinates (mm, top-left
+    /// origin, y down): x = x_mm, z = bottom + height − y_mm, y = −standoff.
+    pub fn wall_to_world(&self, x_mm: f64, y_mm: f64) -> Point3<f64> {
+        Point3::new(
+            x_mm / 1000.0,
+            -self.ring.standoff_mm / 1000.0,
+            (self.bottom_mm + self.height_mm - y_mm) / 1000.0,
+        )
+    }
+
+    /// Wall coordinates (mm) of a world point's projection onto the wall face.
+    pub fn world_to_wall(&self, p: &Point3<f64>) -> (f64, f64) {
+        (p.x * 1000.0, self.bottom_mm + self.height_mm - p.z * 1000.0)
+    }
+
+    /// Holds with ids: explicit ids kept, the others numbered H1, H2, … by the numbering rule
+    /// skipping numbers already taken; the result is sorted by hold number.
+    pub fn numbered_holds(&self) -> Vec<Hold> {
+        let mut order: Vec<usize> = (0..self.holds.len()).collect();
+        if self.numbering == Numbering::Distance {
+            // §6.3.3: a hold nearer the top-left corner gets a smaller index; ties by x then y.
+            order.sort_by(|&a, &b| {
+                let (ha, hb) = (&self.holds[a], &self.holds[b]);
+                let da = ha.x_mm.hypot(ha.y_mm);
+                let db = hb.x_mm.hypot(hb.y_mm);
+                da.total_cmp(&db).then(ha.x_mm.total_cmp(&hb.x_mm)).then(ha.y_mm.total_cmp(&hb.y_mm))
+            });
+        }
+        let taken: std::collections::BTreeSet<String> = self.holds.iter().filter_map(|h| h.id.clone()).collect();
+        let mut next = 1usize;
+        let mut out = Vec::with_capacity(self.holds.len());
+        for i in order {
+            let h = &self.holds[i];
+            let id = match &h.id {
+                Some(id) => id.clone(),
+                None => loop {
+                    let cand = format!("H{next}");
+                    next += 1;
+                    if !taken.contains(&cand) {
+                        break cand;
+                    }
+                },
+            };
+            out.push(Hold {
+                id,
+                x_mm: h.x_mm,
+                y_mm: h.y_mm,
+            });
+        }
+        out.sort_by(|a, b| hold_number(&a.id).cmp(&hold_number(&b.id)).then(a.id.cmp(&b.id)));
+        out
+    }
+}
+
+/// The number of an id like `H17` (ids without a number sort last).
+pub fn hold_number(id: &str) -> u64 {
+    id.trim_start_matches(|c: char| !c.is_ascii_digit()).parse().unwrap_or(u64::MAX)
+}
+
+mod validate;
