@@ -1,0 +1,41 @@
+//! `climb check SCENE`: validate a scene and print a short summary.
+
+use climb_model::{LoadOptions, Model};
+use climb_scene::Scene;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The scene file (TOML).
+    scene: PathBuf,
+}
+
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let scene = Scene::from_file(&args.scene)?;
+    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
+    for name in scene.robot.joints_deg.keys() {
+        if model.dof_index(name).is_err() {
+            anyhow::bail!(
+                "{}: `robot.joints_deg.{name}`: the robot `{}` has no movable joint of that name",
+                args.scene.display(),
+                model.name
+            );
+        }
+    }
+    if let Some(t) = scene.trajectory_path() {
+        climb_scene::trajectory::Trajectory::from_file(&t)?;
+    }
+    let holds = scene.holds();
+    let w = &scene.wall;
+    println!("scene      {} ({})", if scene.name.is_empty() { "unnamed" } else { &scene.name }, args.scene.display());
+    println!("robot      {} — {} dof, {:.3} kg ({})", model.name, model.dof(), model.total_mass(), scene.urdf_path().display());
+    println!("wall       {} × {} mm, hole pitch {} mm, {} ring holds", w.width_mm, w.height_mm, w.hole_pitch_mm, holds.len());
+    if !scene.robot.start_holds.is_empty() {
+        let s: Vec<String> = scene.robot.start_holds.iter().map(|(l, h)| format!("{l}={h}")).collect();
+        println!("start      {}", s.join(", "));
+    }
+    println!("simulate   {} s at dt {} s ({} substeps)", scene.simulation.duration_s, scene.simulation.dt_s, scene.simulation.substeps);
+    println!("ok");
+    Ok(ExitCode::SUCCESS)
+}
