@@ -1,1 +1,10 @@
-//! climb-plan
+//! The dissertation's statics, Kinect hold detection and climbing planners (RHSA + 4-3-4
+//! local planner), with a 3-D friction-cone equilibrium test beside them.
+//!
+//! Pure computation: no physics engine, no GPU. Units are SI inside; wall positions in mm
+//! (top-left origin, y down, eq. 6.2) only where the dissertation speaks them.
+
+pub mod error;
+pub mod statics;
+
+pub use error::PlanError;

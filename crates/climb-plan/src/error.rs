@@ -1,0 +1,57 @@
+//! The one error type of the planner crate.
+
+use std::path::PathBuf;
+
+/// Why a planner input cannot be used or a planning step cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error("cannot read `{}`: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A syntax error, unknown key, or value of the wrong type in an input file.
+    #[error("{}:{line}:{column}: {message}", path.display())]
+    Syntax {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// A well-formed input with a value that makes no sense; `key` names it.
+    #[error("{}: `{key}` = {value}: {message}", path.display())]
+    Invalid {
+        path: PathBuf,
+        key: String,
+        value: String,
+        message: String,
+    },
+    /// A bad argument to a library call (no file behind it).
+    #[error("`{key}` = {value}: {message}")]
+    Argument {
+        key: String,
+        value: String,
+        message: String,
+    },
+    /// A depth image that cannot be decoded or has the wrong format.
+    #[error("`{}`: {message}", path.display())]
+    Image { path: PathBuf, message: String },
+    /// The robot model cannot answer a question the planner asks.
+    #[error(transparent)]
+    Model(#[from] climb_model::ModelError),
+}
+
+impl PlanError {
+    pub(crate) fn arg(
+        key: &str,
+        value: impl std::fmt::Display,
+        message: impl Into<String>,
+    ) -> PlanError {
+        PlanError::Argument {
+            key: key.into(),
+            value: value.to_string(),
+            message: message.into(),
+        }
+    }
+}
