@@ -123,7 +123,7 @@
       <geometry><box size="0.008 0.016 0.019"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.01 0 -0.1055" rpy="0 0 0"/>
+      <origin xyz="0.01 0 -0.1035" rpy="0 0 0"/>
       <geometry><box size="0.028 0.016 0.005"/></geometry>
     </collision>
     <collision>
@@ -201,7 +201,7 @@
       <geometry><box size="0.008 0.016 0.019"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.01 0 -0.1055" rpy="0 0 0"/>
+      <origin xyz="0.01 0 -0.1035" rpy="0 0 0"/>
       <geometry><box size="0.028 0.016 0.005"/></geometry>
     </collision>
     <collision>

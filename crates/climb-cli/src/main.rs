@@ -10,7 +10,11 @@ use std::process::ExitCode;
 mod cmd;
 
 #[derive(Parser)]
-#[command(name = "climb", version, about = "Physics workbench for the KHR-3HV climbing humanoid")]
+#[command(
+    name = "climb",
+    version,
+    about = "Physics workbench for the KHR-3HV climbing humanoid"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -6,6 +6,9 @@ use crate::error::ModelError;
 use crate::mesh::TriMesh;
 use crate::model::{Geometry, Model, Shape};
 
+/// An axis-aligned box `(min, max)`, m.
+pub type Aabb = (Point3<f64>, Point3<f64>);
+
 /// Which geometry to measure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GeometrySet {
@@ -29,7 +32,9 @@ fn shape_points(shape: &Shape) -> Result<Vec<Point3<f64>>, ModelError> {
     Ok(match shape {
         Shape::Box { size_m } => corners(size_m / 2.0),
         Shape::Cylinder { radius_m, length_m } => cylinder_points(*radius_m, *length_m / 2.0, 0.0),
-        Shape::Capsule { radius_m, length_m } => cylinder_points(*radius_m, *length_m / 2.0, *radius_m),
+        Shape::Capsule { radius_m, length_m } => {
+            cylinder_points(*radius_m, *length_m / 2.0, *radius_m)
+        }
         Shape::Sphere { radius_m } => {
             let r = *radius_m;
             vec![
@@ -45,7 +50,13 @@ fn shape_points(shape: &Shape) -> Result<Vec<Point3<f64>>, ModelError> {
             let m = TriMesh::read(path)?;
             m.vertices
                 .iter()
-                .map(|v| Point3::new(v.x as f64 * scale.x, v.y as f64 * scale.y, v.z as f64 * scale.z))
+                .map(|v| {
+                    Point3::new(
+                        v.x as f64 * scale.x,
+                        v.y as f64 * scale.y,
+                        v.z as f64 * scale.z,
+                    )
+                })
                 .collect()
         }
     })
@@ -68,7 +79,10 @@ fn cylinder_points(r: f64, half: f64, cap: f64) -> Vec<Point3<f64>> {
 }
 
 /// One geometry's points in the world.
-fn geometry_points(world_from_link: &Isometry3<f64>, g: &Geometry) -> Result<Vec<Point3<f64>>, ModelError> {
+fn geometry_points(
+    world_from_link: &Isometry3<f64>,
+    g: &Geometry,
+) -> Result<Vec<Point3<f64>>, ModelError> {
     let t = world_from_link * g.link_from_geometry;
     Ok(shape_points(&g.shape)?.into_iter().map(|p| t * p).collect())
 }
@@ -76,7 +90,12 @@ fn geometry_points(world_from_link: &Isometry3<f64>, g: &Geometry) -> Result<Vec
 impl Model {
     /// Axis-aligned world bounds `(min, max)` of the chosen geometry at pose `q`; `None` when
     /// the model has no such geometry. Curved shapes are sampled (32 points a rim).
-    pub fn geometry_bounds(&self, world_from_root: &Isometry3<f64>, q: &[f64], set: GeometrySet) -> Result<Option<(Point3<f64>, Point3<f64>)>, ModelError> {
+    pub fn geometry_bounds(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+        set: GeometrySet,
+    ) -> Result<Option<Aabb>, ModelError> {
         let poses = self.link_poses(world_from_root, q)?;
         let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
         let mut hi = Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);

@@ -121,15 +121,22 @@ fn deg(v: f64) -> f64 {
 fn spec() -> (Vec<LinkSpec>, Vec<JointSpec>) {
     let mut links = Vec::new();
     let mut joints = Vec::new();
-    let link = |name: &str, mass: f64, com: [f64; 3], parts: Vec<BoxPart>, color: &'static str| LinkSpec {
-        name: name.to_string(),
-        mass,
-        com,
-        inertia_box: parts.first().map(|p| p.size).unwrap_or([0.01; 3]),
-        collision: parts,
-        color,
-    };
-    let joint = |name: &str, parent: &str, child: &str, xyz: [f64; 3], axis: Option<[f64; 3]>, lo: f64, hi: f64| JointSpec {
+    let link =
+        |name: &str, mass: f64, com: [f64; 3], parts: Vec<BoxPart>, color: &'static str| LinkSpec {
+            name: name.to_string(),
+            mass,
+            com,
+            inertia_box: parts.first().map(|p| p.size).unwrap_or([0.01; 3]),
+            collision: parts,
+            color,
+        };
+    let joint = |name: &str,
+                 parent: &str,
+                 child: &str,
+                 xyz: [f64; 3],
+                 axis: Option<[f64; 3]>,
+                 lo: f64,
+                 hi: f64| JointSpec {
         name: name.to_string(),
         parent: parent.to_string(),
         child: child.to_string(),
@@ -139,17 +146,69 @@ fn spec() -> (Vec<LinkSpec>, Vec<JointSpec>) {
         upper_deg: hi,
     };
     // Torso (0.678 kg) and head (0.052 kg).
-    links.push(link("pelvis", 0.250, [0.0, 0.0, 0.0765], vec![bx([0.0, 0.0, 0.0765], [0.060, 0.075, 0.047])], "body"));
-    links.push(link("chest", 0.428, [0.0, 0.0, 0.0505], vec![bx([0.0, 0.0, 0.0505], [0.065, 0.075, 0.101])], "body"));
-    links.push(link("head", 0.052, [0.0, 0.0, 0.0175], vec![bx([0.0, 0.0, 0.0175], [0.040, 0.040, 0.035])], "head"));
-    joints.push(joint("neck_yaw", "chest", "head", [0.0, 0.0, 0.101], Some([0.0, 0.0, 1.0]), -90.0, 90.0));
-    joints.push(joint("waist_yaw", "pelvis", "chest", [0.0, 0.0, 0.100], Some([0.0, 0.0, 1.0]), -90.0, 90.0));
+    links.push(link(
+        "pelvis",
+        0.250,
+        [0.0, 0.0, 0.0765],
+        vec![bx([0.0, 0.0, 0.0765], [0.060, 0.075, 0.047])],
+        "body",
+    ));
+    links.push(link(
+        "chest",
+        0.428,
+        [0.0, 0.0, 0.0505],
+        vec![bx([0.0, 0.0, 0.0505], [0.065, 0.075, 0.101])],
+        "body",
+    ));
+    links.push(link(
+        "head",
+        0.052,
+        [0.0, 0.0, 0.0175],
+        vec![bx([0.0, 0.0, 0.0175], [0.040, 0.040, 0.035])],
+        "head",
+    ));
+    joints.push(joint(
+        "neck_yaw",
+        "chest",
+        "head",
+        [0.0, 0.0, 0.101],
+        Some([0.0, 0.0, 1.0]),
+        -90.0,
+        90.0,
+    ));
+    joints.push(joint(
+        "waist_yaw",
+        "pelvis",
+        "chest",
+        [0.0, 0.0, 0.100],
+        Some([0.0, 0.0, 1.0]),
+        -90.0,
+        90.0,
+    ));
     // Arms (0.126 kg each): shoulder pitch, roll and upper-arm yaw meet at the shoulder point.
     for (s, side) in [("r", -1.0), ("l", 1.0)] {
         let n = |x: &str| format!("{s}_{x}");
-        links.push(link(&n("shoulder_link"), 0.020, [0.0, 0.0, 0.0], vec![bx([0.0, 0.0, 0.0], [0.025, 0.020, 0.024])], "servo"));
-        links.push(link(&n("upper_arm_link"), 0.045, [0.0, 0.0, -0.018], vec![bx([0.0, 0.0, -0.018], [0.024, 0.020, 0.036])], "servo"));
-        links.push(link(&n("upper_arm_yaw_link"), 0.036, [0.0, 0.0, -0.020], vec![bx([0.0, 0.0, -0.020], [0.022, 0.022, 0.040])], "body"));
+        links.push(link(
+            &n("shoulder_link"),
+            0.020,
+            [0.0, 0.0, 0.0],
+            vec![bx([0.0, 0.0, 0.0], [0.025, 0.020, 0.024])],
+            "servo",
+        ));
+        links.push(link(
+            &n("upper_arm_link"),
+            0.045,
+            [0.0, 0.0, -0.018],
+            vec![bx([0.0, 0.0, -0.018], [0.024, 0.020, 0.036])],
+            "servo",
+        ));
+        links.push(link(
+            &n("upper_arm_yaw_link"),
+            0.036,
+            [0.0, 0.0, -0.020],
+            vec![bx([0.0, 0.0, -0.020], [0.022, 0.022, 0.040])],
+            "body",
+        ));
         links.push(link(
             &n("forearm_link"),
             0.025,
@@ -158,39 +217,177 @@ fn spec() -> (Vec<LinkSpec>, Vec<JointSpec>) {
                 bx([0.0, 0.0, -0.040], [0.022, 0.022, 0.080]),
                 // The hook of §3.1.3: a bar bent forward and up below the forearm.
                 bx([0.0, 0.0, -0.0895], [0.008, 0.016, 0.019]),
-                bx([0.010, 0.0, -0.1055], [0.028, 0.016, 0.005]),
+                bx([0.010, 0.0, -0.1035], [0.028, 0.016, 0.005]),
                 bx([0.021, 0.0, -0.097], [0.006, 0.016, 0.012]),
             ],
             "hook",
         ));
         links.push(link(&n("hand_hook"), 0.0, [0.0; 3], vec![], "hook"));
-        joints.push(joint(&n("shoulder_pitch"), "chest", &n("shoulder_link"), [0.0, side * SHOULDER_SPACING_M / 2.0, 0.081], Some([0.0, -1.0, 0.0]), 0.0, 210.0));
-        joints.push(joint(&n("shoulder_roll"), &n("shoulder_link"), &n("upper_arm_link"), [0.0, 0.0, 0.0], Some([side, 0.0, 0.0]), -20.0, 180.0));
-        joints.push(joint(&n("upper_arm_yaw"), &n("upper_arm_link"), &n("upper_arm_yaw_link"), [0.0, 0.0, -0.030], Some([0.0, 0.0, 1.0]), -90.0, 90.0));
-        joints.push(joint(&n("elbow_pitch"), &n("upper_arm_yaw_link"), &n("forearm_link"), [0.0, 0.0, -(UPPER_ARM_M - 0.030)], Some([0.0, 1.0, 0.0]), 45.0 - 180.0, 245.0 - 180.0));
-        joints.push(joint(&n("hand_hook_joint"), &n("forearm_link"), &n("hand_hook"), [0.0, 0.0, -FOREARM_M], None, 0.0, 0.0));
+        joints.push(joint(
+            &n("shoulder_pitch"),
+            "chest",
+            &n("shoulder_link"),
+            [0.0, side * SHOULDER_SPACING_M / 2.0, 0.081],
+            Some([0.0, -1.0, 0.0]),
+            0.0,
+            210.0,
+        ));
+        joints.push(joint(
+            &n("shoulder_roll"),
+            &n("shoulder_link"),
+            &n("upper_arm_link"),
+            [0.0, 0.0, 0.0],
+            Some([side, 0.0, 0.0]),
+            -20.0,
+            180.0,
+        ));
+        joints.push(joint(
+            &n("upper_arm_yaw"),
+            &n("upper_arm_link"),
+            &n("upper_arm_yaw_link"),
+            [0.0, 0.0, -0.030],
+            Some([0.0, 0.0, 1.0]),
+            -90.0,
+            90.0,
+        ));
+        joints.push(joint(
+            &n("elbow_pitch"),
+            &n("upper_arm_yaw_link"),
+            &n("forearm_link"),
+            [0.0, 0.0, -(UPPER_ARM_M - 0.030)],
+            Some([0.0, 1.0, 0.0]),
+            45.0 - 180.0,
+            245.0 - 180.0,
+        ));
+        joints.push(joint(
+            &n("hand_hook_joint"),
+            &n("forearm_link"),
+            &n("hand_hook"),
+            [0.0, 0.0, -FOREARM_M],
+            None,
+            0.0,
+            0.0,
+        ));
     }
     // Legs (0.264 kg each): hip yaw, roll, pitch meet at the hip point; ankle pitch and roll meet.
     for (s, side) in [("r", -1.0), ("l", 1.0)] {
         let n = |x: &str| format!("{s}_{x}");
-        links.push(link(&n("hip_yaw_link"), 0.030, [0.0, 0.0, 0.053], vec![bx([0.0, 0.0, 0.053], [0.030, 0.030, 0.030])], "servo"));
-        links.push(link(&n("hip_roll_link"), 0.042, [0.0, 0.0, 0.010], vec![bx([0.0, 0.0, 0.010], [0.035, 0.028, 0.030])], "servo"));
-        links.push(link(&n("thigh_link"), 0.060, [0.0, 0.0, -0.0325], vec![bx([0.0, 0.0, -0.0325], [0.030, 0.028, 0.045])], "body"));
-        links.push(link(&n("shank_link"), 0.050, [0.0, 0.0, -0.0325], vec![bx([0.0, 0.0, -0.0325], [0.030, 0.028, 0.045])], "body"));
-        links.push(link(&n("ankle_link"), 0.042, [0.0, 0.0, 0.0], vec![bx([0.0, 0.0, 0.0], [0.030, 0.028, 0.025])], "servo"));
-        links.push(link(&n("foot_link"), 0.040, [0.010, 0.0, -0.029], vec![bx([0.010, 0.0, -0.029], [0.090, 0.055, 0.012])], "foot"));
+        links.push(link(
+            &n("hip_yaw_link"),
+            0.030,
+            [0.0, 0.0, 0.053],
+            vec![bx([0.0, 0.0, 0.053], [0.030, 0.030, 0.030])],
+            "servo",
+        ));
+        links.push(link(
+            &n("hip_roll_link"),
+            0.042,
+            [0.0, 0.0, 0.010],
+            vec![bx([0.0, 0.0, 0.010], [0.035, 0.028, 0.030])],
+            "servo",
+        ));
+        links.push(link(
+            &n("thigh_link"),
+            0.060,
+            [0.0, 0.0, -0.0325],
+            vec![bx([0.0, 0.0, -0.0325], [0.030, 0.028, 0.045])],
+            "body",
+        ));
+        links.push(link(
+            &n("shank_link"),
+            0.050,
+            [0.0, 0.0, -0.0325],
+            vec![bx([0.0, 0.0, -0.0325], [0.030, 0.028, 0.045])],
+            "body",
+        ));
+        links.push(link(
+            &n("ankle_link"),
+            0.042,
+            [0.0, 0.0, 0.0],
+            vec![bx([0.0, 0.0, 0.0], [0.030, 0.028, 0.025])],
+            "servo",
+        ));
+        links.push(link(
+            &n("foot_link"),
+            0.040,
+            [0.010, 0.0, -0.029],
+            vec![bx([0.010, 0.0, -0.029], [0.090, 0.055, 0.012])],
+            "foot",
+        ));
         links.push(link(&n("foot_sole"), 0.0, [0.0; 3], vec![], "foot"));
         let y = side * HIP_SPACING_M / 2.0;
-        joints.push(joint(&n("hip_yaw"), "pelvis", &n("hip_yaw_link"), [0.0, y, 0.0], Some([0.0, 0.0, 1.0]), -90.0, 90.0));
-        joints.push(joint(&n("hip_roll"), &n("hip_yaw_link"), &n("hip_roll_link"), [0.0, 0.0, 0.0], Some([side, 0.0, 0.0]), -30.0, 90.0));
-        joints.push(joint(&n("hip_pitch"), &n("hip_roll_link"), &n("thigh_link"), [0.0, 0.0, 0.0], Some([0.0, -1.0, 0.0]), -30.0, 120.0));
-        joints.push(joint(&n("knee_pitch"), &n("thigh_link"), &n("shank_link"), [0.0, 0.0, -THIGH_M], Some([0.0, 1.0, 0.0]), 0.0, 150.0));
-        joints.push(joint(&n("ankle_pitch"), &n("shank_link"), &n("ankle_link"), [0.0, 0.0, -SHANK_M], Some([0.0, -1.0, 0.0]), -90.0, 90.0));
-        joints.push(joint(&n("ankle_roll"), &n("ankle_link"), &n("foot_link"), [0.0, 0.0, 0.0], Some([side, 0.0, 0.0]), -45.0, 45.0));
-        joints.push(joint(&n("foot_sole_joint"), &n("foot_link"), &n("foot_sole"), [0.0, 0.0, -ANKLE_HEIGHT_M], None, 0.0, 0.0));
+        joints.push(joint(
+            &n("hip_yaw"),
+            "pelvis",
+            &n("hip_yaw_link"),
+            [0.0, y, 0.0],
+            Some([0.0, 0.0, 1.0]),
+            -90.0,
+            90.0,
+        ));
+        joints.push(joint(
+            &n("hip_roll"),
+            &n("hip_yaw_link"),
+            &n("hip_roll_link"),
+            [0.0, 0.0, 0.0],
+            Some([side, 0.0, 0.0]),
+            -30.0,
+            90.0,
+        ));
+        joints.push(joint(
+            &n("hip_pitch"),
+            &n("hip_roll_link"),
+            &n("thigh_link"),
+            [0.0, 0.0, 0.0],
+            Some([0.0, -1.0, 0.0]),
+            -30.0,
+            120.0,
+        ));
+        joints.push(joint(
+            &n("knee_pitch"),
+            &n("thigh_link"),
+            &n("shank_link"),
+            [0.0, 0.0, -THIGH_M],
+            Some([0.0, 1.0, 0.0]),
+            0.0,
+            150.0,
+        ));
+        joints.push(joint(
+            &n("ankle_pitch"),
+            &n("shank_link"),
+            &n("ankle_link"),
+            [0.0, 0.0, -SHANK_M],
+            Some([0.0, -1.0, 0.0]),
+            -90.0,
+            90.0,
+        ));
+        joints.push(joint(
+            &n("ankle_roll"),
+            &n("ankle_link"),
+            &n("foot_link"),
+            [0.0, 0.0, 0.0],
+            Some([side, 0.0, 0.0]),
+            -45.0,
+            45.0,
+        ));
+        joints.push(joint(
+            &n("foot_sole_joint"),
+            &n("foot_link"),
+            &n("foot_sole"),
+            [0.0, 0.0, -ANKLE_HEIGHT_M],
+            None,
+            0.0,
+            0.0,
+        ));
     }
     // Joints in REFERENCE order, fixed frames after their limbs.
-    let rank = |j: &JointSpec| JOINT_NAMES.iter().position(|n| *n == j.name).map(|i| i as f64).unwrap_or(100.0);
+    let rank = |j: &JointSpec| {
+        JOINT_NAMES
+            .iter()
+            .position(|n| *n == j.name)
+            .map(|i| i as f64)
+            .unwrap_or(100.0)
+    };
     joints.sort_by(|a, b| rank(a).total_cmp(&rank(b)));
     (links, joints)
 }
@@ -224,15 +421,28 @@ pub fn urdf() -> String {
     s.push_str("     do not edit by hand; run cargo run (release) of the example gen_khr3hv in climb-model. -->\n");
     s.push_str("<robot name=\"khr3hv\">\n");
     for name in ["body", "servo", "head", "hook", "foot"] {
-        let _ = writeln!(s, "  <material name=\"{name}\"><color rgba=\"{}\"/></material>", color_rgba(name));
+        let _ = writeln!(
+            s,
+            "  <material name=\"{name}\"><color rgba=\"{}\"/></material>",
+            color_rgba(name)
+        );
     }
     for l in &links {
         let _ = writeln!(s, "  <link name=\"{}\">", l.name);
         if l.mass > 0.0 {
             let [a, b, c] = l.inertia_box;
             let m = l.mass;
-            let (ixx, iyy, izz) = (m * (b * b + c * c) / 12.0, m * (a * a + c * c) / 12.0, m * (a * a + b * b) / 12.0);
-            let _ = writeln!(s, "    <inertial>\n      <origin xyz=\"{}\" rpy=\"0 0 0\"/>\n      <mass value=\"{}\"/>", v3(l.com), f(m));
+            let (ixx, iyy, izz) = (
+                m * (b * b + c * c) / 12.0,
+                m * (a * a + c * c) / 12.0,
+                m * (a * a + b * b) / 12.0,
+            );
+            let _ = writeln!(
+                s,
+                "    <inertial>\n      <origin xyz=\"{}\" rpy=\"0 0 0\"/>\n      <mass value=\"{}\"/>",
+                v3(l.com),
+                f(m)
+            );
             let _ = writeln!(
                 s,
                 "      <inertia ixx=\"{ixx:.4e}\" ixy=\"0\" ixz=\"0\" iyy=\"{iyy:.4e}\" iyz=\"0\" izz=\"{izz:.4e}\"/>\n    </inertial>"
@@ -256,9 +466,17 @@ pub fn urdf() -> String {
         s.push_str("  </link>\n");
     }
     for j in &joints {
-        let kind = if j.axis.is_some() { "revolute" } else { "fixed" };
+        let kind = if j.axis.is_some() {
+            "revolute"
+        } else {
+            "fixed"
+        };
         let _ = writeln!(s, "  <joint name=\"{}\" type=\"{kind}\">", j.name);
-        let _ = writeln!(s, "    <parent link=\"{}\"/>\n    <child link=\"{}\"/>", j.parent, j.child);
+        let _ = writeln!(
+            s,
+            "    <parent link=\"{}\"/>\n    <child link=\"{}\"/>",
+            j.parent, j.child
+        );
         let _ = writeln!(s, "    <origin xyz=\"{}\" rpy=\"0 0 0\"/>", v3(j.xyz));
         if let Some(a) = j.axis {
             let _ = writeln!(s, "    <axis xyz=\"{}\"/>", v3(a));
@@ -283,10 +501,18 @@ pub fn push_box(center: [f64; 3], size: [f64; 3], mesh: &mut TriMesh) {
     let base = mesh.vertices.len() as u32;
     for i in 0..8u32 {
         let s = |bit: u32, k: usize| if i & bit != 0 { 0.5 } else { -0.5 } * size[k] + center[k];
-        mesh.vertices.push(Point3::new(s(1, 0) as f32, s(2, 1) as f32, s(4, 2) as f32));
+        mesh.vertices
+            .push(Point3::new(s(1, 0) as f32, s(2, 1) as f32, s(4, 2) as f32));
     }
     // Vertex index bits: 1 = +x, 2 = +y, 4 = +z.
-    const QUADS: [[u32; 4]; 6] = [[0, 2, 6, 4], [1, 5, 7, 3], [0, 4, 5, 1], [2, 3, 7, 6], [0, 1, 3, 2], [4, 6, 7, 5]];
+    const QUADS: [[u32; 4]; 6] = [
+        [0, 2, 6, 4],
+        [1, 5, 7, 3],
+        [0, 4, 5, 1],
+        [2, 3, 7, 6],
+        [0, 1, 3, 2],
+        [4, 6, 7, 5],
+    ];
     for [a, b, c, d] in QUADS {
         mesh.triangles.push([base + a, base + b, base + c]);
         mesh.triangles.push([base + a, base + c, base + d]);

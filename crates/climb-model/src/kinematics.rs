@@ -1,7 +1,9 @@
 //! Forward kinematics (chained and product of exponentials), centre of mass, Jacobians and
 //! gravity torques (§4.3 of the dissertation).
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3,
+};
 
 use crate::error::ModelError;
 use crate::model::{JointKind, LinkId, Model};
@@ -26,7 +28,10 @@ pub struct Twist {
 impl Twist {
     /// A revolute twist about unit axis `w` through point `p`.
     pub fn revolute(w: Vector3<f64>, p: Point3<f64>) -> Twist {
-        Twist { v: -w.cross(&p.coords), w }
+        Twist {
+            v: -w.cross(&p.coords),
+            w,
+        }
     }
 
     /// A point on the axis (the one nearest the origin) of a rotary twist.
@@ -37,7 +42,10 @@ impl Twist {
     /// exp(ξ̂ θ) as a rigid motion (Murray, Li & Sastry eq. 2.36).
     pub fn exp(&self, theta: f64) -> Isometry3<f64> {
         if self.w.norm_squared() == 0.0 {
-            return Isometry3::from_parts(Translation3::from(self.v * theta), UnitQuaternion::identity());
+            return Isometry3::from_parts(
+                Translation3::from(self.v * theta),
+                UnitQuaternion::identity(),
+            );
         }
         let rot = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(self.w), theta);
         let p = self.point();
@@ -49,29 +57,40 @@ impl Twist {
 /// Rigid motion of a joint frame by its coordinate.
 fn joint_motion(kind: JointKind, axis: &Unit<Vector3<f64>>, q: f64) -> Isometry3<f64> {
     match kind {
-        JointKind::Revolute | JointKind::Continuous => {
-            Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(axis, q))
-        }
-        JointKind::Prismatic => Isometry3::from_parts(Translation3::from(axis.into_inner() * q), UnitQuaternion::identity()),
+        JointKind::Revolute | JointKind::Continuous => Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(axis, q),
+        ),
+        JointKind::Prismatic => Isometry3::from_parts(
+            Translation3::from(axis.into_inner() * q),
+            UnitQuaternion::identity(),
+        ),
         JointKind::Fixed => Isometry3::identity(),
     }
 }
 
 impl Model {
     /// World poses of every link by chaining the URDF transforms: `world_from_link[i]`.
-    pub fn link_poses(&self, world_from_root: &Isometry3<f64>, q: &[f64]) -> Result<Vec<Isometry3<f64>>, ModelError> {
+    pub fn link_poses(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+    ) -> Result<Vec<Isometry3<f64>>, ModelError> {
         self.check_q(q)?;
         let mut poses = vec![*world_from_root; self.links.len()];
         for j in &self.joints {
             let qj = j.dof.map(|d| q[d]).unwrap_or(0.0);
-            poses[j.child.0] = poses[j.parent.0] * j.parent_from_joint * joint_motion(j.kind, &j.axis, qj);
+            poses[j.child.0] =
+                poses[j.parent.0] * j.parent_from_joint * joint_motion(j.kind, &j.axis, qj);
         }
         Ok(poses)
     }
 
     /// Unit twists of every DOF in the root frame at q = 0 (the ξ_i of eq. 4.4–4.5).
     pub fn twists(&self) -> Vec<Twist> {
-        let zero = self.link_poses(&Isometry3::identity(), &self.zero_q()).expect("zero q has the right length");
+        let zero = self
+            .link_poses(&Isometry3::identity(), &self.zero_q())
+            .expect("zero q has the right length");
         self.dof_joints
             .iter()
             .map(|&jid| {
@@ -79,7 +98,10 @@ impl Model {
                 let frame = zero[j.parent.0] * j.parent_from_joint;
                 let w = frame.rotation * j.axis.into_inner();
                 match j.kind {
-                    JointKind::Prismatic => Twist { v: w, w: Vector3::zeros() },
+                    JointKind::Prismatic => Twist {
+                        v: w,
+                        w: Vector3::zeros(),
+                    },
                     _ => Twist::revolute(w, Point3::from(frame.translation.vector)),
                 }
             })
@@ -88,7 +110,11 @@ impl Model {
 
     /// World poses of every link as a product of exponentials:
     /// g(q) = Π_{ancestor joints j} exp(ξ̂_j q_j) · g(0) (eq. 4.4–4.5).
-    pub fn link_poses_poe(&self, world_from_root: &Isometry3<f64>, q: &[f64]) -> Result<Vec<Isometry3<f64>>, ModelError> {
+    pub fn link_poses_poe(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+    ) -> Result<Vec<Isometry3<f64>>, ModelError> {
         self.check_q(q)?;
         let zero = self.link_poses(&Isometry3::identity(), &self.zero_q())?;
         let twists = self.twists();
@@ -105,22 +131,36 @@ impl Model {
     }
 
     /// Pose of one link in the world.
-    pub fn link_pose(&self, world_from_root: &Isometry3<f64>, q: &[f64], link: LinkId) -> Result<Isometry3<f64>, ModelError> {
+    pub fn link_pose(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+        link: LinkId,
+    ) -> Result<Isometry3<f64>, ModelError> {
         Ok(self.link_poses(world_from_root, q)?[link.0])
     }
 
     /// Whole-body centre of mass in the world, c = Σ mᵢ cᵢ / Σ mᵢ.
     /// Fails when the total mass is not positive.
-    pub fn center_of_mass(&self, world_from_root: &Isometry3<f64>, q: &[f64]) -> Result<Point3<f64>, ModelError> {
+    pub fn center_of_mass(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+    ) -> Result<Point3<f64>, ModelError> {
         let poses = self.link_poses(world_from_root, q)?;
         self.center_of_mass_from_poses(&poses)
     }
 
     /// Centre of mass from already computed link poses.
-    pub fn center_of_mass_from_poses(&self, poses: &[Isometry3<f64>]) -> Result<Point3<f64>, ModelError> {
+    pub fn center_of_mass_from_poses(
+        &self,
+        poses: &[Isometry3<f64>],
+    ) -> Result<Point3<f64>, ModelError> {
         let m = self.total_mass();
         if m <= 0.0 {
-            return Err(ModelError::Kinematics(format!("total mass is {m} kg; the centre of mass is undefined")));
+            return Err(ModelError::Kinematics(format!(
+                "total mass is {m} kg; the centre of mass is undefined"
+            )));
         }
         let mut sum = Vector3::zeros();
         for (l, p) in self.links.iter().zip(poses) {
@@ -136,20 +176,34 @@ impl Model {
             .map(|&jid| {
                 let j = &self.joints[jid.0];
                 let frame = poses[j.parent.0] * j.parent_from_joint;
-                (Point3::from(frame.translation.vector), frame.rotation * j.axis.into_inner())
+                (
+                    Point3::from(frame.translation.vector),
+                    frame.rotation * j.axis.into_inner(),
+                )
             })
             .collect()
     }
 
     /// Geometric Jacobian (6 × dof, world frame, base fixed) of a point on a link: rows 0–2
     /// map q̇ to the point's linear velocity, rows 3–5 to the link's angular velocity.
-    pub fn jacobian(&self, world_from_root: &Isometry3<f64>, q: &[f64], link: LinkId, point_in_link: &Point3<f64>) -> Result<DMatrix<f64>, ModelError> {
+    pub fn jacobian(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+        link: LinkId,
+        point_in_link: &Point3<f64>,
+    ) -> Result<DMatrix<f64>, ModelError> {
         let poses = self.link_poses(world_from_root, q)?;
         Ok(self.jacobian_from_poses(&poses, link, point_in_link))
     }
 
     /// [`Model::jacobian`] from already computed link poses.
-    pub fn jacobian_from_poses(&self, poses: &[Isometry3<f64>], link: LinkId, point_in_link: &Point3<f64>) -> DMatrix<f64> {
+    pub fn jacobian_from_poses(
+        &self,
+        poses: &[Isometry3<f64>],
+        link: LinkId,
+        point_in_link: &Point3<f64>,
+    ) -> DMatrix<f64> {
         let p = poses[link.0] * point_in_link;
         let axes = self.joint_axes(poses);
         let mut jac = DMatrix::zeros(6, self.dof());
@@ -169,13 +223,22 @@ impl Model {
 
     /// Joint torques (forces for prismatic joints) the actuators must supply to hold pose `q`
     /// against gravity `g` with the root held fixed: τ_j = −Σ_{links i distal to j} (a_j × (cᵢ − o_j)) · mᵢ g.
-    pub fn gravity_torques(&self, world_from_root: &Isometry3<f64>, q: &[f64], g: &Vector3<f64>) -> Result<DVector<f64>, ModelError> {
+    pub fn gravity_torques(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+        g: &Vector3<f64>,
+    ) -> Result<DVector<f64>, ModelError> {
         let poses = self.link_poses(world_from_root, q)?;
         Ok(self.gravity_torques_from_poses(&poses, g))
     }
 
     /// [`Model::gravity_torques`] from already computed link poses.
-    pub fn gravity_torques_from_poses(&self, poses: &[Isometry3<f64>], g: &Vector3<f64>) -> DVector<f64> {
+    pub fn gravity_torques_from_poses(
+        &self,
+        poses: &[Isometry3<f64>],
+        g: &Vector3<f64>,
+    ) -> DVector<f64> {
         let axes = self.joint_axes(poses);
         // Mass and first moment of each subtree, accumulated leaf to root.
         let mut mass = vec![0.0; self.links.len()];

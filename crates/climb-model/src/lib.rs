@@ -15,5 +15,7 @@ pub mod model;
 pub use error::{Location, ModelError};
 pub use kinematics::{STANDARD_GRAVITY, Twist, gravity_z_down};
 pub use load::LoadOptions;
-pub use model::{Geometry, Inertial, Joint, JointId, JointKind, Limits, Link, LinkId, Model, Shape};
+pub use model::{
+    Geometry, Inertial, Joint, JointId, JointKind, Limits, Link, LinkId, Model, Shape,
+};
 pub use nalgebra;

@@ -32,7 +32,10 @@ impl LoadOptions {
 
 impl Model {
     /// Load a URDF file. Mesh paths are resolved against the file's folder and packages.
-    pub fn from_urdf_file(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Model, ModelError> {
+    pub fn from_urdf_file(
+        path: impl AsRef<Path>,
+        options: &LoadOptions,
+    ) -> Result<Model, ModelError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
             path: path.to_path_buf(),
@@ -44,7 +47,11 @@ impl Model {
     }
 
     /// Load URDF text; `path` names it in errors and anchors relative mesh paths.
-    pub fn from_urdf_str(text: &str, path: &Path, options: &LoadOptions) -> Result<Model, ModelError> {
+    pub fn from_urdf_str(
+        text: &str,
+        path: &Path,
+        options: &LoadOptions,
+    ) -> Result<Model, ModelError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
             path: path.to_path_buf(),
             message: parse_message(text, &e.to_string()),
@@ -66,7 +73,13 @@ fn parse_message(text: &str, raw: &str) -> String {
         for t in find_attr_values(text, "type") {
             if !matches!(
                 t.1.as_str(),
-                "revolute" | "continuous" | "prismatic" | "fixed" | "floating" | "planar" | "spherical"
+                "revolute"
+                    | "continuous"
+                    | "prismatic"
+                    | "fixed"
+                    | "floating"
+                    | "planar"
+                    | "spherical"
             ) && raw.contains(&format!("`{}`", t.1))
             {
                 return format!(
@@ -88,7 +101,10 @@ fn find_attr_values(text: &str, attr: &str) -> Vec<(Location, String)> {
         let at = start + i;
         let vstart = at + needle.len();
         if let Some(end) = text[vstart..].find('"') {
-            out.push((locate_offset(text, at), text[vstart..vstart + end].to_string()));
+            out.push((
+                locate_offset(text, at),
+                text[vstart..vstart + end].to_string(),
+            ));
         }
         start = vstart;
     }
@@ -114,9 +130,14 @@ impl Builder<'_> {
         let mut start = 0;
         while let Some(i) = self.text[start..].find(&format!("<{tag}")) {
             let at = start + i;
-            let end = self.text[at..].find('>').map(|e| at + e).unwrap_or(self.text.len());
+            let end = self.text[at..]
+                .find('>')
+                .map(|e| at + e)
+                .unwrap_or(self.text.len());
             let head = &self.text[at..end];
-            if head.contains(&format!("name=\"{name}\"")) || head.contains(&format!("name='{name}'")) {
+            if head.contains(&format!("name=\"{name}\""))
+                || head.contains(&format!("name='{name}'"))
+            {
                 return Some(locate_offset(self.text, at));
             }
             start = at + 1;
@@ -134,12 +155,22 @@ impl Builder<'_> {
 
     fn finite(&self, tag: &str, name: &str, what: &str, values: &[f64]) -> Result<(), ModelError> {
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            return Err(self.invalid(tag, name, format!("{tag} `{name}`: {what} has a non-finite value `{v}`")));
+            return Err(self.invalid(
+                tag,
+                name,
+                format!("{tag} `{name}`: {what} has a non-finite value `{v}`"),
+            ));
         }
         Ok(())
     }
 
-    fn pose(&self, tag: &str, name: &str, what: &str, p: &urdf_rs::Pose) -> Result<Isometry3<f64>, ModelError> {
+    fn pose(
+        &self,
+        tag: &str,
+        name: &str,
+        what: &str,
+        p: &urdf_rs::Pose,
+    ) -> Result<Isometry3<f64>, ModelError> {
         self.finite(tag, name, &format!("{what} xyz"), &p.xyz.0)?;
         self.finite(tag, name, &format!("{what} rpy"), &p.rpy.0)?;
         Ok(pose_to_iso(p))
@@ -157,26 +188,55 @@ impl Builder<'_> {
         let mut link_index: HashMap<&str, usize> = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
             if link_index.insert(l.name.as_str(), i).is_some() {
-                return Err(self.invalid("link", &l.name, format!("two links are named `{}`", l.name)));
+                return Err(self.invalid(
+                    "link",
+                    &l.name,
+                    format!("two links are named `{}`", l.name),
+                ));
             }
         }
         let mut joint_names: HashMap<&str, usize> = HashMap::new();
         for (i, j) in robot.joints.iter().enumerate() {
             if joint_names.insert(j.name.as_str(), i).is_some() {
-                return Err(self.invalid("joint", &j.name, format!("two joints are named `{}`", j.name)));
+                return Err(self.invalid(
+                    "joint",
+                    &j.name,
+                    format!("two joints are named `{}`", j.name),
+                ));
             }
         }
         // Parent and child must exist; each child has one parent.
         let mut parent_of: Vec<Option<usize>> = vec![None; robot.links.len()];
         for (ji, j) in robot.joints.iter().enumerate() {
             let p = *link_index.get(j.parent.link.as_str()).ok_or_else(|| {
-                self.invalid("joint", &j.name, format!("joint `{}` names an unknown parent link `{}`", j.name, j.parent.link))
+                self.invalid(
+                    "joint",
+                    &j.name,
+                    format!(
+                        "joint `{}` names an unknown parent link `{}`",
+                        j.name, j.parent.link
+                    ),
+                )
             })?;
             let c = *link_index.get(j.child.link.as_str()).ok_or_else(|| {
-                self.invalid("joint", &j.name, format!("joint `{}` names an unknown child link `{}`", j.name, j.child.link))
+                self.invalid(
+                    "joint",
+                    &j.name,
+                    format!(
+                        "joint `{}` names an unknown child link `{}`",
+                        j.name, j.child.link
+                    ),
+                )
             })?;
             if p == c {
-                return Err(self.invalid("joint", &j.name, format!("joint `{}` connects link `{}` to itself", j.name, j.parent.link)));
+                return Err(self.invalid(
+                    "joint",
+                    &j.name,
+                    format!(
+                        "joint `{}` connects link `{}` to itself",
+                        j.name, j.parent.link
+                    ),
+                ));
             }
             if let Some(other) = parent_of[c] {
                 return Err(self.invalid(
@@ -191,20 +251,31 @@ impl Builder<'_> {
             parent_of[c] = Some(ji);
             let _ = p;
         }
-        let roots: Vec<usize> = (0..robot.links.len()).filter(|&i| parent_of[i].is_none()).collect();
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&i| parent_of[i].is_none())
+            .collect();
         if roots.is_empty() {
             return Err(ModelError::Invalid {
                 path: self.path.to_path_buf(),
                 location: None,
-                message: "the joints form a cycle: every link has a parent, so there is no root link".into(),
+                message:
+                    "the joints form a cycle: every link has a parent, so there is no root link"
+                        .into(),
             });
         }
         if roots.len() > 1 {
-            let names: Vec<String> = roots.iter().map(|&i| format!("`{}`", robot.links[i].name)).collect();
+            let names: Vec<String> = roots
+                .iter()
+                .map(|&i| format!("`{}`", robot.links[i].name))
+                .collect();
             return Err(self.invalid(
                 "link",
                 &robot.links[roots[1]].name,
-                format!("the URDF has {} root links ({}); it must have exactly one", roots.len(), names.join(", ")),
+                format!(
+                    "the URDF has {} root links ({}); it must have exactly one",
+                    roots.len(),
+                    names.join(", ")
+                ),
             ));
         }
         // Breadth-first order from the root; links not reached lie on a cycle.
@@ -222,11 +293,16 @@ impl Builder<'_> {
             k += 1;
         }
         if order.len() != robot.links.len() {
-            let lost = (0..robot.links.len()).find(|i| !order.contains(i)).unwrap_or(0);
+            let lost = (0..robot.links.len())
+                .find(|i| !order.contains(i))
+                .unwrap_or(0);
             return Err(self.invalid(
                 "link",
                 &robot.links[lost].name,
-                format!("link `{}` lies on a cycle of joints and cannot be reached from the root `{}`", robot.links[lost].name, robot.links[roots[0]].name),
+                format!(
+                    "link `{}` lies on a cycle of joints and cannot be reached from the root `{}`",
+                    robot.links[lost].name, robot.links[roots[0]].name
+                ),
             ));
         }
         let mut new_index = vec![0usize; robot.links.len()];
@@ -239,7 +315,11 @@ impl Builder<'_> {
             links.push(self.link(&robot.links[oi])?);
         }
         // Joints in the order of their child links; DOFs in file order.
-        let mut joint_order: Vec<usize> = order.iter().skip(1).map(|&l| parent_of[l].expect("non-root has a parent")).collect();
+        let mut joint_order: Vec<usize> = order
+            .iter()
+            .skip(1)
+            .map(|&l| parent_of[l].expect("non-root has a parent"))
+            .collect();
         let mut joints = Vec::with_capacity(joint_order.len());
         let mut file_to_new = vec![0usize; robot.joints.len()];
         for (ni, &ji) in joint_order.iter().enumerate() {
@@ -247,11 +327,14 @@ impl Builder<'_> {
         }
         for &ji in &joint_order {
             let j = &robot.joints[ji];
-            joints.push(self.joint(j, LinkId(new_index[link_index[j.parent.link.as_str()]]), LinkId(new_index[link_index[j.child.link.as_str()]]))?);
+            joints.push(self.joint(
+                j,
+                LinkId(new_index[link_index[j.parent.link.as_str()]]),
+                LinkId(new_index[link_index[j.child.link.as_str()]]),
+            )?);
         }
         let mut dof_joints = Vec::new();
-        for ji in 0..robot.joints.len() {
-            let nj = file_to_new[ji];
+        for &nj in &file_to_new {
             if joints[nj].kind.is_movable() {
                 joints[nj].dof = Some(dof_joints.len());
                 dof_joints.push(JointId(nj));
@@ -274,12 +357,20 @@ impl Builder<'_> {
     fn link(&self, l: &urdf_rs::Link) -> Result<Link, ModelError> {
         let i = &l.inertial;
         let m = i.mass.value;
-        let inertia = [i.inertia.ixx, i.inertia.ixy, i.inertia.ixz, i.inertia.iyy, i.inertia.iyz, i.inertia.izz];
+        let inertia = [
+            i.inertia.ixx,
+            i.inertia.ixy,
+            i.inertia.ixz,
+            i.inertia.iyy,
+            i.inertia.iyz,
+            i.inertia.izz,
+        ];
         self.finite("link", &l.name, "mass", &[m])?;
         self.finite("link", &l.name, "inertia", &inertia)?;
         let com = self.pose("link", &l.name, "inertial origin", &i.origin)?;
         let i_local = Matrix3::new(
-            inertia[0], inertia[1], inertia[2], inertia[1], inertia[3], inertia[4], inertia[2], inertia[4], inertia[5],
+            inertia[0], inertia[1], inertia[2], inertia[1], inertia[3], inertia[4], inertia[2],
+            inertia[4], inertia[5],
         );
         let has_inertia = inertia.iter().any(|v| *v != 0.0);
         if m < 0.0 || (m == 0.0 && has_inertia) {
@@ -294,7 +385,13 @@ impl Builder<'_> {
             let eig = i_local.symmetric_eigen().eigenvalues;
             let tol = 1e-12 * eig.iter().map(|v| v.abs()).fold(0.0, f64::max);
             let (a, b, c) = (eig[0], eig[1], eig[2]);
-            if a < -tol || b < -tol || c < -tol || a + b < c - tol || a + c < b - tol || b + c < a - tol {
+            if a < -tol
+                || b < -tol
+                || c < -tol
+                || a + b < c - tol
+                || a + c < b - tol
+                || b + c < a - tol
+            {
                 return Err(self.invalid(
                     "link",
                     &l.name,
@@ -309,7 +406,11 @@ impl Builder<'_> {
         let inertia_kg_m2 = rot.matrix() * i_local * rot.matrix().transpose();
         let mut visuals = Vec::new();
         for v in &l.visual {
-            let rgba = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0);
+            let rgba = v
+                .material
+                .as_ref()
+                .and_then(|m| m.color.as_ref())
+                .map(|c| c.rgba.0);
             visuals.push(self.geometry(&l.name, &v.origin, &v.geometry, rgba)?);
         }
         let mut collisions = Vec::new();
@@ -330,27 +431,45 @@ impl Builder<'_> {
         })
     }
 
-    fn geometry(&self, link: &str, origin: &urdf_rs::Pose, g: &urdf_rs::Geometry, rgba: Option<[f64; 4]>) -> Result<Geometry, ModelError> {
+    fn geometry(
+        &self,
+        link: &str,
+        origin: &urdf_rs::Pose,
+        g: &urdf_rs::Geometry,
+        rgba: Option<[f64; 4]>,
+    ) -> Result<Geometry, ModelError> {
         let iso = self.pose("link", link, "geometry origin", origin)?;
         let positive = |what: &str, v: &[f64]| -> Result<(), ModelError> {
             self.finite("link", link, what, v)?;
             if let Some(x) = v.iter().find(|x| **x < 0.0) {
-                return Err(self.invalid("link", link, format!("link `{link}`: {what} must not be negative, got `{x}`")));
+                return Err(self.invalid(
+                    "link",
+                    link,
+                    format!("link `{link}`: {what} must not be negative, got `{x}`"),
+                ));
             }
             Ok(())
         };
         let shape = match g {
             urdf_rs::Geometry::Box { size } => {
                 positive("box size", &size.0)?;
-                Shape::Box { size_m: Vector3::from(size.0) }
+                Shape::Box {
+                    size_m: Vector3::from(size.0),
+                }
             }
             urdf_rs::Geometry::Cylinder { radius, length } => {
                 positive("cylinder", &[*radius, *length])?;
-                Shape::Cylinder { radius_m: *radius, length_m: *length }
+                Shape::Cylinder {
+                    radius_m: *radius,
+                    length_m: *length,
+                }
             }
             urdf_rs::Geometry::Capsule { radius, length } => {
                 positive("capsule", &[*radius, *length])?;
-                Shape::Capsule { radius_m: *radius, length_m: *length }
+                Shape::Capsule {
+                    radius_m: *radius,
+                    length_m: *length,
+                }
             }
             urdf_rs::Geometry::Sphere { radius } => {
                 positive("sphere radius", &[*radius])?;
@@ -360,10 +479,18 @@ impl Builder<'_> {
                 let scale = scale.as_ref().map(|s| s.0).unwrap_or([1.0; 3]);
                 self.finite("link", link, "mesh scale", &scale)?;
                 let path = self.resolve_mesh(link, filename)?;
-                Shape::Mesh { uri: filename.clone(), path, scale: Vector3::from(scale) }
+                Shape::Mesh {
+                    uri: filename.clone(),
+                    path,
+                    scale: Vector3::from(scale),
+                }
             }
         };
-        Ok(Geometry { link_from_geometry: iso, shape, rgba })
+        Ok(Geometry {
+            link_from_geometry: iso,
+            shape,
+            rgba,
+        })
     }
 
     fn resolve_mesh(&self, link: &str, uri: &str) -> Result<PathBuf, ModelError> {
@@ -372,7 +499,10 @@ impl Builder<'_> {
             return Ok(found.clone());
         }
         if self.options.allow_missing_meshes {
-            return Ok(candidates.into_iter().next().unwrap_or_else(|| PathBuf::from(uri)));
+            return Ok(candidates
+                .into_iter()
+                .next()
+                .unwrap_or_else(|| PathBuf::from(uri)));
         }
         Err(ModelError::MissingMesh {
             path: self.path.to_path_buf(),
@@ -383,7 +513,12 @@ impl Builder<'_> {
         })
     }
 
-    fn joint(&self, j: &urdf_rs::Joint, parent: LinkId, child: LinkId) -> Result<Joint, ModelError> {
+    fn joint(
+        &self,
+        j: &urdf_rs::Joint,
+        parent: LinkId,
+        child: LinkId,
+    ) -> Result<Joint, ModelError> {
         let kind = match j.joint_type {
             urdf_rs::JointType::Revolute => JointKind::Revolute,
             urdf_rs::JointType::Continuous => JointKind::Continuous,
@@ -401,7 +536,13 @@ impl Builder<'_> {
         self.finite("joint", &j.name, "axis", &j.axis.xyz.0)?;
         let axis_v = Vector3::from(j.axis.xyz.0);
         let axis = if kind.is_movable() {
-            Unit::try_new(axis_v, 1e-12).ok_or_else(|| self.invalid("joint", &j.name, format!("joint `{}` has a zero axis", j.name)))?
+            Unit::try_new(axis_v, 1e-12).ok_or_else(|| {
+                self.invalid(
+                    "joint",
+                    &j.name,
+                    format!("joint `{}` has a zero axis", j.name),
+                )
+            })?
         } else {
             Unit::try_new(axis_v, 1e-12).unwrap_or(Vector3::x_axis())
         };
@@ -410,13 +551,20 @@ impl Builder<'_> {
             JointKind::Continuous | JointKind::Fixed => (f64::NEG_INFINITY, f64::INFINITY),
             _ => {
                 if l.lower.is_nan() || l.upper.is_nan() {
-                    return Err(self.invalid("joint", &j.name, format!("joint `{}`: limit is not a number", j.name)));
+                    return Err(self.invalid(
+                        "joint",
+                        &j.name,
+                        format!("joint `{}`: limit is not a number", j.name),
+                    ));
                 }
                 if l.lower > l.upper {
                     return Err(self.invalid(
                         "joint",
                         &j.name,
-                        format!("joint `{}`: lower limit `{}` is above upper limit `{}`", j.name, l.lower, l.upper),
+                        format!(
+                            "joint `{}`: lower limit `{}` is above upper limit `{}`",
+                            j.name, l.lower, l.upper
+                        ),
                     ));
                 }
                 (l.lower, l.upper)
@@ -426,10 +574,17 @@ impl Builder<'_> {
             return Err(self.invalid(
                 "joint",
                 &j.name,
-                format!("joint `{}`: effort `{}` and velocity `{}` must be non-negative numbers", j.name, l.effort, l.velocity),
+                format!(
+                    "joint `{}`: effort `{}` and velocity `{}` must be non-negative numbers",
+                    j.name, l.effort, l.velocity
+                ),
             ));
         }
-        let (damping, friction) = j.dynamics.as_ref().map(|d| (d.damping, d.friction)).unwrap_or((0.0, 0.0));
+        let (damping, friction) = j
+            .dynamics
+            .as_ref()
+            .map(|d| (d.damping, d.friction))
+            .unwrap_or((0.0, 0.0));
         self.finite("joint", &j.name, "dynamics", &[damping, friction])?;
         Ok(Joint {
             name: j.name.clone(),
@@ -438,7 +593,12 @@ impl Builder<'_> {
             child,
             parent_from_joint: origin,
             axis,
-            limits: Limits { lower, upper, effort: l.effort, velocity: l.velocity },
+            limits: Limits {
+                lower,
+                upper,
+                effort: l.effort,
+                velocity: l.velocity,
+            },
             damping,
             friction,
             dof: None,
@@ -461,7 +621,10 @@ fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
 /// that package, or `root/NAME`, or a direct child declaring NAME). `file://` and plain paths
 /// are taken relative to the URDF's folder.
 pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<PathBuf> {
-    let urdf_dir = urdf_path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let urdf_dir = urdf_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
     if let Some(rest) = uri.strip_prefix("package://") {
         let (pkg, rel) = rest.split_once('/').unwrap_or((rest, ""));
         let mut out = Vec::new();
@@ -474,7 +637,9 @@ pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<Pa
             }
         }
         for root in roots {
-            if package_name(root).as_deref() == Some(pkg) || root.file_name().map(|n| n == pkg).unwrap_or(false) {
+            if package_name(root).as_deref() == Some(pkg)
+                || root.file_name().map(|n| n == pkg).unwrap_or(false)
+            {
                 out.push(root.join(rel));
             }
             out.push(root.join(pkg).join(rel));
@@ -498,7 +663,11 @@ pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<Pa
     } else {
         let p = uri.strip_prefix("file://").unwrap_or(uri);
         let p = Path::new(p);
-        if p.is_absolute() { vec![p.to_path_buf()] } else { vec![urdf_dir.join(p)] }
+        if p.is_absolute() {
+            vec![p.to_path_buf()]
+        } else {
+            vec![urdf_dir.join(p)]
+        }
     }
 }
 

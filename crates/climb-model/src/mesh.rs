@@ -15,15 +15,30 @@ pub struct TriMesh {
 impl TriMesh {
     /// Read an `.stl` or `.obj` file (chosen by extension, case-insensitive).
     pub fn read(path: &Path) -> Result<TriMesh, ModelError> {
-        let err = |message: String| ModelError::Mesh { path: path.to_path_buf(), message };
+        let err = |message: String| ModelError::Mesh {
+            path: path.to_path_buf(),
+            message,
+        };
         let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
         let mesh = match ext.as_str() {
             "stl" => parse_stl(&bytes).map_err(err)?,
             "obj" => parse_obj(&String::from_utf8_lossy(&bytes)).map_err(err)?,
-            other => return Err(err(format!("unsupported mesh format `.{other}` (STL and OBJ are read)"))),
+            other => {
+                return Err(err(format!(
+                    "unsupported mesh format `.{other}` (STL and OBJ are read)"
+                )));
+            }
         };
-        if let Some(v) = mesh.vertices.iter().find(|v| !v.iter().all(|c| c.is_finite())) {
+        if let Some(v) = mesh
+            .vertices
+            .iter()
+            .find(|v| !v.iter().all(|c| c.is_finite()))
+        {
             return Err(err(format!("vertex {v:?} is not finite")));
         }
         Ok(mesh)
@@ -61,14 +76,16 @@ fn parse_stl(bytes: &[u8]) -> Result<TriMesh, String> {
                 };
                 let start = m.vertices.len() as u32;
                 for v in 0..3 {
-                    m.vertices.push(Point3::new(f(3 * v), f(3 * v + 1), f(3 * v + 2)));
+                    m.vertices
+                        .push(Point3::new(f(3 * v), f(3 * v + 1), f(3 * v + 2)));
                 }
                 m.triangles.push([start, start + 1, start + 2]);
             }
             return Ok(m);
         }
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| "neither a binary STL of consistent size nor ASCII STL".to_string())?;
+    let text = std::str::from_utf8(bytes)
+        .map_err(|_| "neither a binary STL of consistent size nor ASCII STL".to_string())?;
     if !text.trim_start().starts_with("solid") {
         return Err("neither a binary STL of consistent size nor ASCII STL".into());
     }
@@ -110,7 +127,9 @@ fn parse_obj(text: &str) -> Result<TriMesh, String> {
                 let mut idx = Vec::new();
                 for tok in it {
                     let first = tok.split('/').next().unwrap_or("");
-                    let i: i64 = first.parse().map_err(|_| format!("line {}: bad face index `{tok}`", ln + 1))?;
+                    let i: i64 = first
+                        .parse()
+                        .map_err(|_| format!("line {}: bad face index `{tok}`", ln + 1))?;
                     let n = m.vertices.len() as i64;
                     let i = if i < 0 { n + i } else { i - 1 };
                     if i < 0 || i >= n {

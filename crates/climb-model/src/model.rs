@@ -59,12 +59,22 @@ pub struct Inertial {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
     /// Full edge lengths along x, y, z, m.
-    Box { size_m: Vector3<f64> },
+    Box {
+        size_m: Vector3<f64>,
+    },
     /// A cylinder along the element's z axis.
-    Cylinder { radius_m: f64, length_m: f64 },
+    Cylinder {
+        radius_m: f64,
+        length_m: f64,
+    },
     /// A capsule along the element's z axis (`length_m` between the hemisphere centres).
-    Capsule { radius_m: f64, length_m: f64 },
-    Sphere { radius_m: f64 },
+    Capsule {
+        radius_m: f64,
+        length_m: f64,
+    },
+    Sphere {
+        radius_m: f64,
+    },
     /// A mesh file, resolved to a path that exists, with the URDF's scale.
     Mesh {
         uri: String,

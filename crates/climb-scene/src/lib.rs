@@ -354,7 +354,8 @@ impl Scene {
 
     /// Parse and validate scene text; `path` names it in errors and anchors relative paths.
     pub fn from_str_at(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let mut scene: Scene = toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, &e))?;
+        let mut scene: Scene =
+            toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, &e))?;
         scene.path = path.to_path_buf();
         scene.validate(text)?;
         Ok(scene)
@@ -433,10 +434,13 @@ impl Wall {
                 let (ha, hb) = (&self.holds[a], &self.holds[b]);
                 let da = ha.x_mm.hypot(ha.y_mm);
                 let db = hb.x_mm.hypot(hb.y_mm);
-                da.total_cmp(&db).then(ha.x_mm.total_cmp(&hb.x_mm)).then(ha.y_mm.total_cmp(&hb.y_mm))
+                da.total_cmp(&db)
+                    .then(ha.x_mm.total_cmp(&hb.x_mm))
+                    .then(ha.y_mm.total_cmp(&hb.y_mm))
             });
         }
-        let taken: std::collections::BTreeSet<String> = self.holds.iter().filter_map(|h| h.id.clone()).collect();
+        let taken: std::collections::BTreeSet<String> =
+            self.holds.iter().filter_map(|h| h.id.clone()).collect();
         let mut next = 1usize;
         let mut out = Vec::with_capacity(self.holds.len());
         for i in order {
@@ -457,14 +461,20 @@ impl Wall {
                 y_mm: h.y_mm,
             });
         }
-        out.sort_by(|a, b| hold_number(&a.id).cmp(&hold_number(&b.id)).then(a.id.cmp(&b.id)));
+        out.sort_by(|a, b| {
+            hold_number(&a.id)
+                .cmp(&hold_number(&b.id))
+                .then(a.id.cmp(&b.id))
+        });
         out
     }
 }
 
 /// The number of an id like `H17` (ids without a number sort last).
 pub fn hold_number(id: &str) -> u64 {
-    id.trim_start_matches(|c: char| !c.is_ascii_digit()).parse().unwrap_or(u64::MAX)
+    id.trim_start_matches(|c: char| !c.is_ascii_digit())
+        .parse()
+        .unwrap_or(u64::MAX)
 }
 
 mod validate;

@@ -65,7 +65,10 @@ pub struct Trajectory {
 impl Trajectory {
     /// Read and validate a trajectory file.
     pub fn from_file(path: &Path) -> Result<Trajectory, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Trajectory::from_str_at(&text, path)
     }
 
@@ -77,32 +80,66 @@ impl Trajectory {
             column: e.column(),
             message: e.to_string(),
         })?;
-        let bad = |key: String, value: String, message: String| SceneError::Invalid { path: path.to_path_buf(), at: None, key, value, message };
+        let bad = |key: String, value: String, message: String| SceneError::Invalid {
+            path: path.to_path_buf(),
+            at: None,
+            key,
+            value,
+            message,
+        };
         if t.waypoints.is_empty() {
-            return Err(bad("waypoints".into(), "[]".into(), "a trajectory needs at least one waypoint".into()));
+            return Err(bad(
+                "waypoints".into(),
+                "[]".into(),
+                "a trajectory needs at least one waypoint".into(),
+            ));
         }
         let mut last = f64::NEG_INFINITY;
         for (i, w) in t.waypoints.iter().enumerate() {
             if !w.t_s.is_finite() || w.t_s <= last {
-                return Err(bad(format!("waypoints[{i}].t_s"), w.t_s.to_string(), "waypoint times must be finite and strictly increasing".into()));
+                return Err(bad(
+                    format!("waypoints[{i}].t_s"),
+                    w.t_s.to_string(),
+                    "waypoint times must be finite and strictly increasing".into(),
+                ));
             }
             last = w.t_s;
             if w.q_rad.len() != t.joints.len() {
-                return Err(bad(format!("waypoints[{i}].q_rad"), format!("{} values", w.q_rad.len()), format!("expected {} values, one per joint", t.joints.len())));
+                return Err(bad(
+                    format!("waypoints[{i}].q_rad"),
+                    format!("{} values", w.q_rad.len()),
+                    format!("expected {} values, one per joint", t.joints.len()),
+                ));
             }
             if let Some(v) = w.q_rad.iter().find(|v| !v.is_finite()) {
-                return Err(bad(format!("waypoints[{i}].q_rad"), v.to_string(), "joint angles must be finite".into()));
+                return Err(bad(
+                    format!("waypoints[{i}].q_rad"),
+                    v.to_string(),
+                    "joint angles must be finite".into(),
+                ));
             }
         }
         for (i, e) in t.events.iter().enumerate() {
             if !e.t_s.is_finite() {
-                return Err(bad(format!("events[{i}].t_s"), e.t_s.to_string(), "must be finite".into()));
+                return Err(bad(
+                    format!("events[{i}].t_s"),
+                    e.t_s.to_string(),
+                    "must be finite".into(),
+                ));
             }
             if !crate::LIMBS.contains(&e.limb.as_str()) {
-                return Err(bad(format!("events[{i}].limb"), format!("{:?}", e.limb), "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into()));
+                return Err(bad(
+                    format!("events[{i}].limb"),
+                    format!("{:?}", e.limb),
+                    "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into(),
+                ));
             }
             if e.kind == EventKind::Grip && e.hold.is_none() {
-                return Err(bad(format!("events[{i}].hold"), "none".into(), "a grip event names the hold".into()));
+                return Err(bad(
+                    format!("events[{i}].hold"),
+                    "none".into(),
+                    "a grip event names the hold".into(),
+                ));
             }
         }
         Ok(t)
@@ -123,7 +160,12 @@ impl Trajectory {
         let h = b.t_s - a.t_s;
         let s = (t - a.t_s) / h;
         match self.interpolation {
-            Interpolation::Linear => a.q_rad.iter().zip(&b.q_rad).map(|(x, y)| x + (y - x) * s).collect(),
+            Interpolation::Linear => a
+                .q_rad
+                .iter()
+                .zip(&b.q_rad)
+                .map(|(x, y)| x + (y - x) * s)
+                .collect(),
             Interpolation::Cubic => {
                 // Catmull-Rom style tangents (zero at the ends) in a cubic Hermite basis.
                 let tangent = |i: usize, j: usize| -> f64 {
@@ -140,7 +182,12 @@ impl Trajectory {
                     s * s * s - s * s,
                 );
                 (0..self.joints.len())
-                    .map(|j| h00 * a.q_rad[j] + h10 * h * tangent(k, j) + h01 * b.q_rad[j] + h11 * h * tangent(k + 1, j))
+                    .map(|j| {
+                        h00 * a.q_rad[j]
+                            + h10 * h * tangent(k, j)
+                            + h01 * b.q_rad[j]
+                            + h11 * h * tangent(k + 1, j)
+                    })
                     .collect()
             }
         }

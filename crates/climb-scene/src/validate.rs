@@ -15,7 +15,10 @@ impl Locator<'_> {
         let mut off = 0;
         for line in self.text.split_inclusive('\n') {
             let t = line.trim();
-            if t == header || t.starts_with(&format!("{header} ")) || t.starts_with(&format!("{header}#")) {
+            if t == header
+                || t.starts_with(&format!("{header} "))
+                || t.starts_with(&format!("{header}#"))
+            {
                 if n == index {
                     return Some(off);
                 }
@@ -32,20 +35,21 @@ impl Locator<'_> {
         let mut off = start;
         for (i, line) in self.text[start..].split_inclusive('\n').enumerate() {
             let t = line.trim_start();
-            if i > 0 && t.starts_with('[') && !t.starts_with("[[wall.holds]]x") {
+            if i > 0 && t.starts_with('[') {
                 break;
             }
             let lead = line.len() - t.len();
-            if let Some(rest) = t.strip_prefix(key) {
-                if rest.trim_start().starts_with('=') {
-                    return Some(line_col(self.text, off + lead));
-                }
+            if t.strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+            {
+                return Some(line_col(self.text, off + lead));
             }
             // Inline tables: `{ id = "H1", x_mm = 1 }`.
-            if let Some(p) = line.find(&format!("{key} =")).or_else(|| line.find(&format!("{key}="))) {
-                if i > 0 || p > 0 {
-                    return Some(line_col(self.text, off + p));
-                }
+            let inline = line
+                .find(&format!("{key} ="))
+                .or_else(|| line.find(&format!("{key}=")));
+            if let Some(p) = inline.filter(|p| i > 0 || *p > 0) {
+                return Some(line_col(self.text, off + p));
             }
             off += line.len();
         }
@@ -56,17 +60,24 @@ impl Locator<'_> {
 impl Scene {
     pub(crate) fn validate(&self, text: &str) -> Result<(), SceneError> {
         let loc = Locator { text };
-        let bad = |at: Option<(usize, usize)>, key: &str, value: String, message: &str| SceneError::Invalid {
-            path: self.path.clone(),
-            at,
-            key: key.to_string(),
-            value,
-            message: message.to_string(),
+        let bad = |at: Option<(usize, usize)>, key: &str, value: String, message: &str| {
+            SceneError::Invalid {
+                path: self.path.clone(),
+                at,
+                key: key.to_string(),
+                value,
+                message: message.to_string(),
+            }
         };
         let positive = |table: &str, key: &str, v: f64| -> Result<(), SceneError> {
             if !(v.is_finite() && v > 0.0) {
                 let at = loc.key_after(loc.table(&format!("[{table}]"), 0), key);
-                return Err(bad(at, &format!("{table}.{key}"), v.to_string(), "must be a positive number"));
+                return Err(bad(
+                    at,
+                    &format!("{table}.{key}"),
+                    v.to_string(),
+                    "must be a positive number",
+                ));
             }
             Ok(())
         };
@@ -77,7 +88,12 @@ impl Scene {
         positive("wall", "hole_pitch_mm", w.hole_pitch_mm)?;
         if !w.bottom_mm.is_finite() || w.bottom_mm < 0.0 {
             let at = loc.key_after(loc.table("[wall]", 0), "bottom_mm");
-            return Err(bad(at, "wall.bottom_mm", w.bottom_mm.to_string(), "must be zero or positive"));
+            return Err(bad(
+                at,
+                "wall.bottom_mm",
+                w.bottom_mm.to_string(),
+                "must be zero or positive",
+            ));
         }
         positive("wall.ring", "radius_mm", w.ring.radius_mm)?;
         positive("wall.ring", "wire_radius_mm", w.ring.wire_radius_mm)?;
@@ -87,29 +103,59 @@ impl Scene {
             let start = loc.table("[[wall.holds]]", i);
             let key = |k: &str| format!("wall.holds[{i}].{k}");
             if !(h.x_mm.is_finite() && (0.0..=w.width_mm).contains(&h.x_mm)) {
-                return Err(bad(loc.key_after(start, "x_mm"), &key("x_mm"), h.x_mm.to_string(), &format!("the hold must lie on the board (0 to {} mm)", w.width_mm)));
+                return Err(bad(
+                    loc.key_after(start, "x_mm"),
+                    &key("x_mm"),
+                    h.x_mm.to_string(),
+                    &format!("the hold must lie on the board (0 to {} mm)", w.width_mm),
+                ));
             }
             if !(h.y_mm.is_finite() && (0.0..=w.height_mm).contains(&h.y_mm)) {
-                return Err(bad(loc.key_after(start, "y_mm"), &key("y_mm"), h.y_mm.to_string(), &format!("the hold must lie on the board (0 to {} mm)", w.height_mm)));
+                return Err(bad(
+                    loc.key_after(start, "y_mm"),
+                    &key("y_mm"),
+                    h.y_mm.to_string(),
+                    &format!("the hold must lie on the board (0 to {} mm)", w.height_mm),
+                ));
             }
-            for (k, v, o) in [("x_mm", h.x_mm, w.hole_offset_mm[0]), ("y_mm", h.y_mm, w.hole_offset_mm[1])] {
+            for (k, v, o) in [
+                ("x_mm", h.x_mm, w.hole_offset_mm[0]),
+                ("y_mm", h.y_mm, w.hole_offset_mm[1]),
+            ] {
                 let r = (v - o) / w.hole_pitch_mm;
                 if (r - r.round()).abs() * w.hole_pitch_mm > w.hole_tolerance_mm {
                     return Err(bad(
                         loc.key_after(start, k),
                         &key(k),
                         v.to_string(),
-                        &format!("not on the hole grid (pitch {} mm, offset {} mm); nearest hole is at {} mm", w.hole_pitch_mm, o, o + r.round() * w.hole_pitch_mm),
+                        &format!(
+                            "not on the hole grid (pitch {} mm, offset {} mm); nearest hole is at {} mm",
+                            w.hole_pitch_mm,
+                            o,
+                            o + r.round() * w.hole_pitch_mm
+                        ),
                     ));
                 }
             }
             if let Some(id) = &h.id {
-                let ok = id.len() > 1 && id.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+                let ok = id.len() > 1
+                    && id.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                    && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
                 if !ok {
-                    return Err(bad(loc.key_after(start, "id"), &key("id"), format!("{id:?}"), "a hold id is a letter followed by letters, digits or `_`, such as `H17`"));
+                    return Err(bad(
+                        loc.key_after(start, "id"),
+                        &key("id"),
+                        format!("{id:?}"),
+                        "a hold id is a letter followed by letters, digits or `_`, such as `H17`",
+                    ));
                 }
                 if let Some(j) = seen.insert(id.clone(), i) {
-                    return Err(bad(loc.key_after(start, "id"), &key("id"), format!("{id:?}"), &format!("the id is already used by wall.holds[{j}]")));
+                    return Err(bad(
+                        loc.key_after(start, "id"),
+                        &key("id"),
+                        format!("{id:?}"),
+                        &format!("the id is already used by wall.holds[{j}]"),
+                    ));
                 }
             }
         }
@@ -118,24 +164,46 @@ impl Scene {
             for (j, b) in w.holds.iter().enumerate().skip(i + 1) {
                 if (a.x_mm - b.x_mm).hypot(a.y_mm - b.y_mm) < 0.5 * w.hole_pitch_mm {
                     let start = loc.table("[[wall.holds]]", j);
-                    return Err(bad(loc.key_after(start, "x_mm"), &format!("wall.holds[{j}]"), format!("({}, {})", b.x_mm, b.y_mm), &format!("sits in the same hole as wall.holds[{i}]")));
+                    return Err(bad(
+                        loc.key_after(start, "x_mm"),
+                        &format!("wall.holds[{j}]"),
+                        format!("({}, {})", b.x_mm, b.y_mm),
+                        &format!("sits in the same hole as wall.holds[{i}]"),
+                    ));
                 }
             }
         }
         let ids: Vec<String> = self.holds().into_iter().map(|h| h.id).collect();
         for (limb, hold) in &self.robot.start_holds {
-            let at = loc.key_after(loc.table("[robot.start_holds]", 0), limb).or_else(|| loc.key_after(loc.table("[robot]", 0), "start_holds"));
+            let at = loc
+                .key_after(loc.table("[robot.start_holds]", 0), limb)
+                .or_else(|| loc.key_after(loc.table("[robot]", 0), "start_holds"));
             if !LIMBS.contains(&limb.as_str()) {
-                return Err(bad(at, &format!("robot.start_holds.{limb}"), format!("{hold:?}"), "unknown limb (use l_hand, r_hand, l_foot or r_foot)"));
+                return Err(bad(
+                    at,
+                    &format!("robot.start_holds.{limb}"),
+                    format!("{hold:?}"),
+                    "unknown limb (use l_hand, r_hand, l_foot or r_foot)",
+                ));
             }
             if !ids.contains(hold) {
-                return Err(bad(at, &format!("robot.start_holds.{limb}"), format!("{hold:?}"), "no hold has this id"));
+                return Err(bad(
+                    at,
+                    &format!("robot.start_holds.{limb}"),
+                    format!("{hold:?}"),
+                    "no hold has this id",
+                ));
             }
         }
         for (j, v) in &self.robot.joints_deg {
             if !v.is_finite() {
                 let at = loc.key_after(loc.table("[robot.joints_deg]", 0), j);
-                return Err(bad(at, &format!("robot.joints_deg.{j}"), v.to_string(), "must be a finite angle in degrees"));
+                return Err(bad(
+                    at,
+                    &format!("robot.joints_deg.{j}"),
+                    v.to_string(),
+                    "must be a finite angle in degrees",
+                ));
             }
         }
         let s = &self.servos;
@@ -144,40 +212,75 @@ impl Scene {
         positive("servos", "kp_nm_per_rad", s.kp_nm_per_rad)?;
         if !(s.kd_nm_s_per_rad.is_finite() && s.kd_nm_s_per_rad >= 0.0) {
             let at = loc.key_after(loc.table("[servos]", 0), "kd_nm_s_per_rad");
-            return Err(bad(at, "servos.kd_nm_s_per_rad", s.kd_nm_s_per_rad.to_string(), "must be zero or positive"));
+            return Err(bad(
+                at,
+                "servos.kd_nm_s_per_rad",
+                s.kd_nm_s_per_rad.to_string(),
+                "must be zero or positive",
+            ));
         }
         let sim = &self.simulation;
         positive("simulation", "duration_s", sim.duration_s)?;
         positive("simulation", "dt_s", sim.dt_s)?;
         if sim.dt_s > 0.02 {
             let at = loc.key_after(loc.table("[simulation]", 0), "dt_s");
-            return Err(bad(at, "simulation.dt_s", sim.dt_s.to_string(), "a step above 0.02 s is unstable for this robot"));
+            return Err(bad(
+                at,
+                "simulation.dt_s",
+                sim.dt_s.to_string(),
+                "a step above 0.02 s is unstable for this robot",
+            ));
         }
         if sim.substeps == 0 {
             let at = loc.key_after(loc.table("[simulation]", 0), "substeps");
-            return Err(bad(at, "simulation.substeps", "0".into(), "must be at least 1"));
+            return Err(bad(
+                at,
+                "simulation.substeps",
+                "0".into(),
+                "must be at least 1",
+            ));
         }
         positive("simulation", "capture_radius_mm", sim.capture_radius_mm)?;
         positive("simulation", "grip_break_force_n", sim.grip_break_force_n)?;
         if sim.gravity_m_s2.iter().any(|g| !g.is_finite()) {
             let at = loc.key_after(loc.table("[simulation]", 0), "gravity_m_s2");
-            return Err(bad(at, "simulation.gravity_m_s2", format!("{:?}", sim.gravity_m_s2), "must be finite"));
+            return Err(bad(
+                at,
+                "simulation.gravity_m_s2",
+                format!("{:?}", sim.gravity_m_s2),
+                "must be finite",
+            ));
         }
         let p = &self.planning;
         positive("planning", "scan_step_mm", p.scan_step_mm)?;
         positive("planning", "move_duration_s", p.move_duration_s)?;
         if p.planner != "rhsa" {
             let at = loc.key_after(loc.table("[planning]", 0), "planner");
-            return Err(bad(at, "planning.planner", format!("{:?}", p.planner), "unknown planner (available: \"rhsa\")"));
+            return Err(bad(
+                at,
+                "planning.planner",
+                format!("{:?}", p.planner),
+                "unknown planner (available: \"rhsa\")",
+            ));
         }
         let c = &self.camera;
         if !(c.fov_deg > 1.0 && c.fov_deg < 179.0) {
             let at = loc.key_after(loc.table("[camera]", 0), "fov_deg");
-            return Err(bad(at, "camera.fov_deg", c.fov_deg.to_string(), "must lie between 1 and 179 degrees"));
+            return Err(bad(
+                at,
+                "camera.fov_deg",
+                c.fov_deg.to_string(),
+                "must lie between 1 and 179 degrees",
+            ));
         }
         if c.width_px == 0 || c.height_px == 0 || c.width_px > 8192 || c.height_px > 8192 {
             let at = loc.key_after(loc.table("[camera]", 0), "width_px");
-            return Err(bad(at, "camera.width_px", format!("{}x{}", c.width_px, c.height_px), "image size must be 1 to 8192 pixels a side"));
+            return Err(bad(
+                at,
+                "camera.width_px",
+                format!("{}x{}", c.width_px, c.height_px),
+                "image size must be 1 to 8192 pixels a side",
+            ));
         }
         positive("outputs", "trace_rate_hz", self.outputs.trace_rate_hz)?;
         Ok(())

@@ -28,14 +28,42 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     let holds = scene.holds();
     let w = &scene.wall;
-    println!("scene      {} ({})", if scene.name.is_empty() { "unnamed" } else { &scene.name }, args.scene.display());
-    println!("robot      {} — {} dof, {:.3} kg ({})", model.name, model.dof(), model.total_mass(), scene.urdf_path().display());
-    println!("wall       {} × {} mm, hole pitch {} mm, {} ring holds", w.width_mm, w.height_mm, w.hole_pitch_mm, holds.len());
+    println!(
+        "scene      {} ({})",
+        if scene.name.is_empty() {
+            "unnamed"
+        } else {
+            &scene.name
+        },
+        args.scene.display()
+    );
+    println!(
+        "robot      {} — {} dof, {:.3} kg ({})",
+        model.name,
+        model.dof(),
+        model.total_mass(),
+        scene.urdf_path().display()
+    );
+    println!(
+        "wall       {} × {} mm, hole pitch {} mm, {} ring holds",
+        w.width_mm,
+        w.height_mm,
+        w.hole_pitch_mm,
+        holds.len()
+    );
     if !scene.robot.start_holds.is_empty() {
-        let s: Vec<String> = scene.robot.start_holds.iter().map(|(l, h)| format!("{l}={h}")).collect();
+        let s: Vec<String> = scene
+            .robot
+            .start_holds
+            .iter()
+            .map(|(l, h)| format!("{l}={h}"))
+            .collect();
         println!("start      {}", s.join(", "));
     }
-    println!("simulate   {} s at dt {} s ({} substeps)", scene.simulation.duration_s, scene.simulation.dt_s, scene.simulation.substeps);
+    println!(
+        "simulate   {} s at dt {} s ({} substeps)",
+        scene.simulation.duration_s, scene.simulation.dt_s, scene.simulation.substeps
+    );
     println!("ok");
     Ok(ExitCode::SUCCESS)
 }

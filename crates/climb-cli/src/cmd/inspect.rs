@@ -53,16 +53,30 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let model = Model::from_urdf_file(&args.urdf, &opts)?;
     let base = Isometry3::identity();
     let q = model.zero_q();
-    let com = if model.total_mass() > 0.0 { model.center_of_mass(&base, &q)?.coords.into() } else { [0.0; 3] };
-    let (height_m, height_from) = match model.geometry_bounds(&base, &q, GeometrySet::Collision).context("measuring the collision geometry")? {
+    let com = if model.total_mass() > 0.0 {
+        model.center_of_mass(&base, &q)?.coords.into()
+    } else {
+        [0.0; 3]
+    };
+    let (height_m, height_from) = match model
+        .geometry_bounds(&base, &q, GeometrySet::Collision)
+        .context("measuring the collision geometry")?
+    {
         Some((lo, hi)) => (hi.z - lo.z, "collision"),
-        None => match model.geometry_bounds(&base, &q, GeometrySet::Visual).context("measuring the visual geometry")? {
+        None => match model
+            .geometry_bounds(&base, &q, GeometrySet::Visual)
+            .context("measuring the visual geometry")?
+        {
             Some((lo, hi)) => (hi.z - lo.z, "visual"),
             None => (0.0, "none"),
         },
     };
     // Movable joints in `q` order, then the fixed ones.
-    let order = model.dof_joints.iter().map(|j| &model.joints[j.0]).chain(model.joints.iter().filter(|j| !j.kind.is_movable()));
+    let order = model
+        .dof_joints
+        .iter()
+        .map(|j| &model.joints[j.0])
+        .chain(model.joints.iter().filter(|j| !j.kind.is_movable()));
     let joints = order
         .map(|j| {
             let finite = |v: f64| v.is_finite().then_some(v);
@@ -97,11 +111,23 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     println!("links      {}", r.links);
     println!("dof        {}", r.dof);
     println!("mass       {:.4} kg", r.total_mass_kg);
-    println!("com        [{:.4}, {:.4}, {:.4}] m (root frame, zero pose)", com[0], com[1], com[2]);
-    println!("height     {:.4} m ({} geometry, zero pose)", r.height_m, r.height_from);
+    println!(
+        "com        [{:.4}, {:.4}, {:.4}] m (root frame, zero pose)",
+        com[0], com[1], com[2]
+    );
+    println!(
+        "height     {:.4} m ({} geometry, zero pose)",
+        r.height_m, r.height_from
+    );
     println!();
-    println!("{:<24} {:<10} {:>20} {:>9} {:>9} {:>8} {:>8}", "joint", "type", "axis", "lower°", "upper°", "N·m", "rad/s");
-    let deg = |v: Option<f64>| v.map(|v| format!("{:.1}", v.to_degrees())).unwrap_or_else(|| "-".into());
+    println!(
+        "{:<24} {:<10} {:>20} {:>9} {:>9} {:>8} {:>8}",
+        "joint", "type", "axis", "lower°", "upper°", "N·m", "rad/s"
+    );
+    let deg = |v: Option<f64>| {
+        v.map(|v| format!("{:.1}", v.to_degrees()))
+            .unwrap_or_else(|| "-".into())
+    };
     for j in r.joints.iter().filter(|j| j.kind != "fixed") {
         println!(
             "{:<24} {:<10} {:>20} {:>9} {:>9} {:>8.3} {:>8.2}",
