@@ -531,6 +531,9 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
+/// Target distance below which [`solve_stance`] stops pulling toward the preferred posture, m.
+const POSTURE_TASK_UNTIL_M: f64 = 1e-4;
+
 /// Solve a whole-body stance by damped least squares with a null-space posture task; joint
 /// limits are enforced by clamping. Fails when the targets are not reached within tolerance.
 pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelError> {
@@ -599,8 +602,19 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
                 pref[nb + i] = 0.1 * (q_pref[i] - q[i]);
             }
         }
-        if let Some(proj) = jjt.lu().solve(&(&jac * &pref)) {
-            dx += &pref - jac.transpose() * proj;
+        if req.free_base {
+            // Keep the root near its seed pose (upright, facing the wall, off it).
+            let dp = req.world_from_root_seed.translation.vector - base.translation.vector;
+            let dr = (req.world_from_root_seed.rotation * base.rotation.inverse()).scaled_axis();
+            pref.fixed_rows_mut::<3>(0).copy_from(&(0.1 * dp));
+            pref.fixed_rows_mut::<3>(3).copy_from(&(0.1 * dr));
+        }
+        // The posture task only shapes the approach: near the targets it is dropped so that the
+        // damped step (not an exact null-space projection) can converge to the tolerance.
+        if err > POSTURE_TASK_UNTIL_M {
+            if let Some(proj) = jjt.lu().solve(&(&jac * &pref)) {
+                dx += &pref - jac.transpose() * proj;
+            }
         }
         let mut base2 = base;
         if req.free_base {
@@ -634,8 +648,8 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
         .fold(0.0, f64::max);
     if max_error_m > req.tolerance_m {
         return Err(ModelError::Kinematics(format!(
-            "stance not reachable: a limb frame stays {:.1} mm from its target after {it} iterations",
-            max_error_m * 1000.0
+            "stance not reachable: a limb frame stays {:.3e} m from its target after {it} iterations",
+            max_error_m
         )));
     }
     Ok(Stance {
@@ -671,4 +685,69 @@ pub fn khr3hv_targets(
 /// The orientation of a KHR-3HV root facing the wall (+Y world) upright: yaw 90°.
 pub fn facing_wall() -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::z()), PI / 2.0)
+}
+
+/// A climbing posture of the KHR-3HV used to seed and regularise stances: arms raised
+/// forward (shoulder pitch 150°, elbows slightly bent), thighs forward and shanks down
+/// (hip pitch 90°, knee 90°) so that hands and feet both reach forward to the wall.
+pub fn khr3hv_climbing_posture(model: &Model) -> Result<Vec<f64>, ModelError> {
+    let mut q = model.zero_q();
+    let set = |q: &mut Vec<f64>, name: &str, deg: f64| -> Result<(), ModelError> {
+        q[model.dof_index(name)?] = deg.to_radians();
+        Ok(())
+    };
+    for s in ["r", "l"] {
+        set(&mut q, &format!("{s}_shoulder_pitch"), 150.0)?;
+        set(&mut q, &format!("{s}_shoulder_roll"), 10.0)?;
+        set(&mut q, &format!("{s}_elbow_pitch"), -20.0)?;
+        set(&mut q, &format!("{s}_hip_pitch"), 90.0)?;
+        set(&mut q, &format!("{s}_hip_roll"), 5.0)?;
+        set(&mut q, &format!("{s}_knee_pitch"), 90.0)?;
+    }
+    Ok(q)
+}
+
+/// Distance of a stance's limb frames from their targets accepted by [`khr3hv_stance`], m.
+pub const STANCE_TOL_M: f64 = 1e-9;
+
+/// Hang the KHR-3HV with the given limbs (`l_hand`, …) on world points (ring centres): a
+/// whole-body stance seeded with [`khr3hv_climbing_posture`], facing the wall (+Y), the root
+/// behind the targets' centroid. The neck stays at its seed.
+pub fn khr3hv_stance(model: &Model, limbs: &[(&str, Point3<f64>)]) -> Result<Stance, ModelError> {
+    if limbs.is_empty() {
+        return Err(ModelError::Kinematics(
+            "a stance needs at least one limb target".into(),
+        ));
+    }
+    let targets = khr3hv_targets(model, limbs)?;
+    let q_seed = khr3hv_climbing_posture(model)?;
+    // Seed the root where the posture puts it relative to the limb frames' centroid.
+    let zero_base = Isometry3::from_parts(Translation3::identity(), facing_wall());
+    let poses = model.link_poses(&zero_base, &q_seed)?;
+    let n = targets.len() as f64;
+    let frames_centroid = targets
+        .iter()
+        .map(|t| (poses[t.link.0] * t.point_in_link).coords)
+        .sum::<Vector3<f64>>()
+        / n;
+    let targets_centroid = targets
+        .iter()
+        .map(|t| t.world_target.coords)
+        .sum::<Vector3<f64>>()
+        / n;
+    let seed = Isometry3::from_parts(
+        Translation3::from(targets_centroid - frames_centroid),
+        facing_wall(),
+    );
+    let req = StanceRequest {
+        targets,
+        world_from_root_seed: seed,
+        q_seed: q_seed.clone(),
+        q_preferred: q_seed,
+        locked_dofs: vec![model.dof_index("neck_yaw")?],
+        free_base: true,
+        tolerance_m: STANCE_TOL_M,
+        max_iterations: 400,
+    };
+    solve_stance(model, &req)
 }
