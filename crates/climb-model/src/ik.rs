@@ -611,10 +611,11 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
         }
         // The posture task only shapes the approach: near the targets it is dropped so that the
         // damped step (not an exact null-space projection) can converge to the tolerance.
-        if err > POSTURE_TASK_UNTIL_M {
-            if let Some(proj) = jjt.lu().solve(&(&jac * &pref)) {
-                dx += &pref - jac.transpose() * proj;
-            }
+        let posture = (err > POSTURE_TASK_UNTIL_M)
+            .then(|| jjt.lu().solve(&(&jac * &pref)))
+            .flatten();
+        if let Some(proj) = posture {
+            dx += &pref - jac.transpose() * proj;
         }
         let mut base2 = base;
         if req.free_base {
