@@ -1,1 +1,72 @@
-//! climb-render
+//! Off-screen wgpu frames of the climb and a simulated Kinect depth camera: the only crate of
+//! the workspace that uses wgpu.
+//!
+//! Plain data in, images out: a [`Frame`] names the camera, the wall, the robot's link poses
+//! and optional overlays; [`Renderer::render`] returns an RGBA image and
+//! [`Renderer::depth_image`] a 16-bit Kinect depth image. Adapter choice: Vulkan where present
+//! (a GPU, or Mesa lavapipe on a CPU), else OpenGL through EGL (Mesa llvmpipe).
+//!
+//! World frame as in `climb_scene`: Z up, the wall's face is y = 0, the robot on the y < 0 side.
+
+pub mod camera;
+pub mod depth;
+pub mod frame;
+pub mod geometry;
+mod gpu;
+pub mod pose;
+pub mod raycast;
+pub mod snapshot;
+
+pub use camera::{CameraError, Intrinsics, Pinhole};
+pub use depth::{DepthImage, DepthInfo, KinectCamera};
+pub use frame::{Frame, GripForce, Overlays, RobotView, WallView};
+pub use gpu::{AdapterSummary, BackendPreference, Renderer, RendererOptions};
+pub use pose::{RobotPose, initial_pose};
+
+use std::path::PathBuf;
+
+/// Why a frame could not be rendered.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no graphics adapter found ({tried}); install Mesa's Vulkan CPU driver (apt-get install mesa-vulkan-drivers) or EGL with llvmpipe (libegl1 libgl1-mesa-dri)"
+    )]
+    NoAdapter { tried: String },
+    #[error("cannot open a device on {adapter}: {message}")]
+    Device { adapter: String, message: String },
+    #[error(transparent)]
+    Model(#[from] climb_model::ModelError),
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    #[error("{}: {message}", path.display())]
+    Scene { path: PathBuf, message: String },
+    #[error("cannot read the rendered image back: {0}")]
+    Readback(String),
+}
+
+/// The render camera of a scene (`[camera]`: eye, target, up, vertical field of view, size).
+pub fn scene_camera(camera: &climb_scene::Camera) -> Result<Pinhole, CameraError> {
+    Pinhole::with_vertical_fov(
+        nalgebra::Point3::from(camera.eye_m),
+        nalgebra::Point3::from(camera.target_m),
+        nalgebra::Vector3::z(),
+        camera.fov_deg,
+        camera.width_px,
+        camera.height_px,
+    )
+}
+
+/// The wall of a scene with its rings placed.
+pub fn scene_wall(scene: &climb_scene::Scene) -> WallView<'_> {
+    WallView {
+        wall: &scene.wall,
+        rings_m: scene.holds_world().into_iter().map(|(_, p)| p).collect(),
+    }
+}
+
+/// PNG bytes of an RGBA image.
+pub fn encode_png(img: &image::RgbaImage) -> Result<Vec<u8>, image::ImageError> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)?;
+    Ok(out.into_inner())
+}

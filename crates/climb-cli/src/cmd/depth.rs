@@ -1,14 +1,108 @@
-//! `climb depth` (not yet written: owned by the issue that adds it).
+//! `climb depth SCENE --out depth.png`: the simulated Kinect depth image of the scene's wall
+//! (16-bit PNG, millimetres, 0 = no reading, mirrored left–right as the Kinect delivers it),
+//! with `<stem>.json` beside it: the board's corner pixels, its side and the intrinsics.
 
+use anyhow::Context;
+use climb_model::{LoadOptions, Model};
+use climb_render::{
+    BackendPreference, Frame, KinectCamera, Overlays, Renderer, RendererOptions, RobotView,
+};
+use climb_scene::Scene;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Arguments of this subcommand.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// The scene file (TOML).
+    scene: PathBuf,
+    /// Output 16-bit PNG; the corner and intrinsics JSON goes beside it as `<stem>.json`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Graphics backend: auto (Vulkan, else GL), vulkan or gl.
+    #[arg(long, default_value = "auto")]
+    backend: BackendPreference,
+    /// Write the image as an ideal camera sees it, not mirrored as the Kinect delivers it.
+    #[arg(long)]
+    no_mirror: bool,
+    /// Include the robot in its initial pose (by default the wall is scanned empty, as
+    /// before a climb, §6.3).
+    #[arg(long)]
+    with_robot: bool,
+    /// Also write an 8-bit picture of the depth image (nearer is brighter) for people to look at.
+    #[arg(long, value_name = "FILE.png")]
+    preview: Option<PathBuf>,
 }
 
-pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`climb depth` is not available yet")
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let scene = Scene::from_file(&args.scene)?;
+    let mut kinect = KinectCamera::from_scene(&scene.camera).with_context(|| {
+        format!(
+            "{}: [camera] kinect_eye_m/kinect_target_m",
+            args.scene.display()
+        )
+    })?;
+    kinect.mirror_x = !args.no_mirror;
+    let info = kinect.info(&scene.wall).ok_or_else(|| {
+        anyhow::anyhow!(
+            "{}: [camera] the Kinect at {:?} has a board corner behind it; put `kinect_eye_m` on the climber's side (y < 0) looking at the wall",
+            args.scene.display(),
+            scene.camera.kinect_eye_m
+        )
+    })?;
+    let model;
+    let links;
+    let robot = if args.with_robot {
+        model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
+        let pose = climb_render::initial_pose(&scene, &model)?;
+        links = model.link_poses(&pose.world_from_root, &pose.q)?;
+        Some(RobotView {
+            model: &model,
+            world_from_link: &links,
+        })
+    } else {
+        None
+    };
+    let frame = Frame {
+        camera: kinect.pinhole.clone(),
+        wall: Some(climb_render::scene_wall(&scene)),
+        robot,
+        floor: true,
+        overlays: Overlays::default(),
+    };
+    let mut renderer = Renderer::new(&RendererOptions {
+        backend: args.backend,
+        ..Default::default()
+    })?;
+    eprintln!("adapter: {}", renderer.adapter());
+    let img = renderer.depth_image(&frame, &kinect)?;
+    let png = img.to_png().context("encoding the depth PNG")?;
+    let stem = args
+        .out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "depth".into());
+    let json_path = args.out.with_file_name(format!("{stem}.json"));
+    let json = serde_json::to_string_pretty(&info)? + "\n";
+    super::write_atomic(&args.out, &png)?;
+    super::write_atomic(&json_path, json.as_bytes())?;
+    if let Some(p) = &args.preview {
+        super::write_atomic(
+            p,
+            &climb_render::encode_png(&img.preview()).context("encoding the preview")?,
+        )?;
+    }
+    let seen = img.mm.iter().filter(|&&d| d > 0).count();
+    eprintln!(
+        "wrote {} (640×480 mm, {} of {} pixels with a reading{}) and {}",
+        args.out.display(),
+        seen,
+        img.mm.len(),
+        if kinect.mirror_x {
+            ", mirrored as the Kinect delivers it"
+        } else {
+            ""
+        },
+        json_path.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,971 @@
+//! The wgpu renderer: adapter choice, pipelines, mesh cache, off-screen targets and readback.
+
+use std::collections::HashMap;
+
+use climb_model::mesh::TriMesh;
+use nalgebra::{Matrix4, Vector3};
+use wgpu::util::DeviceExt;
+
+use crate::RenderError;
+use crate::camera::{Pinhole, light_clip_from_world};
+use crate::depth::{DepthImage, KinectCamera};
+use crate::frame::{
+    FLOOR_TILE_M, Frame, HOLE_RADIUS_M, Instance, InstanceRaw, MeshKey, VisualColors, board_rect_m,
+    urdf_visual_colors,
+};
+use crate::geometry::{self, Vertex};
+
+/// Which graphics API to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BackendPreference {
+    /// Vulkan where an adapter exists (a GPU, or Mesa lavapipe), else OpenGL (Mesa llvmpipe
+    /// through EGL).
+    #[default]
+    Auto,
+    Vulkan,
+    Gl,
+}
+
+impl std::str::FromStr for BackendPreference {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "auto" => Ok(BackendPreference::Auto),
+            "vulkan" | "vk" => Ok(BackendPreference::Vulkan),
+            "gl" | "gles" | "opengl" => Ok(BackendPreference::Gl),
+            other => Err(format!(
+                "unknown backend `{other}` (expected auto, vulkan or gl)"
+            )),
+        }
+    }
+}
+
+/// How to set the renderer up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RendererOptions {
+    pub backend: BackendPreference,
+    /// Multisample count for anti-aliasing (1 or 4; 4 falls back to 1 where unsupported).
+    pub msaa_samples: u32,
+    /// Directional-light shadows.
+    pub shadows: bool,
+    /// Shadow-map edge, texels.
+    pub shadow_map_px: u32,
+}
+
+impl Default for RendererOptions {
+    fn default() -> Self {
+        RendererOptions {
+            backend: BackendPreference::Auto,
+            msaa_samples: 4,
+            shadows: true,
+            shadow_map_px: 2048,
+        }
+    }
+}
+
+/// The adapter the renderer runs on, for the user to see.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AdapterSummary {
+    pub name: String,
+    /// `Vulkan` or `Gl`.
+    pub backend: String,
+    /// `Cpu`, `IntegratedGpu`, `DiscreteGpu`, …
+    pub device_type: String,
+    pub driver: String,
+}
+
+impl std::fmt::Display for AdapterSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({}, {}", self.name, self.backend, self.device_type)?;
+        if !self.driver.is_empty() {
+            write!(f, ", {}", self.driver)?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// Direction the light travels (from upper left, behind the viewer, slightly from the side)
+/// and its colour; the ambient fraction lights what the sun does not.
+const LIGHT_TRAVEL: [f64; 3] = [0.35, 0.65, -0.68];
+const LIGHT_RGB: [f32; 3] = [1.0, 0.97, 0.92];
+const AMBIENT: f32 = 0.32;
+/// Background colour (linear), a pale studio grey-blue.
+const CLEAR_RGB: [f64; 3] = [0.60, 0.66, 0.74];
+/// Shadow-map depth bias in light clip units (the light's depth range is 4 × the scene
+/// radius, about 5 m: 2e-4 is 1 mm, enough against acne at 2048² without detaching shadows).
+const SHADOW_BIAS: f32 = 2e-4;
+/// Depth range of the render camera, m.
+const NEAR_M: f64 = 0.02;
+const FAR_M: f64 = 30.0;
+
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+const RANGE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    clip_from_world: [[f32; 4]; 4],
+    light_clip_from_world: [[f32; 4]; 4],
+    eye: [f32; 4],
+    forward: [f32; 4],
+    light_dir: [f32; 4],
+    light_color: [f32; 4],
+    board: [f32; 4],
+    holes: [f32; 4],
+    params: [f32; 4],
+}
+
+fn mat(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
+    let mut out = [[0.0f32; 4]; 4];
+    for (c, col) in out.iter_mut().enumerate() {
+        for (r, v) in col.iter_mut().enumerate() {
+            *v = m[(r, c)] as f32;
+        }
+    }
+    out
+}
+
+struct GpuMesh {
+    buffer: wgpu::Buffer,
+    vertices: u32,
+}
+
+/// Off-screen targets for one image size.
+struct Targets {
+    size: (u32, u32),
+    color_msaa: Option<wgpu::TextureView>,
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+}
+
+/// Targets of the depth camera (single-sampled; integer targets cannot be multisampled).
+struct RangeTargets {
+    size: (u32, u32),
+    range: wgpu::Texture,
+    range_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+}
+
+/// An off-screen renderer. Create once, render many frames.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    summary: AdapterSummary,
+    samples: u32,
+    shadows: bool,
+    shadow_px: u32,
+    globals_main: wgpu::Buffer,
+    globals_light: wgpu::Buffer,
+    bg_main: wgpu::BindGroup,
+    bg_light: wgpu::BindGroup,
+    bg_shadow: wgpu::BindGroup,
+    shadow_view: wgpu::TextureView,
+    lit: wgpu::RenderPipeline,
+    overlay: wgpu::RenderPipeline,
+    shadow: wgpu::RenderPipeline,
+    range: wgpu::RenderPipeline,
+    meshes: HashMap<MeshKey, GpuMesh>,
+    /// Named-material colours per URDF file (see `frame::urdf_visual_colors`).
+    colors: HashMap<std::path::PathBuf, VisualColors>,
+    instances: wgpu::Buffer,
+    instance_capacity: usize,
+    targets: Option<Targets>,
+    range_targets: Option<RangeTargets>,
+}
+
+fn padded_row(width: u32, bytes_per_px: u32) -> u32 {
+    let a = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    (width * bytes_per_px).div_ceil(a) * a
+}
+
+fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
+    const VERTEX: [wgpu::VertexAttribute; 2] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    const INSTANCE: [wgpu::VertexAttribute; 9] = wgpu::vertex_attr_array![
+        2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
+        6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4, 10 => Float32x4
+    ];
+    [
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &VERTEX,
+        },
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &INSTANCE,
+        },
+    ]
+}
+
+impl Renderer {
+    /// Open an adapter as `options.backend` asks and build the pipelines.
+    pub fn new(options: &RendererOptions) -> Result<Renderer, RenderError> {
+        pollster::block_on(Renderer::new_async(options))
+    }
+
+    async fn new_async(options: &RendererOptions) -> Result<Renderer, RenderError> {
+        let order: &[wgpu::Backends] = match options.backend {
+            BackendPreference::Auto => &[wgpu::Backends::VULKAN, wgpu::Backends::GL],
+            BackendPreference::Vulkan => &[wgpu::Backends::VULKAN],
+            BackendPreference::Gl => &[wgpu::Backends::GL],
+        };
+        let mut tried = Vec::new();
+        let mut chosen = None;
+        for &backends in order {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+            desc.backends = backends;
+            // Validation layers off: they are slow on CPU adapters and this crate's use is fixed.
+            desc.flags = wgpu::InstanceFlags::empty();
+            let instance = wgpu::Instance::new(desc);
+            let mut adapters = instance.enumerate_adapters(backends).await;
+            // Prefer real GPUs, then CPU rasterisers.
+            adapters.sort_by_key(|a| match a.get_info().device_type {
+                wgpu::DeviceType::DiscreteGpu => 0,
+                wgpu::DeviceType::IntegratedGpu => 1,
+                wgpu::DeviceType::VirtualGpu => 2,
+                wgpu::DeviceType::Cpu => 3,
+                wgpu::DeviceType::Other => 4,
+            });
+            tried.push(format!("{backends:?}: {} adapter(s)", adapters.len()));
+            if let Some(a) = adapters.into_iter().next() {
+                chosen = Some(a);
+                break;
+            }
+        }
+        let adapter = chosen.ok_or_else(|| RenderError::NoAdapter {
+            tried: tried.join("; "),
+        })?;
+        let info = adapter.get_info();
+        let summary = AdapterSummary {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend),
+            device_type: format!("{:?}", info.device_type),
+            driver: [info.driver.as_str(), info.driver_info.as_str()]
+                .iter()
+                .filter(|s| !s.is_empty())
+                .copied()
+                .collect::<Vec<_>>()
+                .join(" "),
+        };
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("climb-render"),
+                required_features: wgpu::Features::empty(),
+                required_limits: wgpu::Limits::downlevel_defaults()
+                    .using_resolution(adapter.limits()),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| RenderError::Device {
+                adapter: summary.to_string(),
+                message: e.to_string(),
+            })?;
+
+        let want = options.msaa_samples.max(1);
+        let supported = |f: wgpu::TextureFormat| {
+            adapter
+                .get_texture_format_features(f)
+                .flags
+                .sample_count_supported(want)
+        };
+        let samples = if want > 1 && supported(COLOR_FORMAT) && supported(DEPTH_FORMAT) {
+            want
+        } else {
+            1
+        };
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("climb-render shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow map"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        let globals_size = std::mem::size_of::<Globals>() as u64;
+        let make_globals = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: globals_size,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let globals_main = make_globals("globals main");
+        let globals_light = make_globals("globals light");
+        let bind_globals = |buf: &wgpu::Buffer| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("globals"),
+                layout: &globals_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buf.as_entire_binding(),
+                }],
+            })
+        };
+        let bg_main = bind_globals(&globals_main);
+        let bg_light = bind_globals(&globals_light);
+
+        let shadow_px = options
+            .shadow_map_px
+            .clamp(256, device.limits().max_texture_dimension_2d);
+        let shadow_tex = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map"),
+            size: wgpu::Extent3d {
+                width: shadow_px,
+                height: shadow_px,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let shadow_view = shadow_tex.create_view(&wgpu::TextureViewDescriptor::default());
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow sampler"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let bg_shadow = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow map"),
+            layout: &shadow_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+            ],
+        });
+
+        let layout_lit = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("lit"),
+            bind_group_layouts: &[Some(&globals_layout), Some(&shadow_layout)],
+            immediate_size: 0,
+        });
+        let layout_plain = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("plain"),
+            bind_group_layouts: &[Some(&globals_layout)],
+            immediate_size: 0,
+        });
+        let buffers = vertex_layouts();
+        let buffers: Vec<Option<wgpu::VertexBufferLayout>> =
+            buffers.into_iter().map(Some).collect();
+        let pipeline = |label: &str,
+                        layout: &wgpu::PipelineLayout,
+                        fs: Option<(&str, wgpu::TextureFormat)>,
+                        depth_write: bool,
+                        compare: wgpu::CompareFunction,
+                        samples: u32,
+                        bias: wgpu::DepthBiasState| {
+            let targets = fs.map(|(_, f)| [Some(wgpu::ColorTargetState::from(f))]);
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(depth_write),
+                    depth_compare: Some(compare),
+                    stencil: Default::default(),
+                    bias,
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
+                fragment: fs.map(|(entry, _)| wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: targets.as_ref().map(|t| t.as_slice()).unwrap_or(&[]),
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let no_bias = wgpu::DepthBiasState::default();
+        let lit = pipeline(
+            "lit",
+            &layout_lit,
+            Some(("fs_main", COLOR_FORMAT)),
+            true,
+            wgpu::CompareFunction::Less,
+            samples,
+            no_bias,
+        );
+        let overlay = pipeline(
+            "overlay",
+            &layout_lit,
+            Some(("fs_main", COLOR_FORMAT)),
+            false,
+            wgpu::CompareFunction::Always,
+            samples,
+            no_bias,
+        );
+        let shadow = pipeline(
+            "shadow",
+            &layout_plain,
+            None,
+            true,
+            wgpu::CompareFunction::Less,
+            1,
+            no_bias,
+        );
+        let range = pipeline(
+            "depth camera",
+            &layout_plain,
+            Some(("fs_depth", RANGE_FORMAT)),
+            true,
+            wgpu::CompareFunction::Less,
+            1,
+            no_bias,
+        );
+
+        let instance_capacity = 256;
+        let instances = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("instances"),
+            size: (instance_capacity * std::mem::size_of::<InstanceRaw>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+
+        Ok(Renderer {
+            device,
+            queue,
+            summary,
+            samples,
+            shadows: options.shadows,
+            shadow_px,
+            globals_main,
+            globals_light,
+            bg_main,
+            bg_light,
+            bg_shadow,
+            shadow_view,
+            lit,
+            overlay,
+            shadow,
+            range,
+            meshes: HashMap::new(),
+            colors: HashMap::new(),
+            instances,
+            instance_capacity,
+            targets: None,
+            range_targets: None,
+        })
+    }
+
+    /// The adapter in use.
+    pub fn adapter(&self) -> &AdapterSummary {
+        &self.summary
+    }
+
+    /// The multisample count actually in use (1 = no MSAA).
+    pub fn msaa_samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// Upload the meshes the instances need (file meshes are read once and cached).
+    fn ensure_meshes(&mut self, instances: &[Instance]) -> Result<(), RenderError> {
+        for inst in instances {
+            if self.meshes.contains_key(&inst.mesh) {
+                continue;
+            }
+            let verts = match &inst.mesh {
+                MeshKey::Box => geometry::unit_box(),
+                MeshKey::Cylinder => geometry::unit_cylinder(),
+                MeshKey::Sphere => geometry::unit_sphere(),
+                MeshKey::Cone => geometry::unit_cone(),
+                MeshKey::Capsule(r, l) => geometry::capsule(f32::from_bits(*r), f32::from_bits(*l)),
+                MeshKey::Torus(a, b) => geometry::torus(f32::from_bits(*a), f32::from_bits(*b)),
+                MeshKey::File(path) => geometry::from_trimesh(&TriMesh::read(path)?),
+            };
+            if verts.is_empty() {
+                // An empty mesh file draws nothing.
+                self.meshes.insert(
+                    inst.mesh.clone(),
+                    GpuMesh {
+                        buffer: self.device.create_buffer(&wgpu::BufferDescriptor {
+                            label: None,
+                            size: 64,
+                            usage: wgpu::BufferUsages::VERTEX,
+                            mapped_at_creation: false,
+                        }),
+                        vertices: 0,
+                    },
+                );
+                continue;
+            }
+            let buffer = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("mesh"),
+                    contents: bytemuck::cast_slice(&verts),
+                    usage: wgpu::BufferUsages::VERTEX,
+                });
+            self.meshes.insert(
+                inst.mesh.clone(),
+                GpuMesh {
+                    buffer,
+                    vertices: verts.len() as u32,
+                },
+            );
+        }
+        Ok(())
+    }
+
+    /// Sort instances by mesh, upload them, and return the draw ranges (mesh, first, count).
+    fn upload_instances(
+        &mut self,
+        groups: &mut [&mut Vec<Instance>],
+    ) -> Vec<Vec<(MeshKey, u32, u32)>> {
+        let mut raw = Vec::new();
+        let mut ranges = Vec::new();
+        for group in groups.iter_mut() {
+            group.sort_by(|a, b| a.mesh.cmp(&b.mesh));
+            let mut r: Vec<(MeshKey, u32, u32)> = Vec::new();
+            for inst in group.iter() {
+                let idx = raw.len() as u32;
+                raw.push(inst.raw());
+                match r.last_mut() {
+                    Some((k, _, n)) if *k == inst.mesh => *n += 1,
+                    _ => r.push((inst.mesh.clone(), idx, 1)),
+                }
+            }
+            ranges.push(r);
+        }
+        if raw.len() > self.instance_capacity {
+            self.instance_capacity = raw.len().next_power_of_two();
+            self.instances = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("instances"),
+                size: (self.instance_capacity * std::mem::size_of::<InstanceRaw>()) as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+        }
+        if !raw.is_empty() {
+            self.queue
+                .write_buffer(&self.instances, 0, bytemuck::cast_slice(&raw));
+        }
+        ranges
+    }
+
+    fn draw<'p>(&'p self, pass: &mut wgpu::RenderPass<'p>, ranges: &[(MeshKey, u32, u32)]) {
+        pass.set_vertex_buffer(1, self.instances.slice(..));
+        for (key, first, count) in ranges {
+            let mesh = &self.meshes[key];
+            if mesh.vertices == 0 {
+                continue;
+            }
+            pass.set_vertex_buffer(0, mesh.buffer.slice(..));
+            pass.draw(0..mesh.vertices, *first..first + count);
+        }
+    }
+
+    fn globals(&self, camera: &Pinhole, frame: &Frame<'_>, light_clip: &Matrix4<f64>) -> Globals {
+        let l = -Vector3::from(LIGHT_TRAVEL).normalize();
+        let f = camera.forward();
+        let (bx, bz, bw, bh, pitch, ox, oy) = match &frame.wall {
+            Some(w) => {
+                let (x, z, wd, ht) = board_rect_m(w.wall);
+                (
+                    x,
+                    z,
+                    wd,
+                    ht,
+                    w.wall.hole_pitch_mm / 1000.0,
+                    w.wall.hole_offset_mm[0] / 1000.0,
+                    w.wall.hole_offset_mm[1] / 1000.0,
+                )
+            }
+            None => (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0),
+        };
+        Globals {
+            clip_from_world: mat(&camera.clip_from_world(NEAR_M, FAR_M)),
+            light_clip_from_world: mat(light_clip),
+            eye: [
+                camera.eye_m.x as f32,
+                camera.eye_m.y as f32,
+                camera.eye_m.z as f32,
+                1.0,
+            ],
+            forward: [f.x as f32, f.y as f32, f.z as f32, 0.0],
+            light_dir: [
+                l.x as f32,
+                l.y as f32,
+                l.z as f32,
+                if self.shadows { 1.0 } else { 0.0 },
+            ],
+            light_color: [LIGHT_RGB[0], LIGHT_RGB[1], LIGHT_RGB[2], AMBIENT],
+            board: [bx as f32, bz as f32, bw as f32, bh as f32],
+            holes: [pitch as f32, ox as f32, oy as f32, HOLE_RADIUS_M as f32],
+            params: [
+                1.0 / self.shadow_px as f32,
+                SHADOW_BIAS,
+                FLOOR_TILE_M as f32,
+                0.0,
+            ],
+        }
+    }
+
+    fn targets(&mut self, w: u32, h: u32) -> &Targets {
+        if self.targets.as_ref().map(|t| t.size) != Some((w, h)) {
+            let tex = |label, format, samples, usage| {
+                self.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: w,
+                        height: h,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+            };
+            let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
+            let color = tex(
+                "color",
+                COLOR_FORMAT,
+                1,
+                att | wgpu::TextureUsages::COPY_SRC,
+            );
+            let color_msaa = (self.samples > 1).then(|| {
+                tex("color msaa", COLOR_FORMAT, self.samples, att).create_view(&Default::default())
+            });
+            let depth = tex("depth", DEPTH_FORMAT, self.samples, att);
+            let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: (padded_row(w, 4) * h) as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            self.targets = Some(Targets {
+                size: (w, h),
+                color_msaa,
+                color_view: color.create_view(&Default::default()),
+                color,
+                depth_view: depth.create_view(&Default::default()),
+                readback,
+            });
+        }
+        self.targets.as_ref().expect("targets were just made")
+    }
+
+    fn range_targets(&mut self, w: u32, h: u32) -> &RangeTargets {
+        if self.range_targets.as_ref().map(|t| t.size) != Some((w, h)) {
+            let tex = |label, format, usage| {
+                self.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: w,
+                        height: h,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+            };
+            let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
+            let range = tex("range", RANGE_FORMAT, att | wgpu::TextureUsages::COPY_SRC);
+            let depth = tex("range depth", DEPTH_FORMAT, att);
+            let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("range readback"),
+                size: (padded_row(w, 4) * h) as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            self.range_targets = Some(RangeTargets {
+                size: (w, h),
+                range_view: range.create_view(&Default::default()),
+                range,
+                depth_view: depth.create_view(&Default::default()),
+                readback,
+            });
+        }
+        self.range_targets.as_ref().expect("targets were just made")
+    }
+
+    /// The frame's instances, robot visuals coloured by the URDF's named materials too.
+    fn frame_instances(&mut self, frame: &Frame<'_>) -> (Vec<Instance>, Vec<Instance>) {
+        let model = frame.robot.map(|r| r.model);
+        match model.and_then(|m| Some((m, m.source.clone()?))) {
+            Some((m, path)) => {
+                let colors = self
+                    .colors
+                    .entry(path)
+                    .or_insert_with(|| urdf_visual_colors(m));
+                frame.instances_with(Some(colors))
+            }
+            None => frame.instances(),
+        }
+    }
+
+    /// Render a frame to an RGBA image (sRGB, `frame.camera`'s size).
+    pub fn render(&mut self, frame: &Frame<'_>) -> Result<image::RgbaImage, RenderError> {
+        let (mut lit, mut overlays) = self.frame_instances(frame);
+        self.ensure_meshes(&lit)?;
+        self.ensure_meshes(&overlays)?;
+        let ranges = self.upload_instances(&mut [&mut lit, &mut overlays]);
+        let (centre, radius) = frame.shadow_bounds();
+        let light_clip = light_clip_from_world(&Vector3::from(LIGHT_TRAVEL), &centre, radius);
+        let globals = self.globals(&frame.camera, frame, &light_clip);
+        let mut light_globals = globals;
+        light_globals.clip_from_world = light_globals.light_clip_from_world;
+        self.queue
+            .write_buffer(&self.globals_main, 0, bytemuck::bytes_of(&globals));
+        self.queue
+            .write_buffer(&self.globals_light, 0, bytemuck::bytes_of(&light_globals));
+
+        let (w, h) = (frame.camera.width_px, frame.camera.height_px);
+        self.targets(w, h);
+        let t = self.targets.as_ref().expect("targets exist");
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        if self.shadows {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.shadow_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&self.shadow);
+            pass.set_bind_group(0, &self.bg_light, &[]);
+            self.draw(&mut pass, &ranges[0]);
+        }
+        {
+            let (view, resolve) = match &t.color_msaa {
+                Some(m) => (m, Some(&t.color_view)),
+                None => (&t.color_view, None),
+            };
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("main"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: resolve,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: CLEAR_RGB[0],
+                            g: CLEAR_RGB[1],
+                            b: CLEAR_RGB[2],
+                            a: 1.0,
+                        }),
+                        store: if resolve.is_some() {
+                            wgpu::StoreOp::Discard
+                        } else {
+                            wgpu::StoreOp::Store
+                        },
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &t.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_bind_group(0, &self.bg_main, &[]);
+            pass.set_bind_group(1, &self.bg_shadow, &[]);
+            pass.set_pipeline(&self.lit);
+            self.draw(&mut pass, &ranges[0]);
+            pass.set_pipeline(&self.overlay);
+            self.draw(&mut pass, &ranges[1]);
+        }
+        let bytes = self.read_back(enc, &t.color, &t.readback, w, h)?;
+        image::RgbaImage::from_raw(w, h, bytes)
+            .ok_or_else(|| RenderError::Readback("image size mismatch".into()))
+    }
+
+    /// Render the depth camera's view: distance along its optical axis per pixel, m, in the
+    /// camera's own (unmirrored) orientation; 0 where no surface is seen.
+    pub fn range_m(&mut self, frame: &Frame<'_>) -> Result<Vec<f32>, RenderError> {
+        let (mut lit, _) = frame.instances();
+        self.ensure_meshes(&lit)?;
+        let ranges = self.upload_instances(&mut [&mut lit]);
+        let globals = self.globals(&frame.camera, frame, &Matrix4::identity());
+        self.queue
+            .write_buffer(&self.globals_main, 0, bytemuck::bytes_of(&globals));
+        let (w, h) = (frame.camera.width_px, frame.camera.height_px);
+        self.range_targets(w, h);
+        let t = self.range_targets.as_ref().expect("targets exist");
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("depth camera"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &t.range_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &t.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&self.range);
+            pass.set_bind_group(0, &self.bg_main, &[]);
+            self.draw(&mut pass, &ranges[0]);
+        }
+        let bytes = self.read_back(enc, &t.range, &t.readback, w, h)?;
+        Ok(bytes
+            .chunks_exact(4)
+            .map(|b| f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+            .collect())
+    }
+
+    /// A simulated Kinect depth image of the frame's scene (the frame's camera is replaced by
+    /// the Kinect's).
+    pub fn depth_image(
+        &mut self,
+        frame: &Frame<'_>,
+        kinect: &KinectCamera,
+    ) -> Result<DepthImage, RenderError> {
+        let mut f = frame.clone();
+        f.camera = kinect.pinhole.clone();
+        let range = self.range_m(&f)?;
+        Ok(kinect.depth_image_from_range(&range))
+    }
+
+    /// Copy a 4-byte-per-texel texture into `buffer`, wait, and return the tightly packed rows.
+    fn read_back(
+        &self,
+        mut enc: wgpu::CommandEncoder,
+        texture: &wgpu::Texture,
+        buffer: &wgpu::Buffer,
+        w: u32,
+        h: u32,
+    ) -> Result<Vec<u8>, RenderError> {
+        let row = padded_row(w, 4);
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([enc.finish()]);
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let mut out = Vec::with_capacity((w * h * 4) as usize);
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for r in 0..h as usize {
+                let start = r * row as usize;
+                out.extend_from_slice(&data[start..start + (w * 4) as usize]);
+            }
+        }
+        buffer.unmap();
+        Ok(out)
+    }
+}

@@ -1,0 +1,55 @@
+//! The robot's pose at the start of a scene, for `climb render --time 0` until the simulator
+//! provides states.
+
+use climb_model::Model;
+use climb_model::bounds::GeometrySet;
+use climb_scene::Scene;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use crate::RenderError;
+use crate::frame::rotation_from_rpy_deg;
+
+/// Gap between the robot's front and the wall face when it stands in front of the board, m
+/// (clear of the rings, whose fronts stand 34.5 mm out on the pegboard).
+pub const STAND_OFF_WALL_M: f64 = 0.06;
+
+/// A robot configuration: the root link's world pose and the joint positions (rad).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotPose {
+    pub world_from_root: Isometry3<f64>,
+    pub q: Vec<f64>,
+}
+
+/// The scene's initial pose from `robot.joints_deg`, `robot.base_rpy_deg` and
+/// `robot.base_position_m`. Without a base position the robot stands on the floor in front of
+/// the board's middle, facing it, its front [`STAND_OFF_WALL_M`] from the face.
+pub fn initial_pose(scene: &Scene, model: &Model) -> Result<RobotPose, RenderError> {
+    let mut q = model.zero_q();
+    for (name, deg) in &scene.robot.joints_deg {
+        let i = model.dof_index(name).map_err(|_| RenderError::Scene {
+            path: scene.path.clone(),
+            message: format!("`robot.joints_deg.{name}`: the robot has no movable joint `{name}`"),
+        })?;
+        q[i] = deg.to_radians();
+    }
+    let rot =
+        UnitQuaternion::from_rotation_matrix(&rotation_from_rpy_deg(scene.robot.base_rpy_deg));
+    if let Some(p) = scene.robot.base_position_m {
+        return Ok(RobotPose {
+            world_from_root: Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot),
+            q,
+        });
+    }
+    let at_origin = Isometry3::from_parts(Translation3::identity(), rot);
+    let (lo, hi) = model
+        .geometry_bounds(&at_origin, &q, GeometrySet::Visual)?
+        .or(model.geometry_bounds(&at_origin, &q, GeometrySet::Collision)?)
+        .unwrap_or((nalgebra::Point3::origin(), nalgebra::Point3::origin()));
+    let x = 0.5 * scene.wall.width_mm / 1000.0 - 0.5 * (lo.x + hi.x);
+    let y = -STAND_OFF_WALL_M - hi.y;
+    let z = -lo.z;
+    Ok(RobotPose {
+        world_from_root: Isometry3::from_parts(Translation3::from(Vector3::new(x, y, z)), rot),
+        q,
+    })
+}

@@ -1,0 +1,181 @@
+//! Exact ray casts against the analytic scene the depth camera sees (board, floor, rings and
+//! their bolts), independent of the GPU and of tessellation: the reference the depth images
+//! are checked against.
+
+use climb_scene::Wall;
+use nalgebra::{Point3, Vector3};
+
+use crate::frame::{FLOOR_HALF_M, board_rect_m};
+
+/// What a ray hit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Surface {
+    Board,
+    Floor,
+    /// Ring or bolt of hold number `k` (index into the rings given).
+    Ring(usize),
+}
+
+/// The analytic scene: a wall with ring centres, and the floor.
+#[derive(Debug, Clone)]
+pub struct AnalyticScene<'a> {
+    pub wall: &'a Wall,
+    pub rings_m: &'a [Point3<f64>],
+    pub floor: bool,
+}
+
+/// Entry distance of a ray into an axis-aligned box (slab test), if it hits in front.
+fn ray_box(o: &Point3<f64>, d: &Vector3<f64>, lo: &Point3<f64>, hi: &Point3<f64>) -> Option<f64> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for k in 0..3 {
+        if d[k].abs() < 1e-15 {
+            if o[k] < lo[k] || o[k] > hi[k] {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((lo[k] - o[k]) / d[k], (hi[k] - o[k]) / d[k]);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    (t0 <= t1 && t0 > 0.0).then_some(t0)
+}
+
+/// Signed distance from `p` to a torus around the z axis through `c` (centre-line radius
+/// `major`, tube radius `minor`).
+fn torus_sdf(p: &Point3<f64>, c: &Point3<f64>, major: f64, minor: f64) -> f64 {
+    let q = p - c;
+    let radial = q.x.hypot(q.y) - major;
+    radial.hypot(q.z) - minor
+}
+
+/// First hit of a ray (unit direction) with a level torus, by sphere tracing from where the
+/// ray enters the torus's bounding sphere; converges to 1e-9 m except at grazing silhouettes.
+fn ray_torus(
+    o: &Point3<f64>,
+    d: &Vector3<f64>,
+    c: &Point3<f64>,
+    major: f64,
+    minor: f64,
+) -> Option<f64> {
+    let bound = major + minor;
+    let oc = o - c;
+    let b = oc.dot(d);
+    let disc = b * b - (oc.norm_squared() - bound * bound);
+    if disc < 0.0 {
+        return None;
+    }
+    let (enter, exit) = (-b - disc.sqrt(), -b + disc.sqrt());
+    let mut t = enter.max(0.0);
+    for _ in 0..400 {
+        let s = torus_sdf(&(o + d * t), c, major, minor);
+        if s < 1e-9 {
+            return Some(t);
+        }
+        t += s;
+        if t > exit {
+            return None;
+        }
+    }
+    None
+}
+
+/// First hit of a ray with a cylinder of radius `r` along y from y = `y0` to y = `y1` at (x, z).
+fn ray_bolt(
+    o: &Point3<f64>,
+    d: &Vector3<f64>,
+    x: f64,
+    z: f64,
+    r: f64,
+    y0: f64,
+    y1: f64,
+) -> Option<f64> {
+    let (ox, oz) = (o.x - x, o.z - z);
+    let a = d.x * d.x + d.z * d.z;
+    if a < 1e-15 {
+        return None;
+    }
+    let b = ox * d.x + oz * d.z;
+    let c = ox * ox + oz * oz - r * r;
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let t = (-b - disc.sqrt()) / a;
+    let y = o.y + d.y * t;
+    (t > 0.0 && y >= y0.min(y1) && y <= y0.max(y1)).then_some(t)
+}
+
+impl AnalyticScene<'_> {
+    /// The nearest surface along a ray from `o` with unit direction `d`: distance and surface.
+    pub fn cast(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<(f64, Surface)> {
+        let mut best: Option<(f64, Surface)> = None;
+        let mut take = |t: Option<f64>, s: Surface| {
+            if let Some(t) = t
+                && best.is_none_or(|(bt, _)| t < bt)
+            {
+                best = Some((t, s));
+            }
+        };
+        let (x0, z0, w, h) = board_rect_m(self.wall);
+        let th = self.wall.thickness_mm / 1000.0;
+        take(
+            ray_box(
+                o,
+                d,
+                &Point3::new(x0, 0.0, z0),
+                &Point3::new(x0 + w, th, z0 + h),
+            ),
+            Surface::Board,
+        );
+        if self.floor && d.z < 0.0 && o.z > 0.0 {
+            let t = -o.z / d.z;
+            let p = o + d * t;
+            take(
+                (p.x.abs() <= FLOOR_HALF_M && p.y.abs() <= FLOOR_HALF_M).then_some(t),
+                Surface::Floor,
+            );
+        }
+        let ring = &self.wall.ring;
+        let (major, minor) = (ring.radius_mm / 1000.0, ring.wire_radius_mm / 1000.0);
+        for (k, c) in self.rings_m.iter().enumerate() {
+            take(ray_torus(o, d, c, major, minor), Surface::Ring(k));
+            let back = c.y + major;
+            if back < 0.0 {
+                take(ray_bolt(o, d, c.x, c.z, minor, 0.0, back), Surface::Ring(k));
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn torus_trace_hits_the_front_of_the_tube() {
+        // A ray along +y at the ring's height hits the tube's front at y = c − major − minor.
+        let c = Point3::new(0.0, -0.02, 0.5);
+        let t = ray_torus(
+            &Point3::new(0.0, -1.0, 0.5),
+            &Vector3::y(),
+            &c,
+            0.012,
+            0.0025,
+        )
+        .unwrap();
+        assert!((t - (1.0 - 0.02 - 0.0145)).abs() < 1e-8, "t = {t}");
+        // Through the hole from above: misses.
+        assert!(
+            ray_torus(
+                &Point3::new(0.0, -0.02, 1.0),
+                &-Vector3::z(),
+                &c,
+                0.012,
+                0.0025
+            )
+            .is_none()
+        );
+    }
+}
