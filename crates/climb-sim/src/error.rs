@@ -1,0 +1,39 @@
+//! The simulator's error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong building or stepping a simulation.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The robot model rejected a query (unknown link, wrong joint count, ...).
+    #[error("robot model: {0}")]
+    Model(#[from] climb_model::ModelError),
+    /// The scene or trajectory file is unusable.
+    #[error("{0}")]
+    Scene(#[from] climb_scene::SceneError),
+    /// A scene value the simulator cannot use, named by its key.
+    #[error("{path}: `{key}` = {value}: {message}")]
+    BadInput {
+        path: PathBuf,
+        key: String,
+        value: String,
+        message: String,
+    },
+    /// The initial pose could not be solved from the start holds.
+    #[error("{path}: cannot place the robot on its start holds: {message}")]
+    Stance { path: PathBuf, message: String },
+    /// The simulation became numerically unusable.
+    #[error("simulation blew up at t = {t_s:.4} s: link `{link}` {what}")]
+    BlowUp {
+        t_s: f64,
+        link: String,
+        what: String,
+    },
+    /// Writing an output failed.
+    #[error("cannot write `{path}`: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}

@@ -1,0 +1,210 @@
+//! The servo model of §4.4.3.2: a position + speed controller with gravity compensation and
+//! angular-speed feed-forward, driving a DC motor whose available torque falls linearly from
+//! the stall torque at rest to zero at the no-load speed.
+//!
+//! Control law of joint j (all SI):
+//!
+//! ```text
+//! τ_j = kp (q*_j − q_j) + kd (q̇*_j − q̇_j) + τ_ff,j         (q̇* = 0 without speed feed-forward)
+//! |τ_j| ≤ τ_s (1 − |q̇_j| / ω_0)   when τ_j drives the motion (τ_j q̇_j ≥ 0)
+//! |τ_j| ≤ τ_s                      when it brakes it
+//! ```
+//!
+//! τ_ff is the gravity compensation (zero when switched off), see [`gravity_compensation`].
+
+use climb_model::{LinkId, Model};
+use climb_scene::Servos;
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Vector3};
+
+use crate::error::SimError;
+
+/// Reflected rotor inertia of a KRS-2552HV on its output shaft, kg·m². Not published by Kondo:
+/// an estimate (a coreless rotor of about 1e-8 kg·m² behind a gear train of ratio ≈ 250 gives
+/// 6e-4), rounded down. It matters for the servo's bandwidth, not for statics.
+pub const DEFAULT_ARMATURE_KG_M2: f64 = 5e-4;
+
+/// One servo's parameters, SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoParams {
+    /// Proportional gain, N·m/rad.
+    pub kp_nm_per_rad: f64,
+    /// Derivative gain, N·m·s/rad.
+    pub kd_nm_s_per_rad: f64,
+    /// Stall torque τ_s, N·m.
+    pub stall_torque_nm: f64,
+    /// No-load speed ω_0, rad/s.
+    pub no_load_speed_rad_s: f64,
+    /// Reflected rotor inertia added to the joint, kg·m².
+    pub armature_kg_m2: f64,
+    /// Passive viscous damping of the joint, N·m·s/rad (the URDF's `<dynamics damping>`).
+    pub damping_nm_s_per_rad: f64,
+}
+
+impl ServoParams {
+    /// The largest torque the motor can give at speed `omega` in the direction of `torque`:
+    /// the DC-motor line when driving, the stall torque when braking.
+    pub fn available_torque(&self, omega: f64, torque: f64) -> f64 {
+        if torque * omega >= 0.0 {
+            self.stall_torque_nm * (1.0 - omega.abs() / self.no_load_speed_rad_s).max(0.0)
+        } else {
+            self.stall_torque_nm
+        }
+    }
+}
+
+/// The servo parameters of every DOF (in `q` order) from the scene's `[servos]` section, with
+/// per-joint overrides; the passive damping comes from the URDF.
+pub fn servo_table(
+    model: &Model,
+    servos: &Servos,
+    scene_path: &std::path::Path,
+) -> Result<Vec<ServoParams>, SimError> {
+    for name in servos.overrides.keys() {
+        if model.dof_index(name).is_err() {
+            return Err(SimError::BadInput {
+                path: scene_path.to_path_buf(),
+                key: format!("servos.overrides.{name}"),
+                value: format!("{name:?}"),
+                message: format!(
+                    "the robot has no movable joint of this name (joints: {})",
+                    model.dof_names().join(", ")
+                ),
+            });
+        }
+    }
+    Ok(model
+        .dof_joints
+        .iter()
+        .map(|&jid| {
+            let j = model.joint(jid);
+            let o = servos.overrides.get(&j.name);
+            ServoParams {
+                kp_nm_per_rad: o
+                    .and_then(|o| o.kp_nm_per_rad)
+                    .unwrap_or(servos.kp_nm_per_rad),
+                kd_nm_s_per_rad: o
+                    .and_then(|o| o.kd_nm_s_per_rad)
+                    .unwrap_or(servos.kd_nm_s_per_rad),
+                stall_torque_nm: o
+                    .and_then(|o| o.stall_torque_nm)
+                    .unwrap_or(servos.stall_torque_nm),
+                no_load_speed_rad_s: servos.no_load_speed_rad_s,
+                armature_kg_m2: DEFAULT_ARMATURE_KG_M2,
+                damping_nm_s_per_rad: j.damping,
+            }
+        })
+        .collect())
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Grip forces on the robot that balance its weight, distributed over the gripping limbs as in
+/// §5.2 (F = A⁺B): the weighted minimum-norm solution of Σ fᵢ = −m g, Σ (pᵢ − c) × fᵢ = 0,
+/// minimising Σ |fᵢ|² / wᵢ. A share wᵢ → 0 unloads limb i (used before a release).
+/// `points` are the grip points in the world, `weights` their shares; returns one force each.
+/// With two grips the moment about the line through them cannot be balanced and the
+/// pseudo-inverse returns the least-squares solution.
+pub fn distribute_weight(
+    points: &[Point3<f64>],
+    weights: &[f64],
+    cog: &Point3<f64>,
+    weight_force: &Vector3<f64>,
+) -> Vec<Vector3<f64>> {
+    let n = points.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let mut a = DMatrix::zeros(6, 3 * n);
+    for (i, p) in points.iter().enumerate() {
+        a.fixed_view_mut::<3, 3>(0, 3 * i)
+            .copy_from(&Matrix3::identity());
+        a.fixed_view_mut::<3, 3>(3, 3 * i)
+            .copy_from(&skew(&(p - cog)));
+    }
+    let mut b = DVector::zeros(6);
+    b.fixed_rows_mut::<3>(0).copy_from(&(-weight_force));
+    let w = DMatrix::from_diagonal(&DVector::from_iterator(
+        3 * n,
+        weights.iter().flat_map(|&w| [w; 3]),
+    ));
+    let awa = &a * &w * a.transpose();
+    // Relative singular-value cut-off of the pseudo-inverse: far above rounding (1e-16), far
+    // below the smallest genuine singular value of a hang (≈ 1e-4 relative for grips 7 cm apart).
+    const PINV_RCOND: f64 = 1e-9;
+    let scale = awa.abs().max().max(f64::MIN_POSITIVE);
+    let pinv = awa
+        .pseudo_inverse(PINV_RCOND * scale)
+        .unwrap_or_else(|_| DMatrix::zeros(6, 6));
+    let f = &w * a.transpose() * pinv * b;
+    (0..n)
+        .map(|i| Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]))
+        .collect()
+}
+
+/// Gravity compensation torques τ_ff = G(q) − Σᵢ Jᵢ(q)ᵀ fᵢ for a robot whose root is held only
+/// by its grips: G is the model's fixed-root gravity torque (climb-model), Jᵢ the linear
+/// Jacobian of grip point i and fᵢ the force the hold is expected to apply there. With no grips
+/// (or a pinned root) it is G alone.
+pub fn gravity_compensation(
+    model: &Model,
+    poses: &[Isometry3<f64>],
+    gravity: &Vector3<f64>,
+    grips: &[(LinkId, Point3<f64>, Vector3<f64>)],
+) -> DVector<f64> {
+    let mut tau = model.gravity_torques_from_poses(poses, gravity);
+    for (link, point_in_link, f) in grips {
+        let jac = model.jacobian_from_poses(poses, *link, point_in_link);
+        tau -= jac.rows(0, 3).transpose() * f;
+    }
+    tau
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn torque_line_falls_to_zero_at_no_load_speed() {
+        let s = ServoParams {
+            kp_nm_per_rad: 6.0,
+            kd_nm_s_per_rad: 0.08,
+            stall_torque_nm: 1.373,
+            no_load_speed_rad_s: 7.48,
+            armature_kg_m2: 0.0,
+            damping_nm_s_per_rad: 0.0,
+        };
+        assert_eq!(s.available_torque(0.0, 1.0), 1.373);
+        assert!((s.available_torque(3.74, 1.0) - 0.6865).abs() < 1e-12);
+        assert!((s.available_torque(-3.74, -1.0) - 0.6865).abs() < 1e-12);
+        assert_eq!(s.available_torque(8.0, 1.0), 0.0);
+        // Braking is limited by the stall torque, not by the line.
+        assert_eq!(s.available_torque(7.0, -1.0), 1.373);
+    }
+
+    #[test]
+    fn distribution_balances_weight_and_moment() {
+        let pts = [
+            Point3::new(0.42, -0.02, 0.6),
+            Point3::new(0.49, -0.02, 0.6),
+            Point3::new(0.42, -0.02, 0.2),
+            Point3::new(0.49, -0.02, 0.25),
+        ];
+        let c = Point3::new(0.46, -0.08, 0.4);
+        let wf = Vector3::new(0.0, 0.0, -14.8);
+        for weights in [[1.0, 1.0, 1.0, 1.0], [1.0, 1e-3, 1.0, 1.0]] {
+            let f = distribute_weight(&pts, &weights, &c, &wf);
+            let sum: Vector3<f64> = f.iter().sum();
+            assert!((sum + wf).norm() < 1e-9, "force balance {sum:?}");
+            let m: Vector3<f64> = pts.iter().zip(&f).map(|(p, f)| (p - c).cross(f)).sum();
+            assert!(m.norm() < 1e-9, "moment balance {m:?}");
+        }
+        let unloaded = distribute_weight(&pts, &[1.0, 1e-3, 1.0, 1.0], &c, &wf);
+        assert!(
+            unloaded[1].norm() < 0.01 * 14.8,
+            "unloaded limb keeps {:?}",
+            unloaded[1]
+        );
+    }
+}

@@ -1,0 +1,120 @@
+//! `climb run` end to end (issue 6): the shipped scenes run, write the three outputs, and the
+//! same scene run twice gives a bit-identical `trace.csv`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("climb-sim-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn climb_run(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_climb"))
+        .current_dir(repo())
+        .arg("run")
+        .args(args)
+        .output()
+        .expect("climb runs")
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.json")).expect("summary written"),
+    )
+    .expect("summary is JSON")
+}
+
+#[test]
+fn hang_writes_trace_events_summary_and_is_deterministic() {
+    let a = out_dir("hang-a");
+    let b = out_dir("hang-b");
+    for d in [&a, &b] {
+        let o = climb_run(&[
+            "scenes/hang.toml",
+            "--out",
+            d.to_str().unwrap(),
+            "--duration",
+            "2",
+        ]);
+        assert!(
+            o.status.success(),
+            "climb run failed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(String::from_utf8_lossy(&o.stdout).starts_with("ok:"));
+    }
+    let ta = std::fs::read(a.join("trace.csv")).unwrap();
+    let tb = std::fs::read(b.join("trace.csv")).unwrap();
+    assert!(ta == tb, "two runs of the same scene gave different traces");
+    let text = String::from_utf8(ta).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.starts_with("t_s,cog_x_m,cog_y_m,cog_z_m,"),
+        "{header}"
+    );
+    for col in [
+        "r_knee_pitch_tau_nm",
+        "l_hand_active",
+        "r_foot_fz_n",
+        "base_yaw_rad",
+    ] {
+        assert!(header.split(',').any(|c| c == col), "missing column {col}");
+    }
+    // 2 s at the scene's 100 Hz: 201 rows and the header.
+    assert_eq!(text.lines().count(), 202);
+    let s = summary(&a);
+    assert_eq!(s["fell"], false);
+    assert!((s["sim_time_s"].as_f64().unwrap() - 2.0).abs() < 1e-9);
+    for k in [
+        "steps",
+        "wall_time_s",
+        "max_tracking_error_rad",
+        "max_torque_fraction",
+    ] {
+        assert!(s[k].is_number(), "summary lacks {k}");
+    }
+    let events = std::fs::read_to_string(a.join("events.jsonl")).unwrap();
+    let grips = events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|e| e["kind"] == "grip")
+        .count();
+    assert_eq!(grips, 4);
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}
+
+#[test]
+fn bad_trajectory_is_exit_code_2_and_names_the_file() {
+    let d = out_dir("bad");
+    let bad = d.with_extension("json");
+    std::fs::write(
+        &bad,
+        r#"{"joints": ["no_such_joint"], "waypoints": [{"t_s": 0.0, "q_rad": [0.0]}]}"#,
+    )
+    .unwrap();
+    let o = climb_run(&[
+        "scenes/hang.toml",
+        "--out",
+        d.to_str().unwrap(),
+        "--trajectory",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no_such_joint") && err.contains(bad.file_name().unwrap().to_str().unwrap()),
+        "{err}"
+    );
+    assert!(
+        !d.join("summary.json").exists(),
+        "no output for a rejected input"
+    );
+    let _ = std::fs::remove_file(&bad);
+}
