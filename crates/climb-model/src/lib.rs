@@ -4,6 +4,7 @@
 //! Conventions: SI units and radians, Z up. The model's root frame is the URDF's root link.
 
 pub mod bounds;
+mod collada;
 pub mod error;
 pub mod ik;
 pub mod khr3hv;

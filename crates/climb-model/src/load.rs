@@ -17,9 +17,21 @@ pub struct LoadOptions {
     pub package_roots: Vec<PathBuf>,
     /// Do not require mesh files to exist (their paths are still resolved where possible).
     pub allow_missing_meshes: bool,
+    /// Accept what many published URDFs contain although it is not physical: a zero mass with
+    /// a non-zero inertia (loaded as a massless frame) and inertia matrices with a negative
+    /// principal moment (kept as written). Each becomes a warning instead of an error.
+    pub lenient_inertials: bool,
 }
 
 impl LoadOptions {
+    /// Options for looking at third-party URDFs: `ROS_PACKAGE_PATH` roots, lenient inertials.
+    pub fn lenient_from_env() -> Self {
+        LoadOptions {
+            lenient_inertials: true,
+            ..LoadOptions::from_env()
+        }
+    }
+
     /// Options with the package roots of the `ROS_PACKAGE_PATH` environment variable added.
     pub fn from_env() -> Self {
         let mut o = LoadOptions::default();
@@ -52,6 +64,10 @@ impl Model {
         path: &Path,
         options: &LoadOptions,
     ) -> Result<Model, ModelError> {
+        // urdf-rs refuses an empty `<texture/>` (no filename), which some exporters write;
+        // it carries nothing, so drop it (same line count, so locations stay right).
+        let cleaned = text.replace("<texture />", "").replace("<texture/>", "");
+        let text = cleaned.as_str();
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
             path: path.to_path_buf(),
             message: parse_message(text, &e.to_string()),
@@ -60,6 +76,7 @@ impl Model {
             text,
             path,
             options,
+            warnings: Default::default(),
         }
         .build(robot)
     }
@@ -122,7 +139,12 @@ struct Builder<'a> {
     text: &'a str,
     path: &'a Path,
     options: &'a LoadOptions,
+    warnings: std::cell::RefCell<Vec<String>>,
 }
+
+/// Principal moments are compared with this fraction of the largest one (rounding of the
+/// printed inertia values; 1e-9 passes every real URDF we tried, e.g. −2e-22 next to 3e-6).
+const INERTIA_REL_TOL: f64 = 1e-9;
 
 impl Builder<'_> {
     /// Location of `<tag name="name"` in the text.
@@ -351,6 +373,7 @@ impl Builder<'_> {
             joints,
             dof_joints,
             source: None,
+            warnings: self.warnings.take(),
         })
     }
 
@@ -373,7 +396,14 @@ impl Builder<'_> {
             inertia[4], inertia[5],
         );
         let has_inertia = inertia.iter().any(|v| *v != 0.0);
-        if m < 0.0 || (m == 0.0 && has_inertia) {
+        let lenient = self.options.lenient_inertials;
+        if m == 0.0 && has_inertia && lenient {
+            self.warnings.borrow_mut().push(format!(
+                "{}: link `{}` has mass 0 with a non-zero inertia; loaded as a massless frame",
+                self.path.display(),
+                l.name
+            ));
+        } else if m < 0.0 || (m == 0.0 && has_inertia) {
             return Err(self.invalid(
                 "link",
                 &l.name,
@@ -381,24 +411,33 @@ impl Builder<'_> {
             ));
         }
         if m > 0.0 {
-            // Positive semi-definite with the triangle inequality on the principal moments.
+            // Principal moments must be non-negative (an error) and obey the triangle
+            // inequality (a warning: many published URDFs carry placeholder inertias).
             let eig = i_local.symmetric_eigen().eigenvalues;
-            let tol = 1e-12 * eig.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let tol = INERTIA_REL_TOL * eig.iter().map(|v| v.abs()).fold(0.0, f64::max);
             let (a, b, c) = (eig[0], eig[1], eig[2]);
-            if a < -tol
-                || b < -tol
-                || c < -tol
-                || a + b < c - tol
-                || a + c < b - tol
-                || b + c < a - tol
-            {
+            let moments = format!("principal moments {a:.3e}, {b:.3e}, {c:.3e} kg·m²");
+            if (a < -tol || b < -tol || c < -tol) && lenient {
+                self.warnings.borrow_mut().push(format!(
+                    "{}: link `{}`: inertia has a negative principal moment ({moments}); kept as written",
+                    self.path.display(),
+                    l.name
+                ));
+            } else if a < -tol || b < -tol || c < -tol {
                 return Err(self.invalid(
                     "link",
                     &l.name,
                     format!(
-                        "link `{}` has a physically impossible inertia (principal moments {a:.3e}, {b:.3e}, {c:.3e} kg·m² must be non-negative and obey the triangle inequality)",
+                        "link `{}` has an impossible inertia: {moments}, one is negative",
                         l.name
                     ),
+                ));
+            }
+            if a + b < c - tol || a + c < b - tol || b + c < a - tol {
+                self.warnings.borrow_mut().push(format!(
+                    "{}: link `{}`: inertia violates the triangle inequality ({moments})",
+                    self.path.display(),
+                    l.name
                 ));
             }
         }
@@ -417,12 +456,17 @@ impl Builder<'_> {
         for c in &l.collision {
             collisions.push(self.geometry(&l.name, &c.origin, &c.geometry, None)?);
         }
+        let massless = m == 0.0;
         Ok(Link {
             name: l.name.clone(),
             inertial: Inertial {
                 mass_kg: m,
                 com_in_link: Point3::from(com.translation.vector),
-                inertia_kg_m2,
+                inertia_kg_m2: if massless {
+                    Matrix3::zeros()
+                } else {
+                    inertia_kg_m2
+                },
             },
             visuals,
             collisions,
@@ -626,6 +670,8 @@ pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<Pa
         .map(Path::to_path_buf)
         .unwrap_or_default();
     if let Some(rest) = uri.strip_prefix("package://") {
+        // Some exporters write `package:///name/...`.
+        let rest = rest.trim_start_matches('/');
         let (pkg, rel) = rest.split_once('/').unwrap_or((rest, ""));
         let mut out = Vec::new();
         let abs_dir = std::fs::canonicalize(&urdf_dir).unwrap_or(urdf_dir.clone());

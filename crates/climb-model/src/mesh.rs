@@ -1,4 +1,4 @@
-//! Triangle meshes: reading STL (binary and ASCII) and Wavefront OBJ, writing binary STL.
+//! Triangle meshes: reading STL (binary and ASCII), Wavefront OBJ and COLLADA, writing binary STL.
 
 use nalgebra::Point3;
 use std::path::Path;
@@ -13,7 +13,7 @@ pub struct TriMesh {
 }
 
 impl TriMesh {
-    /// Read an `.stl` or `.obj` file (chosen by extension, case-insensitive).
+    /// Read an `.stl`, `.obj` or `.dae` file (chosen by extension, case-insensitive).
     pub fn read(path: &Path) -> Result<TriMesh, ModelError> {
         let err = |message: String| ModelError::Mesh {
             path: path.to_path_buf(),
@@ -28,9 +28,10 @@ impl TriMesh {
         let mesh = match ext.as_str() {
             "stl" => parse_stl(&bytes).map_err(err)?,
             "obj" => parse_obj(&String::from_utf8_lossy(&bytes)).map_err(err)?,
+            "dae" => crate::collada::parse_dae(&String::from_utf8_lossy(&bytes)).map_err(err)?,
             other => {
                 return Err(err(format!(
-                    "unsupported mesh format `.{other}` (STL and OBJ are read)"
+                    "unsupported mesh format `.{other}` (STL, OBJ and COLLADA are read)"
                 )));
             }
         };

@@ -152,6 +152,8 @@ pub struct Model {
     pub dof_joints: Vec<JointId>,
     /// The URDF file the model came from, if any.
     pub source: Option<PathBuf>,
+    /// Problems that do not stop the model from loading (e.g. placeholder inertias).
+    pub warnings: Vec<String>,
 }
 
 impl Model {

@@ -43,6 +43,11 @@ fn joints_masses_and_limits() {
         );
     }
     assert!((m.total_mass() - 1.510).abs() < 1e-9);
+    assert!(
+        m.warnings.is_empty(),
+        "physically valid inertias: {:?}",
+        m.warnings
+    );
     let segment = |prefixes: &[&str]| -> f64 {
         m.links
             .iter()

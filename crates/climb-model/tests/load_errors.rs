@@ -132,9 +132,23 @@ fn non_positive_mass_is_refused() {
 #[test]
 fn impossible_inertia_is_refused() {
     let text = robot(
+        r#"<link name="a"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="-0.01" iyz="0" izz="0.01"/></inertial></link>"#,
+    );
+    assert!(
+        message(&text).contains("one is negative"),
+        "{}",
+        message(&text)
+    );
+    // A placeholder inertia that breaks the triangle inequality loads, with a warning.
+    let text = robot(
         r#"<link name="a"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.5"/></inertial></link>"#,
     );
-    assert!(message(&text).contains("triangle inequality"));
+    let m = load(&text).unwrap();
+    assert!(
+        m.warnings.len() == 1 && m.warnings[0].contains("triangle inequality"),
+        "{:?}",
+        m.warnings
+    );
 }
 
 #[test]
@@ -184,4 +198,23 @@ fn malformed_xml_is_refused() {
 fn a_missing_file_is_an_io_error() {
     let e = Model::from_urdf_file("/nonexistent/robot.urdf", &LoadOptions::default()).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/robot.urdf"));
+}
+
+#[test]
+fn lenient_loading_turns_placeholder_inertials_into_warnings() {
+    let zero = robot(
+        r#"<link name="a"><inertial><mass value="0"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial><visual><geometry><box size="1 1 1"/></geometry><material name="m"><texture /></material></visual></link>"#,
+    );
+    let opts = LoadOptions {
+        lenient_inertials: true,
+        ..Default::default()
+    };
+    let m = Model::from_urdf_str(&zero, Path::new("z.urdf"), &opts).unwrap();
+    assert_eq!(m.links[0].inertial.mass_kg, 0.0);
+    assert!(m.warnings[0].contains("massless frame"), "{:?}", m.warnings);
+    let negative = robot(
+        r#"<link name="a"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="-0.01" iyz="0" izz="0.01"/></inertial></link>"#,
+    );
+    let m = Model::from_urdf_str(&negative, Path::new("n.urdf"), &opts).unwrap();
+    assert!(m.warnings[0].contains("negative principal moment"));
 }

@@ -102,3 +102,34 @@ fn obj_and_ascii_stl_meshes_are_read() {
             .contains("line 1")
     );
 }
+
+/// COLLADA: units, up axis and node transforms are applied (a 2 × 2 × 4 cm box, Y up, moved).
+#[test]
+fn collada_meshes_are_read_in_metres_z_up() {
+    let d = scratch("collada");
+    let dae = r##"<?xml version="1.0"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="centimeter" meter="0.01"/><up_axis>Y_UP</up_axis></asset>
+  <library_geometries><geometry id="g"><mesh>
+    <source id="pos"><float_array id="pa" count="24">-1 -2 -1 1 -2 -1 1 2 -1 -1 2 -1 -1 -2 1 1 -2 1 1 2 1 -1 2 1</float_array>
+      <technique_common><accessor source="#pa" count="8" stride="3"/></technique_common></source>
+    <vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+    <polylist count="2"><input semantic="VERTEX" source="#v" offset="0"/><vcount>4 4</vcount><p>0 1 2 3 4 5 6 7</p></polylist>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node><translate>0 10 0</translate><instance_geometry url="#g"/></node></visual_scene></library_visual_scenes>
+</COLLADA>"##;
+    std::fs::write(d.join("box.dae"), dae).unwrap();
+    let m = TriMesh::read(&d.join("box.dae")).unwrap();
+    assert_eq!(m.triangles.len(), 4);
+    let z: Vec<f32> = m.vertices.iter().map(|v| v.z).collect();
+    let (lo, hi) = z
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    // Y up → Z up: y ∈ [−2, 2] cm moved up 10 cm becomes z ∈ [0.08, 0.12] m.
+    assert!(
+        (lo - 0.08).abs() < 1e-6 && (hi - 0.12).abs() < 1e-6,
+        "{lo} {hi}"
+    );
+}

@@ -48,9 +48,12 @@ struct JointRow {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let mut opts = LoadOptions::from_env();
+    let mut opts = LoadOptions::lenient_from_env();
     opts.package_roots.extend(args.package_path.iter().cloned());
     let model = Model::from_urdf_file(&args.urdf, &opts)?;
+    for w in &model.warnings {
+        eprintln!("warning: {w}");
+    }
     let base = Isometry3::identity();
     let q = model.zero_q();
     let com = if model.total_mass() > 0.0 {
