@@ -236,9 +236,11 @@ mod tests {
             .sum()
     }
 
-    // Tessellated volumes fall short of the exact ones by the facets' sagitta: under 2 % at
-    // 32 segments (cos(π/32)² ≈ 0.990), so 2 % bounds them.
+    // Tessellated volumes fall short of the exact ones: an inscribed n-gon has the fraction
+    // n·sin(2π/n)/(2π) of the circle's area, 0.994 at n = 32 (2 % bounds it) and 0.955 for the
+    // torus tube's 12 (5 % bounds it).
     const FACET_VOLUME_REL: f32 = 0.02;
+    const TUBE_VOLUME_REL: f32 = 0.05;
 
     #[test]
     fn primitives_wind_outward_with_their_exact_volumes() {
@@ -256,8 +258,13 @@ mod tests {
         ];
         for (name, mesh, exact) in cases {
             let got = volume(&mesh);
+            let tol = if name == "torus" {
+                TUBE_VOLUME_REL
+            } else {
+                FACET_VOLUME_REL
+            };
             assert!(
-                (got - exact).abs() <= FACET_VOLUME_REL * exact,
+                got > 0.0 && (got - exact).abs() <= tol * exact,
                 "{name}: volume {got}, exact {exact}"
             );
         }

@@ -70,3 +70,5 @@ pub fn encode_png(img: &image::RgbaImage) -> Result<Vec<u8>, image::ImageError> 
     img.write_to(&mut out, image::ImageFormat::Png)?;
     Ok(out.into_inner())
 }
+/// The `image` crate this one renders into, for callers that compare or save images.
+pub use image;

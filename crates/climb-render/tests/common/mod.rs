@@ -1,0 +1,24 @@
+//! Shared by the GPU tests: an adapter, or a skip that CI turns into a failure.
+
+use climb_render::{BackendPreference, Renderer, RendererOptions};
+use std::path::PathBuf;
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A renderer on `backend`; `None` (the test is skipped, with a note) when this machine has no
+/// such adapter, except under CI (`CI=true`), where a missing adapter fails the test.
+pub fn renderer(backend: BackendPreference, options: RendererOptions) -> Option<Renderer> {
+    match Renderer::new(&RendererOptions { backend, ..options }) {
+        Ok(r) => Some(r),
+        Err(e) => {
+            if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
+                panic!("CI=true and no {backend:?} adapter: {e}");
+            }
+            eprintln!("skipped: no {backend:?} adapter ({e})");
+            None
+        }
+    }
+}
