@@ -118,3 +118,71 @@ fn bad_trajectory_is_exit_code_2_and_names_the_file() {
     );
     let _ = std::fs::remove_file(&bad);
 }
+
+#[test]
+fn reach_exits_0_with_the_right_hand_on_h18() {
+    let d = out_dir("reach");
+    let o = climb_run(&["scenes/reach.toml", "--out", d.to_str().unwrap()]);
+    assert!(
+        o.status.success(),
+        "climb run failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&d);
+    assert_eq!(s["fell"], false);
+    assert_eq!(s["final_grips"]["r_hand"], "H18");
+    let events = std::fs::read_to_string(d.join("events.jsonl")).unwrap();
+    let kinds: Vec<String> = events
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["kind"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    assert_eq!(kinds, ["grip", "grip", "grip", "grip", "release", "grip"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_fall_is_exit_code_1_with_outputs_written() {
+    let d = out_dir("fall");
+    let traj = d.with_extension("json");
+    // The trajectory names only the neck (held at 0; the other joints keep their start
+    // setpoints) and lets go of three limbs at 0.2 s, leaving the robot on one foot.
+    let joints = r#"["neck_yaw"]"#;
+    std::fs::write(
+        &traj,
+        format!(
+            r#"{{"joints": {joints}, "waypoints": [{{"t_s": 0.0, "q_rad": [0.0]}}], "events": [
+                {{"t_s": 0.2, "kind": "release", "limb": "l_hand"}},
+                {{"t_s": 0.2, "kind": "release", "limb": "r_hand"}},
+                {{"t_s": 0.2, "kind": "release", "limb": "r_foot"}}]}}"#
+        ),
+    )
+    .unwrap();
+    let o = climb_run(&[
+        "scenes/hang.toml",
+        "--out",
+        d.to_str().unwrap(),
+        "--trajectory",
+        traj.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fell"));
+    let s = summary(&d);
+    assert_eq!(s["fell"], true);
+    let events = std::fs::read_to_string(d.join("events.jsonl")).unwrap();
+    assert!(
+        events.lines().last().unwrap().contains(r#""kind":"fall""#),
+        "{events}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+    let _ = std::fs::remove_file(&traj);
+}

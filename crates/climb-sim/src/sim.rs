@@ -796,6 +796,7 @@ impl Sim {
                     .set_motor_max_force(JointAxis::AngX, max as f32);
             }
         }
+        let before = self.body_poses();
         self.pipeline.step(
             Vector::new(
                 self.gravity.x as f32,
@@ -834,7 +835,7 @@ impl Sim {
                 f64::INFINITY
             };
         }
-        self.check_finite()?;
+        self.check_finite(&before)?;
 
         // Grip forces: F_robot = −R₁ λ / h with λ the spherical joint's last-substep impulse,
         // R₁ = identity (the wall body is the world frame) and h = dt / substeps.
@@ -874,13 +875,26 @@ impl Sim {
         Ok(())
     }
 
-    fn check_finite(&self) -> Result<(), SimError> {
+    /// Blow-up check. Speeds come from the pose change over the step (rapier does not keep
+    /// multibody links' body velocities current) and from the bodies' own velocities.
+    fn check_finite(&self, before: &[Option<Isometry3<f64>>]) -> Result<(), SimError> {
         for (i, h) in self.link_bodies.iter().enumerate() {
             let Some(h) = h else { continue };
             let rb = &self.bodies[*h];
-            let v = f64v(rb.linvel());
-            let w = f64v(rb.angvel());
-            let p = f64v(rb.translation());
+            let now = from_pose(rb.position());
+            let mut v = f64v(rb.linvel());
+            let mut w = f64v(rb.angvel());
+            if let Some(prev) = before[i] {
+                let dv = (now.translation.vector - prev.translation.vector) / self.dt;
+                let dw = (prev.rotation.inverse() * now.rotation).scaled_axis() / self.dt;
+                if dv.norm() > v.norm() || !dv.norm().is_finite() {
+                    v = dv;
+                }
+                if dw.norm() > w.norm() || !dw.norm().is_finite() {
+                    w = dw;
+                }
+            }
+            let p = now.translation.vector;
             let name = &self.model.links[i].name;
             if !(v
                 .iter()
