@@ -1,0 +1,89 @@
+//! CoG traces: CSV round trip, divergence reports, and the plot.
+
+use climb_report::{CogTrace, PlotContext, Tolerance, compare};
+use std::path::{Path, PathBuf};
+
+fn synthetic(n: usize, bump_at: Option<usize>) -> CogTrace {
+    let mut t = CogTrace::default();
+    for i in 0..n {
+        let s = i as f64 * 0.01;
+        let mut c = [0.455 + 0.01 * s, -0.08, 0.35 + 0.02 * s];
+        if bump_at.is_some_and(|b| i >= b) {
+            c[2] += 0.003;
+        }
+        t.t_s.push(s);
+        t.cog_m.push(c);
+    }
+    t
+}
+
+#[test]
+fn csv_round_trip_is_exact() {
+    let t = synthetic(50, None);
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let p = dir.join("cog_round_trip.csv");
+    std::fs::write(&p, t.to_csv()).unwrap();
+    let back = CogTrace::read_csv(&p).unwrap();
+    assert_eq!(back.cog_m, t.cog_m);
+    std::fs::write(&p, "t_s,cog_x_m,cog_y_m\n0,1,2\n").unwrap();
+    assert!(
+        CogTrace::read_csv(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("no column `cog_z_m`")
+    );
+    std::fs::write(&p, "t_s,cog_x_m,cog_y_m,cog_z_m\n0,1,2,x\n").unwrap();
+    assert!(
+        CogTrace::read_csv(&p)
+            .unwrap_err()
+            .to_string()
+            .contains(":2:")
+    );
+}
+
+#[test]
+fn divergence_is_located_and_sized() {
+    let tol = Tolerance {
+        position_m: 1e-3,
+        duration_s: 1e-9,
+    };
+    let golden = synthetic(100, None);
+    assert!(compare(&golden, &golden, tol).passed());
+    let bumped = synthetic(100, Some(40));
+    let c = compare(&golden, &bumped, tol);
+    assert!(!c.passed());
+    let (t, i, d) = c.first_divergence.unwrap();
+    assert_eq!(i, 40);
+    assert!((t - 0.40).abs() < 1e-12 && (d[2] - 0.003).abs() < 1e-12);
+    assert!((c.per_axis[2].max_m - 0.003).abs() < 1e-12 && c.per_axis[0].max_m < 1e-12);
+    let report = c.to_string();
+    assert!(
+        report.contains("first diverge at t = 0.400 s") && report.contains("z 3.0000 mm"),
+        "{report}"
+    );
+    // A shorter run is a failure too.
+    assert!(!compare(&golden, &synthetic(60, None), tol).passed());
+}
+
+#[test]
+fn cog_plot_is_a_png() {
+    let scene = climb_scene::Scene::from_file(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard.toml"),
+    )
+    .unwrap();
+    let holds = scene.holds();
+    let ctx = PlotContext {
+        title: "test",
+        wall: &scene.wall,
+        holds: &holds,
+        highlight: &["H17".to_string()],
+    };
+    let png =
+        climb_report::cog_plot_png(&synthetic(300, None), &ctx, Path::new("cog.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    std::fs::write(
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_plot_test.png"),
+        png,
+    )
+    .unwrap();
+}
