@@ -1,0 +1,58 @@
+//! Regression tests on centre-of-gravity traces: each shipped scene is run with `climb run`
+//! and its CoG trace compared with the golden one under `tests/golden/cog/`.
+//!
+//! Goldens change only by an explicit step: `UPDATE_GOLDEN=1 cargo test --release --test
+//! cog_regression` rewrites them from the current build (review the plot and the diff, then
+//! commit). An ordinary run never writes them.
+
+use climb_report::{CogTrace, Tolerance, compare};
+use std::path::PathBuf;
+use std::process::Command;
+
+/// Largest CoG difference per axis accepted, m. rapier runs with enhanced determinism, so the
+/// same build reproduces a trace bit for bit; 0.1 mm leaves room for floating-point
+/// differences between compilers and CPUs while catching any change a person could see in the
+/// plot (the hang test's own drift budget is 1 mm).
+const COG_TOLERANCE_M: f64 = 1e-4;
+/// The run must last as long as the golden, to one trace sample (10 ms at 100 Hz).
+const DURATION_TOLERANCE_S: f64 = 0.0101;
+/// Goldens keep every 10th trace sample (10 Hz): enough to see the motion, small to review.
+const GOLDEN_EVERY: usize = 10;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Run a scene and compare (or, with UPDATE_GOLDEN=1, rewrite) its golden CoG trace.
+fn check_scene(name: &str) {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cog_regression_{name}"));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = Command::new(env!("CARGO_BIN_EXE_climb"))
+        .args(["run", &format!("scenes/{name}.toml"), "--out"])
+        .arg(&out)
+        .current_dir(repo())
+        .output()
+        .expect("climb runs");
+    assert!(run.status.success(), "climb run {name} failed:\n{}", String::from_utf8_lossy(&run.stderr));
+    let actual = CogTrace::read_csv(&out.join("trace.csv")).unwrap();
+    let golden_path = repo().join(format!("tests/golden/cog/{name}.csv"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
+        std::fs::write(&golden_path, actual.every(GOLDEN_EVERY).to_csv()).unwrap();
+        eprintln!("rewrote {}", golden_path.display());
+        return;
+    }
+    let golden = CogTrace::read_csv(&golden_path).unwrap_or_else(|e| panic!("{e}; create it with UPDATE_GOLDEN=1"));
+    let tol = Tolerance { position_m: COG_TOLERANCE_M, duration_s: DURATION_TOLERANCE_S };
+    let c = compare(&golden, &actual, tol);
+    assert!(c.passed(), "{name}: {c}\n(if the change is intended, rerun with UPDATE_GOLDEN=1 and commit the new golden)");
+}
+
+#[test]
+fn hang_cog_trace_matches_golden() {
+    check_scene("hang");
+}
+
+#[test]
+fn reach_cog_trace_matches_golden() {
+    check_scene("reach");
+}
