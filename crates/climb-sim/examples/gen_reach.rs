@@ -102,7 +102,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let st = solve(three(rh), seed, &q, false)?;
         base = st.world_from_root;
         q = st.q;
-        waypoints.push((0.5 + k as f64 * 0.1, q.clone()));
+        waypoints.push((((0.5 + k as f64 * 0.1) * 1e6).round() / 1e6, q.clone()));
     }
     let t_release = 2.0;
     waypoints.push((t_release, q.clone()));

@@ -16,4 +16,4 @@ pub use error::SimError;
 
 pub use run::{RunOptions, RunOutput, Summary, run_scene};
 pub use servo::ServoParams;
-pub use sim::{GripState, Sim, SimEvent, SimOptions, SimState};
+pub use sim::{GripState, Sim, SimEvent, SimOptions, SimState, StepProfile};

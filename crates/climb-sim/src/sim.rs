@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 
 use climb_model::{LinkId, Model, Shape};
-use climb_scene::{LIMBS, Scene};
+use climb_scene::{LIMBS, Scene, SelfCollision};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
@@ -111,6 +111,20 @@ pub struct SimEvent {
     pub detail: Option<String>,
 }
 
+/// Where the time of the steps went, s (accumulated once [`Sim::enable_profiling`] is on).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StepProfile {
+    pub steps: u64,
+    /// Setpoints, kinematics and gravity compensation before the physics step.
+    pub control_s: f64,
+    /// rapier's whole `PhysicsPipeline::step` (its internal timers need rapier's `profiler`
+    /// feature, which the workspace does not enable: profile it with `perf`, see
+    /// docs/simulation.md).
+    pub physics_s: f64,
+    /// Reading the state back, torques, grip forces and blow-up checks.
+    pub readout_s: f64,
+}
+
 struct Grip {
     joint: Option<ImpulseJointHandle>,
     hold: Option<String>,
@@ -171,6 +185,7 @@ pub struct Sim {
     t: f64,
     steps: u64,
     events: Vec<SimEvent>,
+    profile: Option<StepProfile>,
 }
 
 fn f32v(v: &Vector3<f64>) -> Vector {
@@ -306,6 +321,14 @@ impl Sim {
                 merged_into[j.child.0] = (p, off * j.parent_from_joint);
             }
         }
+        // Self-collision policy: `none`, or `non_adjacent` (links touch each other except across
+        // a joint, whose `contacts_enabled` is off).
+        let self_collision = sim_cfg.self_collision == SelfCollision::NonAdjacent;
+        let robot_filter = if self_collision {
+            BOARD_GROUP | ROBOT_GROUP
+        } else {
+            BOARD_GROUP
+        };
         let mut link_bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links.len()];
         for (i, link) in model.links.iter().enumerate() {
             if merged_into[i].0 != LinkId(i) {
@@ -392,7 +415,7 @@ impl Sim {
                     .friction(0.5)
                     .collision_groups(InteractionGroups::new(
                         ROBOT_GROUP,
-                        BOARD_GROUP,
+                        robot_filter,
                         InteractionTestMode::And,
                     ));
                 colliders.insert_with_parent(builder, h, &mut bodies);
@@ -449,7 +472,7 @@ impl Sim {
             let mb = multibody_joints
                 .get_multibody_mut(link_id.multibody)
                 .expect("multibody exists");
-            mb.set_self_contacts_enabled(false);
+            mb.set_self_contacts_enabled(self_collision);
             mb.forward_kinematics(&bodies, true);
             let mut disp = vec![0.0f32; mb.ndofs()];
             for (d, &lid) in sim_dof_links.iter().enumerate() {
@@ -523,6 +546,7 @@ impl Sim {
             t: 0.0,
             steps: 0,
             events: Vec::new(),
+            profile: None,
         };
         if sim.options.grip_start_holds {
             for (limb, hold) in &scene.robot.start_holds {
@@ -709,6 +733,7 @@ impl Sim {
     /// Advance one time step: setpoints, gravity compensation, servo torque limits, physics,
     /// grip forces and grip breaks. Fails when the state becomes non-finite or absurd.
     pub fn step(&mut self) -> Result<(), SimError> {
+        let started = std::time::Instant::now();
         let dt = self.dt;
         let n = self.model.dof();
         // Setpoints follow the targets, rate-limited to the servo's no-load speed.
@@ -797,6 +822,7 @@ impl Sim {
             }
         }
         let before = self.body_poses();
+        let control_done = std::time::Instant::now();
         self.pipeline.step(
             Vector::new(
                 self.gravity.x as f32,
@@ -816,6 +842,7 @@ impl Sim {
             &(),
             &(),
         );
+        let physics_done = std::time::Instant::now();
         self.t = (self.steps + 1) as f64 * dt;
         self.steps += 1;
 
@@ -871,6 +898,12 @@ impl Sim {
         }
         for (k, why) in breaks {
             self.release_index(k, "break", Some(why));
+        }
+        if let Some(p) = &mut self.profile {
+            p.steps += 1;
+            p.control_s += (control_done - started).as_secs_f64();
+            p.physics_s += (physics_done - control_done).as_secs_f64();
+            p.readout_s += physics_done.elapsed().as_secs_f64();
         }
         Ok(())
     }
@@ -965,6 +998,16 @@ impl Sim {
             cog,
             grips,
         }
+    }
+
+    /// Start accumulating a [`StepProfile`].
+    pub fn enable_profiling(&mut self) {
+        self.profile = Some(StepProfile::default());
+    }
+
+    /// The profile accumulated so far, if profiling is on.
+    pub fn profile(&self) -> Option<&StepProfile> {
+        self.profile.as_ref()
     }
 
     /// World poses of the rapier bodies (for checks against the model's kinematics).
