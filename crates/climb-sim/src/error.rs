@@ -30,7 +30,7 @@ pub enum SimError {
         what: String,
     },
     /// Writing an output failed.
-    #[error("cannot write `{path}`: {source}")]
+    #[error("cannot read or write `{path}`: {source}")]
     Io {
         path: PathBuf,
         #[source]

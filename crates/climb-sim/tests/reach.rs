@@ -115,3 +115,27 @@ fn absurd_velocity_is_an_error_naming_time_and_link() {
         other => panic!("expected a blow-up, got {:?}", other.map(|o| o.summary)),
     }
 }
+
+#[test]
+fn a_csv_trajectory_drives_the_joints() {
+    let (model, scene) = common::scene("scenes/hang.toml");
+    let dir = std::env::temp_dir().join(format!("climb-sim-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("neck.csv");
+    std::fs::write(&csv, "t_s,neck_yaw_rad\n0.0,0.0\n0.5,0.3\n1.0,0.3\n").unwrap();
+    let opts = RunOptions {
+        trajectory: Some(csv.clone()),
+        duration_s: Some(1.5),
+        ..Default::default()
+    };
+    let out = run_scene(&model, &scene, &opts, &mut |_, _| {}).unwrap();
+    let d = model.dof_index("neck_yaw").unwrap();
+    let end = out.samples.last().unwrap();
+    assert!((end.q[d] - 0.3).abs() < 0.01, "neck at {}", end.q[d]);
+    std::fs::write(&csv, "t_s,neck_yaw\n0.0,zero\n").unwrap();
+    let err = run_scene(&model, &scene, &opts, &mut |_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("line 2") && err.contains("neck.csv"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
