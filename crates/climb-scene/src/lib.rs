@@ -180,6 +180,9 @@ pub struct Servos {
     pub gravity_compensation: bool,
     /// Angular-speed feed-forward on/off.
     pub speed_feed_forward: bool,
+    /// Reflected rotor inertia added to each joint, kg·m² (KRS-2552HV: not published; 5e-4 is
+    /// an estimate, see docs/simulation.md).
+    pub armature_kg_m2: f64,
     /// Per-joint gain overrides by joint name.
     pub overrides: BTreeMap<String, ServoOverride>,
 }
@@ -193,6 +196,7 @@ impl Default for Servos {
             kd_nm_s_per_rad: 0.08,
             gravity_compensation: true,
             speed_feed_forward: true,
+            armature_kg_m2: 5e-4,
             overrides: BTreeMap::new(),
         }
     }
@@ -208,6 +212,12 @@ pub struct ServoOverride {
     pub kd_nm_s_per_rad: Option<f64>,
     #[serde(default)]
     pub stall_torque_nm: Option<f64>,
+    /// Reflected rotor inertia, kg·m².
+    #[serde(default)]
+    pub armature_kg_m2: Option<f64>,
+    /// Passive viscous damping, N·m·s/rad (default: the URDF's `<dynamics damping>`).
+    #[serde(default)]
+    pub damping_nm_s_per_rad: Option<f64>,
 }
 
 /// `[simulation]`.
@@ -226,6 +236,9 @@ pub struct Simulation {
     pub capture_radius_mm: f64,
     /// A grip breaks when its pull exceeds this force, N.
     pub grip_break_force_n: f64,
+    /// A hand hook lets go when the ring's force on it points more than this far from straight
+    /// up, degrees (90: any force with a downward component unhooks it).
+    pub hook_cone_deg: f64,
     /// Trajectory JSON to replay, relative to the scene file.
     pub trajectory: Option<PathBuf>,
     /// Whether the robot's own links collide with each other (`none`, `non_adjacent`).
@@ -241,6 +254,7 @@ impl Default for Simulation {
             gravity_m_s2: [0.0, 0.0, -9.80665],
             capture_radius_mm: 15.0,
             grip_break_force_n: 40.0,
+            hook_cone_deg: 90.0,
             trajectory: None,
             self_collision: SelfCollision::None,
         }

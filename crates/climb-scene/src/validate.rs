@@ -219,6 +219,33 @@ impl Scene {
                 "must be zero or positive",
             ));
         }
+        let nonneg = |key: String, v: Option<f64>, table: &str| -> Result<(), SceneError> {
+            match v {
+                Some(v) if !(v.is_finite() && v >= 0.0) => {
+                    let at =
+                        loc.key_after(loc.table(table, 0), key.rsplit('.').next().unwrap_or(&key));
+                    Err(bad(at, &key, v.to_string(), "must be zero or positive"))
+                }
+                _ => Ok(()),
+            }
+        };
+        nonneg(
+            "servos.armature_kg_m2".into(),
+            Some(s.armature_kg_m2),
+            "[servos]",
+        )?;
+        for (j, o) in &s.overrides {
+            let table = format!("[servos.overrides.{j}]");
+            for (k, v) in [
+                ("kp_nm_per_rad", o.kp_nm_per_rad),
+                ("kd_nm_s_per_rad", o.kd_nm_s_per_rad),
+                ("stall_torque_nm", o.stall_torque_nm),
+                ("armature_kg_m2", o.armature_kg_m2),
+                ("damping_nm_s_per_rad", o.damping_nm_s_per_rad),
+            ] {
+                nonneg(format!("servos.overrides.{j}.{k}"), v, &table)?;
+            }
+        }
         let sim = &self.simulation;
         positive("simulation", "duration_s", sim.duration_s)?;
         positive("simulation", "dt_s", sim.dt_s)?;
@@ -242,6 +269,15 @@ impl Scene {
         }
         positive("simulation", "capture_radius_mm", sim.capture_radius_mm)?;
         positive("simulation", "grip_break_force_n", sim.grip_break_force_n)?;
+        if !(sim.hook_cone_deg > 0.0 && sim.hook_cone_deg <= 180.0) {
+            let at = loc.key_after(loc.table("[simulation]", 0), "hook_cone_deg");
+            return Err(bad(
+                at,
+                "simulation.hook_cone_deg",
+                sim.hook_cone_deg.to_string(),
+                "must lie in (0, 180] degrees",
+            ));
+        }
         if sim.gravity_m_s2.iter().any(|g| !g.is_finite()) {
             let at = loc.key_after(loc.table("[simulation]", 0), "gravity_m_s2");
             return Err(bad(

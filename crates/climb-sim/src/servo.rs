@@ -18,11 +18,6 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Vector3};
 
 use crate::error::SimError;
 
-/// Reflected rotor inertia of a KRS-2552HV on its output shaft, kg·m². Not published by Kondo:
-/// an estimate (a coreless rotor of about 1e-8 kg·m² behind a gear train of ratio ≈ 250 gives
-/// 6e-4), rounded down. It matters for the servo's bandwidth, not for statics.
-pub const DEFAULT_ARMATURE_KG_M2: f64 = 5e-4;
-
 /// One servo's parameters, SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServoParams {
@@ -53,7 +48,7 @@ impl ServoParams {
 }
 
 /// The servo parameters of every DOF (in `q` order) from the scene's `[servos]` section, with
-/// per-joint overrides; the passive damping comes from the URDF.
+/// per-joint overrides; the passive damping defaults to the URDF's.
 pub fn servo_table(
     model: &Model,
     servos: &Servos,
@@ -89,8 +84,10 @@ pub fn servo_table(
                     .and_then(|o| o.stall_torque_nm)
                     .unwrap_or(servos.stall_torque_nm),
                 no_load_speed_rad_s: servos.no_load_speed_rad_s,
-                armature_kg_m2: DEFAULT_ARMATURE_KG_M2,
-                damping_nm_s_per_rad: j.damping,
+                armature_kg_m2: o
+                    .and_then(|o| o.armature_kg_m2)
+                    .unwrap_or(servos.armature_kg_m2),
+                damping_nm_s_per_rad: o.and_then(|o| o.damping_nm_s_per_rad).unwrap_or(j.damping),
             }
         })
         .collect())

@@ -27,10 +27,6 @@ pub const BREAK_FILTER_S: f64 = 0.01;
 /// Below this filtered force a hook's load direction is not judged, N (solver noise on an
 /// unloaded grip is ~1e-3 N).
 pub const HOOK_MIN_FORCE_N: f64 = 0.2;
-/// A hand hook holds forces on the robot within this angle of straight up, degrees: a hook
-/// hangs over the ring's wire and slips off when the ring pushes it down (90° = any force
-/// with an upward component).
-pub const HOOK_CONE_DEG: f64 = 90.0;
 /// PGS iterations per substep. rapier does not warm-start a multibody's internal (motor)
 /// constraints, so one iteration leaves the servos short of their law: 2.4e-3 rad steady error
 /// in the hang at dt = 4 ms; 8 iterations give 9e-5 rad for 6 % more time (docs/simulation.md).
@@ -154,6 +150,7 @@ pub struct Sim {
     speed_feed_forward: bool,
     capture_radius_m: f64,
     break_force_n: f64,
+    hook_cone_deg: f64,
     options: SimOptions,
     holds: BTreeMap<String, Point3<f64>>,
     limb_frames: [LimbFrame; 4],
@@ -513,6 +510,7 @@ impl Sim {
             speed_feed_forward: scene.servos.speed_feed_forward,
             capture_radius_m: sim_cfg.capture_radius_mm / 1000.0,
             break_force_n: sim_cfg.grip_break_force_n,
+            hook_cone_deg: sim_cfg.hook_cone_deg,
             options,
             holds,
             limb_frames,
@@ -887,11 +885,11 @@ impl Sim {
                     ));
                 } else if is_hand
                     && mag > HOOK_MIN_FORCE_N
-                    && g.filtered.z < mag * HOOK_CONE_DEG.to_radians().cos() - 1e-12
+                    && g.filtered.z < mag * self.hook_cone_deg.to_radians().cos() - 1e-12
                 {
                     breaks.push((
                         k,
-                        format!("outside the hook's {HOOK_CONE_DEG}° cone about +z"),
+                        format!("outside the hook's {}° cone about +z", self.hook_cone_deg),
                     ));
                 }
             }

@@ -91,3 +91,39 @@ fn torque_speed_line_caps_joint_speed() {
         "the step should drive the servo near its no-load speed: {peak}"
     );
 }
+
+#[test]
+fn servo_data_comes_from_the_scene_with_per_joint_overrides() {
+    let (model, scene) = common::scene("scenes/hang.toml");
+    let text = std::fs::read_to_string(&scene.path).unwrap().replace(
+        "[outputs]",
+        "[servos]\narmature_kg_m2 = 1e-4\n\n[servos.overrides.r_knee_pitch]\nkp_nm_per_rad = 9.0\ndamping_nm_s_per_rad = 0.02\n\n[outputs]",
+    );
+    let s = climb_scene::Scene::from_str_at(&text, &scene.path).unwrap();
+    let table = climb_sim::servo::servo_table(&model, &s.servos, &s.path).unwrap();
+    let knee = model.dof_index("r_knee_pitch").unwrap();
+    let hip = model.dof_index("r_hip_pitch").unwrap();
+    assert_eq!(table[knee].kp_nm_per_rad, 9.0);
+    assert_eq!(table[knee].damping_nm_s_per_rad, 0.02);
+    assert_eq!(table[hip].kp_nm_per_rad, 6.0);
+    assert_eq!(table[hip].armature_kg_m2, 1e-4);
+    // The URDF's damping when not overridden.
+    assert_eq!(table[hip].damping_nm_s_per_rad, 0.01);
+    let bad = text.replace("armature_kg_m2 = 1e-4", "armature_kg_m2 = -1");
+    let err = climb_scene::Scene::from_str_at(&bad, &scene.path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("servos.armature_kg_m2") && err.contains("-1"),
+        "{err}"
+    );
+    let unknown = text.replace("servos.overrides.r_knee_pitch", "servos.overrides.r_knee");
+    let s = climb_scene::Scene::from_str_at(&unknown, &scene.path).unwrap();
+    let err = climb_sim::servo::servo_table(&model, &s.servos, &s.path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("servos.overrides.r_knee") && err.contains("hang.toml"),
+        "{err}"
+    );
+}
