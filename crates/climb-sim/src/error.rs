@@ -19,6 +19,13 @@ pub enum SimError {
         value: String,
         message: String,
     },
+    /// A command named a limb or hold that does not exist.
+    #[error("{what} `{value}` does not exist ({hint})")]
+    Unknown {
+        what: String,
+        value: String,
+        hint: String,
+    },
     /// The initial pose could not be solved from the start holds.
     #[error("{path}: cannot place the robot on its start holds: {message}")]
     Stance { path: PathBuf, message: String },

@@ -611,17 +611,15 @@ impl Sim {
     /// centre; returns whether it engaged (an event `grip` or `grip_missed` is recorded).
     /// The joint is anchored where the limb is, so engaging does not snap the limb.
     pub fn command_grip(&mut self, limb: &str, hold: &str) -> Result<bool, SimError> {
-        let k = Sim::limb_index(limb).ok_or_else(|| SimError::BadInput {
-            path: Default::default(),
-            key: "limb".into(),
-            value: format!("{limb:?}"),
-            message: "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into(),
+        let k = Sim::limb_index(limb).ok_or_else(|| SimError::Unknown {
+            what: "limb".into(),
+            value: limb.into(),
+            hint: "use l_hand, r_hand, l_foot or r_foot".into(),
         })?;
-        let centre = *self.holds.get(hold).ok_or_else(|| SimError::BadInput {
-            path: Default::default(),
-            key: format!("grip of {limb}"),
-            value: format!("{hold:?}"),
-            message: "no hold has this id".into(),
+        let centre = *self.holds.get(hold).ok_or_else(|| SimError::Unknown {
+            what: "hold".into(),
+            value: hold.into(),
+            hint: format!("the scene has {} holds, H1…", self.holds.len()),
         })?;
         if self.grips[k].joint.is_some() {
             self.release_index(k, "release", None);
@@ -841,7 +839,8 @@ impl Sim {
             &(),
         );
         let physics_done = std::time::Instant::now();
-        self.t = (self.steps + 1) as f64 * dt;
+        // Time as a whole number of nanoseconds, so the trace prints 0.015, not 0.015000000000000001.
+        self.t = ((self.steps + 1) as f64 * dt * 1e9).round() / 1e9;
         self.steps += 1;
 
         // The torque the implicit motor applied: its law at the end-of-step state, clamped.
