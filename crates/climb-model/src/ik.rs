@@ -436,49 +436,44 @@ fn pose_error(current: &Isometry3<f64>, target: &Isometry3<f64>) -> (Vector3<f64
 /// Damped-least-squares IK of one limb from `seed`, with joint limits enforced by clamping.
 /// Returns the angles and the final error (m, or the larger of m and rad for a pose).
 pub fn dls(limb: &Limb, target: &Target, seed: &[f64], opts: &DlsOptions) -> (Vec<f64>, f64) {
-    let n = limb.twists.len();
-    let mut a: Vec<f64> = seed.to_vec();
-    let mut err = f64::INFINITY;
-    let mut lambda = opts.damping;
-    for _ in 0..opts.max_iterations {
-        let g = limb.fk(&a);
-        let (e, rows) = match target {
-            Target::Position(p) => (
-                DVector::from_column_slice((p.coords - g.translation.vector).as_slice()),
-                3,
-            ),
+    // The error vector (3 or 6 rows) of the tip at some angles.
+    let error = |angles: &[f64]| -> DVector<f64> {
+        let g = limb.fk(angles);
+        match target {
+            Target::Position(p) => {
+                DVector::from_column_slice((p.coords - g.translation.vector).as_slice())
+            }
             Target::Pose(t) => {
                 let (dp, dr) = pose_error(&g, t);
-                (
-                    DVector::from_iterator(6, dp.iter().chain(dr.iter()).cloned()),
-                    6,
-                )
+                DVector::from_iterator(6, dp.iter().chain(dr.iter()).cloned())
             }
-        };
-        err = e.amax();
-        if err < opts.tolerance {
+        }
+    };
+    let mut a: Vec<f64> = seed.to_vec();
+    let mut e = error(&a);
+    let mut lambda = opts.damping;
+    for _ in 0..opts.max_iterations {
+        if e.amax() < opts.tolerance {
             break;
         }
+        let rows = e.len();
         let jac = limb.jacobian(&a).rows(0, rows).into_owned();
         let jjt = &jac * jac.transpose() + DMatrix::identity(rows, rows) * lambda * lambda;
         let Some(step) = jjt.lu().solve(&e) else {
             break;
         };
         let dq = jac.transpose() * step;
-        let trial: Vec<f64> = (0..n)
-            .map(|i| (a[i] + dq[i]).clamp(limb.limits[i].0, limb.limits[i].1))
+        let trial: Vec<f64> = a
+            .iter()
+            .zip(dq.iter())
+            .zip(&limb.limits)
+            .map(|((x, d), (lo, hi))| (x + d).clamp(*lo, *hi))
             .collect();
         // Accept when the error shrinks; otherwise damp harder.
-        let g2 = limb.fk(&trial);
-        let e2 = match target {
-            Target::Position(p) => (p.coords - g2.translation.vector).amax(),
-            Target::Pose(t) => {
-                let (dp, dr) = pose_error(&g2, t);
-                dp.amax().max(dr.amax())
-            }
-        };
-        if e2 < err {
+        let e2 = error(&trial);
+        if e2.amax() < e.amax() {
             a = trial;
+            e = e2;
             lambda = (lambda * 0.5).max(1e-9);
         } else {
             lambda *= 4.0;
@@ -487,6 +482,7 @@ pub fn dls(limb: &Limb, target: &Target, seed: &[f64], opts: &DlsOptions) -> (Ve
             }
         }
     }
+    let err = e.amax();
     (a, err)
 }
 
