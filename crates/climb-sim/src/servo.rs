@@ -48,47 +48,54 @@ impl ServoParams {
 }
 
 /// The servo parameters of every DOF (in `q` order) from the scene's `[servos]` section, with
-/// per-joint overrides; the passive damping defaults to the URDF's.
+/// per-joint or per-group overrides; the passive damping defaults to the URDF's.
 pub fn servo_table(
     model: &Model,
     servos: &Servos,
     scene_path: &std::path::Path,
 ) -> Result<Vec<ServoParams>, SimError> {
-    for name in servos.overrides.keys() {
-        if model.dof_index(name).is_err() {
+    let names = model.dof_names();
+    // An override key names a joint, or a group: every joint whose name starts with `key_`
+    // (`r_shoulder` → r_shoulder_pitch and r_shoulder_roll; `l` → the whole left side).
+    let applies = |key: &str, joint: &str| joint == key || joint.starts_with(&format!("{key}_"));
+    for key in servos.overrides.keys() {
+        if !names.iter().any(|n| applies(key, n)) {
             return Err(SimError::BadInput {
                 path: scene_path.to_path_buf(),
-                key: format!("servos.overrides.{name}"),
-                value: format!("{name:?}"),
+                key: format!("servos.overrides.{key}"),
+                value: format!("{key:?}"),
                 message: format!(
-                    "the robot has no movable joint of this name (joints: {})",
-                    model.dof_names().join(", ")
+                    "no movable joint is named so or starts with `{key}_` (joints: {})",
+                    names.join(", ")
                 ),
             });
         }
     }
+    // Broader groups first, so a joint's own entry (the longest key) wins.
+    let mut keys: Vec<&String> = servos.overrides.keys().collect();
+    keys.sort_by_key(|k| (k.len(), k.as_str()));
     Ok(model
         .dof_joints
         .iter()
         .map(|&jid| {
             let j = model.joint(jid);
-            let o = servos.overrides.get(&j.name);
-            ServoParams {
-                kp_nm_per_rad: o
-                    .and_then(|o| o.kp_nm_per_rad)
-                    .unwrap_or(servos.kp_nm_per_rad),
-                kd_nm_s_per_rad: o
-                    .and_then(|o| o.kd_nm_s_per_rad)
-                    .unwrap_or(servos.kd_nm_s_per_rad),
-                stall_torque_nm: o
-                    .and_then(|o| o.stall_torque_nm)
-                    .unwrap_or(servos.stall_torque_nm),
+            let mut p = ServoParams {
+                kp_nm_per_rad: servos.kp_nm_per_rad,
+                kd_nm_s_per_rad: servos.kd_nm_s_per_rad,
+                stall_torque_nm: servos.stall_torque_nm,
                 no_load_speed_rad_s: servos.no_load_speed_rad_s,
-                armature_kg_m2: o
-                    .and_then(|o| o.armature_kg_m2)
-                    .unwrap_or(servos.armature_kg_m2),
-                damping_nm_s_per_rad: o.and_then(|o| o.damping_nm_s_per_rad).unwrap_or(j.damping),
+                armature_kg_m2: servos.armature_kg_m2,
+                damping_nm_s_per_rad: j.damping,
+            };
+            for key in keys.iter().filter(|k| applies(k, &j.name)) {
+                let o = &servos.overrides[*key];
+                p.kp_nm_per_rad = o.kp_nm_per_rad.unwrap_or(p.kp_nm_per_rad);
+                p.kd_nm_s_per_rad = o.kd_nm_s_per_rad.unwrap_or(p.kd_nm_s_per_rad);
+                p.stall_torque_nm = o.stall_torque_nm.unwrap_or(p.stall_torque_nm);
+                p.armature_kg_m2 = o.armature_kg_m2.unwrap_or(p.armature_kg_m2);
+                p.damping_nm_s_per_rad = o.damping_nm_s_per_rad.unwrap_or(p.damping_nm_s_per_rad);
             }
+            p
         })
         .collect())
 }

@@ -97,7 +97,7 @@ fn servo_data_comes_from_the_scene_with_per_joint_overrides() {
     let (model, scene) = common::scene("scenes/hang.toml");
     let text = std::fs::read_to_string(&scene.path).unwrap().replace(
         "[outputs]",
-        "[servos]\narmature_kg_m2 = 1e-4\n\n[servos.overrides.r_knee_pitch]\nkp_nm_per_rad = 9.0\ndamping_nm_s_per_rad = 0.02\n\n[outputs]",
+        "[servos]\narmature_kg_m2 = 1e-4\n\n[servos.overrides.r_knee_pitch]\nkp_nm_per_rad = 9.0\ndamping_nm_s_per_rad = 0.02\n\n[servos.overrides.r]\nkp_nm_per_rad = 7.0\nkd_nm_s_per_rad = 0.1\n\n[outputs]",
     );
     let s = climb_scene::Scene::from_str_at(&text, &scene.path).unwrap();
     let table = climb_sim::servo::servo_table(&model, &s.servos, &s.path).unwrap();
@@ -105,7 +105,11 @@ fn servo_data_comes_from_the_scene_with_per_joint_overrides() {
     let hip = model.dof_index("r_hip_pitch").unwrap();
     assert_eq!(table[knee].kp_nm_per_rad, 9.0);
     assert_eq!(table[knee].damping_nm_s_per_rad, 0.02);
-    assert_eq!(table[hip].kp_nm_per_rad, 6.0);
+    // The group `r` (every right-side joint) applies where the joint has no entry of its own.
+    assert_eq!(table[knee].kd_nm_s_per_rad, 0.1);
+    assert_eq!(table[hip].kp_nm_per_rad, 7.0);
+    let l_hip = model.dof_index("l_hip_pitch").unwrap();
+    assert_eq!(table[l_hip].kp_nm_per_rad, 6.0);
     assert_eq!(table[hip].armature_kg_m2, 1e-4);
     // The URDF's damping when not overridden.
     assert_eq!(table[hip].damping_nm_s_per_rad, 0.01);
@@ -117,13 +121,13 @@ fn servo_data_comes_from_the_scene_with_per_joint_overrides() {
         err.contains("servos.armature_kg_m2") && err.contains("-1"),
         "{err}"
     );
-    let unknown = text.replace("servos.overrides.r_knee_pitch", "servos.overrides.r_knee");
+    let unknown = text.replace("servos.overrides.r_knee_pitch", "servos.overrides.r_wrist");
     let s = climb_scene::Scene::from_str_at(&unknown, &scene.path).unwrap();
     let err = climb_sim::servo::servo_table(&model, &s.servos, &s.path)
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("servos.overrides.r_knee") && err.contains("hang.toml"),
+        err.contains("servos.overrides.r_wrist") && err.contains("hang.toml"),
         "{err}"
     );
 }
