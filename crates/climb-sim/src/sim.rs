@@ -31,6 +31,9 @@ pub const HOOK_MIN_FORCE_N: f64 = 0.2;
 /// constraints, so one iteration leaves the servos short of their law: 2.4e-3 rad steady error
 /// in the hang at dt = 4 ms; 8 iterations give 9e-5 rad for 6 % more time (docs/simulation.md).
 pub const SOLVER_PGS_ITERATIONS: usize = 8;
+/// A joint's limit constraint is active when the joint is within this angle (plus two steps
+/// of travel) of a limit, rad; farther away it cannot be reached within the step.
+pub const LIMIT_ACTIVATION_RAD: f64 = 0.05;
 /// Ring colliders are polygons of this many capsules around the ring's centre line.
 const RING_SEGMENTS: usize = 12;
 
@@ -154,6 +157,8 @@ pub struct Sim {
     options: SimOptions,
     holds: BTreeMap<String, Point3<f64>>,
     limb_frames: [LimbFrame; 4],
+    /// Position limits per DOF, rad.
+    limits: Vec<(f64, f64)>,
 
     params: IntegrationParameters,
     pipeline: PhysicsPipeline,
@@ -514,6 +519,7 @@ impl Sim {
             options,
             holds,
             limb_frames,
+            limits: model.position_limits(),
             params,
             pipeline: PhysicsPipeline::new(),
             islands: IslandManager::new(),
@@ -815,6 +821,14 @@ impl Sim {
                 link.joint
                     .data
                     .set_motor_max_force(JointAxis::AngX, max as f32);
+                // A limit row costs a solve with the multibody's mass matrix even when the
+                // joint is far from it: switch it on only near the limit.
+                let (lo, hi) = self.limits[d];
+                let margin = LIMIT_ACTIVATION_RAD + 2.0 * qd[d].abs() * dt;
+                let near = q[d] < lo + margin || q[d] > hi - margin;
+                if lo.is_finite() && hi.is_finite() {
+                    link.joint.data.limit_axes.set(JointAxesMask::ANG_X, near);
+                }
             }
         }
         let before = self.body_poses();
