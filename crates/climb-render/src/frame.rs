@@ -91,16 +91,29 @@ pub enum Material {
 
 /// Which vertex buffer an instance draws.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+///
+/// Draw order is this order (instances are sorted by key, stably): the robot first, then the
+/// rings, then the board and the floor, so that the depth test rejects hidden fragments
+/// before they are shaded (a CPU rasteriser pays for every shaded fragment).
 pub enum MeshKey {
-    Box,
-    Cylinder,
-    Sphere,
-    Cone,
+    /// A mesh file (its winding is not trusted, so it is drawn without back-face culling).
+    File(PathBuf),
     /// Capsule radius and length (m) as `f32` bits: the shape is not a scaled unit mesh.
     Capsule(u32, u32),
+    Sphere,
+    Cylinder,
+    Cone,
     /// Torus centre-line and tube radius (m) as `f32` bits.
     Torus(u32, u32),
-    File(PathBuf),
+    Box,
+}
+
+impl MeshKey {
+    /// Whether the mesh's triangles all wind counter-clockwise seen from outside (true for
+    /// the generated primitives), so back faces may be culled.
+    pub fn closed_and_outward(&self) -> bool {
+        !matches!(self, MeshKey::File(_))
+    }
 }
 
 /// One mesh instance: its world transform (may scale), colour and material.
@@ -229,6 +242,13 @@ impl Frame<'_> {
     /// uncoloured.
     pub fn instances_with(&self, colors: Option<&VisualColors>) -> (Vec<Instance>, Vec<Instance>) {
         let mut lit = Vec::new();
+        // Nearest first: the floor's box comes after the board's (see `MeshKey`).
+        if let Some(r) = &self.robot {
+            robot_instances(r, colors, &mut lit);
+        }
+        if let Some(w) = &self.wall {
+            wall_instances(w, &mut lit);
+        }
         if self.floor {
             // Top face at z = 0.
             let t = 0.01;
@@ -243,12 +263,6 @@ impl Frame<'_> {
                 rgb: FLOOR_RGB,
                 material: Material::Floor,
             });
-        }
-        if let Some(w) = &self.wall {
-            wall_instances(w, &mut lit);
-        }
-        if let Some(r) = &self.robot {
-            robot_instances(r, colors, &mut lit);
         }
         (lit, overlay_instances(&self.overlays))
     }
@@ -313,24 +327,14 @@ fn wall_instances(w: &WallView<'_>, out: &mut Vec<Instance>) {
     );
     for c in &w.rings_m {
         // The ring lies level (axis z), like an eye bolt turned flat: the hooks drop into it
-        // from above and the feet stand on it. Its bolt runs from the face to the ring's back.
+        // from above and the feet stand on it. Its bolt (8 mm long, hidden behind the ring's
+        // back from most views) is not drawn.
         out.push(Instance {
             mesh: MeshKey::Torus(major.to_bits(), minor.to_bits()),
             world_from_mesh: Matrix4::new_translation(&c.coords),
             rgb: RING_RGB,
             material: Material::Plain,
         });
-        let back = Point3::new(c.x, c.y + major as f64, c.z);
-        if back.y < 0.0
-            && let Some(m) = along(&Point3::new(c.x, 0.0, c.z), &back, minor as f64, true)
-        {
-            out.push(Instance {
-                mesh: MeshKey::Cylinder,
-                world_from_mesh: m,
-                rgb: RING_RGB,
-                material: Material::Plain,
-            });
-        }
     }
 }
 

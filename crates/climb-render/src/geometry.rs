@@ -18,10 +18,11 @@ pub struct Vertex {
 /// Segments around a curved primitive; set by eye at 640 × 480 (a 0.4 m robot seen from 1.6 m
 /// shows no facets on its capsule limbs at 32).
 pub const ROUND_SEGMENTS: usize = 32;
-/// Segments around a torus's tube (wire radius a few mm: 12 is smooth at any camera distance).
-pub const TUBE_SEGMENTS: usize = 12;
-/// Segments around a torus's centre line.
-pub const RING_SEGMENTS: usize = 48;
+/// Segments around a torus's tube and around its centre line. A ring is about 12 pixels wide
+/// at 640 × 480, so 8 × 24 facets look round; the count matters because CPU rasterisers pay
+/// per triangle (34 rings at 12 × 48 facets cost lavapipe about half of each frame).
+pub const TUBE_SEGMENTS: usize = 8;
+pub const RING_SEGMENTS: usize = 24;
 
 fn v(p: [f32; 3], n: [f32; 3]) -> Vertex {
     Vertex {
@@ -237,10 +238,10 @@ mod tests {
     }
 
     // Tessellated volumes fall short of the exact ones: an inscribed n-gon has the fraction
-    // n·sin(2π/n)/(2π) of the circle's area, 0.994 at n = 32 (2 % bounds it) and 0.955 for the
-    // torus tube's 12 (5 % bounds it).
+    // n·sin(2π/n)/(2π) of the circle's area, 0.994 at n = 32 (2 % bounds it) and 0.90 for the
+    // torus tube's 8 (with its 24 around, 12 % bounds it).
     const FACET_VOLUME_REL: f32 = 0.02;
-    const TUBE_VOLUME_REL: f32 = 0.05;
+    const TUBE_VOLUME_REL: f32 = 0.12;
 
     #[test]
     fn primitives_wind_outward_with_their_exact_volumes() {

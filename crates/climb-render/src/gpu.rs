@@ -10,8 +10,8 @@ use crate::RenderError;
 use crate::camera::{Pinhole, light_clip_from_world};
 use crate::depth::{DepthImage, KinectCamera};
 use crate::frame::{
-    FLOOR_TILE_M, Frame, HOLE_RADIUS_M, Instance, InstanceRaw, MeshKey, VisualColors, board_rect_m,
-    urdf_visual_colors,
+    FLOOR_TILE_M, Frame, HOLE_RADIUS_M, Instance, InstanceRaw, Material, MeshKey, VisualColors,
+    board_rect_m, urdf_visual_colors,
 };
 use crate::geometry::{self, Vertex};
 
@@ -58,7 +58,7 @@ impl Default for RendererOptions {
             backend: BackendPreference::Auto,
             msaa_samples: 4,
             shadows: true,
-            shadow_map_px: 2048,
+            shadow_map_px: 1024,
         }
     }
 }
@@ -92,7 +92,7 @@ const AMBIENT: f32 = 0.32;
 /// Background colour (linear), a pale studio grey-blue.
 const CLEAR_RGB: [f64; 3] = [0.60, 0.66, 0.74];
 /// Shadow-map depth bias in light clip units (the light's depth range is 4 × the scene
-/// radius, about 5 m: 2e-4 is 1 mm, enough against acne at 2048² without detaching shadows).
+/// radius, about 5 m: 2e-4 is 1 mm, enough against acne at 1024² without detaching shadows).
 const SHADOW_BIAS: f32 = 2e-4;
 /// Depth range of the render camera, m.
 const NEAR_M: f64 = 0.02;
@@ -164,10 +164,11 @@ pub struct Renderer {
     bg_light: wgpu::BindGroup,
     bg_shadow: wgpu::BindGroup,
     shadow_view: wgpu::TextureView,
-    lit: wgpu::RenderPipeline,
-    overlay: wgpu::RenderPipeline,
-    shadow: wgpu::RenderPipeline,
-    range: wgpu::RenderPipeline,
+    /// Pipelines as (for meshes of trusted winding, back faces culled; for the others).
+    lit: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    overlay: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    shadow: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    range: (wgpu::RenderPipeline, wgpu::RenderPipeline),
     meshes: HashMap<MeshKey, GpuMesh>,
     /// Named-material colours per URDF file (see `frame::urdf_visual_colors`).
     colors: HashMap<std::path::PathBuf, VisualColors>,
@@ -397,7 +398,8 @@ impl Renderer {
         let buffers = vertex_layouts();
         let buffers: Vec<Option<wgpu::VertexBufferLayout>> =
             buffers.into_iter().map(Some).collect();
-        let pipeline = |label: &str,
+        let pipeline = |cull: Option<wgpu::Face>,
+                        label: &str,
                         layout: &wgpu::PipelineLayout,
                         fs: Option<(&str, wgpu::TextureFormat)>,
                         depth_write: bool,
@@ -416,7 +418,7 @@ impl Renderer {
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
+                    cull_mode: cull,
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -441,42 +443,64 @@ impl Renderer {
             })
         };
         let no_bias = wgpu::DepthBiasState::default();
-        let lit = pipeline(
-            "lit",
-            &layout_lit,
-            Some(("fs_main", COLOR_FORMAT)),
-            true,
-            wgpu::CompareFunction::Less,
-            samples,
-            no_bias,
-        );
-        let overlay = pipeline(
-            "overlay",
-            &layout_lit,
-            Some(("fs_main", COLOR_FORMAT)),
-            false,
-            wgpu::CompareFunction::Always,
-            samples,
-            no_bias,
-        );
-        let shadow = pipeline(
-            "shadow",
-            &layout_plain,
-            None,
-            true,
-            wgpu::CompareFunction::Less,
-            1,
-            no_bias,
-        );
-        let range = pipeline(
-            "depth camera",
-            &layout_plain,
-            Some(("fs_depth", RANGE_FORMAT)),
-            true,
-            wgpu::CompareFunction::Less,
-            1,
-            no_bias,
-        );
+        let both = |f: &dyn Fn(Option<wgpu::Face>) -> wgpu::RenderPipeline| {
+            (f(Some(wgpu::Face::Back)), f(None))
+        };
+        let lit = both(&|c| {
+            pipeline(
+                c,
+                "lit",
+                &layout_lit,
+                Some((
+                    if options.shadows {
+                        "fs_lit"
+                    } else {
+                        "fs_lit_unshadowed"
+                    },
+                    COLOR_FORMAT,
+                )),
+                true,
+                wgpu::CompareFunction::Less,
+                samples,
+                no_bias,
+            )
+        });
+        let overlay = both(&|c| {
+            pipeline(
+                c,
+                "overlay",
+                &layout_lit,
+                Some(("fs_overlay", COLOR_FORMAT)),
+                false,
+                wgpu::CompareFunction::Always,
+                samples,
+                no_bias,
+            )
+        });
+        let shadow = both(&|c| {
+            pipeline(
+                c,
+                "shadow",
+                &layout_plain,
+                None,
+                true,
+                wgpu::CompareFunction::Less,
+                1,
+                no_bias,
+            )
+        });
+        let range = both(&|c| {
+            pipeline(
+                c,
+                "depth camera",
+                &layout_plain,
+                Some(("fs_depth", RANGE_FORMAT)),
+                true,
+                wgpu::CompareFunction::Less,
+                1,
+                no_bias,
+            )
+        });
 
         let instance_capacity = 256;
         let instances = device.create_buffer(&wgpu::BufferDescriptor {
@@ -607,12 +631,23 @@ impl Renderer {
         ranges
     }
 
-    fn draw<'p>(&'p self, pass: &mut wgpu::RenderPass<'p>, ranges: &[(MeshKey, u32, u32)]) {
+    fn draw<'p>(
+        &'p self,
+        pass: &mut wgpu::RenderPass<'p>,
+        pipelines: &'p (wgpu::RenderPipeline, wgpu::RenderPipeline),
+        ranges: &[(MeshKey, u32, u32)],
+    ) {
         pass.set_vertex_buffer(1, self.instances.slice(..));
+        let mut current = None;
         for (key, first, count) in ranges {
             let mesh = &self.meshes[key];
             if mesh.vertices == 0 {
                 continue;
+            }
+            let culled = key.closed_and_outward();
+            if current != Some(culled) {
+                pass.set_pipeline(if culled { &pipelines.0 } else { &pipelines.1 });
+                current = Some(culled);
             }
             pass.set_vertex_buffer(0, mesh.buffer.slice(..));
             pass.draw(0..mesh.vertices, *first..first + count);
@@ -767,10 +802,16 @@ impl Renderer {
 
     /// Render a frame to an RGBA image (sRGB, `frame.camera`'s size).
     pub fn render(&mut self, frame: &Frame<'_>) -> Result<image::RgbaImage, RenderError> {
-        let (mut lit, mut overlays) = self.frame_instances(frame);
+        let (lit, mut overlays) = self.frame_instances(frame);
         self.ensure_meshes(&lit)?;
         self.ensure_meshes(&overlays)?;
-        let ranges = self.upload_instances(&mut [&mut lit, &mut overlays]);
+        // Only the robot and the rings cast shadows worth drawing (the light comes from the
+        // climber's side, so the board's own shadow falls behind it); leaving the board and
+        // the floor out of the shadow map keeps the shadow pass cheap.
+        let (mut casters, mut receivers): (Vec<Instance>, Vec<Instance>) = lit
+            .into_iter()
+            .partition(|i| !matches!(i.material, Material::Board | Material::Floor));
+        let ranges = self.upload_instances(&mut [&mut casters, &mut receivers, &mut overlays]);
         let (centre, radius) = frame.shadow_bounds();
         let light_clip = light_clip_from_world(&Vector3::from(LIGHT_TRAVEL), &centre, radius);
         let globals = self.globals(&frame.camera, frame, &light_clip);
@@ -799,9 +840,8 @@ impl Renderer {
                 }),
                 ..Default::default()
             });
-            pass.set_pipeline(&self.shadow);
             pass.set_bind_group(0, &self.bg_light, &[]);
-            self.draw(&mut pass, &ranges[0]);
+            self.draw(&mut pass, &self.shadow, &ranges[0]);
         }
         {
             let (view, resolve) = match &t.color_msaa {
@@ -840,10 +880,9 @@ impl Renderer {
             });
             pass.set_bind_group(0, &self.bg_main, &[]);
             pass.set_bind_group(1, &self.bg_shadow, &[]);
-            pass.set_pipeline(&self.lit);
-            self.draw(&mut pass, &ranges[0]);
-            pass.set_pipeline(&self.overlay);
-            self.draw(&mut pass, &ranges[1]);
+            self.draw(&mut pass, &self.lit, &ranges[0]);
+            self.draw(&mut pass, &self.lit, &ranges[1]);
+            self.draw(&mut pass, &self.overlay, &ranges[2]);
         }
         let bytes = self.read_back(enc, &t.color, &t.readback, w, h)?;
         image::RgbaImage::from_raw(w, h, bytes)
@@ -885,9 +924,8 @@ impl Renderer {
                 }),
                 ..Default::default()
             });
-            pass.set_pipeline(&self.range);
             pass.set_bind_group(0, &self.bg_main, &[]);
-            self.draw(&mut pass, &ranges[0]);
+            self.draw(&mut pass, &self.range, &ranges[0]);
         }
         let bytes = self.read_back(enc, &t.range, &t.readback, w, h)?;
         Ok(bytes

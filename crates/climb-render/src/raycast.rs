@@ -1,5 +1,4 @@
-//! Exact ray casts against the analytic scene the depth camera sees (board, floor, rings and
-//! their bolts), independent of the GPU and of tessellation: the reference the depth images
+//! Exact ray casts against the analytic scene the depth camera sees (board, floor and rings), independent of the GPU and of tessellation: the reference the depth images
 //! are checked against.
 
 use climb_scene::Wall;
@@ -12,7 +11,7 @@ use crate::frame::{FLOOR_HALF_M, board_rect_m};
 pub enum Surface {
     Board,
     Floor,
-    /// Ring or bolt of hold number `k` (index into the rings given).
+    /// The ring of hold number `k` (index into the rings given).
     Ring(usize),
 }
 
@@ -80,32 +79,6 @@ fn ray_torus(
     None
 }
 
-/// First hit of a ray with a cylinder of radius `r` along y from y = `y0` to y = `y1` at (x, z).
-fn ray_bolt(
-    o: &Point3<f64>,
-    d: &Vector3<f64>,
-    x: f64,
-    z: f64,
-    r: f64,
-    y0: f64,
-    y1: f64,
-) -> Option<f64> {
-    let (ox, oz) = (o.x - x, o.z - z);
-    let a = d.x * d.x + d.z * d.z;
-    if a < 1e-15 {
-        return None;
-    }
-    let b = ox * d.x + oz * d.z;
-    let c = ox * ox + oz * oz - r * r;
-    let disc = b * b - a * c;
-    if disc < 0.0 {
-        return None;
-    }
-    let t = (-b - disc.sqrt()) / a;
-    let y = o.y + d.y * t;
-    (t > 0.0 && y >= y0.min(y1) && y <= y0.max(y1)).then_some(t)
-}
-
 impl AnalyticScene<'_> {
     /// The nearest surface along a ray from `o` with unit direction `d`: distance and surface.
     pub fn cast(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<(f64, Surface)> {
@@ -140,10 +113,6 @@ impl AnalyticScene<'_> {
         let (major, minor) = (ring.radius_mm / 1000.0, ring.wire_radius_mm / 1000.0);
         for (k, c) in self.rings_m.iter().enumerate() {
             take(ray_torus(o, d, c, major, minor), Surface::Ring(k));
-            let back = c.y + major;
-            if back < 0.0 {
-                take(ray_bolt(o, d, c.x, c.z, minor, 0.0, back), Surface::Ring(k));
-            }
         }
         best
     }

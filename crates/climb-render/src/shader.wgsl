@@ -1,4 +1,5 @@
-// The one shader module of the renderer: a lit pass with shadow mapping (fs_main), a
+// The one shader module of the renderer: a lit pass with shadow mapping (fs_lit, or
+// fs_lit_unshadowed), overlays (fs_overlay), a
 // depth-only shadow pass (vs_main without a fragment stage), and the depth camera (fs_depth)
 // that writes the distance along the optical axis, in metres, as raw f32 bits into an R32Uint
 // target (R32Float is not renderable on llvmpipe GL; see the wgpu notes).
@@ -52,7 +53,6 @@ struct VsOut {
 const MAT_PLAIN: f32 = 0.0;
 const MAT_BOARD: f32 = 1.0;
 const MAT_FLOOR: f32 = 2.0;
-const MAT_OVERLAY: f32 = 3.0;
 
 @vertex
 fn vs_main(v: VsIn) -> VsOut {
@@ -68,75 +68,90 @@ fn vs_main(v: VsIn) -> VsOut {
     return out;
 }
 
-// Fraction of light reaching `world` (1 = lit): 3 × 3 percentage-closer filtering.
+// Fraction of light reaching `world` (1 = lit): one tap of the comparison sampler, which
+// filters the 2 × 2 nearest texels. CPU rasterisers execute both sides of a branch, so every
+// texture tap here costs every fragment: each tap more costs lavapipe about 6 ms a frame.
 fn shadow_factor(world: vec3<f32>, n: vec3<f32>) -> f32 {
     let ls = g.light_clip_from_world * vec4<f32>(world + n * 0.002, 1.0);
     let p = ls.xyz / ls.w;
     let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
-    var lit = 0.0;
-    for (var i = -1; i <= 1; i++) {
-        for (var j = -1; j <= 1; j++) {
-            let o = vec2<f32>(f32(i), f32(j)) * g.params.x;
-            lit += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, p.z - g.params.y);
-        }
-    }
+    let lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv, p.z - g.params.y);
     let inside = all(uv >= vec2<f32>(0.0)) && all(uv <= vec2<f32>(1.0)) && p.z <= 1.0;
-    return select(1.0, lit / 9.0, inside);
+    return select(1.0, lit, inside);
 }
 
-@fragment
-fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    // Screen-space footprint for anti-aliased procedural patterns (derivatives must be taken
-    // in uniform control flow, so before any branch).
+// x⁴⁸ by repeated squaring (pow costs an exp and a log per fragment on a CPU rasteriser).
+fn pow48(x: f32) -> f32 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let x16 = x8 * x8;
+    return x16 * x16 * x16;
+}
+
+// Surface shading with or without shadows (`shadowed` is a constant at each call, so the
+// unused path is compiled away).
+fn shade(in: VsOut, shadowed: bool) -> vec4<f32> {
+    // Screen-space footprint for the anti-aliased holes (derivatives must be taken in uniform
+    // control flow, so first).
     let fw = fwidth(in.world);
     let footprint = max(max(fw.x, fw.y), fw.z);
 
     let to_eye = normalize(g.eye.xyz - in.world);
     var n = normalize(in.normal);
     // Two-sided lighting: mesh winding from files is not trusted.
-    if dot(n, to_eye) < 0.0 {
-        n = -n;
-    }
-    var base = in.color.rgb;
+    n = select(n, -n, dot(n, to_eye) < 0.0);
 
-    if in.material == MAT_BOARD {
-        // Drilled holes on the climbing face (normal towards −y): dark discs on the grid.
-        let x = in.world.x - g.board.x;
-        let y = (g.board.y + g.board.w) - in.world.z; // down from the top edge
-        let pitch = g.holes.x;
-        let cx = round((x - g.holes.y) / pitch) * pitch + g.holes.y;
-        let cy = round((y - g.holes.z) / pitch) * pitch + g.holes.z;
-        let r = g.holes.w;
-        let inside_board = cx >= r && cx <= g.board.z - r && cy >= r && cy <= g.board.w - r;
-        let d = length(vec2<f32>(x - cx, y - cy));
-        let hole = (1.0 - smoothstep(r - footprint, r + footprint, d)) * select(0.0, 1.0, inside_board && n.y < -0.5);
-        // Faint plywood grain along x.
-        let grain = 0.04 * sin(in.world.z * 900.0 + sin(in.world.x * 40.0) * 3.0);
-        base = mix(base * (1.0 + grain), vec3<f32>(0.05, 0.04, 0.03), hole);
-    } else if in.material == MAT_FLOOR {
-        let t = g.params.z;
-        let c = floor(in.world.x / t) + floor(in.world.y / t);
-        let checker = select(0.82, 1.0, fract(c * 0.5) < 0.25);
-        base = base * checker;
-    }
-
-    if in.material == MAT_OVERLAY {
-        // Overlays are lit softly and never shadowed, so they read against anything.
-        let d = max(dot(n, g.light_dir.xyz), 0.0);
-        return vec4<f32>(base * (0.55 + 0.45 * d), 1.0);
-    }
+    // Board: drilled holes on the climbing face (normal towards −y), dark discs on the grid.
+    // Computed for every fragment and selected (branches would run both sides anyway).
+    let is_board = in.material == MAT_BOARD;
+    let x = in.world.x - g.board.x;
+    let y = (g.board.y + g.board.w) - in.world.z; // down from the top edge
+    let pitch = g.holes.x;
+    let cx = round((x - g.holes.y) / pitch) * pitch + g.holes.y;
+    let cy = round((y - g.holes.z) / pitch) * pitch + g.holes.z;
+    let r = g.holes.w;
+    let on_grid = cx >= r && cx <= g.board.z - r && cy >= r && cy <= g.board.w - r;
+    let d = length(vec2<f32>(x - cx, y - cy));
+    let hole = (1.0 - smoothstep(r - footprint, r + footprint, d))
+        * select(0.0, 1.0, is_board && on_grid && n.y < -0.5);
+    // Floor: a checkerboard of square tiles.
+    let t = g.params.z;
+    let c = floor(in.world.x / t) + floor(in.world.y / t);
+    let checker = select(1.0, select(0.82, 1.0, fract(c * 0.5) < 0.25), in.material == MAT_FLOOR);
+    let base = mix(in.color.rgb * checker, vec3<f32>(0.05, 0.04, 0.03), hole);
 
     let l = g.light_dir.xyz;
     var shadow = 1.0;
-    if g.light_dir.w > 0.5 {
+    if shadowed {
         shadow = shadow_factor(in.world, n);
     }
     let diffuse = max(dot(n, l), 0.0) * shadow;
     let h = normalize(l + to_eye);
-    let spec = pow(max(dot(n, h), 0.0), 48.0) * 0.25 * shadow * select(1.0, 0.2, in.material == MAT_FLOOR);
+    let spec = pow48(max(dot(n, h), 0.0)) * 0.25 * shadow * select(1.0, 0.2, in.material == MAT_FLOOR);
     let ambient = g.light_color.w;
     let rgb = base * (ambient + (1.0 - ambient) * diffuse * g.light_color.rgb) + vec3<f32>(spec);
     return vec4<f32>(rgb, 1.0);
+}
+
+@fragment
+fn fs_lit(in: VsOut) -> @location(0) vec4<f32> {
+    return shade(in, true);
+}
+
+@fragment
+fn fs_lit_unshadowed(in: VsOut) -> @location(0) vec4<f32> {
+    return shade(in, false);
+}
+
+// Overlays are lit softly and never shadowed, so they read against anything.
+@fragment
+fn fs_overlay(in: VsOut) -> @location(0) vec4<f32> {
+    let to_eye = normalize(g.eye.xyz - in.world);
+    var n = normalize(in.normal);
+    n = select(n, -n, dot(n, to_eye) < 0.0);
+    let d = max(dot(n, g.light_dir.xyz), 0.0);
+    return vec4<f32>(in.color.rgb * (0.55 + 0.45 * d), 1.0);
 }
 
 // Depth camera: distance along the optical axis, metres, as f32 bits (0 stays "no reading").

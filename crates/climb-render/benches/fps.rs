@@ -1,0 +1,151 @@
+//! Frames per second at 640 × 480 for the pegboard scene with the robot, on each backend
+//! found (Vulkan, GL), for the full renderer and with its costly parts off; and the Kinect
+//! depth camera. Each frame includes building the draw list from link poses, the shadow and
+//! main passes, MSAA resolve and the readback into an `RgbaImage` (PNG encoding excluded,
+//! reported separately). Prints medians.
+//!
+//! `cargo bench -p climb-render --bench fps` (frames per configuration: `FPS_FRAMES`, default 60).
+
+use climb_model::{LoadOptions, Model};
+use climb_render::{
+    BackendPreference, Frame, KinectCamera, Overlays, Renderer, RendererOptions, RobotView,
+};
+use climb_scene::Scene;
+use std::path::PathBuf;
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let scene = Scene::from_file(root.join("scenes/pegboard.toml")).expect("pegboard scene");
+    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).expect("robot");
+    let pose = climb_render::initial_pose(&scene, &model).expect("pose");
+    let frames: usize = std::env::var("FPS_FRAMES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60);
+    let mut cam = scene.camera.clone();
+    (cam.width_px, cam.height_px) = (640, 480);
+    let camera = climb_render::scene_camera(&cam).expect("camera");
+    let kinect = KinectCamera::from_scene(&scene.camera).expect("kinect");
+
+    println!("pegboard + robot, 640 × 480, {frames} frames each, medians");
+    for backend in [BackendPreference::Vulkan, BackendPreference::Gl] {
+        for (label, msaa, shadows) in [
+            ("MSAA 4x + shadows", 4, true),
+            ("MSAA 4x, no shadows", 4, false),
+            ("no MSAA, shadows", 1, true),
+            ("no MSAA, no shadows", 1, false),
+        ] {
+            let mut r = match Renderer::new(&RendererOptions {
+                backend,
+                msaa_samples: msaa,
+                shadows,
+                ..Default::default()
+            }) {
+                Ok(r) => r,
+                Err(e) => {
+                    println!("{backend:?}: no adapter ({e})");
+                    break;
+                }
+            };
+            let mut times = Vec::with_capacity(frames);
+            let mut png_ms = Vec::new();
+            for k in 0..frames + 5 {
+                // Move a shoulder a little every frame so each frame is built from new poses.
+                let mut q = pose.q.clone();
+                q[model.dof_index("r_shoulder_pitch").unwrap()] = 0.02 * k as f64;
+                let t0 = Instant::now();
+                let links = model.link_poses(&pose.world_from_root, &q).unwrap();
+                let frame = Frame {
+                    camera: camera.clone(),
+                    wall: Some(climb_render::scene_wall(&scene)),
+                    robot: Some(RobotView {
+                        model: &model,
+                        world_from_link: &links,
+                    }),
+                    floor: true,
+                    overlays: Overlays {
+                        cog_m: Some(model.center_of_mass_from_poses(&links).unwrap()),
+                        ..Default::default()
+                    },
+                };
+                let img = r.render(&frame).unwrap();
+                let dt = t0.elapsed().as_secs_f64();
+                if k >= 5 {
+                    times.push(dt);
+                    if k % 10 == 0 {
+                        let t1 = Instant::now();
+                        std::hint::black_box(climb_render::encode_png(&img).unwrap());
+                        png_ms.push(t1.elapsed().as_secs_f64() * 1e3);
+                    }
+                }
+            }
+            let m = median(times);
+            println!(
+                "{:<7} {:<22} {:7.2} ms/frame  {:6.1} frames/s   (PNG encode {:.1} ms)   [{}]",
+                format!("{backend:?}"),
+                label,
+                m * 1e3,
+                1.0 / m,
+                median(png_ms),
+                r.adapter()
+            );
+        }
+        if let Ok(mut r) = Renderer::new(&RendererOptions {
+            backend,
+            ..Default::default()
+        }) {
+            let frame = Frame {
+                camera: kinect.pinhole.clone(),
+                wall: Some(climb_render::scene_wall(&scene)),
+                robot: None,
+                floor: true,
+                overlays: Overlays::default(),
+            };
+            let mut times = Vec::new();
+            let links = model.link_poses(&pose.world_from_root, &pose.q).unwrap();
+            let same_view = Frame {
+                camera: camera.clone(),
+                robot: Some(RobotView {
+                    model: &model,
+                    world_from_link: &links,
+                }),
+                ..frame.clone()
+            };
+            let mut t_same = Vec::new();
+            for _ in 0..frames {
+                let t0 = Instant::now();
+                std::hint::black_box(r.range_m(&same_view).unwrap());
+                t_same.push(t0.elapsed().as_secs_f64());
+            }
+            let m = median(t_same);
+            println!(
+                "{:<7} {:<22} {:7.2} ms/frame  {:6.1} frames/s",
+                format!("{backend:?}"),
+                "range pass, render view",
+                m * 1e3,
+                1.0 / m
+            );
+            for k in 0..frames + 5 {
+                let t0 = Instant::now();
+                std::hint::black_box(r.depth_image(&frame, &kinect).unwrap());
+                if k >= 5 {
+                    times.push(t0.elapsed().as_secs_f64());
+                }
+            }
+            let m = median(times);
+            println!(
+                "{:<7} {:<22} {:7.2} ms/frame  {:6.1} frames/s",
+                format!("{backend:?}"),
+                "Kinect depth 640x480",
+                m * 1e3,
+                1.0 / m
+            );
+        }
+    }
+}
