@@ -1,7 +1,8 @@
 //! Benchmark of the four-grip hang (`scenes/hang.toml`) on one core: wall time per simulated
 //! second for several (dt, substeps), with the accuracy each buys — the largest deviation of
 //! the CoG trace from a reference run at dt = 0.25 ms — and a profile of where a step's time
-//! goes. Prints medians; asserts nothing.
+//! goes. Prints medians of wall time and of the thread's CPU time (the machine is shared);
+//! asserts nothing.
 //!
 //! `cargo bench -p climb-sim --bench hang [-- SECONDS REPEATS]`
 
@@ -21,7 +22,7 @@ fn run(
     substeps: usize,
     seconds: f64,
     profile: bool,
-) -> (Vec<Point3<f64>>, f64, Option<StepProfile>) {
+) -> (Vec<Point3<f64>>, Times, Option<StepProfile>) {
     let mut scene = scene.clone();
     scene.simulation.dt_s = dt;
     scene.simulation.substeps = substeps;
@@ -34,13 +35,31 @@ fn run(
     let mut cog = vec![sim.state().cog];
     // The wall time includes the 100 Hz state sampling (a few µs per sample).
     let t = std::time::Instant::now();
+    let cpu0 = cpu_time_s();
     for i in 1..=steps {
         sim.step().expect("hang steps");
         if i % per_sample == 0 {
             cog.push(sim.state().cog);
         }
     }
-    (cog, t.elapsed().as_secs_f64(), sim.profile().cloned())
+    let times = Times {
+        wall_s: t.elapsed().as_secs_f64(),
+        cpu_s: cpu_time_s().zip(cpu0).map(|(b, a)| b - a),
+    };
+    (cog, times, sim.profile().cloned())
+}
+
+struct Times {
+    wall_s: f64,
+    /// CPU time of this thread (Linux `/proc/thread-self/schedstat`): unlike the wall time it
+    /// does not count the time other processes hold the core.
+    cpu_s: Option<f64>,
+}
+
+fn cpu_time_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -68,15 +87,15 @@ fn main() {
 
 fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) {
     println!("four-grip hang, {seconds} s simulated, median of {repeats} runs, one thread");
-    let (reference, ref_wall, _) = run(model, scene, REFERENCE_DT_S, 1, seconds, false);
+    let (reference, ref_t, _) = run(model, scene, REFERENCE_DT_S, 1, seconds, false);
     println!(
-        "reference dt = {} ms, 1 substep: {:.1} ms per simulated s",
+        "reference dt = {} ms, 1 substep: {:.1} ms wall per simulated s",
         REFERENCE_DT_S * 1000.0,
-        1000.0 * ref_wall / seconds
+        1000.0 * ref_t.wall_s / seconds
     );
     println!(
-        "{:>8} {:>9} {:>12} {:>10} {:>22}",
-        "dt_ms", "substeps", "us_per_step", "ms_per_s", "max_cog_dev_vs_ref_mm"
+        "{:>8} {:>9} {:>12} {:>10} {:>14} {:>22}",
+        "dt_ms", "substeps", "us_per_step", "ms_per_s", "cpu_ms_per_s", "max_cog_dev_vs_ref_mm"
     );
     let configs = [
         (0.001, 4),
@@ -90,10 +109,12 @@ fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) {
     ];
     for (dt, sub) in configs {
         let mut walls = Vec::new();
+        let mut cpus = Vec::new();
         let mut cog = Vec::new();
         for _ in 0..repeats {
-            let (c, w, _) = run(model, scene, dt, sub, seconds, false);
-            walls.push(w);
+            let (c, t, _) = run(model, scene, dt, sub, seconds, false);
+            walls.push(t.wall_s);
+            cpus.push(t.cpu_s.unwrap_or(f64::NAN));
             cog = c;
         }
         let dev = cog
@@ -102,13 +123,15 @@ fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) {
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
         let w = median(walls);
+        let c = median(cpus);
         let steps = seconds / dt;
         println!(
-            "{:>8} {:>9} {:>12.1} {:>10.1} {:>22.4}",
+            "{:>8} {:>9} {:>12.1} {:>10.1} {:>14.1} {:>22.4}",
             dt * 1000.0,
             sub,
             1e6 * w / steps,
             1000.0 * w / seconds,
+            1000.0 * c / seconds,
             dev * 1000.0
         );
     }
