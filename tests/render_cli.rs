@@ -42,13 +42,13 @@ fn no_adapter(out: &Output, what: &str) -> bool {
     false
 }
 
-/// Reference-image tolerance: a pixel differs when a channel is more than 48/255 off, and at
+/// Reference-image tolerance: a pixel differs when a channel is more than 16/255 off, and at
 /// most 0.01 % of the pixels (7 of 320 × 240) may differ. Set by measurement on Mesa 22.3.6:
-/// lavapipe (Vulkan) and llvmpipe (GL) renders differ in 26 pixels, by at most 39/255 (edge
-/// coverage), so none beyond the threshold; one ring fewer on the board changes 13 pixels
-/// beyond it, which `reference_tolerance_sees_one_missing_ring` checks stays caught.
+/// lavapipe (Vulkan) and llvmpipe (GL) renders differ in 1 pixel by 1/255; one ring fewer on
+/// the board changes 38 pixels beyond the threshold, which
+/// `reference_tolerance_sees_one_missing_ring` checks stays caught.
 const IMAGE_TOL: Tolerance = Tolerance {
-    channel: 48,
+    channel: 16,
     max_fraction: 1e-4,
 };
 
@@ -211,10 +211,32 @@ fn depth_writes_kinect_png_and_corner_file() {
 #[test]
 fn bad_input_exits_2_and_writes_nothing() {
     let png = scratch("never.png");
+    // A camera whose up direction is its view direction names the key and its place.
+    let text = std::fs::read_to_string(repo().join("scenes/pegboard.toml")).unwrap();
+    let urdf = repo().join("urdf/khr3hv.urdf");
+    let text = text.replace(
+        "\"../urdf/khr3hv.urdf\"",
+        &format!("{:?}", urdf.to_str().unwrap()),
+    );
+    let scene = scratch("bad-up.toml");
+    std::fs::write(&scene, format!("{text}\n[camera]\neye_m = [0.455, -1.6, 0.45]\ntarget_m = [0.455, 0.0, 0.45]\nup = [0.0, 1.0, 0.0]\n")).unwrap();
+    let out = climb(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("camera.up") && err.contains("bad-up.toml:"),
+        "{err}"
+    );
+    assert!(!png.exists());
     for args in [
         vec!["render", "scenes/missing.toml", "--out"],
         vec!["render", "scenes/pegboard.toml", "--time", "-1", "--out"],
-        vec!["render", "scenes/pegboard.toml", "--time", "2.5", "--out"],
+        vec!["render", "scenes/pegboard.toml", "--time", "nan", "--out"],
         vec!["depth", "scenes/missing.toml", "--out"],
     ] {
         let mut a = args.clone();

@@ -49,7 +49,7 @@ pub fn scene_camera(camera: &climb_scene::Camera) -> Result<Pinhole, CameraError
     Pinhole::with_vertical_fov(
         nalgebra::Point3::from(camera.eye_m),
         nalgebra::Point3::from(camera.target_m),
-        nalgebra::Vector3::z(),
+        nalgebra::Vector3::from(camera.up),
         camera.fov_deg,
         camera.width_px,
         camera.height_px,

@@ -1,5 +1,5 @@
-//! The robot's pose at the start of a scene, for `climb render --time 0` until the simulator
-//! provides states.
+//! A standing pose for previews, tests and benchmarks that do not run the simulator
+//! (`climb render` draws the simulator's own initial stance, `climb_sim::stance`).
 
 use climb_model::Model;
 use climb_model::bounds::GeometrySet;

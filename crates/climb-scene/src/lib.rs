@@ -286,6 +286,18 @@ pub struct Planning {
     pub move_duration_s: f64,
     /// Goal: the route must end on a hold at most this far below the top edge, mm.
     pub top_margin_mm: f64,
+    /// Where `climb run` takes the holds from when it plans: `scene` (the `[[wall.holds]]`)
+    /// or `kinect` (detected in the simulated Kinect's depth image, §6.3).
+    pub holds_from: HoldsSource,
+}
+
+/// Source of the holds the planner sees.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum HoldsSource {
+    #[default]
+    Scene,
+    Kinect,
 }
 
 impl Default for Planning {
@@ -297,6 +309,7 @@ impl Default for Planning {
             leg_reach_mm: 0.0,
             move_duration_s: 2.0,
             top_margin_mm: 200.0,
+            holds_from: HoldsSource::Scene,
         }
     }
 }
@@ -309,6 +322,9 @@ pub struct Camera {
     pub eye_m: [f64; 3],
     /// Point looked at, m (world).
     pub target_m: [f64; 3],
+    /// World direction shown upwards in the image (default +Z; need not be perpendicular to
+    /// the view direction, must not be parallel to it).
+    pub up: [f64; 3],
     /// Vertical field of view, degrees.
     pub fov_deg: f64,
     /// Image size, pixels.
@@ -329,6 +345,7 @@ impl Default for Camera {
             height_px: 480,
             kinect_eye_m: [0.455, -1.25, 0.455],
             kinect_target_m: [0.455, 0.0, 0.455],
+            up: [0.0, 0.0, 1.0],
         }
     }
 }
@@ -341,6 +358,8 @@ pub struct Outputs {
     pub trace_rate_hz: f64,
     /// Times at which to render snapshot PNGs, s.
     pub snapshots_s: Vec<f64>,
+    /// Also render a snapshot every this many seconds, s (0: none).
+    pub snapshot_every_s: f64,
     /// Whether to draw the CoG plot.
     pub cog_plot: bool,
 }
@@ -350,6 +369,7 @@ impl Default for Outputs {
         Outputs {
             trace_rate_hz: 100.0,
             snapshots_s: Vec::new(),
+            snapshot_every_s: 0.0,
             cog_plot: true,
         }
     }

@@ -309,6 +309,25 @@ impl Scene {
                 "must lie between 1 and 179 degrees",
             ));
         }
+        // Eye, target and up must make a camera: a view direction, and an up not along it.
+        let view: Vec<f64> = (0..3).map(|k| c.target_m[k] - c.eye_m[k]).collect();
+        let cross = [
+            c.up[1] * view[2] - c.up[2] * view[1],
+            c.up[2] * view[0] - c.up[0] * view[2],
+            c.up[0] * view[1] - c.up[1] * view[0],
+        ];
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let sin = norm(&cross) / (norm(&view) * norm(&c.up));
+        if sin.is_nan() || sin <= 1e-6 {
+            let key = if norm(&view) > 0.0 { "up" } else { "target_m" };
+            let at = loc.key_after(loc.table("[camera]", 0), key);
+            return Err(bad(
+                at,
+                &format!("camera.{key}"),
+                format!("{:?}", if key == "up" { c.up } else { c.target_m }),
+                "the camera needs a target away from its eye and an up direction not along the view",
+            ));
+        }
         if c.width_px == 0 || c.height_px == 0 || c.width_px > 8192 || c.height_px > 8192 {
             let at = loc.key_after(loc.table("[camera]", 0), "width_px");
             return Err(bad(
@@ -319,6 +338,15 @@ impl Scene {
             ));
         }
         positive("outputs", "trace_rate_hz", self.outputs.trace_rate_hz)?;
+        let o = &self.outputs;
+        if !(o.snapshot_every_s.is_finite() && o.snapshot_every_s >= 0.0) {
+            let at = loc.key_after(loc.table("[outputs]", 0), "snapshot_every_s");
+            return Err(bad(at, "outputs.snapshot_every_s", o.snapshot_every_s.to_string(), "must be zero (none) or a positive interval in seconds"));
+        }
+        if let Some(t) = o.snapshots_s.iter().find(|t| !(t.is_finite() && **t >= 0.0)) {
+            let at = loc.key_after(loc.table("[outputs]", 0), "snapshots_s");
+            return Err(bad(at, "outputs.snapshots_s", t.to_string(), "snapshot times must be zero or more seconds"));
+        }
         Ok(())
     }
 }

@@ -24,8 +24,8 @@ pub struct Args {
     /// Write the image as an ideal camera sees it, not mirrored as the Kinect delivers it.
     #[arg(long)]
     no_mirror: bool,
-    /// Include the robot in its initial pose (by default the wall is scanned empty, as
-    /// before a climb, §6.3).
+    /// Include the robot in its initial stance (as `climb run` starts it); by default the
+    /// wall is scanned empty, as before a climb (§6.3).
     #[arg(long)]
     with_robot: bool,
     /// Also write an 8-bit picture of the depth image (nearer is brighter) for people to look at.
@@ -53,8 +53,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let links;
     let robot = if args.with_robot {
         model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
-        let pose = climb_render::initial_pose(&scene, &model)?;
-        links = model.link_poses(&pose.world_from_root, &pose.q)?;
+        let stance = climb_sim::stance::initial_stance(&model, &scene)?;
+        links = model.link_poses(&stance.world_from_root, &stance.q)?;
         Some(RobotView {
             model: &model,
             world_from_link: &links,

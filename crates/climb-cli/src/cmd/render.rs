@@ -1,9 +1,13 @@
-//! `climb render SCENE [--time T] --out FILE.png`: an off-screen frame of the scene (the
-//! robot's initial pose at T = 0), with the adapter used printed on stderr.
+//! `climb render SCENE [--time T] --out FILE.png`: an off-screen frame of the scene at time T:
+//! the simulator (`climb_sim::run_scene`, as `climb run` runs it) is run to T and its last
+//! trace sample drawn (at T = 0 the initial stance: the robot hung on `robot.start_holds`, or
+//! at `robot.base_position_m`). The adapter used is printed on stderr.
 
 use anyhow::Context;
 use climb_model::{LoadOptions, Model};
-use climb_render::{BackendPreference, Frame, Overlays, Renderer, RendererOptions, RobotView};
+use climb_render::{
+    BackendPreference, Frame, GripForce, Overlays, Renderer, RendererOptions, RobotView,
+};
 use climb_scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,9 +36,12 @@ pub struct Args {
     /// Turn shadows off.
     #[arg(long)]
     no_shadows: bool,
-    /// Draw the robot's centre of gravity.
+    /// Draw the robot's centre of gravity and its path up to T.
     #[arg(long)]
     cog: bool,
+    /// Draw the grip forces (the holds' pull on the robot) as arrows, 1 cm per newton.
+    #[arg(long)]
+    forces: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
@@ -45,16 +52,29 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.time
         );
     }
-    if args.time > 0.0 {
-        anyhow::bail!(
-            "`--time {}`: rendering a time after the start needs the simulator's states, which `climb render` does not run yet; use `--time 0` (the initial pose)",
-            args.time
-        );
-    }
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())
         .with_context(|| format!("loading the robot of `{}`", args.scene.display()))?;
-    let pose = climb_render::initial_pose(&scene, &model)?;
-    let links = model.link_poses(&pose.world_from_root, &pose.q)?;
+    // The state at T: the simulator run to T (zero steps at T = 0: the initial stance).
+    let options = climb_sim::RunOptions {
+        duration_s: Some(args.time),
+        ..Default::default()
+    };
+    let out =
+        climb_sim::run_scene(&model, &scene, &options, &mut |_, _| {}).with_context(|| {
+            format!(
+                "simulating `{}` to t = {} s",
+                args.scene.display(),
+                args.time
+            )
+        })?;
+    let state = out.samples.last().expect("a run has its first sample");
+    if out.summary.fell {
+        eprintln!(
+            "note: the robot fell at t = {:.3} s ({}); drawing it there",
+            state.t_s,
+            out.summary.fall_reason.as_deref().unwrap_or("fall")
+        );
+    }
 
     let mut cam = scene.camera.clone();
     cam.width_px = args.width.unwrap_or(cam.width_px);
@@ -63,14 +83,30 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("{}: [camera]", args.scene.display()))?;
     let mut overlays = Overlays::default();
     if args.cog {
-        overlays.cog_m = Some(model.center_of_mass_from_poses(&links)?);
+        overlays.cog_m = Some(state.cog);
+        overlays.cog_path_m = out.samples.iter().map(|s| s.cog).collect();
+    }
+    if args.forces {
+        let holds = scene.holds_world();
+        for g in state.grips.iter().filter(|g| g.active) {
+            let at = g
+                .hold
+                .as_ref()
+                .and_then(|h| holds.iter().find(|(id, _)| id == h));
+            if let Some((_, p)) = at {
+                overlays.grip_forces.push(GripForce {
+                    at_m: *p,
+                    force_n: g.force_n.into(),
+                });
+            }
+        }
     }
     let frame = Frame {
         camera,
         wall: Some(climb_render::scene_wall(&scene)),
         robot: Some(RobotView {
             model: &model,
-            world_from_link: &links,
+            world_from_link: &state.world_from_links,
         }),
         floor: true,
         overlays,
@@ -90,11 +126,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let png = climb_render::encode_png(&img).context("encoding the PNG")?;
     super::write_atomic(&args.out, &png)?;
     eprintln!(
-        "wrote {} ({}×{}, t = {} s)",
+        "wrote {} ({}×{}, t = {:.3} s)",
         args.out.display(),
         img.width(),
         img.height(),
-        args.time
+        state.t_s
     );
     Ok(ExitCode::SUCCESS)
 }
