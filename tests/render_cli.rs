@@ -208,6 +208,73 @@ fn depth_writes_kinect_png_and_corner_file() {
     assert!((fx - 320.0 / 28.5f64.to_radians().tan()).abs() < 1e-9);
 }
 
+/// Detection must put every hold within this distance of the scene's, mm (issue #4's depth
+/// round trip, the planner issue's "each within 5 mm").
+const ROUND_TRIP_TOL_MM: f64 = 5.0;
+
+/// Depth round trip: the holds `climb detect` finds in `climb depth`'s image of a scene, with
+/// the corner file written beside it, are the scene's holds, one for one, each within 5 mm.
+#[test]
+fn detect_finds_the_scene_holds_in_the_rendered_depth_image() {
+    let png = scratch("round-trip.png");
+    let out = climb(&[
+        "depth",
+        "scenes/pegboard.toml",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    if no_adapter(&out, "`climb depth`") {
+        return;
+    }
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json = png.with_file_name("round-trip.json");
+    let det = climb(&[
+        "detect",
+        png.to_str().unwrap(),
+        "--corners-file",
+        json.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        det.status.success(),
+        "{}",
+        String::from_utf8_lossy(&det.stderr)
+    );
+    let d: serde_json::Value = serde_json::from_slice(&det.stdout).unwrap();
+    let found: Vec<[f64; 2]> = d["holds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| [h["x_mm"].as_f64().unwrap(), h["y_mm"].as_f64().unwrap()])
+        .collect();
+    let scene = climb_scene::Scene::from_file(repo().join("scenes/pegboard.toml")).unwrap();
+    let truth = scene.holds();
+    assert_eq!(found.len(), truth.len(), "found {found:?}");
+    let mut worst: f64 = 0.0;
+    for h in &truth {
+        let best = found
+            .iter()
+            .map(|f| (f[0] - h.x_mm).hypot(f[1] - h.y_mm))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            best <= ROUND_TRIP_TOL_MM,
+            "{} at ({}, {}): nearest detection {best:.2} mm away",
+            h.id,
+            h.x_mm,
+            h.y_mm
+        );
+        worst = worst.max(best);
+    }
+    eprintln!(
+        "depth round trip: {} holds, worst {worst:.2} mm",
+        truth.len()
+    );
+}
+
 #[test]
 fn bad_input_exits_2_and_writes_nothing() {
     let png = scratch("never.png");
