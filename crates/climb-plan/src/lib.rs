@@ -5,7 +5,10 @@
 //! (top-left origin, y down, eq. 6.2) only where the dissertation speaks them.
 
 pub mod detect;
+pub mod equilibrium;
 pub mod error;
+pub mod local;
+pub mod rhsa;
 pub mod statics;
 
 pub use error::PlanError;

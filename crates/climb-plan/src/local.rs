@@ -1,0 +1,707 @@
+//! The local planner (§6.5): the route's right-hand moves and family hold groups turned into
+//! 4-3-4 contact stances, whole-body poses and a timed joint trajectory.
+//!
+//! 1. **Family-group sequence.** The route gives the right-hand holds V_a → V_b → …; a
+//!    right-hand move V_a → V_b keeps the other three limbs on a family group the two share.
+//!    After arriving at V_b the other limbs re-grip one at a time through family groups of
+//!    V_b until the robot stands on a group V_b shares with the next hold (§6.6, Figs 6.15–
+//!    6.18). *Choice:* that walk is a breadth-first search over V_b's groups (neighbours differ
+//!    in one limb), fewest moves first, ties to the smaller (LH, LF, RF); the first group is
+//!    the shared one with the most scan samples (the deepest inside the reach discs).
+//! 2. **Stances.** Every limb move is `shift` (4 contacts, the body moves so that the limb
+//!    about to let go carries no force: the other three balance it), `swing` (3 contacts, the
+//!    free limb halfway, off the wall), `reach` (the limb on its new hold, still unloaded) and
+//!    `settle` (4 contacts, the body at the new group's balance point). The body point of a
+//!    stance is searched near its family group's mean scan point.
+//! 3. **Poses.** The torso stays upright facing the wall; for each body point the pelvis is
+//!    tried from the nearest distance to the wall outwards ([`PELVIS_STANDOFFS_M`]), keeping the
+//!    centre of mass close to the wall, and the limbs are solved by `climb_model::ik` with the
+//!    base fixed. A stance is accepted when its limb frames reach their targets and it passes
+//!    the equilibrium test (the dissertation's planar test, and the 3-D test when selected).
+//! 4. **Timing.** Consecutive stances become waypoints; a segment lasts at least half of
+//!    `move_duration_s` and long enough that no joint exceeds [`SPEED_FRACTION`] of the servo's
+//!    no-load speed (linear interpolation: constant speed on a segment). Release events open the
+//!    swing, grip events close the reach.
+
+use climb_model::{
+    LinkId, Model, ik,
+    nalgebra::{Isometry3, Point3, Translation3, Vector3},
+};
+use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, VecDeque};
+
+use crate::PlanError;
+use crate::equilibrium::{self, Contact, ContactKind, Verdict};
+use crate::rhsa::{self, RhsaParams, Roadmap, Route, WallHold};
+
+/// Limb names in the order of a [`Config`].
+pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
+
+/// Joints move at most at this fraction of the no-load speed: the dissertation's robot
+/// climbed "at very slow velocity" (§6.6), and a DC servo at a quarter of its no-load speed
+/// still has three quarters of its stall torque.
+pub const SPEED_FRACTION: f64 = 0.25;
+/// Pelvis distances in front of the rings' centre plane tried for a stance, nearest first, m.
+pub const PELVIS_STANDOFFS_M: [f64; 5] = [0.035, 0.045, 0.055, 0.07, 0.09];
+/// A limb frame counts as on its target within this distance, m (a tenth of a millimetre;
+/// the simulator captures a ring within 15 mm).
+pub const IK_TOL_M: f64 = 1e-4;
+/// How far a swinging limb is held off the wall at mid-swing, m.
+pub const SWING_LIFT_M: f64 = 0.03;
+/// Body-point search offsets around a stance's preferred point, mm.
+const SEARCH_OFFSETS_MM: [[f64; 2]; 9] = [
+    [0.0, 0.0],
+    [15.0, 0.0],
+    [-15.0, 0.0],
+    [0.0, 15.0],
+    [0.0, -15.0],
+    [30.0, 0.0],
+    [-30.0, 0.0],
+    [0.0, 30.0],
+    [0.0, -30.0],
+];
+
+/// Hold indices of the four limbs in [`LIMBS`] order.
+pub type Config = [usize; 4];
+
+/// Which equilibrium tests a stance must pass.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Test {
+    /// The dissertation's planar test only.
+    #[default]
+    Paper,
+    /// The planar test and the 3-D friction-cone/torque test.
+    Spatial,
+}
+
+/// Settings of the local planner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalParams {
+    pub move_duration_s: f64,
+    pub test: Test,
+    pub gravity_m_s2: Vector3<f64>,
+    pub tau_max_nm: f64,
+    pub speed_max_rad_s: f64,
+    /// Wall: bottom edge and height (mm) and ring standoff (mm), to place holds in the world.
+    pub wall_bottom_mm: f64,
+    pub wall_height_mm: f64,
+    pub standoff_mm: f64,
+}
+
+/// One emitted stance.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct StanceRecord {
+    /// `hang`, `shift`, `swing`, `reach` or `settle`.
+    pub phase: String,
+    /// Number of limbs carrying load (4 or 3).
+    pub contacts: usize,
+    /// Holds by limb (the free limb's old hold during `shift`/`swing`, its new one at `reach`).
+    pub holds: BTreeMap<String, String>,
+    /// The limb that moves in this limb move, if any.
+    pub free_limb: Option<String>,
+    pub t_s: f64,
+    /// Root link pose: position (m) and orientation as a quaternion (x, y, z, w).
+    pub base_position_m: [f64; 3],
+    pub base_quaternion_xyzw: [f64; 4],
+    pub q_rad: Vec<f64>,
+    pub com_m: [f64; 3],
+    /// The planar test (with the loaded limbs only).
+    pub paper: Verdict,
+    /// The 3-D test, when selected.
+    pub spatial: Option<Verdict>,
+}
+
+/// The local planner's output.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct LocalPlan {
+    /// The configurations walked (hold ids by limb), one per limb move plus the start.
+    pub configs: Vec<BTreeMap<String, String>>,
+    pub stances: Vec<StanceRecord>,
+    pub trajectory: Trajectory,
+}
+
+/// A family group by its holds (LH, LF, RF).
+pub type GroupKey = (usize, usize, usize);
+
+/// The family-group walk of step 1: configurations, each one limb move from the last, and
+/// the body point (mm) of each. `ok(config, body)` says whether a 4-contact stance exists
+/// there (the local planner asks the IK and the equilibrium test; it is asked lazily, only
+/// for the groups the walk reaches, as Bretl's stance-graph planners do).
+pub fn config_sequence(
+    map: &Roadmap,
+    holds: &[WallHold],
+    rp: &RhsaParams,
+    route: &Route,
+    ok: &mut dyn FnMut(&Config, [f64; 2]) -> bool,
+) -> Result<Vec<(Config, [f64; 2])>, PlanError> {
+    let nodes = &route.nodes;
+    let samples = |v: usize, g: GroupKey| rhsa::group_body(holds, rp, map.v[v].hold, g);
+    let cfg = |v: usize, g: GroupKey| -> (Config, [f64; 2]) {
+        let body = samples(v, g).map(|x| x.0).unwrap_or([0.0; 2]);
+        ([g.0, map.v[v].hold, g.1, g.2], body)
+    };
+    let mut admissible = |v: usize, g: GroupKey| {
+        let (c, b) = cfg(v, g);
+        ok(&c, b)
+    };
+    // Groups of `v` in order of preference: most scan samples first, then by key.
+    let ranked = |v: usize| -> Vec<GroupKey> {
+        let mut g: Vec<(usize, GroupKey)> = map.v[v]
+            .groups
+            .iter()
+            .map(|g| (samples(v, g.key()).map_or(0, |s| s.1), g.key()))
+            .collect();
+        g.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        g.into_iter().map(|x| x.1).collect()
+    };
+    let first = nodes[0];
+    let mut g = None;
+    for k in ranked(first) {
+        let shared = nodes.get(1).is_none_or(|&n| map.v[n].group(k).is_some());
+        if shared && admissible(first, k) && nodes.get(1).is_none_or(|&n| admissible(n, k)) {
+            g = Some(k);
+            break;
+        }
+    }
+    let mut g = g.ok_or_else(|| {
+        PlanError::arg(
+            "route",
+            format!("start V{}", first + 1),
+            "no family group of the start hold gives a reachable, balanced stance",
+        )
+    })?;
+    let mut out = vec![cfg(first, g)];
+    for w in 0..nodes.len().saturating_sub(1) {
+        // The right hand moves; the group stays (its body point is now V_b's).
+        let b = nodes[w + 1];
+        out.push(cfg(b, g));
+        if let Some(&c) = nodes.get(w + 2) {
+            for step in bfs_groups(map, b, g, c, &mut admissible)? {
+                g = step;
+                out.push(cfg(b, g));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Most groups the walk between two right-hand moves may examine (each costs IK solves).
+pub const MAX_BFS_EXPANSIONS: usize = 400;
+
+/// Shortest walk through `v`'s admissible groups from `from` to a group shared with `next`
+/// that is admissible there too (excluding `from`); groups are neighbours when they differ in
+/// one limb.
+fn bfs_groups(
+    map: &Roadmap,
+    v: usize,
+    from: GroupKey,
+    next: usize,
+    admissible: &mut dyn FnMut(usize, GroupKey) -> bool,
+) -> Result<Vec<GroupKey>, PlanError> {
+    let groups = &map.v[v].groups;
+    let goal = |k: GroupKey, adm: &mut dyn FnMut(usize, GroupKey) -> bool| {
+        map.v[next].group(k).is_some() && adm(next, k)
+    };
+    if goal(from, admissible) {
+        return Ok(Vec::new());
+    }
+    let idx = |k| groups.binary_search_by(|g| g.key().cmp(&k)).ok();
+    let start = idx(from).ok_or_else(|| {
+        PlanError::arg(
+            "route",
+            "family group",
+            "the group is not one of the hold's",
+        )
+    })?;
+    let mut prev = vec![usize::MAX; groups.len()];
+    prev[start] = start;
+    let mut queue = VecDeque::from([start]);
+    let mut expanded = 0;
+    while let Some(u) = queue.pop_front() {
+        if u != start && goal(groups[u].key(), admissible) {
+            let mut path = vec![groups[u].key()];
+            let mut x = u;
+            while prev[x] != start {
+                x = prev[x];
+                path.push(groups[x].key());
+            }
+            path.reverse();
+            return Ok(path);
+        }
+        expanded += 1;
+        if expanded > MAX_BFS_EXPANSIONS {
+            break;
+        }
+        let ku = groups[u].key();
+        for (i, g) in groups.iter().enumerate() {
+            let k = g.key();
+            let diff = (k.0 != ku.0) as u8 + (k.1 != ku.1) as u8 + (k.2 != ku.2) as u8;
+            if diff == 1 && prev[i] == usize::MAX {
+                prev[i] = u;
+                if admissible(v, k) {
+                    queue.push_back(i);
+                }
+            }
+        }
+    }
+    Err(PlanError::arg(
+        "route",
+        format!("V{} → V{}", v + 1, next + 1),
+        "no sequence of one-limb moves through reachable, balanced stances reaches a family group shared with the next hold",
+    ))
+}
+
+struct Solver<'a> {
+    model: &'a Model,
+    /// The four limb chains (arms from the chest, legs from the pelvis) in [`LIMBS`] order,
+    /// and each chain's root frame in the pelvis frame (the waist stays at 0).
+    limbs: Vec<ik::Limb>,
+    pelvis_from_root: Vec<Isometry3<f64>>,
+    holds: &'a [WallHold],
+    p: &'a LocalParams,
+    limb_links: [LinkId; 4],
+    posture: Vec<f64>,
+}
+
+/// A solved pose.
+#[derive(Clone)]
+struct Pose {
+    base: Isometry3<f64>,
+    q: Vec<f64>,
+    com: Point3<f64>,
+    paper: Verdict,
+    spatial: Option<Verdict>,
+}
+
+impl Solver<'_> {
+    fn hold_world(&self, h: usize) -> Point3<f64> {
+        let w = &self.holds[h];
+        Point3::new(
+            w.x_mm / 1000.0,
+            -self.p.standoff_mm / 1000.0,
+            (self.p.wall_bottom_mm + self.p.wall_height_mm - w.y_mm) / 1000.0,
+        )
+    }
+
+    fn body_world(&self, body_mm: [f64; 2], off_m: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(
+                body_mm[0] / 1000.0,
+                -self.p.standoff_mm / 1000.0 - off_m,
+                (self.p.wall_bottom_mm + self.p.wall_height_mm - body_mm[1]) / 1000.0,
+            ),
+            ik::facing_wall(),
+        )
+    }
+
+    /// Solve the limbs for `targets` (limb index → world point) with the base at `body_mm`,
+    /// testing equilibrium on the `loaded` limbs. Tries pelvis standoffs nearest first and the
+    /// search offsets around `body_mm`.
+    fn solve(
+        &self,
+        body_mm: [f64; 2],
+        targets: &[(usize, Point3<f64>)],
+        loaded: &[(usize, usize)],
+        seed: &[f64],
+    ) -> Option<Pose> {
+        self.solve_at(&SEARCH_OFFSETS_MM, body_mm, targets, loaded, seed)
+    }
+
+    fn solve_at(
+        &self,
+        offsets: &[[f64; 2]],
+        body_mm: [f64; 2],
+        targets: &[(usize, Point3<f64>)],
+        loaded: &[(usize, usize)],
+        seed: &[f64],
+    ) -> Option<Pose> {
+        for &off in offsets {
+            let b = [body_mm[0] + off[0], body_mm[1] + off[1]];
+            for d in PELVIS_STANDOFFS_M {
+                let base = self.body_world(b, d);
+                let Some(q) = self.limbs_ik(&base, targets, seed) else {
+                    continue;
+                };
+                if let Some(pose) = self.test(base, q, loaded) {
+                    return Some(pose);
+                }
+            }
+        }
+        None
+    }
+
+    /// Per-limb IK with the base fixed: the arms by the analytic Paden–Kahan solution
+    /// (`ik::arm_position`, upper-arm yaw tried from 0 outwards to ±1.5 rad, the branch nearest the seed),
+    /// the legs by damped least squares from the seed and from the climbing posture.
+    fn limbs_ik(
+        &self,
+        base: &Isometry3<f64>,
+        targets: &[(usize, Point3<f64>)],
+        seed: &[f64],
+    ) -> Option<Vec<f64>> {
+        let mut q = seed.to_vec();
+        for &(l, p) in targets {
+            let limb = &self.limbs[l];
+            let world_from_root = base * self.pelvis_from_root[l];
+            let t = world_from_root.inverse() * p;
+            let seed_a: Vec<f64> = limb.dofs.iter().map(|&d| seed[d]).collect();
+            let dist = |a: &[f64]| {
+                a.iter()
+                    .zip(&seed_a)
+                    .map(|(x, y)| (x - y).powi(2))
+                    .sum::<f64>()
+            };
+            let mut best: Option<Vec<f64>> = None;
+            if LIMBS[l].ends_with("hand") {
+                for yaw in [0.0, 0.4, -0.4, 0.8, -0.8, 1.2, -1.2, 1.5, -1.5] {
+                    if let Ok(branches) = ik::arm_position(limb, &t, yaw) {
+                        for br in branches {
+                            if best.as_ref().is_none_or(|b| dist(&br) < dist(b)) {
+                                best = Some(br);
+                            }
+                        }
+                    }
+                    if best.is_some() {
+                        break;
+                    }
+                }
+            } else {
+                let opts = ik::DlsOptions {
+                    max_iterations: 150,
+                    tolerance: IK_TOL_M * 0.1,
+                    damping: 1e-3,
+                };
+                let posture_a: Vec<f64> = limb.dofs.iter().map(|&d| self.posture[d]).collect();
+                for s0 in [&seed_a, &posture_a] {
+                    let (a, err) = ik::dls(limb, &ik::Target::Position(t), s0, &opts);
+                    if err < IK_TOL_M {
+                        best = Some(a);
+                        break;
+                    }
+                }
+            }
+            let a = best?;
+            for (i, &d) in limb.dofs.iter().enumerate() {
+                q[d] = a[i];
+            }
+        }
+        Some(q)
+    }
+
+    /// [`Solver::solve`] at the body point itself only (the admissibility check of a group).
+    fn solve_quick(
+        &self,
+        body_mm: [f64; 2],
+        targets: &[(usize, Point3<f64>)],
+        loaded: &[(usize, usize)],
+        seed: &[f64],
+    ) -> Option<Pose> {
+        self.solve_at(&SEARCH_OFFSETS_MM[..1], body_mm, targets, loaded, seed)
+    }
+
+    /// The equilibrium tests of a pose with `loaded` (limb, hold) contacts.
+    fn test(&self, base: Isometry3<f64>, q: Vec<f64>, loaded: &[(usize, usize)]) -> Option<Pose> {
+        let com = self.model.center_of_mass(&base, &q).ok()?;
+        let mg = self.model.total_mass() * self.p.gravity_m_s2.norm();
+        let contacts: Vec<(ContactKind, [f64; 2])> = loaded
+            .iter()
+            .map(|&(l, h)| {
+                let p = self.hold_world(h);
+                (ContactKind::of_limb(LIMBS[l]), [p.x, p.z])
+            })
+            .collect();
+        let paper = equilibrium::planar([com.x, com.z], &contacts, mg);
+        if !paper.feasible {
+            return None;
+        }
+        let spatial = match self.p.test {
+            Test::Paper => None,
+            Test::Spatial => {
+                let cs: Vec<Contact> = loaded
+                    .iter()
+                    .map(|&(l, _)| Contact {
+                        kind: ContactKind::of_limb(LIMBS[l]),
+                        link: self.limb_links[l],
+                        point_in_link: Point3::origin(),
+                    })
+                    .collect();
+                let v = equilibrium::spatial(
+                    self.model,
+                    &base,
+                    &q,
+                    &cs,
+                    &self.p.gravity_m_s2,
+                    self.p.tau_max_nm,
+                )
+                .ok()?;
+                if !v.feasible {
+                    return None;
+                }
+                Some(v)
+            }
+        };
+        Some(Pose {
+            base,
+            q,
+            com,
+            paper,
+            spatial,
+        })
+    }
+}
+
+/// Plan the stances and the trajectory along `route`.
+pub fn plan(
+    model: &Model,
+    holds: &[WallHold],
+    rp: &RhsaParams,
+    map: &Roadmap,
+    route: &Route,
+    p: &LocalParams,
+) -> Result<LocalPlan, PlanError> {
+    let mut limb_links = [LinkId(0); 4];
+    for (i, l) in LIMBS.iter().enumerate() {
+        let frame = climb_model::khr3hv::LIMB_FRAMES
+            .iter()
+            .find(|(n, _)| n == l)
+            .map(|(_, f)| *f)
+            .unwrap_or(l);
+        limb_links[i] = model.link_id(frame)?;
+    }
+    let posture = ik::khr3hv_climbing_posture(model)?;
+    let limbs: Vec<ik::Limb> = LIMBS
+        .iter()
+        .map(|l| ik::Limb::khr3hv(model, l))
+        .collect::<Result<_, _>>()?;
+    let zero = model.link_poses(&Isometry3::identity(), &model.zero_q())?;
+    let pelvis_from_root = limbs
+        .iter()
+        .map(|l| zero[model.root().0].inverse() * zero[l.root.0])
+        .collect();
+    let s = Solver {
+        model,
+        limbs,
+        pelvis_from_root,
+        holds,
+        p,
+        limb_links,
+        posture: posture.clone(),
+    };
+    // Lazily checked 4-contact stances, memoised by configuration.
+    let mut memo: std::collections::HashMap<Config, bool> = std::collections::HashMap::new();
+    let configs = config_sequence(map, holds, rp, route, &mut |c: &Config, b: [f64; 2]| {
+        *memo.entry(*c).or_insert_with(|| {
+            let targets: Vec<(usize, Point3<f64>)> =
+                (0..4).map(|l| (l, s.hold_world(c[l]))).collect();
+            let loaded: Vec<(usize, usize)> = (0..4).map(|l| (l, c[l])).collect();
+            s.solve_quick(b, &targets, &loaded, &s.posture).is_some()
+        })
+    })?;
+    let ids = |c: &Config| -> BTreeMap<String, String> {
+        LIMBS
+            .iter()
+            .zip(c)
+            .map(|(l, h)| (l.to_string(), holds[*h].id.clone()))
+            .collect()
+    };
+    let all = |c: &Config| -> Vec<(usize, Point3<f64>)> {
+        (0..4).map(|l| (l, s.hold_world(c[l]))).collect()
+    };
+    let loaded_all = |c: &Config| -> Vec<(usize, usize)> { (0..4).map(|l| (l, c[l])).collect() };
+    let mut stances: Vec<(String, usize, Config, Option<usize>, Pose)> = Vec::new();
+    let fail =
+        |what: String| PlanError::arg("local planner", what, "no balanced, reachable stance found");
+
+    let (c0, b0) = configs[0];
+    let hang = s
+        .solve(b0, &all(&c0), &loaded_all(&c0), &posture)
+        .ok_or_else(|| fail(format!("start {:?}", ids(&c0))))?;
+    let mut body = b0;
+    stances.push(("hang".into(), 4, c0, None, hang));
+    for w in configs.windows(2) {
+        let ((ca, _), (cb, bb)) = (w[0], w[1]);
+        let limb = (0..4)
+            .find(|&l| ca[l] != cb[l])
+            .expect("consecutive configs differ in one limb");
+        let others: Vec<(usize, usize)> =
+            (0..4).filter(|&l| l != limb).map(|l| (l, ca[l])).collect();
+        let last_q = stances.last().unwrap().4.q.clone();
+        // Shift: all four still on their holds, the three others carry the load. Try body
+        // points from the current one toward the next group's.
+        let mut shift = None;
+        let mut shift_body = body;
+        for f in [0.0, 0.25, 0.5, 0.75, 1.0] {
+            let b = [
+                body[0] + (bb[0] - body[0]) * f,
+                body[1] + (bb[1] - body[1]) * f,
+            ];
+            if let Some(pose) = s.solve(b, &all(&ca), &others, &last_q) {
+                shift = Some(pose);
+                shift_body = b;
+                break;
+            }
+        }
+        let shift = shift.ok_or_else(|| {
+            fail(format!(
+                "shift before moving {} from {}",
+                LIMBS[limb], holds[ca[limb]].id
+            ))
+        })?;
+        // Reach: the limb on its new hold, unloaded; the body where the shift left it, else
+        // moved toward the new group's point while the three hold on.
+        let mut reach = None;
+        let mut reach_body = shift_body;
+        for f in [0.0, 0.5, 1.0] {
+            let b = [
+                shift_body[0] + (bb[0] - shift_body[0]) * f,
+                shift_body[1] + (bb[1] - shift_body[1]) * f,
+            ];
+            if let Some(pose) = s.solve(b, &all(&cb), &others, &shift.q) {
+                reach = Some(pose);
+                reach_body = b;
+                break;
+            }
+        }
+        let reach = reach
+            .ok_or_else(|| fail(format!("{} reaching {}", LIMBS[limb], holds[cb[limb]].id)))?;
+        // Swing: halfway between the holds and lifted off the wall; the body halfway too.
+        let (pa, pb) = (s.hold_world(ca[limb]), s.hold_world(cb[limb]));
+        let mid =
+            Point3::from((pa.coords + pb.coords) / 2.0) + Vector3::new(0.0, -SWING_LIFT_M, 0.0);
+        let mut targets: Vec<(usize, Point3<f64>)> =
+            others.iter().map(|&(l, h)| (l, s.hold_world(h))).collect();
+        targets.push((limb, mid));
+        let mid_body = [
+            (shift_body[0] + reach_body[0]) / 2.0,
+            (shift_body[1] + reach_body[1]) / 2.0,
+        ];
+        let swing = s.solve(mid_body, &targets, &others, &shift.q).or_else(|| {
+            // Fall back to the joint-space midpoint of shift and reach (checked for balance).
+            let q: Vec<f64> = shift
+                .q
+                .iter()
+                .zip(&reach.q)
+                .map(|(a, b)| (a + b) / 2.0)
+                .collect();
+            let base = Isometry3::from_parts(
+                Translation3::from(
+                    (shift.base.translation.vector + reach.base.translation.vector) / 2.0,
+                ),
+                shift.base.rotation,
+            );
+            s.test(base, q, &others)
+        });
+        let swing = swing.ok_or_else(|| {
+            fail(format!(
+                "{} swinging to {}",
+                LIMBS[limb], holds[cb[limb]].id
+            ))
+        })?;
+        // Settle on all four at the new group's point.
+        let settle = s
+            .solve(bb, &all(&cb), &loaded_all(&cb), &reach.q)
+            .unwrap_or_else(|| {
+                // Staying where the reach left the body is balanced on three, hence on four.
+                let mut p4 = reach.clone();
+                p4.paper = equilibrium::planar(
+                    [reach.com.x, reach.com.z],
+                    &loaded_all(&cb)
+                        .iter()
+                        .map(|&(l, h)| {
+                            (
+                                ContactKind::of_limb(LIMBS[l]),
+                                [s.hold_world(h).x, s.hold_world(h).z],
+                            )
+                        })
+                        .collect::<Vec<_>>(),
+                    model.total_mass() * p.gravity_m_s2.norm(),
+                );
+                p4
+            });
+        body = if settle.base == reach.base {
+            reach_body
+        } else {
+            bb
+        };
+        stances.push(("shift".into(), 3, ca, Some(limb), shift));
+        stances.push(("swing".into(), 3, ca, Some(limb), swing));
+        stances.push(("reach".into(), 3, cb, Some(limb), reach));
+        stances.push(("settle".into(), 4, cb, Some(limb), settle));
+    }
+
+    // Timing and events.
+    let speed = SPEED_FRACTION * p.speed_max_rad_s;
+    let mut t = 0.0;
+    let mut waypoints = Vec::new();
+    let mut events: Vec<Event> = (0..4)
+        .map(|l| Event {
+            t_s: 0.0,
+            kind: EventKind::Grip,
+            limb: LIMBS[l].into(),
+            hold: Some(holds[c0[l]].id.clone()),
+        })
+        .collect();
+    let mut records = Vec::new();
+    for (i, (phase, contacts, cfg, free, pose)) in stances.iter().enumerate() {
+        if i > 0 {
+            let prev = &stances[i - 1].4.q;
+            let dq = pose
+                .q
+                .iter()
+                .zip(prev)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            t += (p.move_duration_s / 2.0).max(dq / speed);
+        }
+        match phase.as_str() {
+            "swing" => {
+                // Released when the swing starts, i.e. at the shift waypoint.
+                let t_release = records.last().map(|r: &StanceRecord| r.t_s).unwrap_or(0.0);
+                events.push(Event {
+                    t_s: t_release,
+                    kind: EventKind::Release,
+                    limb: LIMBS[free.unwrap()].into(),
+                    hold: None,
+                });
+            }
+            "reach" => events.push(Event {
+                t_s: t,
+                kind: EventKind::Grip,
+                limb: LIMBS[free.unwrap()].into(),
+                hold: Some(holds[cfg[free.unwrap()]].id.clone()),
+            }),
+            _ => {}
+        }
+        waypoints.push(Waypoint {
+            t_s: t,
+            q_rad: pose.q.clone(),
+        });
+        let r = pose.base.rotation.coords;
+        records.push(StanceRecord {
+            phase: phase.clone(),
+            contacts: *contacts,
+            holds: ids(cfg),
+            free_limb: free.map(|l| LIMBS[l].to_string()),
+            t_s: t,
+            base_position_m: pose.base.translation.vector.into(),
+            base_quaternion_xyzw: [r.x, r.y, r.z, r.w],
+            q_rad: pose.q.clone(),
+            com_m: pose.com.coords.into(),
+            paper: pose.paper.clone(),
+            spatial: pose.spatial.clone(),
+        });
+    }
+    let trajectory = Trajectory {
+        joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
+        interpolation: Interpolation::Linear,
+        waypoints,
+        events,
+    };
+    Ok(LocalPlan {
+        configs: configs.iter().map(|(c, _)| ids(c)).collect(),
+        stances: records,
+        trajectory,
+    })
+}
