@@ -38,6 +38,7 @@ fn main() {
         for (label, msaa, shadows) in [
             ("MSAA 4x + shadows", 4, true),
             ("MSAA 4x, no shadows", 4, false),
+            ("MSAA 2x + shadows", 2, true),
             ("no MSAA, shadows", 1, true),
             ("no MSAA, no shadows", 1, false),
         ] {

@@ -166,6 +166,8 @@ pub struct Renderer {
     shadow_view: wgpu::TextureView,
     /// Pipelines as (for meshes of trusted winding, back faces culled; for the others).
     lit: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    /// For the floor, which receives no shadows (see `render`).
+    lit_unshadowed: (wgpu::RenderPipeline, wgpu::RenderPipeline),
     overlay: (wgpu::RenderPipeline, wgpu::RenderPipeline),
     shadow: (wgpu::RenderPipeline, wgpu::RenderPipeline),
     range: (wgpu::RenderPipeline, wgpu::RenderPipeline),
@@ -446,6 +448,18 @@ impl Renderer {
         let both = |f: &dyn Fn(Option<wgpu::Face>) -> wgpu::RenderPipeline| {
             (f(Some(wgpu::Face::Back)), f(None))
         };
+        let lit_unshadowed = both(&|c| {
+            pipeline(
+                c,
+                "lit unshadowed",
+                &layout_lit,
+                Some(("fs_lit_unshadowed", COLOR_FORMAT)),
+                true,
+                wgpu::CompareFunction::Less,
+                samples,
+                no_bias,
+            )
+        });
         let lit = both(&|c| {
             pipeline(
                 c,
@@ -524,6 +538,7 @@ impl Renderer {
             bg_shadow,
             shadow_view,
             lit,
+            lit_unshadowed,
             overlay,
             shadow,
             range,
@@ -808,10 +823,17 @@ impl Renderer {
         // Only the robot and the rings cast shadows worth drawing (the light comes from the
         // climber's side, so the board's own shadow falls behind it); leaving the board and
         // the floor out of the shadow map keeps the shadow pass cheap.
-        let (mut casters, mut receivers): (Vec<Instance>, Vec<Instance>) = lit
+        let (mut casters, rest): (Vec<Instance>, Vec<Instance>) = lit
             .into_iter()
             .partition(|i| !matches!(i.material, Material::Board | Material::Floor));
-        let ranges = self.upload_instances(&mut [&mut casters, &mut receivers, &mut overlays]);
+        // The floor is shaded without shadows: it covers half the image and a CPU rasteriser
+        // pays the shadow-map tap for every fragment (about 4 ms of a 640 × 480 frame), while
+        // on a climbing wall the robot's shadow falls on the board.
+        let (mut floor, mut board): (Vec<Instance>, Vec<Instance>) = rest
+            .into_iter()
+            .partition(|i| i.material == Material::Floor);
+        let ranges =
+            self.upload_instances(&mut [&mut casters, &mut board, &mut floor, &mut overlays]);
         let (centre, radius) = frame.shadow_bounds();
         let light_clip = light_clip_from_world(&Vector3::from(LIGHT_TRAVEL), &centre, radius);
         let globals = self.globals(&frame.camera, frame, &light_clip);
@@ -882,7 +904,8 @@ impl Renderer {
             pass.set_bind_group(1, &self.bg_shadow, &[]);
             self.draw(&mut pass, &self.lit, &ranges[0]);
             self.draw(&mut pass, &self.lit, &ranges[1]);
-            self.draw(&mut pass, &self.overlay, &ranges[2]);
+            self.draw(&mut pass, &self.lit_unshadowed, &ranges[2]);
+            self.draw(&mut pass, &self.overlay, &ranges[3]);
         }
         let bytes = self.read_back(enc, &t.color, &t.readback, w, h)?;
         image::RgbaImage::from_raw(w, h, bytes)
