@@ -1,97 +1,115 @@
-//! `climb run SCENE --out DIR [--trajectory FILE] [--duration S]`: simulate a scene with the
-//! rapier multibody model (climb-sim) and write `trace.csv`, `events.jsonl` and `summary.json`.
+//! `climb run SCENE --out DIR [--trajectory FILE] [--duration S] [--no-frames]`: the whole
+//! climb (climb-pipeline). A scene without a trajectory is planned first (RHSA and the local
+//! planner, on the scene's holds or on those detected by the simulated Kinect), then
+//! simulated with the rapier model replaying the plan; snapshots, the CoG plot and the
+//! summary are written into DIR.
 //!
-//! Exit codes: 0 the run finished with the robot on the wall; 1 the robot fell (the outputs are
-//! still written); 2 bad input or a numerical blow-up (the error names the time and the link).
+//! Exit codes: 0 the run finished on the wall (and, for a planned climb, with the right hand
+//! on a top-row hold); 1 the robot fell, did not reach the top, or no plan exists (outputs
+//! written as far as they got); 2 bad input or a numerical blow-up.
 
-use anyhow::Context;
-use climb_model::{LoadOptions, Model};
-use climb_scene::Scene;
-use climb_sim::{RunOptions, run_scene};
+use climb_pipeline::{ClimbOptions, PipelineError};
+use climb_plan::local::Test;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use crate::cmd::{Failure, write_atomic};
+use crate::cmd::Failure;
 
 #[derive(clap::Args)]
 pub struct Args {
     /// The scene file (TOML).
     scene: PathBuf,
-    /// Folder to write trace.csv, events.jsonl and summary.json into (created if missing).
+    /// Folder for the outputs (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-    /// Trajectory JSON to replay instead of the scene's `simulation.trajectory`.
+    /// Trajectory (JSON, or joints-only CSV) to replay instead of planning.
     #[arg(long, value_name = "FILE")]
     trajectory: Option<PathBuf>,
     /// Simulated duration in seconds (default: the scene's, extended to the trajectory's end).
     #[arg(long, value_name = "S")]
     duration: Option<f64>,
+    /// Do not render snapshot frames.
+    #[arg(long)]
+    no_frames: bool,
+    /// Equilibrium test of the local planner: `paper` (chapter 5) or `spatial` (3-D).
+    #[arg(long, default_value = "paper", value_parser = ["paper", "spatial"])]
+    equilibrium: String,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let scene = Scene::from_file(&args.scene)?;
-    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default())
-        .with_context(|| format!("cannot load the robot of scene `{}`", args.scene.display()))?;
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            anyhow::bail!("--duration {d}: must be a positive number of seconds");
-        }
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        anyhow::bail!("--duration {d}: must be a positive number of seconds");
     }
-    let options = RunOptions {
+    let options = ClimbOptions {
+        out_dir: args.out.clone(),
         trajectory: args.trajectory.clone(),
         duration_s: args.duration,
-        ..RunOptions::default()
+        no_frames: args.no_frames,
+        test: if args.equilibrium == "spatial" {
+            Test::Spatial
+        } else {
+            Test::Paper
+        },
     };
 
     // A progress bar appears only once the run has taken more than a second.
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
-    let mut progress = |t: f64, total: f64| {
+    let mut progress = |stage: &str, done: f64, total: f64| {
         if bar.is_none() && started.elapsed() > Duration::from_secs(1) {
-            let b = indicatif::ProgressBar::new((total * 1000.0).round() as u64);
+            let b = indicatif::ProgressBar::new(1000);
             b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {msg} simulated, {elapsed} elapsed",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                indicatif::ProgressStyle::with_template("{bar:40} {msg}, {elapsed} elapsed")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
             bar = Some(b);
         }
         if let Some(b) = &bar {
-            b.set_position((t * 1000.0).round() as u64);
-            b.set_message(format!("{t:.2}/{total:.2} s"));
+            b.set_position((1000.0 * done / total.max(1e-9)).round() as u64);
+            b.set_message(match stage {
+                "simulating" => format!("simulating {done:.2}/{total:.2} s"),
+                "rendering" => format!("rendering frame {}/{}", done as usize + 1, total as usize),
+                other => other.to_string(),
+            });
         }
     };
-    let out = run_scene(&model, &scene, &options, &mut progress)?;
+    let result = climb_pipeline::run(&args.scene, &options, &mut progress);
     if let Some(b) = bar.take() {
         b.finish_and_clear();
     }
-
-    // The summary goes last: when it is present the other two files are complete.
-    let dir = &args.out;
-    let _ = std::fs::remove_file(dir.join("summary.json"));
-    write_atomic(&dir.join("trace.csv"), out.trace_csv.as_bytes())?;
-    write_atomic(&dir.join("events.jsonl"), out.events_jsonl.as_bytes())?;
-    let summary = serde_json::to_string_pretty(&out.summary)? + "\n";
-    write_atomic(&dir.join("summary.json"), summary.as_bytes())?;
-
-    let s = &out.summary;
+    let climb = match result {
+        Ok(c) => c,
+        Err(PipelineError::NoPlan(m)) => return Err(anyhow::Error::new(Failure(m))),
+        Err(e) => return Err(e.into()),
+    };
+    let s = &climb.run.summary;
+    let c = &climb.summary;
+    let dir = args.out.display();
+    if s.fell {
+        return Err(anyhow::Error::new(Failure(format!(
+            "the robot fell at t = {:.3} s ({}); outputs in `{dir}`",
+            s.sim_time_s,
+            s.fall_reason.as_deref().unwrap_or("fall")
+        ))));
+    }
     let grips: Vec<String> = s
         .final_grips
         .iter()
         .map(|(l, h)| format!("{l}@{h}"))
         .collect();
-    if s.fell {
-        return Err(anyhow::Error::new(Failure(format!(
-            "the robot fell at t = {:.3} s ({}); outputs in `{}`",
-            s.sim_time_s,
-            s.fall_reason.as_deref().unwrap_or("fall"),
-            dir.display()
-        ))));
+    if !c.route.is_empty() {
+        println!(
+            "route      {} ({} limb moves, holds from the {})",
+            c.route.join(" → "),
+            c.limb_moves,
+            c.holds_source
+        );
     }
     println!(
-        "ok: {:.2} s simulated in {:.2} s ({:.1} ms per simulated s, {} steps of {} ms); grips {}; max tracking error {:.2e} rad; max torque fraction {:.3}; CoG drift {:.3} mm -> {}",
+        "ok: {:.2} s simulated in {:.2} s ({:.1} ms per simulated s, {} steps of {} ms); grips {}; max tracking error {:.2e} rad; max torque fraction {:.3}; {} frames; total {:.2} s -> {dir}",
         s.sim_time_s,
         s.wall_time_s,
         s.ms_per_sim_s,
@@ -100,8 +118,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         grips.join(" "),
         s.max_tracking_error_rad,
         s.max_torque_fraction,
-        s.max_cog_drift_m * 1000.0,
-        dir.display()
+        c.frames.len(),
+        c.timings.total_s,
     );
+    if climb.planned && !c.reached_top {
+        return Err(anyhow::Error::new(Failure(format!(
+            "the right hand did not reach a top-row hold ({}); it ends on {}",
+            c.top_row.join(", "),
+            s.final_grips
+                .get("r_hand")
+                .map(String::as_str)
+                .unwrap_or("nothing")
+        ))));
+    }
     Ok(ExitCode::SUCCESS)
 }
