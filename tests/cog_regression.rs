@@ -33,7 +33,11 @@ fn check_scene(name: &str) {
         .current_dir(repo())
         .output()
         .expect("climb runs");
-    assert!(run.status.success(), "climb run {name} failed:\n{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "climb run {name} failed:\n{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let actual = CogTrace::read_csv(&out.join("trace.csv")).unwrap();
     let golden_path = repo().join(format!("tests/golden/cog/{name}.csv"));
     if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
@@ -41,10 +45,17 @@ fn check_scene(name: &str) {
         eprintln!("rewrote {}", golden_path.display());
         return;
     }
-    let golden = CogTrace::read_csv(&golden_path).unwrap_or_else(|e| panic!("{e}; create it with UPDATE_GOLDEN=1"));
-    let tol = Tolerance { position_m: COG_TOLERANCE_M, duration_s: DURATION_TOLERANCE_S };
+    let golden = CogTrace::read_csv(&golden_path)
+        .unwrap_or_else(|e| panic!("{e}; create it with UPDATE_GOLDEN=1"));
+    let tol = Tolerance {
+        position_m: COG_TOLERANCE_M,
+        duration_s: DURATION_TOLERANCE_S,
+    };
     let c = compare(&golden, &actual, tol);
-    assert!(c.passed(), "{name}: {c}\n(if the change is intended, rerun with UPDATE_GOLDEN=1 and commit the new golden)");
+    assert!(
+        c.passed(),
+        "{name}: {c}\n(if the change is intended, rerun with UPDATE_GOLDEN=1 and commit the new golden)"
+    );
 }
 
 #[test]
