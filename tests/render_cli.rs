@@ -96,6 +96,48 @@ fn pegboard_matches_reference_gl() {
     render_and_compare("gl");
 }
 
+/// At T > 0 the simulator's state is drawn: the hang scene at 0.2 s with its grip forces shows
+/// the green arrows (the holds carry the robot's weight, about 15 N), and without `--forces`
+/// none.
+#[test]
+fn render_at_a_time_draws_the_simulated_grip_forces() {
+    let green = |forces: bool| -> Option<usize> {
+        let png = scratch(&format!("hang-{forces}.png"));
+        let mut args = vec![
+            "render",
+            "scenes/hang.toml",
+            "--time",
+            "0.2",
+            "--width",
+            "320",
+            "--height",
+            "240",
+        ];
+        if forces {
+            args.push("--forces");
+        }
+        args.extend(["--out", png.to_str().unwrap()]);
+        let out = climb(&args);
+        if no_adapter(&out, "`climb render`") {
+            return None;
+        }
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert!(err.contains("t = 0.200 s"), "{err}");
+        let img = image::open(&png).unwrap().into_rgba8();
+        Some(
+            img.pixels()
+                .filter(|p| p[1] as i32 > p[0] as i32 + 80 && p[1] as i32 > p[2] as i32 + 60)
+                .count(),
+        )
+    };
+    let (Some(with), Some(without)) = (green(true), green(false)) else {
+        return;
+    };
+    assert_eq!(without, 0, "green pixels without --forces");
+    assert!(with >= 40, "only {with} arrow pixels with --forces");
+}
+
 /// The tolerance is tight enough to see one ring fewer on the board.
 #[test]
 fn reference_tolerance_sees_one_missing_ring() {
