@@ -705,3 +705,133 @@ pub fn plan(
         trajectory,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::equilibrium::spatial;
+    use crate::rhsa::{BodyGeometry, RhsaParams};
+    use climb_model::LoadOptions;
+
+    /// Residual tolerance of the SOCP's balance rows, N and N·m (clarabel's default
+    /// feasibility tolerance is 1e-8 relative; forces here are a few newtons).
+    const BALANCE_TOL: f64 = 1e-5;
+
+    fn pegboard() -> (Model, climb_scene::Scene) {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let scene = climb_scene::Scene::from_file(root.join("scenes/pegboard.toml")).unwrap();
+        let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).unwrap();
+        (model, scene)
+    }
+
+    #[test]
+    fn pegboard_stances_pass_the_3d_test_and_its_forces_balance() {
+        let (model, scene) = pegboard();
+        let holds: Vec<WallHold> = scene
+            .holds()
+            .into_iter()
+            .map(|h| WallHold {
+                id: h.id,
+                x_mm: h.x_mm,
+                y_mm: h.y_mm,
+            })
+            .collect();
+        let body = BodyGeometry::from_model(&model, 0.0, 0.0).unwrap();
+        let rp = RhsaParams {
+            width_mm: 910.0,
+            height_mm: 910.0,
+            scan_step_mm: 10.0,
+            top_margin_mm: 200.0,
+            body,
+        };
+        let map = rhsa::scan(&holds, &rp).unwrap();
+        let route = rhsa::query(&map).unwrap();
+        let lp = LocalParams {
+            move_duration_s: 2.0,
+            test: Test::Paper,
+            gravity_m_s2: scene.gravity(),
+            tau_max_nm: 1.373,
+            speed_max_rad_s: 7.48,
+            wall_bottom_mm: 0.0,
+            wall_height_mm: 910.0,
+            standoff_mm: 20.0,
+        };
+        let plan = plan(&model, &holds, &rp, &map, &route, &lp).unwrap();
+        let g = scene.gravity();
+        let link = |l: &str| {
+            model
+                .link_id(
+                    climb_model::khr3hv::LIMB_FRAMES
+                        .iter()
+                        .find(|x| x.0 == l)
+                        .unwrap()
+                        .1,
+                )
+                .unwrap()
+        };
+        for s in plan.stances.iter().take(6) {
+            let base = Isometry3::from_parts(
+                Translation3::from(Vector3::from(s.base_position_m)),
+                climb_model::nalgebra::UnitQuaternion::from_quaternion(
+                    climb_model::nalgebra::Quaternion::new(
+                        s.base_quaternion_xyzw[3],
+                        s.base_quaternion_xyzw[0],
+                        s.base_quaternion_xyzw[1],
+                        s.base_quaternion_xyzw[2],
+                    ),
+                ),
+            );
+            let loaded: Vec<&str> = LIMBS
+                .iter()
+                .copied()
+                .filter(|l| s.contacts == 4 || s.free_limb.as_deref() != Some(*l))
+                .collect();
+            let cs: Vec<Contact> = loaded
+                .iter()
+                .map(|l| Contact {
+                    kind: ContactKind::of_limb(l),
+                    link: link(l),
+                    point_in_link: Point3::origin(),
+                })
+                .collect();
+            let v = spatial(&model, &base, &s.q_rad, &cs, &g, 1.373).unwrap();
+            assert!(
+                v.feasible && v.margin > 0.0 && v.margin <= 1.0,
+                "{} stance: {v:?}",
+                s.phase
+            );
+            // The returned forces balance gravity and have no moment about the CoM.
+            let com = model.center_of_mass(&base, &s.q_rad).unwrap();
+            let poses = model.link_poses(&base, &s.q_rad).unwrap();
+            let mut f_sum = g * model.total_mass();
+            let mut m_sum = Vector3::zeros();
+            for (c, f) in cs.iter().zip(&v.forces_n) {
+                let f = Vector3::new(f[0], f[1], f[2]);
+                f_sum += f;
+                m_sum += (poses[c.link.0].translation.vector - com.coords).cross(&f);
+            }
+            assert!(
+                f_sum.norm() < BALANCE_TOL && m_sum.norm() < BALANCE_TOL,
+                "residual {f_sum:?} {m_sum:?}"
+            );
+            // Servos a hundred times weaker cannot hold the stance.
+            assert!(
+                !spatial(&model, &base, &s.q_rad, &cs, &g, 0.01)
+                    .unwrap()
+                    .feasible
+            );
+            // Standing on the feet alone, the body hanging behind them topples backwards.
+            let feet: Vec<Contact> = cs
+                .into_iter()
+                .filter(|c| c.kind == ContactKind::Foot)
+                .collect();
+            assert!(
+                !spatial(&model, &base, &s.q_rad, &feet, &g, 100.0)
+                    .unwrap()
+                    .feasible,
+                "{} stance stands on its feet",
+                s.phase
+            );
+        }
+    }
+}
