@@ -644,16 +644,47 @@ pub fn plan(
         })
         .collect();
     let mut records = Vec::new();
+    // Which limbs are on a hold at a stance: all but the free limb during its swing.
+    let attached = |phase: &str, free: Option<usize>, l: usize| phase != "swing" || free != Some(l);
+    let max_dq = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
     for (i, (phase, contacts, cfg, free, pose)) in stances.iter().enumerate() {
         if i > 0 {
-            let prev = &stances[i - 1].4.q;
-            let dq = pose
+            // A midway waypoint: the base halfway, the limbs that stay on the same hold
+            // re-solved there (so they do not drift off their rings), the rest interpolated.
+            let (pphase, _, pcfg, pfree, prev) = &stances[i - 1];
+            let base = Isometry3::from_parts(
+                Translation3::from(
+                    (prev.base.translation.vector + pose.base.translation.vector) / 2.0,
+                ),
+                prev.base.rotation.slerp(&pose.base.rotation, 0.5),
+            );
+            let mut q_mid: Vec<f64> = prev
                 .q
                 .iter()
-                .zip(prev)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            t += (p.move_duration_s / 2.0).max(dq / speed);
+                .zip(&pose.q)
+                .map(|(a, b)| (a + b) / 2.0)
+                .collect();
+            let held: Vec<(usize, Point3<f64>)> = (0..4)
+                .filter(|&l| {
+                    attached(pphase, *pfree, l) && attached(phase, *free, l) && pcfg[l] == cfg[l]
+                })
+                .map(|l| (l, s.hold_world(cfg[l])))
+                .collect();
+            if let Some(q) = s.limbs_ik(&base, &held, &q_mid) {
+                q_mid = q;
+            }
+            let half = p.move_duration_s / 4.0;
+            t += half.max(max_dq(&prev.q, &q_mid) / speed);
+            waypoints.push(Waypoint {
+                t_s: t,
+                q_rad: q_mid.clone(),
+            });
+            t += half.max(max_dq(&q_mid, &pose.q) / speed);
         }
         match phase.as_str() {
             "swing" => {
