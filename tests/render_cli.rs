@@ -347,6 +347,13 @@ fn bad_input_exits_2_and_writes_nothing() {
         vec!["render", "scenes/pegboard.toml", "--time", "-1", "--out"],
         vec!["render", "scenes/pegboard.toml", "--time", "nan", "--out"],
         vec!["depth", "scenes/missing.toml", "--out"],
+        vec![
+            "render",
+            "scenes/pegboard.toml",
+            "--width",
+            "40000",
+            "--out",
+        ],
     ] {
         let mut a = args.clone();
         a.push(png.to_str().unwrap());

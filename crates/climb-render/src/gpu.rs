@@ -715,6 +715,19 @@ impl Renderer {
         }
     }
 
+    /// An error unless the adapter can render a `w` × `h` image.
+    fn check_size(&self, w: u32, h: u32) -> Result<(), RenderError> {
+        let max = self.device.limits().max_texture_dimension_2d;
+        if w > max || h > max {
+            return Err(RenderError::TooLarge {
+                width: w,
+                height: h,
+                max,
+            });
+        }
+        Ok(())
+    }
+
     fn targets(&mut self, w: u32, h: u32) -> &Targets {
         if self.targets.as_ref().map(|t| t.size) != Some((w, h)) {
             let tex = |label, format, samples, usage| {
@@ -845,6 +858,7 @@ impl Renderer {
             .write_buffer(&self.globals_light, 0, bytemuck::bytes_of(&light_globals));
 
         let (w, h) = (frame.camera.width_px, frame.camera.height_px);
+        self.check_size(w, h)?;
         self.targets(w, h);
         let t = self.targets.as_ref().expect("targets exist");
         let mut enc = self.device.create_command_encoder(&Default::default());
@@ -922,6 +936,7 @@ impl Renderer {
         self.queue
             .write_buffer(&self.globals_main, 0, bytemuck::bytes_of(&globals));
         let (w, h) = (frame.camera.width_px, frame.camera.height_px);
+        self.check_size(w, h)?;
         self.range_targets(w, h);
         let t = self.range_targets.as_ref().expect("targets exist");
         let mut enc = self.device.create_command_encoder(&Default::default());

@@ -40,6 +40,10 @@ pub enum RenderError {
     Camera(#[from] CameraError),
     #[error("{}: {message}", path.display())]
     Scene { path: PathBuf, message: String },
+    #[error(
+        "image size {width}x{height} exceeds this adapter's largest texture, {max} pixels a side"
+    )]
+    TooLarge { width: u32, height: u32, max: u32 },
     #[error("cannot read the rendered image back: {0}")]
     Readback(String),
 }
