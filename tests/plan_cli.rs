@@ -189,3 +189,25 @@ fn wall_without_a_route_exits_1_and_writes_nothing() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("no route"));
     assert!(!out.exists());
 }
+
+#[test]
+fn unknown_equilibrium_test_in_the_scene_is_bad_input() {
+    let dir = tmpdir("badeq");
+    let urdf = repo().join("urdf/khr3hv.urdf");
+    let text = format!(
+        "[robot]\nurdf = {:?}\n[wall]\nwidth_mm = 910\nheight_mm = 910\nhole_pitch_mm = 35\n[planning]\nequilibrium = \"magic\"\n",
+        urdf.to_str().unwrap()
+    );
+    let scene = dir.join("bad.toml");
+    std::fs::write(&scene, text).unwrap();
+    let r = climb()
+        .args(["plan", scene.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        e.contains("planning.equilibrium") && e.contains("magic"),
+        "stderr: {e}"
+    );
+}

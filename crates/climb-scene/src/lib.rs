@@ -289,6 +289,9 @@ pub struct Planning {
     /// Where `climb run` takes the holds from when it plans: `scene` (the `[[wall.holds]]`)
     /// or `kinect` (detected in the simulated Kinect's depth image, §6.3).
     pub holds_from: HoldsSource,
+    /// Equilibrium test every planned stance must pass: `paper` (the planar test of
+    /// chapter 5) or `spatial` (also the 3-D friction-cone and servo-torque test).
+    pub equilibrium: String,
 }
 
 /// Source of the holds the planner sees.
@@ -310,6 +313,7 @@ impl Default for Planning {
             move_duration_s: 2.0,
             top_margin_mm: 200.0,
             holds_from: HoldsSource::Scene,
+            equilibrium: "paper".into(),
         }
     }
 }

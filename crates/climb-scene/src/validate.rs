@@ -299,6 +299,15 @@ impl Scene {
                 "unknown planner (available: \"rhsa\")",
             ));
         }
+        if p.equilibrium != "paper" && p.equilibrium != "spatial" {
+            let at = loc.key_after(loc.table("[planning]", 0), "equilibrium");
+            return Err(bad(
+                at,
+                "planning.equilibrium",
+                format!("{:?}", p.equilibrium),
+                "unknown equilibrium test (use \"paper\" or \"spatial\")",
+            ));
+        }
         let c = &self.camera;
         if !(c.fov_deg > 1.0 && c.fov_deg < 179.0) {
             let at = loc.key_after(loc.table("[camera]", 0), "fov_deg");

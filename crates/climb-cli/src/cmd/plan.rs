@@ -25,9 +25,10 @@ pub struct Args {
     #[arg(long)]
     trajectory: Option<PathBuf>,
     /// Equilibrium test every stance must pass: `paper` (the planar test of chapter 5) or
-    /// `spatial` (also the 3-D friction-cone and servo-torque test).
-    #[arg(long, default_value = "paper", value_parser = ["paper", "spatial"])]
-    equilibrium: String,
+    /// `spatial` (also the 3-D friction-cone and servo-torque test); default: the scene's
+    /// `planning.equilibrium`.
+    #[arg(long, value_parser = ["paper", "spatial"])]
+    equilibrium: Option<String>,
     /// Run only the global planner (no stances, no trajectory).
     #[arg(long)]
     global_only: bool,
@@ -37,6 +38,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scene = Scene::from_file(&args.scene)?;
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
     let pl = &scene.planning;
+    let equilibrium = args
+        .equilibrium
+        .clone()
+        .unwrap_or_else(|| pl.equilibrium.clone());
     let body = BodyGeometry::from_model(&model, pl.arm_reach_mm, pl.leg_reach_mm)?;
     let holds: Vec<WallHold> = scene
         .holds()
@@ -128,7 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut out = serde_json::json!({
         "scene": args.scene.display().to_string(),
         "planner": pl.planner,
-        "equilibrium": args.equilibrium,
+        "equilibrium": equilibrium,
         "route": route_ids,
         "route_v": route.nodes.iter().map(|i| format!("V{}", i + 1)).collect::<Vec<_>>(),
         "total_cost": route.total_cost,
@@ -143,7 +148,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let t1 = Instant::now();
         let lp = LocalParams {
             move_duration_s: pl.move_duration_s,
-            test: if args.equilibrium == "spatial" {
+            test: if equilibrium == "spatial" {
                 Test::Spatial
             } else {
                 Test::Paper
@@ -175,7 +180,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             plan.stances.len(),
             plan.trajectory.end_time(),
             worst,
-            match args.equilibrium.as_str() {
+            match equilibrium.as_str() {
                 "spatial" => format!(
                     ", smallest torque margin {:.3}",
                     plan.stances
