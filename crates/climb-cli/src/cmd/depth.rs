@@ -34,6 +34,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    super::render::quiet_device_select();
     let scene = Scene::from_file(&args.scene)?;
     let mut kinect = KinectCamera::from_scene(&scene.camera).with_context(|| {
         format!(

@@ -44,7 +44,21 @@ pub struct Args {
     forces: bool,
 }
 
+/// Turn off Mesa's Vulkan device-selection layer (`NODEVICE_SELECT=1`) unless the user set
+/// it: the layer picks the GPU that drives a display, which an off-screen renderer does not
+/// need, and on a machine without a desktop session it prints `error: XDG_RUNTIME_DIR is
+/// invalid or not set in the environment.` when it probes for Wayland.
+pub fn quiet_device_select() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: called first thing in a subcommand, before this process starts any thread
+        // (the renderer's and the simulator's come later), so nothing reads the environment
+        // concurrently.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    quiet_device_select();
     let scene = Scene::from_file(&args.scene)?;
     if !(args.time.is_finite() && args.time >= 0.0) {
         anyhow::bail!(
