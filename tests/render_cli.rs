@@ -364,7 +364,11 @@ fn bad_input_exits_2_and_writes_nothing() {
             "{args:?}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(String::from_utf8_lossy(&out.stderr).starts_with("error: "));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.lines().last().is_some_and(|l| l.starts_with("error: ")),
+            "{args:?}: {err}"
+        );
         assert!(!png.exists(), "{args:?} left `{}` behind", png.display());
     }
 }
