@@ -344,7 +344,7 @@ fn bad_input_exits_2_and_writes_nothing() {
     assert!(!png.exists());
     for args in [
         vec!["render", "scenes/missing.toml", "--out"],
-        vec!["render", "scenes/pegboard.toml", "--time", "-1", "--out"],
+        vec!["render", "scenes/pegboard.toml", "--time=-1", "--out"],
         vec!["render", "scenes/pegboard.toml", "--time", "nan", "--out"],
         vec!["depth", "scenes/missing.toml", "--out"],
         vec![
