@@ -211,3 +211,33 @@ fn unknown_equilibrium_test_in_the_scene_is_bad_input() {
         "stderr: {e}"
     );
 }
+
+#[test]
+fn pegboard_plan_with_the_3d_test_reports_torque_margins() {
+    let dir = tmpdir("spatial");
+    let out = dir.join("plan.json");
+    let r = climb()
+        .args([
+            "plan",
+            "scenes/pegboard.toml",
+            "--equilibrium",
+            "spatial",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        r.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    for (i, s) in plan["stances"].as_array().unwrap().iter().enumerate() {
+        let v = &s["spatial"];
+        assert_eq!(v["feasible"], true, "stance {i}");
+        let m = v["margin"].as_f64().unwrap();
+        assert!(m > 0.0 && m <= 1.0, "stance {i}: torque margin {m}");
+    }
+}

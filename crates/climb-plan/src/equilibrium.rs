@@ -7,7 +7,8 @@
 //!   hook cannot push and a foot cannot pull. That is: "up" lies in the cone of the limb
 //!   directions. The margin is the smallest magnitude of the best pair, over mg.
 //! - [`spatial`]: the 3-D quasi-static test on the real robot model (`planning-beyond.md`):
-//!   contact forces in Coulomb friction cones at the held holds, force and moment balance
+//!   contact forces in cones at the held holds (a hook can be pulled up and toward the wall,
+//!   never pushed away or down; a foot stands on its ring with Coulomb friction), force and moment balance
 //!   with the whole-body centre of mass, and the servo torque limits through the contact
 //!   Jacobians, `τ = G(q) − Σ J_iᵀ f_i`, `|τ_j| ≤ t·τ_max`. A second-order cone program
 //!   (clarabel) minimises t; the stance is feasible when t ≤ 1, and the margin is 1 − t (the
@@ -106,14 +107,15 @@ pub fn planar(com: [f64; 2], contacts: &[(ContactKind, [f64; 2])], mg_n: f64) ->
     }
 }
 
-/// Friction coefficient of a steel hook on a steel ring (dry steel on steel is 0.5–0.8; the
-/// low end, since the hook may slide along the wire).
-pub const MU_HOOK: f64 = 0.5;
+/// Half-angle tangent of a hook's force cone. The wire sits inside the hook: the ring can push
+/// the hook up (support) and toward the wall (the hook pulling back on it), and any mix of
+/// the two, so the cone spans from +z to +y — axis 45° between them, half-angle 45° (μ = 1).
+/// Sideways (along the wire) this allows as much as the same cone, a generous friction.
+pub const MU_HOOK: f64 = 1.0;
 /// Friction coefficient of a foot (aluminium sole) on a ring.
 pub const MU_FOOT: f64 = 0.5;
-/// Cone axis of a hook's contact force in the world, before normalising: the ring holds the
-/// hook up and toward the wall (+y); the hook hangs over the wire from the climber's side,
-/// so its contact normal leans 45° toward the wall.
+/// Cone axis of a hook's contact force in the world, before normalising: halfway between up
+/// (+z) and toward the wall (+y), see [`MU_HOOK`].
 pub const HOOK_AXIS: [f64; 3] = [0.0, 1.0, 1.0];
 /// Cone axis of a foot's contact force: the ring holds the sole up.
 pub const FOOT_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
