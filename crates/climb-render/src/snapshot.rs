@@ -50,11 +50,22 @@ pub fn compare(a: &RgbaImage, b: &RgbaImage, channel: u8) -> Comparison {
 
 /// Check `actual` against the PNG at `reference` (see the module docs).
 pub fn check(reference: &Path, actual: &RgbaImage, tol: Tolerance) -> Result<(), String> {
+    let bless = std::env::var("UPDATE_SNAPSHOTS").is_ok_and(|v| v == "1");
+    check_or_bless(reference, actual, tol, bless)
+}
+
+/// [`check`], or with `bless` write `actual` as the new reference.
+pub fn check_or_bless(
+    reference: &Path,
+    actual: &RgbaImage,
+    tol: Tolerance,
+    bless: bool,
+) -> Result<(), String> {
     let write = |p: &Path, img: &RgbaImage| {
         img.save(p)
             .map_err(|e| format!("cannot write `{}`: {e}", p.display()))
     };
-    if std::env::var("UPDATE_SNAPSHOTS").is_ok_and(|v| v == "1") {
+    if bless {
         if let Some(dir) = reference.parent() {
             std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
         }
@@ -117,4 +128,46 @@ pub fn check(reference: &Path, actual: &RgbaImage, tol: Tolerance) -> Result<(),
         out_a.display(),
         out_d.display()
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failures_leave_actual_and_difference_images_and_only_blessing_writes_references() {
+        let dir = std::env::temp_dir().join(format!("climb-snapshot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let reference = dir.join("case.png");
+        let grey = RgbaImage::from_pixel(20, 10, Rgba([100, 100, 100, 255]));
+        let tol = Tolerance {
+            channel: 4,
+            max_fraction: 0.05,
+        };
+        // No reference: an error, the actual image beside it, and no reference written.
+        assert!(check_or_bless(&reference, &grey, tol, false).is_err());
+        assert!(!reference.exists() && dir.join("case-actual.png").exists());
+        check_or_bless(&reference, &grey, tol, true).unwrap();
+        assert!(reference.exists());
+        // Within the tolerance: 10 of 200 pixels (5 %) changed, or all by 4.
+        let mut some = grey.clone();
+        for x in 0..10 {
+            some.put_pixel(x, 0, Rgba([200, 100, 100, 255]));
+        }
+        check_or_bless(&reference, &some, tol, false).unwrap();
+        let faint = RgbaImage::from_pixel(20, 10, Rgba([104, 100, 96, 255]));
+        check_or_bless(&reference, &faint, tol, false).unwrap();
+        // Beyond it: one pixel more, and the difference image marks the changed pixels red.
+        some.put_pixel(10, 0, Rgba([200, 100, 100, 255]));
+        std::fs::remove_file(dir.join("case-actual.png")).unwrap();
+        let e = check_or_bless(&reference, &some, tol, false).unwrap_err();
+        assert!(e.contains("11 of 200"), "{e}");
+        let diff = image::open(dir.join("case-difference.png"))
+            .unwrap()
+            .into_rgba8();
+        assert_eq!(diff.get_pixel(10, 0)[0], 255);
+        assert_eq!(diff.get_pixel(10, 5), &Rgba([0, 0, 0, 255]));
+        assert!(dir.join("case-actual.png").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
