@@ -283,6 +283,12 @@ impl Renderer {
             1
         };
 
+        // wgpu reports validation errors to a handler that panics by default: catch them in
+        // scopes and return them as errors instead (and only log any that escape a scope).
+        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
+            eprintln!("climb-render: wgpu error outside a checked scope: {e}");
+        }));
+        let setup_scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("climb-render shader"),
             source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
@@ -524,6 +530,9 @@ impl Renderer {
             mapped_at_creation: false,
         });
 
+        if let Some(e) = setup_scope.pop().await {
+            return Err(RenderError::Gpu(format!("setting up on {summary}: {e}")));
+        }
         Ok(Renderer {
             device,
             queue,
@@ -1016,7 +1025,11 @@ impl Renderer {
                 depth_or_array_layers: 1,
             },
         );
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         self.queue.submit([enc.finish()]);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Gpu(e.to_string()));
+        }
         let slice = buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {

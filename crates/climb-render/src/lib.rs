@@ -44,6 +44,8 @@ pub enum RenderError {
         "image size {width}x{height} exceeds this adapter's largest texture, {max} pixels a side"
     )]
     TooLarge { width: u32, height: u32, max: u32 },
+    #[error("the graphics driver rejected the work: {0}")]
+    Gpu(String),
     #[error("cannot read the rendered image back: {0}")]
     Readback(String),
 }
