@@ -107,16 +107,17 @@ pub fn planar(com: [f64; 2], contacts: &[(ContactKind, [f64; 2])], mg_n: f64) ->
     }
 }
 
-/// Half-angle tangent of a hook's force cone. The wire sits inside the hook: the ring can push
-/// the hook up (support) and toward the wall (the hook pulling back on it), and any mix of
-/// the two, so the cone spans from +z to +y — axis 45° between them, half-angle 45° (μ = 1).
-/// Sideways (along the wire) this allows as much as the same cone, a generous friction.
-pub const MU_HOOK: f64 = 1.0;
+/// Half-angle tangent of a hook's force cone: tan 40°. The wire sits inside the hook: the
+/// ring can push the hook up (support) and toward the wall (the hook pulling back on it), and
+/// any mix of the two. The cone runs from straight up to 80° toward the wall — inside the
+/// simulator's rule that a hook lets go of a force pointing below horizontal — with the same
+/// allowance sideways along the wire.
+pub const MU_HOOK: f64 = 0.839_099_631_177_280;
 /// Friction coefficient of a foot (aluminium sole) on a ring.
 pub const MU_FOOT: f64 = 0.5;
-/// Cone axis of a hook's contact force in the world, before normalising: halfway between up
-/// (+z) and toward the wall (+y), see [`MU_HOOK`].
-pub const HOOK_AXIS: [f64; 3] = [0.0, 1.0, 1.0];
+/// Cone axis of a hook's contact force in the world: 40° from up (+z) toward the wall (+y),
+/// see [`MU_HOOK`].
+pub const HOOK_AXIS: [f64; 3] = [0.0, 0.642_787_609_686_539, 0.766_044_443_118_978];
 /// Cone axis of a foot's contact force: the ring holds the sole up.
 pub const FOOT_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
 

@@ -47,6 +47,9 @@ pub const PELVIS_STANDOFFS_M: [f64; 5] = [0.035, 0.045, 0.055, 0.07, 0.09];
 /// A limb frame counts as on its target within this distance, m (a tenth of a millimetre;
 /// the simulator captures a ring within 15 mm).
 pub const IK_TOL_M: f64 = 1e-4;
+/// Time a limb waits on its new hold before the grip event, s: the position servos lag their
+/// targets under load, so the hook or sole gets a moment to settle onto the ring.
+pub const GRIP_DWELL_S: f64 = 0.5;
 /// How far a swinging limb is held off the wall at mid-swing, m.
 pub const SWING_LIFT_M: f64 = 0.03;
 /// Body-point search offsets around a stance's preferred point, mm.
@@ -697,12 +700,20 @@ pub fn plan(
                     hold: None,
                 });
             }
-            "reach" => events.push(Event {
-                t_s: t,
-                kind: EventKind::Grip,
-                limb: LIMBS[free.unwrap()].into(),
-                hold: Some(holds[cfg[free.unwrap()]].id.clone()),
-            }),
+            "reach" => {
+                // Arrive, dwell so the servos settle onto the ring, then grip.
+                waypoints.push(Waypoint {
+                    t_s: t,
+                    q_rad: pose.q.clone(),
+                });
+                t += GRIP_DWELL_S;
+                events.push(Event {
+                    t_s: t,
+                    kind: EventKind::Grip,
+                    limb: LIMBS[free.unwrap()].into(),
+                    hold: Some(holds[cfg[free.unwrap()]].id.clone()),
+                });
+            }
             _ => {}
         }
         waypoints.push(Waypoint {
