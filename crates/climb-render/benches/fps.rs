@@ -2,7 +2,9 @@
 //! found (Vulkan, GL), for the full renderer and with its costly parts off; and the Kinect
 //! depth camera. Each frame includes building the draw list from link poses, the shadow and
 //! main passes, MSAA resolve and the readback into an `RgbaImage` (PNG encoding excluded,
-//! reported separately). Prints medians.
+//! reported separately). Prints medians of wall time, and the process's CPU time per frame
+//! (all threads; the mean, PNG encoding of every tenth frame included), which competing
+//! processes on a shared machine barely change.
 //!
 //! `cargo bench -p climb-render --bench fps` (frames per configuration: `FPS_FRAMES`, default 60).
 
@@ -13,6 +15,18 @@ use climb_render::{
 use climb_scene::Scene;
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// CPU time of this process so far, all threads (the CPU rasterisers' workers included), s,
+/// from `/proc/self/stat` (utime + stime, in clock ticks of 1/100 s on Linux); `None`
+/// elsewhere. Unlike wall time it barely grows when other processes compete for the cores.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -56,6 +70,7 @@ fn main() {
             };
             let mut times = Vec::with_capacity(frames);
             let mut png_ms = Vec::new();
+            let mut cpu_start = None;
             for k in 0..frames + 5 {
                 // Move a shoulder a little every frame so each frame is built from new poses.
                 let mut q = pose.q.clone();
@@ -77,6 +92,9 @@ fn main() {
                 };
                 let img = r.render(&frame).unwrap();
                 let dt = t0.elapsed().as_secs_f64();
+                if k == 4 {
+                    cpu_start = process_cpu_s();
+                }
                 if k >= 5 {
                     times.push(dt);
                     if k % 10 == 0 {
@@ -86,9 +104,13 @@ fn main() {
                     }
                 }
             }
+            let cpu_ms = match (cpu_start, process_cpu_s()) {
+                (Some(a), Some(b)) => format!("{:6.1}", (b - a) * 1e3 / frames as f64),
+                _ => "   n/a".into(),
+            };
             let m = median(times);
             println!(
-                "{:<7} {:<22} {:7.2} ms/frame  {:6.1} frames/s   (PNG encode {:.1} ms)   [{}]",
+                "{:<7} {:<22} {:7.2} ms/frame  {:6.1} frames/s  CPU {cpu_ms} ms/frame   (PNG encode {:.1} ms)   [{}]",
                 format!("{backend:?}"),
                 label,
                 m * 1e3,
