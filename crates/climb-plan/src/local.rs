@@ -603,26 +603,12 @@ pub fn plan(
             ))
         })?;
         // Settle on all four at the new group's point.
+        // Settle on all four at the new group's point; else stay where the reach left the
+        // body, tested again with the four contacts.
         let settle = s
             .solve(bb, &all(&cb), &loaded_all(&cb), &reach.q)
-            .unwrap_or_else(|| {
-                // Staying where the reach left the body is balanced on three, hence on four.
-                let mut p4 = reach.clone();
-                p4.paper = equilibrium::planar(
-                    [reach.com.x, reach.com.z],
-                    &loaded_all(&cb)
-                        .iter()
-                        .map(|&(l, h)| {
-                            (
-                                ContactKind::of_limb(LIMBS[l]),
-                                [s.hold_world(h).x, s.hold_world(h).z],
-                            )
-                        })
-                        .collect::<Vec<_>>(),
-                    model.total_mass() * p.gravity_m_s2.norm(),
-                );
-                p4
-            });
+            .or_else(|| s.test(reach.base, reach.q.clone(), &loaded_all(&cb)))
+            .ok_or_else(|| fail(format!("settling on {:?}", ids(&cb))))?;
         body = if settle.base == reach.base {
             reach_body
         } else {
