@@ -334,7 +334,7 @@ impl Builder<'_> {
 
         let mut links = Vec::with_capacity(order.len());
         for &oi in &order {
-            links.push(self.link(&robot.links[oi])?);
+            links.push(self.link(&robot.links[oi], &robot.materials)?);
         }
         // Joints in the order of their child links; DOFs in file order.
         let mut joint_order: Vec<usize> = order
@@ -377,7 +377,7 @@ impl Builder<'_> {
         })
     }
 
-    fn link(&self, l: &urdf_rs::Link) -> Result<Link, ModelError> {
+    fn link(&self, l: &urdf_rs::Link, materials: &[urdf_rs::Material]) -> Result<Link, ModelError> {
         let i = &l.inertial;
         let m = i.mass.value;
         let inertia = [
@@ -445,11 +445,16 @@ impl Builder<'_> {
         let inertia_kg_m2 = rot.matrix() * i_local * rot.matrix().transpose();
         let mut visuals = Vec::new();
         for v in &l.visual {
-            let rgba = v
-                .material
-                .as_ref()
-                .and_then(|m| m.color.as_ref())
-                .map(|c| c.rgba.0);
+            // A visual's own colour, else the robot-level material it names.
+            let rgba = v.material.as_ref().and_then(|m| {
+                m.color.as_ref().map(|c| c.rgba.0).or_else(|| {
+                    materials
+                        .iter()
+                        .find(|g| g.name == m.name)
+                        .and_then(|g| g.color.as_ref())
+                        .map(|c| c.rgba.0)
+                })
+            });
             visuals.push(self.geometry(&l.name, &v.origin, &v.geometry, rgba)?);
         }
         let mut collisions = Vec::new();

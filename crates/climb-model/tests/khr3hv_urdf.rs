@@ -161,6 +161,11 @@ fn visuals_are_package_meshes_that_resolve() {
             };
             assert!(uri.starts_with("package://climb/"), "{uri}");
             assert!(path.is_file());
+            assert!(
+                v.rgba.is_some(),
+                "{}: the named material's colour resolves",
+                l.name
+            );
             n += 1;
         }
     }

@@ -38,6 +38,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    // Frames and the Kinect render through wgpu: keep Mesa's device-select layer quiet.
+    super::render::quiet_device_select();
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
