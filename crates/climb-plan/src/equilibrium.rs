@@ -48,6 +48,11 @@ pub struct Verdict {
     pub margin: f64,
     /// Contact forces, N: magnitudes along the limbs (planar) or world vectors (spatial).
     pub forces_n: Vec<Vec<f64>>,
+    /// Spatial only: the joint torques that hold the stance with those forces,
+    /// `τ = G(q) − Σ J_iᵀ f_i`, N·m in `q` order (a feed-forward for position servos; the
+    /// root-fixed gravity torques alone ignore what the holds carry).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub joint_torques_nm: Vec<f64>,
 }
 
 /// The dissertation's planar test. `com` and the holds are on the wall plane in m (x right,
@@ -98,11 +103,13 @@ pub fn planar(com: [f64; 2], contacts: &[(ContactKind, [f64; 2])], mg_n: f64) ->
             feasible: true,
             margin,
             forces_n: f.into_iter().map(|x| vec![x]).collect(),
+            joint_torques_nm: Vec::new(),
         },
         None => Verdict {
             feasible: false,
             margin: 0.0,
             forces_n: Vec::new(),
+            joint_torques_nm: Vec::new(),
         },
     }
 }
@@ -252,17 +259,29 @@ pub fn spatial(
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             let t = x[nv - 1];
-            let forces = (0..k).map(|i| x[3 * i..3 * i + 3].to_vec()).collect();
+            let forces: Vec<Vec<f64>> = (0..k).map(|i| x[3 * i..3 * i + 3].to_vec()).collect();
+            let tau = (0..n)
+                .map(|j| {
+                    g_tau[j]
+                        - jacs
+                            .iter()
+                            .zip(&forces)
+                            .map(|(jac, f)| (0..3).map(|a| jac[(a, j)] * f[a]).sum::<f64>())
+                            .sum::<f64>()
+                })
+                .collect();
             Ok(Verdict {
                 feasible: t <= 1.0,
                 margin: 1.0 - t,
                 forces_n: forces,
+                joint_torques_nm: tau,
             })
         }
         _ => Ok(Verdict {
             feasible: false,
             margin: f64::NEG_INFINITY,
             forces_n: Vec::new(),
+            joint_torques_nm: Vec::new(),
         }),
     }
 }
