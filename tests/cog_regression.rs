@@ -25,19 +25,30 @@ fn repo() -> PathBuf {
 
 /// Run a scene and compare (or, with UPDATE_GOLDEN=1, rewrite) its golden CoG trace.
 fn check_scene(name: &str) {
+    check_run(name, &[], Some(0));
+}
+
+/// Run `climb run scenes/<name>.toml` with extra arguments, check its exit code and compare
+/// (or, with UPDATE_GOLDEN=1, rewrite) its golden CoG trace.
+fn check_run(name: &str, extra: &[&str], expect_code: Option<i32>) {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cog_regression_{name}"));
     let _ = std::fs::remove_dir_all(&out);
     let run = Command::new(env!("CARGO_BIN_EXE_climb"))
         .args(["run", &format!("scenes/{name}.toml"), "--out"])
         .arg(&out)
+        .args(extra)
         .current_dir(repo())
         .output()
         .expect("climb runs");
-    assert!(
-        run.status.success(),
-        "climb run {name} failed:\n{}",
+    assert_eq!(
+        run.status.code(),
+        expect_code,
+        "climb run {name}:\n{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["fell"], false, "{name}: the robot fell");
     let actual = CogTrace::read_csv(&out.join("trace.csv")).unwrap();
     let golden_path = repo().join(format!("tests/golden/cog/{name}.csv"));
     if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
@@ -66,4 +77,12 @@ fn hang_cog_trace_matches_golden() {
 #[test]
 fn reach_cog_trace_matches_golden() {
     check_scene("reach");
+}
+
+/// The first 12 s of the planned pegboard climb (the right hand's move H23 → H18 and the left
+/// hand's H19 → H14): planner, local planner and simulator together. The run stops before
+/// the top, so `climb run` exits 1 (goal not reached) without a fall.
+#[test]
+fn pegboard_first_moves_cog_trace_matches_golden() {
+    check_run("pegboard", &["--duration", "12", "--no-frames"], Some(1));
 }

@@ -13,6 +13,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+pub mod motion;
+
 /// Everything that can stop a climb.
 #[derive(Debug, thiserror::Error)]
 pub enum PipelineError {
@@ -311,14 +313,16 @@ pub fn run(
             timings.holds_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
             let (r, p) = plan(&model, &seen, options.test)?;
-            (route, scene.robot.start_holds) = (r, p.configs[0].clone());
+            route = r;
+            motion_for_plan(&model, &mut scene, &p, dir)?;
             write_plan(dir, &route, &p)?;
             timings.planning_s = t.elapsed().as_secs_f64();
         } else {
             holds_source = "scene".into();
             let t = Instant::now();
             let (r, p) = plan(&model, &scene, options.test)?;
-            (route, scene.robot.start_holds) = (r, p.configs[0].clone());
+            route = r;
+            motion_for_plan(&model, &mut scene, &p, dir)?;
             write_plan(dir, &route, &p)?;
             timings.planning_s = t.elapsed().as_secs_f64();
         }
@@ -457,7 +461,62 @@ pub fn run(
     })
 }
 
-/// `plan.json` (route, family groups, stances, trajectory) and `trajectory.json` (replay format).
+/// Put the plan's motion in place: the start holds of its first configuration, and
+/// `trajectory.json` from the whole-body generator or the dissertation's local planner.
+fn motion_for_plan(
+    model: &Model,
+    scene: &mut Scene,
+    plan: &LocalPlan,
+    dir: &Path,
+) -> Result<(), PipelineError> {
+    match scene.planning.motion {
+        climb_scene::Motion::WholeBody => {
+            scene.robot.start_holds =
+                plan.configs.first().cloned().ok_or_else(|| {
+                    PipelineError::NoPlan("the plan has no configurations".into())
+                })?;
+            let traj = motion::whole_body_trajectory(model, scene, &plan.configs)?;
+            write_atomic(&dir.join("trajectory.json"), pretty(&traj)?.as_bytes())
+        }
+        climb_scene::Motion::Paper => {
+            start_from_plan(model, scene, plan)?;
+            write_atomic(
+                &dir.join("trajectory.json"),
+                pretty(&plan.trajectory)?.as_bytes(),
+            )
+        }
+    }
+}
+
+/// Start the simulation where the plan starts: its first stance's holds, root pose and joint
+/// angles (the simulator's stance solver then only polishes the plan's 0.1 mm IK tolerance).
+fn start_from_plan(
+    model: &Model,
+    scene: &mut Scene,
+    plan: &LocalPlan,
+) -> Result<(), PipelineError> {
+    let first = plan
+        .stances
+        .first()
+        .ok_or_else(|| PipelineError::NoPlan("the plan has no stances".into()))?;
+    scene.robot.start_holds = first.holds.clone();
+    scene.robot.base_position_m = Some(first.base_position_m);
+    let [x, y, z, w] = first.base_quaternion_xyzw;
+    let rot = climb_model::nalgebra::UnitQuaternion::from_quaternion(
+        climb_model::nalgebra::Quaternion::new(w, x, y, z),
+    );
+    let (r, p, yaw) = rot.euler_angles();
+    scene.robot.base_rpy_deg = [r.to_degrees(), p.to_degrees(), yaw.to_degrees()];
+    scene.robot.joints_deg = model
+        .dof_names()
+        .iter()
+        .zip(&first.q_rad)
+        .map(|(n, q)| (n.to_string(), q.to_degrees()))
+        .collect();
+    Ok(())
+}
+
+/// `plan.json`: route, family groups, and the local planner's stances and trajectory.
 fn write_plan(dir: &Path, route: &[String], plan: &LocalPlan) -> Result<(), PipelineError> {
     let json = serde_json::json!({
         "route": route,

@@ -43,7 +43,11 @@ pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
 /// still has three quarters of its stall torque.
 pub const SPEED_FRACTION: f64 = 0.25;
 /// Pelvis distances in front of the rings' centre plane tried for a stance, nearest first, m.
-pub const PELVIS_STANDOFFS_M: [f64; 5] = [0.035, 0.045, 0.055, 0.07, 0.09];
+pub const PELVIS_STANDOFFS_M: [f64; 7] = [0.035, 0.045, 0.055, 0.07, 0.09, 0.11, 0.13];
+/// Links other than the hooked forearms and the feet keep this far in front of the wall
+/// face, m. Zero refuses any penetration; a 2 mm margin leaves the 3-D test without a stance
+/// for one of the pegboard's foot moves.
+pub const WALL_CLEARANCE_M: f64 = 0.0;
 /// A limb frame counts as on its target within this distance, m (a tenth of a millimetre;
 /// the simulator captures a ring within 15 mm).
 pub const IK_TOL_M: f64 = 1e-4;
@@ -279,6 +283,43 @@ struct Pose {
 }
 
 impl Solver<'_> {
+    /// Whether every link that may touch the board (all but the hooked forearms and the feet,
+    /// whose contact with the ring is the grip, as in the simulator) stays [`WALL_CLEARANCE_M`]
+    /// in front of the wall face y = 0. Without it stances put knees and elbows into the
+    /// board, and the simulator's collisions push the body off its planned pose.
+    fn clears_wall(&self, base: &Isometry3<f64>, q: &[f64]) -> bool {
+        let Ok(poses) = self.model.link_poses(base, q) else {
+            return false;
+        };
+        let engaging: Vec<LinkId> = self
+            .limb_links
+            .iter()
+            .filter_map(|&l| self.model.parent_link(l))
+            .collect();
+        for (i, link) in self.model.links.iter().enumerate() {
+            if engaging.contains(&LinkId(i)) {
+                continue;
+            }
+            for g in &link.collisions {
+                let climb_model::Shape::Box { size_m } = g.shape else {
+                    continue;
+                };
+                let t = poses[i] * g.link_from_geometry;
+                for k in 0..8 {
+                    let c = Point3::new(
+                        if k & 1 == 0 { -0.5 } else { 0.5 } * size_m.x,
+                        if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
+                        if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
+                    );
+                    if (t * c).y >= -WALL_CLEARANCE_M {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
     fn hold_world(&self, h: usize) -> Point3<f64> {
         let w = &self.holds[h];
         Point3::new(
@@ -327,6 +368,9 @@ impl Solver<'_> {
                 let Some(q) = self.limbs_ik(&base, targets, seed) else {
                     continue;
                 };
+                if !self.clears_wall(&base, &q) {
+                    continue;
+                }
                 if let Some(pose) = self.test(base, q, loaded) {
                     return Some(pose);
                 }

@@ -292,6 +292,19 @@ pub struct Planning {
     /// Equilibrium test every planned stance must pass: `paper` (the planar test of
     /// chapter 5) or `spatial` (also the 3-D friction-cone and servo-torque test).
     pub equilibrium: String,
+    /// How `climb run` turns the plan into joint motion: `paper` (the trajectory of the
+    /// dissertation's 4-3-4 local planner, as `climb plan` writes it) or `whole_body`
+    /// (whole-body stances pulled toward the simulator's climbing posture).
+    pub motion: Motion,
+}
+
+/// Motion generation for a planned climb.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Motion {
+    #[default]
+    Paper,
+    WholeBody,
 }
 
 /// Source of the holds the planner sees.
@@ -314,6 +327,7 @@ impl Default for Planning {
             top_margin_mm: 200.0,
             holds_from: HoldsSource::Scene,
             equilibrium: "paper".into(),
+            motion: Motion::Paper,
         }
     }
 }

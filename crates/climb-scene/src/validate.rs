@@ -350,11 +350,25 @@ impl Scene {
         let o = &self.outputs;
         if !(o.snapshot_every_s.is_finite() && o.snapshot_every_s >= 0.0) {
             let at = loc.key_after(loc.table("[outputs]", 0), "snapshot_every_s");
-            return Err(bad(at, "outputs.snapshot_every_s", o.snapshot_every_s.to_string(), "must be zero (none) or a positive interval in seconds"));
+            return Err(bad(
+                at,
+                "outputs.snapshot_every_s",
+                o.snapshot_every_s.to_string(),
+                "must be zero (none) or a positive interval in seconds",
+            ));
         }
-        if let Some(t) = o.snapshots_s.iter().find(|t| !(t.is_finite() && **t >= 0.0)) {
+        if let Some(t) = o
+            .snapshots_s
+            .iter()
+            .find(|t| !(t.is_finite() && **t >= 0.0))
+        {
             let at = loc.key_after(loc.table("[outputs]", 0), "snapshots_s");
-            return Err(bad(at, "outputs.snapshots_s", t.to_string(), "snapshot times must be zero or more seconds"));
+            return Err(bad(
+                at,
+                "outputs.snapshots_s",
+                t.to_string(),
+                "snapshot times must be zero or more seconds",
+            ));
         }
         Ok(())
     }

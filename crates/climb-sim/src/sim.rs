@@ -24,9 +24,15 @@ pub const MAX_ANGULAR_SPEED_RAD_S: f64 = 500.0;
 /// Time constant of the low-pass filter on grip forces used for break decisions, s: long
 /// enough to ignore single-step solver spikes, short next to a limb move (≥ 0.5 s).
 pub const BREAK_FILTER_S: f64 = 0.01;
-/// Below this filtered force a hook's load direction is not judged, N (solver noise on an
-/// unloaded grip is ~1e-3 N).
-pub const HOOK_MIN_FORCE_N: f64 = 0.2;
+/// A hook lets go of its ring when the part of its load outside the hook cone exceeds this,
+/// N: the ring sits in the hook's bend, so a load just outside the cone (a lightly loaded
+/// hook pressed sideways, |F|·sin(θ − cone) small) is held by the seat and friction; a load
+/// well outside it (the ring pushing the hook down off itself) unhooks it. Half a newton is a
+/// thirtieth of the robot's weight; solver noise on an unloaded grip is ~1e-3 N.
+pub const HOOK_SLIP_N: f64 = 0.5;
+/// For this long after a grip is made the hook's load direction is not judged, s: the hook
+/// seats on its ring while the arm's last motion dies out (the limb-move phases last ≥ 0.5 s).
+pub const HOOK_SEAT_S: f64 = 0.3;
 /// PGS iterations per substep. rapier does not warm-start a multibody's internal (motor)
 /// constraints, so one iteration leaves the servos short of their law: 2.4e-3 rad steady error
 /// in the hang at dt = 4 ms; 8 iterations give 9e-5 rad for 6 % more time (docs/simulation.md).
@@ -131,6 +137,8 @@ struct Grip {
     filtered: Vector3<f64>,
     /// Share of the weight in the compensation's distribution (0 unloads the limb).
     share: f64,
+    /// Simulated time the grip was made, s.
+    since_s: f64,
 }
 
 /// One limb's engagement frame: the model link it is merged into and the point there.
@@ -541,6 +549,7 @@ impl Sim {
                 force: Vector3::zeros(),
                 filtered: Vector3::zeros(),
                 share: 1.0,
+                since_s: f64::NEG_INFINITY,
             }),
             targets: stance.q.clone(),
             setpoints: stance.q.clone(),
@@ -658,6 +667,7 @@ impl Sim {
         g.hold = Some(hold.into());
         g.force = Vector3::zeros();
         g.filtered = Vector3::zeros();
+        g.since_s = self.t;
         self.events.push(SimEvent {
             t_s: self.t,
             kind: "grip".into(),
@@ -897,8 +907,8 @@ impl Sim {
                         format!("over the hold's limit of {} N", self.break_force_n),
                     ));
                 } else if is_hand
-                    && mag > HOOK_MIN_FORCE_N
-                    && g.filtered.z < mag * self.hook_cone_deg.to_radians().cos() - 1e-12
+                    && self.t - g.since_s > HOOK_SEAT_S
+                    && hook_excess(&g.filtered, self.hook_cone_deg.to_radians()) > HOOK_SLIP_N
                 {
                     breaks.push((
                         k,
@@ -1027,5 +1037,20 @@ impl Sim {
             .iter()
             .map(|h| h.map(|h| from_pose(self.bodies[h].position())))
             .collect()
+    }
+}
+
+/// How far a hook's load lies outside its cone of half-angle `cone` about +z, N:
+/// |F|·sin(θ − cone) for a force at angle θ from +z beyond the cone, else 0.
+pub fn hook_excess(f: &Vector3<f64>, cone: f64) -> f64 {
+    let mag = f.norm();
+    if mag == 0.0 {
+        return 0.0;
+    }
+    let theta = (f.z / mag).clamp(-1.0, 1.0).acos();
+    if theta <= cone {
+        0.0
+    } else {
+        mag * (theta - cone).min(std::f64::consts::FRAC_PI_2).sin()
     }
 }

@@ -1,0 +1,280 @@
+//! Whole-body motion for the planner's family-group walk: a trajectory the simulated servos
+//! can follow, beside the dissertation's local planner (`planning.motion = "paper"`).
+//!
+//! The planner gives the configurations (holds of the four limbs), each one limb move from
+//! the last. Every waypoint here is a whole-body stance of `climb_model::ik::solve_stance`
+//! pulled toward the simulator's climbing posture (the one its hang holds with the least
+//! torque), so the body stays where the servos can carry it. Per limb move:
+//! 1. **shift** (4 grips): the pelvis moves toward the three holds that stay, so the limb to
+//!    be released carries little; the simulator ramps its share of the weight to zero;
+//! 2. **release**, then the free limb **backs off** the wall, **crosses** to its new hold and
+//!    goes **in** onto the ring, the rest of the body helping (free base, three grips held);
+//! 3. **grip**, then **settle**: the posture relaxes back to the preferred one on four grips.
+
+use climb_model::ik::{self, StanceRequest, StanceTarget};
+use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
+use climb_model::{LinkId, Model};
+use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
+use climb_scene::{LIMBS, Scene};
+use std::collections::BTreeMap;
+
+use crate::PipelineError;
+
+/// How far the pelvis moves toward the centroid of the three holds that stay, as a fraction
+/// of the way, before a release (the reach scene's hand-tuned 12 mm shift generalised).
+const SHIFT_FRACTION: f64 = 0.15;
+/// Cap on that shift, m.
+const SHIFT_MAX_M: f64 = 0.02;
+/// How far a free limb backs off the wall while it moves, m (ring radius 12 mm plus the hook).
+const BACK_OFF_M: f64 = 0.025;
+/// Durations of the phases, s: shift, back off, cross, in, grip-to-settle, settle.
+const SHIFT_S: f64 = 1.0;
+const BACK_OFF_S: f64 = 0.5;
+const CROSS_S: f64 = 1.5;
+const IN_S: f64 = 0.5;
+const GRIP_AFTER_S: f64 = 0.2;
+const SETTLE_S: f64 = 1.0;
+/// Waypoint spacing along a phase, s (cubic interpolation between them).
+const STEP_S: f64 = 0.1;
+/// Stance tolerance, m: the simulator's own (far below its 15 mm capture radius).
+const STANCE_TOL_M: f64 = climb_sim::stance::STANCE_TOLERANCE_M;
+/// Tolerance accepted where the tight one cannot be met (a limb at the edge of its reach), m:
+/// a grip engages within the 15 mm capture radius and anchors where the limb is, so 3 mm off
+/// a ring centre costs nothing but a 3 mm shorter move.
+const LOOSE_TOL_M: f64 = 3e-3;
+
+struct Builder<'a> {
+    model: &'a Model,
+    frames: Vec<(&'static str, LinkId)>,
+    holds: BTreeMap<String, Point3<f64>>,
+    locked: Vec<usize>,
+    preferred: Vec<f64>,
+    base: Isometry3<f64>,
+    q: Vec<f64>,
+    t: f64,
+    waypoints: Vec<Waypoint>,
+    events: Vec<Event>,
+}
+
+impl Builder<'_> {
+    fn hold(&self, id: &str) -> Result<Point3<f64>, PipelineError> {
+        self.holds
+            .get(id)
+            .copied()
+            .ok_or_else(|| PipelineError::Other(format!("the plan names an unknown hold `{id}`")))
+    }
+
+    fn targets(&self, points: &[(usize, Point3<f64>)]) -> Vec<StanceTarget> {
+        points
+            .iter()
+            .map(|&(l, p)| StanceTarget {
+                link: self.frames[l].1,
+                point_in_link: Point3::origin(),
+                world_target: p,
+            })
+            .collect()
+    }
+
+    /// Solve a stance from the current one and append it as a waypoint `dt` later.
+    fn step(
+        &mut self,
+        points: &[(usize, Point3<f64>)],
+        base_seed: Isometry3<f64>,
+        free_base: bool,
+        dt: f64,
+        what: &str,
+    ) -> Result<(), PipelineError> {
+        let req = StanceRequest {
+            targets: self.targets(points),
+            world_from_root_seed: base_seed,
+            q_seed: self.q.clone(),
+            q_preferred: self.preferred.clone(),
+            locked_dofs: self.locked.clone(),
+            free_base,
+            tolerance_m: STANCE_TOL_M,
+            max_iterations: 500,
+        };
+        // Near the edge of the reachable set the pull toward the preferred posture can hold
+        // the solver short of a target; then solve again pulled toward the current pose only.
+        let s = ik::solve_stance(self.model, &req)
+            .or_else(|_| {
+                let loose = StanceRequest {
+                    q_preferred: self.q.clone(),
+                    tolerance_m: LOOSE_TOL_M,
+                    ..req.clone()
+                };
+                ik::solve_stance(self.model, &loose)
+            })
+            .map_err(|e| {
+                PipelineError::NoPlan(format!(
+                    "whole-body motion, {what} at t = {:.1} s: {e}",
+                    self.t + dt
+                ))
+            })?;
+        self.base = s.world_from_root;
+        self.q = s.q;
+        self.t += dt;
+        self.waypoints.push(Waypoint {
+            t_s: round_us(self.t),
+            q_rad: self.q.clone(),
+        });
+        Ok(())
+    }
+
+    fn hold_still(&mut self, dt: f64) {
+        self.t += dt;
+        self.waypoints.push(Waypoint {
+            t_s: round_us(self.t),
+            q_rad: self.q.clone(),
+        });
+    }
+
+    fn event(&mut self, t: f64, kind: EventKind, limb: usize, hold: Option<String>) {
+        self.events.push(Event {
+            t_s: round_us(t),
+            kind,
+            limb: LIMBS[limb].to_string(),
+            hold,
+        });
+    }
+}
+
+fn round_us(t: f64) -> f64 {
+    (t * 1e6).round() / 1e6
+}
+
+/// Smooth 0 → 1 over a phase (zero speed at both ends).
+fn ease(s: f64) -> f64 {
+    0.5 - 0.5 * (std::f64::consts::PI * s).cos()
+}
+
+/// The trajectory of a family-group walk, starting from `scene.robot.start_holds` (which
+/// must be `configs[0]`): joint names in model order, cubic waypoints, grip/release events.
+pub fn whole_body_trajectory(
+    model: &Model,
+    scene: &Scene,
+    configs: &[BTreeMap<String, String>],
+) -> Result<Trajectory, PipelineError> {
+    let start = climb_sim::stance::initial_stance(model, scene)?;
+    let frames = climb_sim::stance::limb_frames(model)?;
+    let locked = ["neck_yaw", "waist_yaw"]
+        .iter()
+        .filter_map(|n| model.dof_index(n).ok())
+        .collect();
+    let mut b = Builder {
+        model,
+        frames,
+        holds: scene.holds_world().into_iter().collect(),
+        locked,
+        preferred: start.q.clone(),
+        base: start.world_from_root,
+        q: start.q.clone(),
+        t: 0.0,
+        waypoints: vec![Waypoint {
+            t_s: 0.0,
+            q_rad: start.q.clone(),
+        }],
+        events: Vec::new(),
+    };
+    b.hold_still(0.5);
+    for w in configs.windows(2) {
+        let (from, to) = (&w[0], &w[1]);
+        let Some(limb) = (0..4).find(|&l| from.get(LIMBS[l]) != to.get(LIMBS[l])) else {
+            continue;
+        };
+        let at = |c: &BTreeMap<String, String>, l: usize| -> Result<Point3<f64>, PipelineError> {
+            let id = c.get(LIMBS[l]).ok_or_else(|| {
+                PipelineError::Other(format!("a plan configuration lacks `{}`", LIMBS[l]))
+            })?;
+            b.hold(id)
+        };
+        let mut stay = Vec::new();
+        for l in (0..4).filter(|&l| l != limb) {
+            stay.push((l, at(from, l)?));
+        }
+        let (old, new) = (at(from, limb)?, at(to, limb)?);
+        let new_id = to[LIMBS[limb]].clone();
+        // 1. Shift the pelvis toward the three holds that stay (four grips, base pinned).
+        let centroid = stay.iter().map(|(_, p)| p.coords).sum::<Vector3<f64>>() / 3.0;
+        let b0 = b.base;
+        let mut d = centroid - b0.translation.vector;
+        d.y = 0.0;
+        let d = d * SHIFT_FRACTION;
+        let d = if d.norm() > SHIFT_MAX_M {
+            d * (SHIFT_MAX_M / d.norm())
+        } else {
+            d
+        };
+        let n = (SHIFT_S / STEP_S).round() as usize;
+        let mut four = stay.clone();
+        four.push((limb, old));
+        for k in 1..=n {
+            let seed = Isometry3::from_parts(
+                Translation3::from(b0.translation.vector + d * ease(k as f64 / n as f64)),
+                b0.rotation,
+            );
+            b.step(
+                &four,
+                seed,
+                false,
+                SHIFT_S / n as f64,
+                &format!(
+                    "shifting before {} lets go of {}",
+                    LIMBS[limb], from[LIMBS[limb]]
+                ),
+            )?;
+        }
+        let t_release = b.t;
+        b.event(t_release, EventKind::Release, limb, None);
+        // 2. Back off, cross, in: the free limb's frame follows the path, three grips held.
+        let back = Vector3::new(0.0, -BACK_OFF_M, 0.0);
+        for (a, z, dur) in [
+            (old, old + back, BACK_OFF_S),
+            (old + back, new + back, CROSS_S),
+            (new + back, new, IN_S),
+        ] {
+            let n = (dur / STEP_S).round().max(1.0) as usize;
+            for k in 1..=n {
+                let p = a + (z - a) * ease(k as f64 / n as f64);
+                let mut pts = stay.clone();
+                pts.push((limb, p));
+                let seed = b.base;
+                b.step(
+                    &pts,
+                    seed,
+                    true,
+                    dur / n as f64,
+                    &format!("{} moving to {new_id}", LIMBS[limb]),
+                )?;
+            }
+        }
+        // 3. Grip, then settle back toward the preferred posture on four grips.
+        b.event(
+            b.t + GRIP_AFTER_S,
+            EventKind::Grip,
+            limb,
+            Some(new_id.clone()),
+        );
+        b.hold_still(GRIP_AFTER_S + 0.3);
+        let mut four = stay.clone();
+        four.push((limb, new));
+        let n = (SETTLE_S / STEP_S).round() as usize;
+        for _ in 0..n {
+            let seed = b.base;
+            b.step(
+                &four,
+                seed,
+                true,
+                SETTLE_S / n as f64,
+                &format!("settling on {new_id}"),
+            )?;
+        }
+    }
+    b.hold_still(1.0);
+    Ok(Trajectory {
+        joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
+        interpolation: Interpolation::Cubic,
+        waypoints: b.waypoints,
+        events: b.events,
+    })
+}

@@ -1,0 +1,42 @@
+//! Pieces of the pipeline: holds from the simulated Kinect, the top row, snapshot times.
+
+use climb_scene::Scene;
+use std::path::PathBuf;
+
+/// Detected holds must sit within 5 mm of the scene's (the planner issue's detection bound).
+const DETECTION_TOL_MM: f64 = 5.0;
+
+fn pegboard() -> Scene {
+    Scene::from_file(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard.toml"))
+        .unwrap()
+}
+
+/// The Kinect round trip inside `climb run`: render the depth image, detect, keep the ids.
+/// Needs a GPU or Mesa's CPU adapter (as the renderer's tests do); without one it fails.
+#[test]
+fn kinect_holds_are_the_scene_holds() {
+    let scene = pegboard();
+    let found = climb_pipeline::kinect_holds(&scene).expect("depth render and detection");
+    let truth = scene.holds();
+    assert_eq!(found.len(), truth.len());
+    for h in &truth {
+        let d = found
+            .iter()
+            .find(|f| f.id.as_deref() == Some(h.id.as_str()))
+            .unwrap_or_else(|| panic!("{} not detected", h.id));
+        let err = (d.x_mm - h.x_mm).hypot(d.y_mm - h.y_mm);
+        assert!(err <= DETECTION_TOL_MM, "{}: {err:.2} mm off", h.id);
+    }
+}
+
+#[test]
+fn top_row_and_snapshot_times() {
+    let mut scene = pegboard();
+    assert_eq!(climb_pipeline::top_row(&scene), ["H2", "H5", "H9"]);
+    scene.outputs.snapshots_s = vec![1.5, 30.0];
+    scene.outputs.snapshot_every_s = 4.0;
+    assert_eq!(
+        climb_pipeline::snapshot_times(&scene, 10.0),
+        [0.0, 1.5, 4.0, 8.0]
+    );
+}
