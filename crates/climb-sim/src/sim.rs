@@ -30,6 +30,11 @@ pub const BREAK_FILTER_S: f64 = 0.01;
 /// well outside it (the ring pushing the hook down off itself) unhooks it. Half a newton is a
 /// thirtieth of the robot's weight; solver noise on an unloaded grip is ~1e-3 N.
 pub const HOOK_SLIP_N: f64 = 0.5;
+/// Relative weight of a foot in the compensation's weight distribution (a hand's is 1): the
+/// hooks can only pull, so the controller plans for the hands to carry most of the weight and
+/// the feet to steady the body; with equal weights a foot's grip at the end of a move took
+/// the load off a hook until the ring pushed it off (pegboard, t = 26 s).
+pub const FOOT_WEIGHT_SHARE: f64 = 0.25;
 /// For this long after a grip is made the hook's load direction is not judged, s: the hook
 /// seats on its ring while the arm's last motion dies out (the limb-move phases last ≥ 0.5 s).
 pub const HOOK_SEAT_S: f64 = 0.3;
@@ -775,7 +780,10 @@ impl Sim {
                 .collect();
             let shares: Vec<f64> = active
                 .iter()
-                .map(|&k| self.grips[k].share.max(1e-3))
+                .map(|&k| {
+                    let limb_weight = if k < 2 { 1.0 } else { FOOT_WEIGHT_SHARE };
+                    (self.grips[k].share * limb_weight).max(1e-3)
+                })
                 .collect();
             let cog = self.model.center_of_mass_from_poses(&poses)?;
             let weight = self.gravity * self.model.total_mass();
