@@ -61,8 +61,8 @@ pub struct ClimbOptions {
     pub duration_s: Option<f64>,
     /// Skip snapshot frames (the CoG plot and traces are still written).
     pub no_frames: bool,
-    /// Equilibrium test of the local planner.
-    pub test: Test,
+    /// Equilibrium test of the local planner (default: the scene's `planning.equilibrium`).
+    pub test: Option<Test>,
 }
 
 /// Wall time of each stage, s.
@@ -303,6 +303,13 @@ pub fn run(
     let mut holds_seen = scene.holds().len();
     if planned {
         progress("planning", 0.0, 1.0);
+        let test = options
+            .test
+            .unwrap_or(if scene.planning.equilibrium == "spatial" {
+                Test::Spatial
+            } else {
+                Test::Paper
+            });
         if scene.planning.holds_from == HoldsSource::Kinect {
             let t = Instant::now();
             let detected = kinect_holds(&scene)?;
@@ -312,7 +319,7 @@ pub fn run(
             holds_source = "kinect".into();
             timings.holds_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            let (r, p) = plan(&model, &seen, options.test)?;
+            let (r, p) = plan(&model, &seen, test)?;
             route = r;
             motion_for_plan(&model, &mut scene, &p, dir)?;
             write_plan(dir, &route, &p)?;
@@ -320,7 +327,7 @@ pub fn run(
         } else {
             holds_source = "scene".into();
             let t = Instant::now();
-            let (r, p) = plan(&model, &scene, options.test)?;
+            let (r, p) = plan(&model, &scene, test)?;
             route = r;
             motion_for_plan(&model, &mut scene, &p, dir)?;
             write_plan(dir, &route, &p)?;

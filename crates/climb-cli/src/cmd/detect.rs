@@ -16,7 +16,8 @@ pub struct Args {
     #[arg(long, conflicts_with = "corners_file")]
     corners: Option<String>,
     /// JSON with `corners_px: {"A": [x, y], "B": …, "C": …, "D": …}` (and optionally
-    /// `side_mm`). Default: `<depth stem>.corners.json` beside the image, when present.
+    /// `side_mm`). Default: `<depth stem>.json` (as `climb depth` writes it) or
+    /// `<depth stem>.corners.json` beside the image, when present.
     #[arg(long)]
     corners_file: Option<PathBuf>,
     /// Wall side length a, mm (eq. 6.2); default from the corners file, else 910.
@@ -38,14 +39,21 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let img = DepthImage::from_png(&args.depth)?;
-    let default_file = {
-        let stem = args
-            .depth
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        args.depth.with_file_name(format!("{stem}.corners.json"))
-    };
+    // `climb depth` writes `<stem>.json` beside the image; `<stem>.corners.json` is also read.
+    let stem = args
+        .depth
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let candidates = [
+        args.depth.with_file_name(format!("{stem}.json")),
+        args.depth.with_file_name(format!("{stem}.corners.json")),
+    ];
+    let default_file = candidates
+        .iter()
+        .find(|p| p.exists())
+        .unwrap_or(&candidates[0])
+        .clone();
     let (corners, file_side) = match (&args.corners, &args.corners_file) {
         (Some(s), _) => (Corners::parse(s)?, None),
         (None, Some(f)) => Corners::from_json_file(f)?,

@@ -32,9 +32,10 @@ pub struct Args {
     /// Do not render snapshot frames.
     #[arg(long)]
     no_frames: bool,
-    /// Equilibrium test of the local planner: `paper` (chapter 5) or `spatial` (3-D).
-    #[arg(long, default_value = "paper", value_parser = ["paper", "spatial"])]
-    equilibrium: String,
+    /// Equilibrium test of the local planner: `paper` (chapter 5) or `spatial` (3-D);
+    /// default: the scene's `planning.equilibrium`.
+    #[arg(long, value_parser = ["paper", "spatial"])]
+    equilibrium: Option<String>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
@@ -50,11 +51,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         trajectory: args.trajectory.clone(),
         duration_s: args.duration,
         no_frames: args.no_frames,
-        test: if args.equilibrium == "spatial" {
-            Test::Spatial
-        } else {
-            Test::Paper
-        },
+        test: args.equilibrium.as_deref().map(|e| {
+            if e == "spatial" {
+                Test::Spatial
+            } else {
+                Test::Paper
+            }
+        }),
     };
 
     // A progress bar appears only once the run has taken more than a second.
