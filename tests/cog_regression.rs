@@ -25,12 +25,16 @@ fn repo() -> PathBuf {
 
 /// Run a scene and compare (or, with UPDATE_GOLDEN=1, rewrite) its golden CoG trace.
 fn check_scene(name: &str) {
-    check_run(name, &[], Some(0));
+    let summary = check_run(name, &[], Some(0));
+    assert_eq!(summary["fell"], false);
 }
+
+/// `climb run`'s summary.json as JSON.
+type Summary = serde_json::Value;
 
 /// Run `climb run scenes/<name>.toml` with extra arguments, check its exit code and compare
 /// (or, with UPDATE_GOLDEN=1, rewrite) its golden CoG trace.
-fn check_run(name: &str, extra: &[&str], expect_code: Option<i32>) {
+fn check_run(name: &str, extra: &[&str], expect_code: Option<i32>) -> Summary {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cog_regression_{name}"));
     let _ = std::fs::remove_dir_all(&out);
     let run = Command::new(env!("CARGO_BIN_EXE_climb"))
@@ -54,7 +58,7 @@ fn check_run(name: &str, extra: &[&str], expect_code: Option<i32>) {
     if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
         std::fs::write(&golden_path, actual.every(GOLDEN_EVERY).to_csv()).unwrap();
         eprintln!("rewrote {}", golden_path.display());
-        return;
+        return summary;
     }
     let golden = CogTrace::read_csv(&golden_path)
         .unwrap_or_else(|e| panic!("{e}; create it with UPDATE_GOLDEN=1"));
@@ -67,6 +71,7 @@ fn check_run(name: &str, extra: &[&str], expect_code: Option<i32>) {
         c.passed(),
         "{name}: {c}\n(if the change is intended, rerun with UPDATE_GOLDEN=1 and commit the new golden)"
     );
+    summary
 }
 
 #[test]
@@ -79,10 +84,15 @@ fn reach_cog_trace_matches_golden() {
     check_scene("reach");
 }
 
-/// The first 12 s of the planned pegboard climb (the right hand's move H23 → H18 and the left
-/// hand's H19 → H14): planner, local planner and simulator together. The run stops before
-/// the top, so `climb run` exits 1 (goal not reached) without a fall.
+/// The whole planned pegboard climb: planner, local planner and simulator together; the
+/// right hand must end on a top-row hold with no fall, and the CoG trace match its golden.
 #[test]
-fn pegboard_first_moves_cog_trace_matches_golden() {
-    check_run("pegboard", &["--duration", "12", "--no-frames"], Some(1));
+fn pegboard_climb_cog_trace_matches_golden() {
+    let summary = check_run("pegboard", &["--no-frames"], Some(0));
+    assert_eq!(summary["reached_top"], true, "{summary}");
+    assert!(summary["limb_moves"].as_u64().unwrap() >= 3, "{summary}");
+    assert!(
+        summary["max_torque_fraction"].as_f64().unwrap() <= 1.0,
+        "a servo exceeded its torque-speed line"
+    );
 }

@@ -487,10 +487,8 @@ fn motion_for_plan(
         }
         climb_scene::Motion::Paper => {
             start_from_plan(model, scene, plan)?;
-            write_atomic(
-                &dir.join("trajectory.json"),
-                pretty(&plan.trajectory)?.as_bytes(),
-            )
+            let traj = motion::consistent_paper_trajectory(model, scene, plan)?;
+            write_atomic(&dir.join("trajectory.json"), pretty(&traj)?.as_bytes())
         }
     }
 }
@@ -532,11 +530,7 @@ fn write_plan(dir: &Path, route: &[String], plan: &LocalPlan) -> Result<(), Pipe
         "stances": plan.stances,
         "trajectory": plan.trajectory,
     });
-    write_atomic(&dir.join("plan.json"), pretty(&json)?.as_bytes())?;
-    write_atomic(
-        &dir.join("trajectory.json"),
-        pretty(&plan.trajectory)?.as_bytes(),
-    )
+    write_atomic(&dir.join("plan.json"), pretty(&json)?.as_bytes())
 }
 
 /// Pretty JSON with a final newline.

@@ -278,3 +278,137 @@ pub fn whole_body_trajectory(
         events: b.events,
     })
 }
+
+/// Spacing of the re-solved waypoints of [`consistent_paper_trajectory`], s.
+const CONSISTENT_STEP_S: f64 = 0.1;
+
+/// The dissertation's local-planner motion made consistent with the grips: between two
+/// consecutive stances the planner interpolates joint angles linearly, which does not keep
+/// the gripping limbs on their rings (the servos then squeeze the body between the holds,
+/// up to 12 N on the pegboard). Here every 0.1 s the interpolated pose is re-solved as a
+/// whole-body stance: gripping limbs on their holds, a free limb where the interpolated pose
+/// puts it, the base free near its interpolated pose. Stances and events are the planner's.
+pub fn consistent_paper_trajectory(
+    model: &Model,
+    scene: &Scene,
+    plan: &climb_plan::local::LocalPlan,
+) -> Result<Trajectory, PipelineError> {
+    let frames = climb_sim::stance::limb_frames(model)?;
+    let holds: BTreeMap<String, Point3<f64>> = scene.holds_world().into_iter().collect();
+    let locked: Vec<usize> = ["neck_yaw", "waist_yaw"]
+        .iter()
+        .filter_map(|n| model.dof_index(n).ok())
+        .collect();
+    let mut events = plan.trajectory.events.clone();
+    events.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    // The hold a limb grips at time t (None while free).
+    let gripping = |limb: &str, t: f64| -> Option<String> {
+        let mut hold = scene.robot.start_holds.get(limb).cloned();
+        for e in events
+            .iter()
+            .filter(|e| e.limb == limb && e.t_s <= t + 1e-9)
+        {
+            hold = match e.kind {
+                EventKind::Grip => e.hold.clone(),
+                EventKind::Release => None,
+            };
+        }
+        hold
+    };
+    let pose_of = |s: &climb_plan::local::StanceRecord| {
+        let [x, y, z, w] = s.base_quaternion_xyzw;
+        let rot = climb_model::nalgebra::UnitQuaternion::from_quaternion(
+            climb_model::nalgebra::Quaternion::new(w, x, y, z),
+        );
+        Isometry3::from_parts(Translation3::from(Vector3::from(s.base_position_m)), rot)
+    };
+    let stances = &plan.stances;
+    let first = stances
+        .first()
+        .ok_or_else(|| PipelineError::NoPlan("the plan has no stances".into()))?;
+    let mut waypoints = vec![Waypoint {
+        t_s: first.t_s,
+        q_rad: first.q_rad.clone(),
+    }];
+    let mut q = first.q_rad.clone();
+    for w in stances.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let span = b.t_s - a.t_s;
+        if span <= 1e-9 {
+            continue;
+        }
+        let (ga, gb) = (pose_of(a), pose_of(b));
+        let n = (span / CONSISTENT_STEP_S).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let s = k as f64 / n as f64;
+            let t = a.t_s + span * s;
+            let base = Isometry3::from_parts(
+                Translation3::from(ga.translation.vector.lerp(&gb.translation.vector, s)),
+                ga.rotation.slerp(&gb.rotation, s),
+            );
+            let q_lin: Vec<f64> = a
+                .q_rad
+                .iter()
+                .zip(&b.q_rad)
+                .map(|(x, y)| x + (y - x) * s)
+                .collect();
+            let poses = model.link_poses(&base, &q_lin)?;
+            let mut targets = Vec::new();
+            for (limb, link) in &frames {
+                let p = match gripping(limb, t - 1e-6) {
+                    Some(h) => *holds.get(&h).ok_or_else(|| {
+                        PipelineError::Other(format!("the plan names an unknown hold `{h}`"))
+                    })?,
+                    None => poses[link.0] * Point3::origin(),
+                };
+                targets.push(StanceTarget {
+                    link: *link,
+                    point_in_link: Point3::origin(),
+                    world_target: p,
+                });
+            }
+            let req = StanceRequest {
+                targets,
+                world_from_root_seed: base,
+                q_seed: q_lin.clone(),
+                q_preferred: q_lin.clone(),
+                locked_dofs: locked.clone(),
+                free_base: true,
+                tolerance_m: STANCE_TOL_M,
+                max_iterations: 300,
+            };
+            let st = ik::solve_stance(model, &req)
+                .or_else(|_| {
+                    ik::solve_stance(
+                        model,
+                        &StanceRequest {
+                            tolerance_m: LOOSE_TOL_M,
+                            ..req.clone()
+                        },
+                    )
+                })
+                .map_err(|e| {
+                    PipelineError::NoPlan(format!("consistent paper motion at t = {t:.2} s: {e}"))
+                })?;
+            q = st.q;
+            waypoints.push(Waypoint {
+                t_s: round_us(t),
+                q_rad: q.clone(),
+            });
+        }
+    }
+    // Hold the last pose until the planner's trajectory ends.
+    let end = round_us(plan.trajectory.end_time());
+    if end > waypoints.last().map(|w| w.t_s).unwrap_or(0.0) {
+        waypoints.push(Waypoint {
+            t_s: round_us(end),
+            q_rad: q,
+        });
+    }
+    Ok(Trajectory {
+        joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
+        interpolation: Interpolation::Linear,
+        waypoints,
+        events,
+    })
+}

@@ -32,7 +32,7 @@ fn kinect_holds_are_the_scene_holds() {
 #[test]
 fn top_row_and_snapshot_times() {
     let mut scene = pegboard();
-    assert_eq!(climb_pipeline::top_row(&scene), ["H2", "H5", "H9"]);
+    assert_eq!(climb_pipeline::top_row(&scene), ["H1", "H3", "H6", "H12"]);
     scene.outputs.snapshots_s = vec![1.5, 30.0];
     scene.outputs.snapshot_every_s = 4.0;
     assert_eq!(
