@@ -3,8 +3,8 @@
 //! the CoG plot and the summary. `climb run` is a thin layer over [`run`].
 
 use climb_model::{LoadOptions, Model};
-use climb_plan::local::{self, LocalParams, LocalPlan, Test};
-use climb_plan::rhsa::{self, BodyGeometry, RhsaParams, WallHold};
+use climb_plan::local::{self, LocalPlan, Test};
+use climb_plan::rhsa;
 use climb_report::{CogTrace, PlotContext};
 use climb_scene::{HoldSpec, HoldsSource, Scene};
 use climb_sim::{RunOptions, RunOutput};
@@ -210,23 +210,8 @@ pub fn plan(
     test: Test,
 ) -> Result<(Vec<String>, LocalPlan), PipelineError> {
     let pl = &scene.planning;
-    let body = BodyGeometry::from_model(model, pl.arm_reach_mm, pl.leg_reach_mm)?;
-    let holds: Vec<WallHold> = scene
-        .holds()
-        .into_iter()
-        .map(|h| WallHold {
-            id: h.id,
-            x_mm: h.x_mm,
-            y_mm: h.y_mm,
-        })
-        .collect();
-    let params = RhsaParams {
-        width_mm: scene.wall.width_mm,
-        height_mm: scene.wall.height_mm,
-        scan_step_mm: pl.scan_step_mm,
-        top_margin_mm: pl.top_margin_mm,
-        body,
-    };
+    let holds = climb_plan::wall_holds(scene);
+    let params = climb_plan::rhsa_params(model, scene)?;
     let map = rhsa::scan(&holds, &params)?;
     let route = rhsa::query(&map).ok_or_else(|| {
         PipelineError::NoPlan(format!(
@@ -236,16 +221,7 @@ pub fn plan(
             map.v.len()
         ))
     })?;
-    let lp = LocalParams {
-        move_duration_s: pl.move_duration_s,
-        test,
-        gravity_m_s2: scene.gravity(),
-        tau_max_nm: scene.servos.stall_torque_nm,
-        speed_max_rad_s: scene.servos.no_load_speed_rad_s,
-        wall_bottom_mm: scene.wall.bottom_mm,
-        wall_height_mm: scene.wall.height_mm,
-        standoff_mm: scene.wall.ring.standoff_mm,
-    };
+    let lp = climb_plan::local_params(scene, test);
     let plan = local::plan(model, &holds, &params, &map, &route, &lp)
         .map_err(|e| PipelineError::NoPlan(format!("local planner: {e}")))?;
     let ids = route

@@ -4,8 +4,8 @@
 
 use anyhow::Context;
 use climb_model::{LoadOptions, Model};
-use climb_plan::local::{self, LocalParams, Test};
-use climb_plan::rhsa::{self, BodyGeometry, RhsaParams, WallHold};
+use climb_plan::local::{self, Test};
+use climb_plan::rhsa;
 use climb_scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -42,23 +42,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .equilibrium
         .clone()
         .unwrap_or_else(|| pl.equilibrium.clone());
-    let body = BodyGeometry::from_model(&model, pl.arm_reach_mm, pl.leg_reach_mm)?;
-    let holds: Vec<WallHold> = scene
-        .holds()
-        .into_iter()
-        .map(|h| WallHold {
-            id: h.id,
-            x_mm: h.x_mm,
-            y_mm: h.y_mm,
-        })
-        .collect();
-    let params = RhsaParams {
-        width_mm: scene.wall.width_mm,
-        height_mm: scene.wall.height_mm,
-        scan_step_mm: pl.scan_step_mm,
-        top_margin_mm: pl.top_margin_mm,
-        body,
-    };
+    let holds = climb_plan::wall_holds(&scene);
+    let params = climb_plan::rhsa_params(&model, &scene)?;
+    let body = params.body;
     let t0 = Instant::now();
     let map = rhsa::scan(&holds, &params)?;
     let t_scan = t0.elapsed();
@@ -146,20 +132,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     });
     if !args.global_only {
         let t1 = Instant::now();
-        let lp = LocalParams {
-            move_duration_s: pl.move_duration_s,
-            test: if equilibrium == "spatial" {
-                Test::Spatial
-            } else {
-                Test::Paper
-            },
-            gravity_m_s2: scene.gravity(),
-            tau_max_nm: scene.servos.stall_torque_nm,
-            speed_max_rad_s: scene.servos.no_load_speed_rad_s,
-            wall_bottom_mm: scene.wall.bottom_mm,
-            wall_height_mm: scene.wall.height_mm,
-            standoff_mm: scene.wall.ring.standoff_mm,
+        let test = if equilibrium == "spatial" {
+            Test::Spatial
+        } else {
+            Test::Paper
         };
+        let lp = climb_plan::local_params(&scene, test);
         let plan = local::plan(&model, &holds, &params, &map, &route, &lp)
             .map_err(|e| anyhow::Error::new(Failure(format!("local planner: {e}"))))?;
         let t_local = t1.elapsed();
