@@ -116,7 +116,9 @@ struct FullSummary<'a> {
     climb: &'a ClimbSummary,
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
+/// Write `bytes` to `path` atomically: a temporary file beside it (its folder created), then a
+/// rename, so an interrupted run never leaves a truncated file that looks complete.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
     let io = |source| PipelineError::Io {
         path: path.to_path_buf(),
         source,
