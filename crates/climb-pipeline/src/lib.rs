@@ -234,6 +234,9 @@ pub fn plan(
     Ok((ids, plan))
 }
 
+/// Most CoG path points drawn on a snapshot frame (each is an instance to rasterise).
+const PATH_POINTS: usize = 200;
+
 /// Snapshot times of a run lasting `duration`: the scene's list plus its interval.
 pub fn snapshot_times(scene: &Scene, duration: f64) -> Vec<f64> {
     let o = &scene.outputs;
@@ -347,7 +350,8 @@ pub fn run(
             let state = &out.samples[i];
             let overlays = climb_render::Overlays {
                 cog_m: Some(state.cog),
-                cog_path_m: out.samples[..=i].iter().map(|s| s.cog).collect(),
+                // The path so far, thinned to at most PATH_POINTS points (each is drawn).
+                cog_path_m: out.samples[..=i].iter().step_by((i / PATH_POINTS).max(1)).map(|s| s.cog).collect(),
                 ..Default::default()
             };
             let frame = climb_render::Frame {
