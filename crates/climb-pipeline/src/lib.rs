@@ -351,7 +351,11 @@ pub fn run(
             let overlays = climb_render::Overlays {
                 cog_m: Some(state.cog),
                 // The path so far, thinned to at most PATH_POINTS points (each is drawn).
-                cog_path_m: out.samples[..=i].iter().step_by((i / PATH_POINTS).max(1)).map(|s| s.cog).collect(),
+                cog_path_m: out.samples[..=i]
+                    .iter()
+                    .step_by((i / PATH_POINTS).max(1))
+                    .map(|s| s.cog)
+                    .collect(),
                 ..Default::default()
             };
             let frame = climb_render::Frame {
