@@ -84,15 +84,7 @@ fn main() {
         "wall", "holds", "scan pts", "RHRHs", "route", "median"
     );
 
-    let holds: Vec<WallHold> = scene
-        .holds()
-        .into_iter()
-        .map(|h| WallHold {
-            id: h.id,
-            x_mm: h.x_mm,
-            y_mm: h.y_mm,
-        })
-        .collect();
+    let holds = climb_plan::wall_holds(&scene);
     let p = params(scene.wall.width_mm);
     let (t, runs, (map, route)) = time(budget, || {
         let m = rhsa::scan(&holds, &p).unwrap();

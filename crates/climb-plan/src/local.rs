@@ -799,15 +799,7 @@ mod tests {
     #[test]
     fn pegboard_stances_pass_the_3d_test_and_its_forces_balance() {
         let (model, scene) = pegboard();
-        let holds: Vec<WallHold> = scene
-            .holds()
-            .into_iter()
-            .map(|h| WallHold {
-                id: h.id,
-                x_mm: h.x_mm,
-                y_mm: h.y_mm,
-            })
-            .collect();
+        let holds = crate::wall_holds(&scene);
         let body = BodyGeometry::from_model(&model, 0.0, 0.0).unwrap();
         let rp = RhsaParams {
             width_mm: 910.0,
