@@ -240,6 +240,18 @@ impl Limb {
         Limb::new(model, limb, root, tip)
     }
 
+    /// Fail unless the chain has `n` joints (what the `solver` named needs).
+    fn require_joints(&self, n: usize, solver: &str) -> Result<(), ModelError> {
+        if self.twists.len() == n {
+            return Ok(());
+        }
+        Err(ModelError::Kinematics(format!(
+            "limb `{}` has {} joints; the {solver} solver needs {n}",
+            self.name,
+            self.twists.len()
+        )))
+    }
+
     /// Pose of the tip in the root-link frame for the limb's joint angles (eq. 4.4–4.5).
     pub fn fk(&self, angles: &[f64]) -> Isometry3<f64> {
         let mut g = Isometry3::identity();
@@ -298,13 +310,7 @@ pub fn arm_position(
     target_in_root: &Point3<f64>,
     yaw: f64,
 ) -> Result<Vec<Vec<f64>>, ModelError> {
-    if limb.twists.len() != 4 {
-        return Err(ModelError::Kinematics(format!(
-            "limb `{}` has {} joints; the arm solver needs 4",
-            limb.name,
-            limb.twists.len()
-        )));
-    }
+    limb.require_joints(4, "arm")?;
     let t = &limb.twists;
     let s = axes_intersection(&t[0], &t[1])
         .filter(|s| distance_to_axis(&t[2], s) <= AXIS_INTERSECTION_TOL_M)
@@ -334,13 +340,7 @@ pub fn arm_position(
 /// putting the tip frame at `target` (root frame). Joints 1–3 meet at the hip point, joints
 /// 5–6 at the ankle point.
 pub fn leg_pose(limb: &Limb, target: &Isometry3<f64>) -> Result<Vec<Vec<f64>>, ModelError> {
-    if limb.twists.len() != 6 {
-        return Err(ModelError::Kinematics(format!(
-            "limb `{}` has {} joints; the leg solver needs 6",
-            limb.name,
-            limb.twists.len()
-        )));
-    }
+    limb.require_joints(6, "leg")?;
     let t = &limb.twists;
     let structure = || {
         ModelError::Kinematics(format!(

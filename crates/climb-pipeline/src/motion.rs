@@ -1,5 +1,10 @@
-//! Whole-body motion for the planner's family-group walk: a trajectory the simulated servos
-//! can follow, beside the dissertation's local planner (`planning.motion = "paper"`).
+//! Joint motion for a plan. [`consistent_paper_trajectory`] (`planning.motion = "paper"`, the
+//! default) keeps the dissertation's local-planner stances and re-solves the motion between
+//! them. [`whole_body_trajectory`] (`"whole_body"`) is the alternative, described below; its
+//! posture keeps the body farther from the wall, and on the pegboard it cannot reach the first
+//! right-hand hold (H17 stays 3.7 mm out of reach), so that climb stops with exit 1.
+//!
+//! Whole-body motion for the planner's family-group walk:
 //!
 //! The planner gives the configurations (holds of the four limbs), each one limb move from
 //! the last. Every waypoint here is a whole-body stance of `climb_model::ik::solve_stance`
