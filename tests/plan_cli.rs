@@ -26,6 +26,8 @@ fn tmpdir(tag: &str) -> PathBuf {
 
 /// The local planner's speed bound (climb_plan::local::SPEED_FRACTION of the no-load speed).
 const SPEED_LIMIT_RAD_S: f64 = climb_plan::local::SPEED_FRACTION * 7.48;
+/// The KRS-2552HV's no-load speed, rad/s.
+const NO_LOAD_SPEED_RAD_S: f64 = 7.48;
 
 #[test]
 fn pegboard_plan_climbs_bottom_to_top_with_a_replayable_trajectory() {
@@ -93,17 +95,24 @@ fn pegboard_plan_climbs_bottom_to_top_with_a_replayable_trajectory() {
     // The trajectory file is the embedded one and parses as the replay format.
     let t = Trajectory::from_file(&traj).unwrap();
     assert_eq!(serde_json::to_value(&t).unwrap(), plan["trajectory"]);
-    let names: Vec<&str> = climb_model::khr3hv::JOINT_NAMES.to_vec();
+    let names: Vec<&str> = climb_robot::khr3hv::JOINT_NAMES.to_vec();
     assert_eq!(t.joints, names);
-    for w in t.waypoints.windows(2) {
-        let dt = w[1].t_s - w[0].t_s;
-        for (j, (a, b)) in w[0].q_rad.iter().zip(&w[1].q_rad).enumerate() {
-            assert!(
-                (b - a).abs() / dt <= SPEED_LIMIT_RAD_S * (1.0 + 1e-9),
-                "joint {} too fast at t = {}",
-                names[j],
-                w[0].t_s
-            );
+    // The local planner times its stances at SPEED_FRACTION of the no-load speed; the motion
+    // replayed (re-solved every 0.1 s so held limbs stay on their rings) stays within the
+    // servos' no-load speed, the rate the simulator limits setpoints to.
+    let stance_traj: Trajectory =
+        serde_json::from_value(plan["stance_trajectory"].clone()).unwrap();
+    for (traj, limit) in [(&stance_traj, SPEED_LIMIT_RAD_S), (&t, NO_LOAD_SPEED_RAD_S)] {
+        for w in traj.waypoints.windows(2) {
+            let dt = w[1].t_s - w[0].t_s;
+            for (j, (a, b)) in w[0].q_rad.iter().zip(&w[1].q_rad).enumerate() {
+                assert!(
+                    (b - a).abs() / dt <= limit * (1.0 + 1e-9),
+                    "joint {} faster than {limit} rad/s at t = {}",
+                    names[j],
+                    w[0].t_s
+                );
+            }
         }
     }
     // Grip events name limbs and holds; every release is followed by a grip of that limb.

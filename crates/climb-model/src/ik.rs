@@ -4,7 +4,7 @@
 //! solver (floating base) that puts several limb frames on given world points.
 
 use nalgebra::{
-    DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3,
+    DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3,
 };
 use std::f64::consts::{PI, TAU};
 
@@ -161,7 +161,7 @@ const LIMIT_TOL_RAD: f64 = 1e-9;
 
 /// A serial chain of a limb: from a root link (where the limb attaches) to a tip frame.
 #[derive(Debug, Clone)]
-pub struct Limb {
+pub struct Chain {
     pub name: String,
     pub root: LinkId,
     pub tip: LinkId,
@@ -175,9 +175,9 @@ pub struct Limb {
     pub limits: Vec<(f64, f64)>,
 }
 
-impl Limb {
+impl Chain {
     /// The chain from link `root` down to link `tip` (which must descend from it).
-    pub fn new(model: &Model, name: &str, root: &str, tip: &str) -> Result<Limb, ModelError> {
+    pub fn new(model: &Model, name: &str, root: &str, tip: &str) -> Result<Chain, ModelError> {
         let root_id = model.link_id(root)?;
         let tip_id = model.link_id(tip)?;
         if !model.is_ancestor(root_id, tip_id) {
@@ -209,7 +209,7 @@ impl Limb {
             twists.push(tw);
         }
         let limits = dofs.iter().map(|&d| model.position_limits()[d]).collect();
-        Ok(Limb {
+        Ok(Chain {
             name: name.to_string(),
             root: root_id,
             tip: tip_id,
@@ -218,26 +218,6 @@ impl Limb {
             root_from_tip_zero: root_from_model * zero[tip_id.0],
             limits,
         })
-    }
-
-    /// The KHR-3HV's limbs by name (`l_hand`, `r_hand`, `l_foot`, `r_foot`): arms from `chest`
-    /// to the hook frame, legs from `pelvis` to the sole frame.
-    pub fn khr3hv(model: &Model, limb: &str) -> Result<Limb, ModelError> {
-        let tip = crate::khr3hv::LIMB_FRAMES
-            .iter()
-            .find(|(l, _)| *l == limb)
-            .map(|(_, f)| *f)
-            .ok_or_else(|| {
-                ModelError::Kinematics(format!(
-                    "unknown limb `{limb}` (use l_hand, r_hand, l_foot, r_foot)"
-                ))
-            })?;
-        let root = if limb.ends_with("hand") {
-            "chest"
-        } else {
-            "pelvis"
-        };
-        Limb::new(model, limb, root, tip)
     }
 
     /// Fail unless the chain has `n` joints (what the `solver` named needs).
@@ -306,7 +286,7 @@ impl Limb {
 /// and the third meet at the shoulder point. Every branch inside the limits is returned
 /// (at most four), each as the limb's four angles.
 pub fn arm_position(
-    limb: &Limb,
+    limb: &Chain,
     target_in_root: &Point3<f64>,
     yaw: f64,
 ) -> Result<Vec<Vec<f64>>, ModelError> {
@@ -339,7 +319,7 @@ pub fn arm_position(
 /// Analytic IK of a 6-joint leg (§4.3.2.2): every branch inside the limits (at most eight)
 /// putting the tip frame at `target` (root frame). Joints 1–3 meet at the hip point, joints
 /// 5–6 at the ankle point.
-pub fn leg_pose(limb: &Limb, target: &Isometry3<f64>) -> Result<Vec<Vec<f64>>, ModelError> {
+pub fn leg_pose(limb: &Chain, target: &Isometry3<f64>) -> Result<Vec<Vec<f64>>, ModelError> {
     limb.require_joints(6, "leg")?;
     let t = &limb.twists;
     let structure = || {
@@ -435,7 +415,7 @@ fn pose_error(current: &Isometry3<f64>, target: &Isometry3<f64>) -> (Vector3<f64
 
 /// Damped-least-squares IK of one limb from `seed`, with joint limits enforced by clamping.
 /// Returns the angles and the final error (m, or the larger of m and rad for a pose).
-pub fn dls(limb: &Limb, target: &Target, seed: &[f64], opts: &DlsOptions) -> (Vec<f64>, f64) {
+pub fn dls(limb: &Chain, target: &Target, seed: &[f64], opts: &DlsOptions) -> (Vec<f64>, f64) {
     // The error vector (3 or 6 rows) of the tip at some angles.
     let error = |angles: &[f64]| -> DVector<f64> {
         let g = limb.fk(angles);
@@ -655,96 +635,4 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
         max_error_m,
         iterations: it,
     })
-}
-
-/// The KHR-3HV's limb frames as stance targets: `(limb name, world point)` pairs.
-pub fn khr3hv_targets(
-    model: &Model,
-    limbs: &[(&str, Point3<f64>)],
-) -> Result<Vec<StanceTarget>, ModelError> {
-    limbs
-        .iter()
-        .map(|(limb, p)| {
-            let frame = crate::khr3hv::LIMB_FRAMES
-                .iter()
-                .find(|(l, _)| l == limb)
-                .map(|(_, f)| *f)
-                .ok_or_else(|| ModelError::Kinematics(format!("unknown limb `{limb}`")))?;
-            Ok(StanceTarget {
-                link: model.link_id(frame)?,
-                point_in_link: Point3::origin(),
-                world_target: *p,
-            })
-        })
-        .collect()
-}
-
-/// The orientation of a KHR-3HV root facing the wall (+Y world) upright: yaw 90°.
-pub fn facing_wall() -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::z()), PI / 2.0)
-}
-
-/// A climbing posture of the KHR-3HV used to seed and regularise stances: arms raised
-/// forward (shoulder pitch 150°, elbows slightly bent), thighs forward and shanks down
-/// (hip pitch 90°, knee 90°) so that hands and feet both reach forward to the wall.
-pub fn khr3hv_climbing_posture(model: &Model) -> Result<Vec<f64>, ModelError> {
-    let mut q = model.zero_q();
-    let set = |q: &mut Vec<f64>, name: &str, deg: f64| -> Result<(), ModelError> {
-        q[model.dof_index(name)?] = deg.to_radians();
-        Ok(())
-    };
-    for s in ["r", "l"] {
-        set(&mut q, &format!("{s}_shoulder_pitch"), 150.0)?;
-        set(&mut q, &format!("{s}_shoulder_roll"), 10.0)?;
-        set(&mut q, &format!("{s}_elbow_pitch"), -20.0)?;
-        set(&mut q, &format!("{s}_hip_pitch"), 90.0)?;
-        set(&mut q, &format!("{s}_hip_roll"), 5.0)?;
-        set(&mut q, &format!("{s}_knee_pitch"), 90.0)?;
-    }
-    Ok(q)
-}
-
-/// Distance of a stance's limb frames from their targets accepted by [`khr3hv_stance`], m.
-pub const STANCE_TOL_M: f64 = 1e-9;
-
-/// Hang the KHR-3HV with the given limbs (`l_hand`, …) on world points (ring centres): a
-/// whole-body stance seeded with [`khr3hv_climbing_posture`], facing the wall (+Y), the root
-/// behind the targets' centroid. The neck stays at its seed.
-pub fn khr3hv_stance(model: &Model, limbs: &[(&str, Point3<f64>)]) -> Result<Stance, ModelError> {
-    if limbs.is_empty() {
-        return Err(ModelError::Kinematics(
-            "a stance needs at least one limb target".into(),
-        ));
-    }
-    let targets = khr3hv_targets(model, limbs)?;
-    let q_seed = khr3hv_climbing_posture(model)?;
-    // Seed the root where the posture puts it relative to the limb frames' centroid.
-    let zero_base = Isometry3::from_parts(Translation3::identity(), facing_wall());
-    let poses = model.link_poses(&zero_base, &q_seed)?;
-    let n = targets.len() as f64;
-    let frames_centroid = targets
-        .iter()
-        .map(|t| (poses[t.link.0] * t.point_in_link).coords)
-        .sum::<Vector3<f64>>()
-        / n;
-    let targets_centroid = targets
-        .iter()
-        .map(|t| t.world_target.coords)
-        .sum::<Vector3<f64>>()
-        / n;
-    let seed = Isometry3::from_parts(
-        Translation3::from(targets_centroid - frames_centroid),
-        facing_wall(),
-    );
-    let req = StanceRequest {
-        targets,
-        world_from_root_seed: seed,
-        q_seed: q_seed.clone(),
-        q_preferred: q_seed,
-        locked_dofs: vec![model.dof_index("neck_yaw")?],
-        free_base: true,
-        tolerance_m: STANCE_TOL_M,
-        max_iterations: 400,
-    };
-    solve_stance(model, &req)
 }

@@ -7,7 +7,6 @@ pub mod bounds;
 mod collada;
 pub mod error;
 pub mod ik;
-pub mod khr3hv;
 pub mod kinematics;
 pub mod load;
 pub mod mesh;

@@ -147,3 +147,26 @@ fn parse_obj(text: &str) -> Result<TriMesh, String> {
     }
     Ok(m)
 }
+
+/// Append a box (centre, full size, m) to a mesh, outward-wound.
+pub fn push_box(center: [f64; 3], size: [f64; 3], mesh: &mut TriMesh) {
+    let base = mesh.vertices.len() as u32;
+    for i in 0..8u32 {
+        let s = |bit: u32, k: usize| if i & bit != 0 { 0.5 } else { -0.5 } * size[k] + center[k];
+        mesh.vertices
+            .push(Point3::new(s(1, 0) as f32, s(2, 1) as f32, s(4, 2) as f32));
+    }
+    // Vertex index bits: 1 = +x, 2 = +y, 4 = +z.
+    const QUADS: [[u32; 4]; 6] = [
+        [0, 2, 6, 4],
+        [1, 5, 7, 3],
+        [0, 4, 5, 1],
+        [2, 3, 7, 6],
+        [0, 1, 3, 2],
+        [4, 6, 7, 5],
+    ];
+    for [a, b, c, d] in QUADS {
+        mesh.triangles.push([base + a, base + b, base + c]);
+        mesh.triangles.push([base + a, base + c, base + d]);
+    }
+}

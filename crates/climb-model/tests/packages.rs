@@ -17,7 +17,7 @@ fn scratch(name: &str) -> PathBuf {
 
 fn write_cube(path: &Path) {
     let mut m = TriMesh::default();
-    climb_model::khr3hv::push_box([0.0, 0.0, 0.0], [0.1, 0.2, 0.3], &mut m);
+    climb_model::mesh::push_box([0.0, 0.0, 0.0], [0.1, 0.2, 0.3], &mut m);
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(path, m.to_stl_bytes()).unwrap();
 }

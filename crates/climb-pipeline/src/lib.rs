@@ -3,17 +3,18 @@
 //! the CoG plot and the summary. `climb run` is a thin layer over [`run`].
 
 use climb_model::{LoadOptions, Model};
-use climb_plan::local::{self, LocalPlan, Test};
-use climb_plan::rhsa;
+use climb_plan::{NoPlan, Plan};
 use climb_report::{CogTrace, PlotContext};
-use climb_scene::{HoldSpec, HoldsSource, Scene};
-use climb_sim::{RunOptions, RunOutput};
+use climb_robot::{ClimbingRobot, Limb, RobotState};
+use climb_scene::trajectory::Trajectory;
+use climb_scene::{Equilibrium, HoldsSource, World, WorldHold};
+use climb_sim::{RunRecord, SimEventKind, SimModel, SimOptions};
 use serde::Serialize;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-pub mod motion;
+pub mod output;
+pub use output::write_atomic;
 
 /// Everything that can stop a climb.
 #[derive(Debug, thiserror::Error)]
@@ -31,17 +32,27 @@ pub enum PipelineError {
     Render(#[from] climb_render::RenderError),
     #[error(transparent)]
     Report(#[from] climb_report::ReportError),
-    /// The planner found no route or no stance: the climb cannot be attempted (exit 1).
-    #[error("{0}")]
-    NoPlan(String),
-    #[error("cannot write `{}`: {source}", path.display())]
+    #[error(transparent)]
+    Robot(#[from] climb_robot::RobotError),
+    #[error("cannot write `{}`", path.display())]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("{0}")]
-    Other(String),
+    /// The scene's `[camera]` cannot make a camera.
+    #[error("{}: [camera]", path.display())]
+    Camera {
+        path: PathBuf,
+        #[source]
+        source: climb_render::CameraError,
+    },
+    /// The simulated Kinect cannot be used on this wall.
+    #[error("{}: {message}", path.display())]
+    Kinect { path: PathBuf, message: String },
+    /// An output could not be encoded.
+    #[error("encoding an output: {0}")]
+    Encode(String),
 }
 
 impl From<climb_sim::SimError> for PipelineError {
@@ -56,13 +67,13 @@ pub struct ClimbOptions {
     /// Folder for all outputs.
     pub out_dir: PathBuf,
     /// Replay this trajectory instead of planning (or of the scene's own trajectory).
-    pub trajectory: Option<PathBuf>,
+    pub trajectory: Option<Trajectory>,
     /// Simulated duration (default: the scene's, extended to the trajectory's end).
     pub duration_s: Option<f64>,
     /// Skip snapshot frames (the CoG plot and traces are still written).
     pub no_frames: bool,
     /// Equilibrium test of the local planner (default: the scene's `planning.equilibrium`).
-    pub test: Option<Test>,
+    pub test: Option<Equilibrium>,
 }
 
 /// Wall time of each stage, s.
@@ -99,10 +110,27 @@ pub struct ClimbSummary {
     pub timings: Timings,
 }
 
+/// How a climb ended: the outcome a script acts on (exit 0 or 1), not an error.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// The run finished on the wall (and a planned climb reached a top-row hold).
+    Done,
+    /// The planner found no route or no stance sequence: nothing was simulated.
+    NoPlan(String),
+    /// The robot fell.
+    Fell(String),
+    /// A planned climb ended without a hand on a top-row hold.
+    MissedTop(String),
+}
+
 /// The result of a climb.
 pub struct Climb {
-    pub run: RunOutput,
+    pub outcome: Outcome,
+    /// The simulation (absent when there was no plan).
+    pub run: Option<RunRecord>,
     pub summary: ClimbSummary,
+    /// The plan, when the climb was planned.
+    pub plan: Option<Plan>,
     /// Whether this run was planned (so reaching the top is its goal).
     pub planned: bool,
 }
@@ -111,57 +139,38 @@ pub struct Climb {
 #[derive(Serialize)]
 struct FullSummary<'a> {
     #[serde(flatten)]
-    sim: &'a climb_sim::Summary,
+    sim: &'a climb_sim::RunSummary,
     #[serde(flatten)]
     climb: &'a ClimbSummary,
 }
 
-/// Write `bytes` to `path` atomically: a temporary file beside it (its folder created), then a
-/// rename, so an interrupted run never leaves a truncated file that looks complete.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
-    let io = |source| PipelineError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+/// The top-row holds (the one definition the summary's `reached_top` uses):
+/// [`World::top_row`].
+pub fn top_row(world: &World) -> Vec<String> {
+    world.top_row()
 }
 
-/// The holds nearest the top edge: every hold within half a hole pitch of the highest one.
-pub fn top_row(scene: &Scene) -> Vec<String> {
-    let holds = scene.holds();
-    let top = holds.iter().map(|h| h.y_mm).fold(f64::INFINITY, f64::min);
-    holds
-        .into_iter()
-        .filter(|h| h.y_mm <= top + scene.wall.hole_pitch_mm / 2.0)
-        .map(|h| h.id)
-        .collect()
-}
-
-/// Holds detected in the simulated Kinect's depth image of the bare wall (§6.3), as scene
-/// holds. Each keeps the id of the scene hold it lands on (within half a hole pitch) so
-/// plans read in the scene's names; a detection with no scene hold there is an error.
-pub fn kinect_holds(scene: &Scene) -> Result<Vec<HoldSpec>, PipelineError> {
-    let mut kinect = climb_render::KinectCamera::from_scene(&scene.camera)
-        .map_err(|e| PipelineError::Other(format!("{}: [camera]: {e}", scene.path.display())))?;
-    kinect.mirror_x = true;
-    let info = kinect.info(&scene.wall).ok_or_else(|| {
-        PipelineError::Other(format!(
-            "{}: [camera]: the Kinect does not see the whole board",
-            scene.path.display()
-        ))
+/// Holds detected in the simulated Kinect's depth image of the bare wall (§6.3). Each keeps
+/// the id of the world's hold it lands on (within half a hole pitch) so plans read in the
+/// scene's names; a detection with no hold there is an error.
+pub fn kinect_holds(world: &World) -> Result<Vec<WorldHold>, PipelineError> {
+    let path = world.scene_path.clone();
+    let mut kinect = climb_render::KinectCamera::from_scene(&world.camera).map_err(|source| {
+        PipelineError::Camera {
+            path: path.clone(),
+            source,
+        }
     })?;
+    kinect.mirror_x = true;
+    let info = kinect
+        .info(&world.wall)
+        .ok_or_else(|| PipelineError::Kinect {
+            path: path.clone(),
+            message: "[camera]: the Kinect does not see the whole board".into(),
+        })?;
     let frame = climb_render::Frame {
         camera: kinect.pinhole.clone(),
-        wall: Some(climb_render::scene_wall(scene)),
+        wall: Some(climb_render::scene_wall(world)),
         robot: None,
         floor: true,
         overlays: Default::default(),
@@ -180,66 +189,42 @@ pub fn kinect_holds(scene: &Scene) -> Result<Vec<HoldSpec>, PipelineError> {
         c: c.c,
         d: c.d,
     };
-    let mut opt = climb_plan::detect::DetectOptions::new(scene.wall.width_mm);
-    opt.height_mm = scene.wall.height_mm;
-    opt.snap_pitch_mm = Some(scene.wall.hole_pitch_mm);
+    let mut opt = climb_plan::detect::DetectOptions::new(world.wall.width_m * 1000.0);
+    opt.height_mm = world.wall.height_m * 1000.0;
+    opt.snap_pitch_mm = Some(world.wall.hole_pitch_m * 1000.0);
     let found = climb_plan::detect::detect(&depth, &corners, &opt)?;
-    let truth = scene.holds();
+    let half_pitch_mm = world.wall.hole_pitch_m * 500.0;
     let mut out = Vec::new();
     for d in &found.holds {
-        let near = truth
+        let near = world
+            .holds
+            .all()
             .iter()
-            .find(|h| (h.x_mm - d.x_mm).hypot(h.y_mm - d.y_mm) <= scene.wall.hole_pitch_mm / 2.0);
+            .find(|h| (h.wall_mm[0] - d.x_mm).hypot(h.wall_mm[1] - d.y_mm) <= half_pitch_mm);
         let Some(h) = near else {
-            return Err(PipelineError::Other(format!(
-                "the Kinect detection found a hold at ({:.0}, {:.0}) mm where the scene has none",
-                d.x_mm, d.y_mm
-            )));
+            return Err(PipelineError::Kinect {
+                path: path.clone(),
+                message: format!(
+                    "the Kinect detection found a hold at ({:.0}, {:.0}) mm where the scene has none",
+                    d.x_mm, d.y_mm
+                ),
+            });
         };
-        out.push(HoldSpec {
-            id: Some(h.id.clone()),
-            x_mm: d.x_mm,
-            y_mm: d.y_mm,
+        out.push(WorldHold {
+            id: h.id.clone(),
+            wall_mm: [d.x_mm, d.y_mm],
+            world_m: world.wall_to_world([d.x_mm, d.y_mm]),
         });
     }
     Ok(out)
-}
-
-/// Global and local planning of a scene: the route's right-hand hold ids and the local plan.
-pub fn plan(
-    model: &Model,
-    scene: &Scene,
-    test: Test,
-) -> Result<(Vec<String>, LocalPlan), PipelineError> {
-    let pl = &scene.planning;
-    let holds = climb_plan::wall_holds(scene);
-    let params = climb_plan::rhsa_params(model, scene)?;
-    let map = rhsa::scan(&holds, &params)?;
-    let route = rhsa::query(&map).ok_or_else(|| {
-        PipelineError::NoPlan(format!(
-            "{}: no route from the start set to a hold within {} mm of the top ({} right-hand reachable holds)",
-            scene.path.display(),
-            pl.top_margin_mm,
-            map.v.len()
-        ))
-    })?;
-    let lp = climb_plan::local_params(scene, test);
-    let plan = local::plan(model, &holds, &params, &map, &route, &lp)
-        .map_err(|e| PipelineError::NoPlan(format!("local planner: {e}")))?;
-    let ids = route
-        .nodes
-        .iter()
-        .map(|&i| holds[map.v[i].hold].id.clone())
-        .collect();
-    Ok((ids, plan))
 }
 
 /// Most CoG path points drawn on a snapshot frame (each is an instance to rasterise).
 const PATH_POINTS: usize = 200;
 
 /// Snapshot times of a run lasting `duration`: the scene's list plus its interval.
-pub fn snapshot_times(scene: &Scene, duration: f64) -> Vec<f64> {
-    let o = &scene.outputs;
+pub fn snapshot_times(world: &World, duration: f64) -> Vec<f64> {
+    let o = &world.outputs;
     let mut t: Vec<f64> = o
         .snapshots_s
         .iter()
@@ -255,6 +240,71 @@ pub fn snapshot_times(scene: &Scene, duration: f64) -> Vec<f64> {
     t
 }
 
+/// Load a world's robot: the URDF (`package://` resolved against `ROS_PACKAGE_PATH` as well, as
+/// every command does) checked for the climbing robot's engagement frames.
+pub fn load_robot(world: &World) -> Result<ClimbingRobot, PipelineError> {
+    let model = Model::from_urdf_file(&world.urdf_path, &LoadOptions::from_env())?;
+    Ok(ClimbingRobot::new(model)?)
+}
+
+/// What a run simulates: where it starts, what it replays, and the plan behind it.
+pub struct Prepared {
+    pub start: RobotState,
+    pub trajectory: Option<Trajectory>,
+    pub plan: Option<Plan>,
+    /// Where the planner's holds came from, and how many it saw.
+    pub holds_source: HoldsSource,
+    pub holds_seen: usize,
+}
+
+/// Decide what to simulate: the given or the scene's trajectory from the scene's start, or,
+/// for a scene with neither a trajectory nor start holds, a plan (on the scene's holds or on
+/// those the simulated Kinect detects). `Ok(Err(NoPlan))`: the wall has no plan.
+pub fn prepare(
+    world: &World,
+    robot: &ClimbingRobot,
+    options: &ClimbOptions,
+    timings: &mut Timings,
+) -> Result<Result<Prepared, NoPlan>, PipelineError> {
+    let given = match &options.trajectory {
+        Some(t) => Some(t.clone()),
+        None => world
+            .trajectory_path
+            .as_deref()
+            .map(Trajectory::from_file)
+            .transpose()?,
+    };
+    let planned = given.is_none() && !world.start.has_holds();
+    if !planned {
+        return Ok(Ok(Prepared {
+            start: world.start_state(robot)?,
+            trajectory: given,
+            plan: None,
+            holds_source: HoldsSource::Scene,
+            holds_seen: world.holds.len(),
+        }));
+    }
+    let test = options.test.unwrap_or(world.planning.equilibrium);
+    let (seen, source) = if world.planning.holds_from == HoldsSource::Kinect {
+        let t = Instant::now();
+        let detected = kinect_holds(world)?;
+        timings.holds_s = t.elapsed().as_secs_f64();
+        (world.with_holds(detected), HoldsSource::Kinect)
+    } else {
+        (world.clone(), HoldsSource::Scene)
+    };
+    let t = Instant::now();
+    let plan = climb_plan::plan(&seen, robot, test)?;
+    timings.planning_s = t.elapsed().as_secs_f64();
+    Ok(plan.map(|p| Prepared {
+        start: p.start.clone(),
+        trajectory: Some(p.trajectory.clone()),
+        holds_source: source,
+        holds_seen: seen.holds.len(),
+        plan: Some(p),
+    }))
+}
+
 /// Run a climb and write its outputs into `options.out_dir`: `trace.csv`, `events.jsonl`,
 /// `summary.json` (last: its presence means the others are complete), `cog.png`,
 /// `frames/frame_NNNN_tTTT.TTTs.png`, and for a planned climb `plan.json` and `trajectory.json`.
@@ -263,10 +313,19 @@ pub fn run(
     options: &ClimbOptions,
     progress: &mut dyn FnMut(&str, f64, f64),
 ) -> Result<Climb, PipelineError> {
+    let world = World::from_file(scene_path)?;
+    run_world(&world, options, progress)
+}
+
+/// [`run`] on a world value.
+pub fn run_world(
+    world: &World,
+    options: &ClimbOptions,
+    progress: &mut dyn FnMut(&str, f64, f64),
+) -> Result<Climb, PipelineError> {
     let started = Instant::now();
     let mut timings = Timings::default();
-    let mut scene = Scene::from_file(scene_path)?;
-    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default())?;
+    let robot = load_robot(world)?;
     let dir = &options.out_dir;
     std::fs::create_dir_all(dir).map_err(|source| PipelineError::Io {
         path: dir.clone(),
@@ -274,58 +333,55 @@ pub fn run(
     })?;
     let _ = std::fs::remove_file(dir.join("summary.json"));
 
-    // Plan only when the scene says neither what to replay nor where to hang.
-    let planned = options.trajectory.is_none()
-        && scene.simulation.trajectory.is_none()
-        && scene.robot.start_holds.is_empty();
-    let mut route = Vec::new();
-    let mut trajectory = options.trajectory.clone();
-    let mut holds_source = "scene".to_string();
-    let mut holds_seen = scene.holds().len();
-    if planned {
-        progress("planning", 0.0, 1.0);
-        let test = options
-            .test
-            .unwrap_or(if scene.planning.equilibrium == "spatial" {
-                Test::Spatial
-            } else {
-                Test::Paper
+    progress("planning", 0.0, 1.0);
+    let prepared = match prepare(world, &robot, options, &mut timings)? {
+        Ok(p) => p,
+        Err(NoPlan(why)) => {
+            let summary = ClimbSummary {
+                reached_top: false,
+                route: Vec::new(),
+                holds_used: Vec::new(),
+                limb_moves: 0,
+                planned: true,
+                holds_source: holds_source_name(world.planning.holds_from).into(),
+                holds_seen: world.holds.len(),
+                top_row: world.top_row(),
+                frames: Vec::new(),
+                timings,
+            };
+            return Ok(Climb {
+                outcome: Outcome::NoPlan(why),
+                run: None,
+                summary,
+                plan: None,
+                planned: true,
             });
-        if scene.planning.holds_from == HoldsSource::Kinect {
-            let t = Instant::now();
-            let detected = kinect_holds(&scene)?;
-            holds_seen = detected.len();
-            let mut seen = scene.clone();
-            seen.wall.holds = detected;
-            holds_source = "kinect".into();
-            timings.holds_s = t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            let (r, p) = plan(&model, &seen, test)?;
-            route = r;
-            motion_for_plan(&model, &mut scene, &p, dir)?;
-            write_plan(dir, &route, &p)?;
-            timings.planning_s = t.elapsed().as_secs_f64();
-        } else {
-            holds_source = "scene".into();
-            let t = Instant::now();
-            let (r, p) = plan(&model, &scene, test)?;
-            route = r;
-            motion_for_plan(&model, &mut scene, &p, dir)?;
-            write_plan(dir, &route, &p)?;
-            timings.planning_s = t.elapsed().as_secs_f64();
         }
-        trajectory = Some(dir.join("trajectory.json"));
+    };
+    let planned = prepared.plan.is_some();
+    if let Some(plan) = &prepared.plan {
+        write_atomic(&dir.join("plan.json"), output::plan_json(plan)?.as_bytes())?;
+        write_atomic(
+            &dir.join("trajectory.json"),
+            output::pretty(&plan.trajectory)?.as_bytes(),
+        )?;
     }
 
     let t = Instant::now();
-    let run_options = RunOptions {
-        trajectory,
+    let sim_model = SimModel::new(world, &robot, SimOptions::default())?.shared();
+    let run_options = climb_sim::RunOptions {
         duration_s: options.duration_s,
-        ..Default::default()
+        default_duration_s: world.sim.duration_s,
+        trace_rate_hz: world.outputs.trace_rate_hz,
     };
-    let out = climb_sim::run_scene(&model, &scene, &run_options, &mut |t, total| {
-        progress("simulating", t, total)
-    })?;
+    let out = climb_sim::run(
+        &sim_model,
+        &prepared.start,
+        prepared.trajectory.as_ref(),
+        &run_options,
+        &world.name,
+        &mut |t, total| progress("simulating", t, total),
+    )?;
     timings.simulation_s = t.elapsed().as_secs_f64();
 
     // Snapshots from the sampled states nearest each time.
@@ -334,12 +390,14 @@ pub fn run(
     let times = if options.no_frames {
         Vec::new()
     } else {
-        snapshot_times(&scene, out.summary.sim_time_s)
+        snapshot_times(world, out.summary.sim_time_s)
     };
     if !times.is_empty() {
-        let camera = climb_render::scene_camera(&scene.camera).map_err(|e| {
-            PipelineError::Other(format!("{}: [camera]: {e}", scene.path.display()))
-        })?;
+        let camera =
+            climb_render::scene_camera(&world.camera).map_err(|source| PipelineError::Camera {
+                path: world.scene_path.clone(),
+                source,
+            })?;
         let mut renderer = climb_render::Renderer::new(&climb_render::RendererOptions::default())?;
         for (k, ts) in times.iter().enumerate() {
             progress("rendering", k as f64, times.len() as f64);
@@ -360,9 +418,9 @@ pub fn run(
             };
             let frame = climb_render::Frame {
                 camera: camera.clone(),
-                wall: Some(climb_render::scene_wall(&scene)),
+                wall: Some(climb_render::scene_wall(world)),
                 robot: Some(climb_render::RobotView {
-                    model: &model,
+                    model: robot.model(),
                     world_from_link: &state.world_from_links,
                 }),
                 floor: true,
@@ -370,7 +428,7 @@ pub fn run(
             };
             let img = renderer.render(&frame)?;
             let png = climb_render::encode_png(&img)
-                .map_err(|e| PipelineError::Other(format!("encoding a frame: {e}")))?;
+                .map_err(|e| PipelineError::Encode(format!("a frame: {e}")))?;
             let name = format!("frames/frame_{k:04}_t{:07.3}s.png", state.t_s);
             write_atomic(&dir.join(&name), &png)?;
             frames.push(name);
@@ -379,12 +437,12 @@ pub fn run(
     timings.rendering_s = t.elapsed().as_secs_f64();
 
     // The climb's own summary.
-    let top = top_row(&scene);
+    let top = world.top_row();
     let mut used: std::collections::BTreeSet<String> =
-        scene.robot.start_holds.values().cloned().collect();
+        prepared.start.grips.iter().flatten().cloned().collect();
     let mut limb_moves = 0;
     for e in &out.events {
-        if e.kind == "grip" && e.t_s > 0.0 {
+        if e.kind == SimEventKind::Grip && e.t_s > 0.0 {
             if let Some(h) = &e.hold {
                 used.insert(h.clone());
             }
@@ -393,34 +451,44 @@ pub fn run(
     }
     let mut holds_used: Vec<String> = used.into_iter().collect();
     holds_used.sort_by_key(|h| climb_scene::hold_number(h));
-    let right = out.summary.final_grips.get("r_hand");
-    let reached_top = !out.summary.fell && right.is_some_and(|h| top.contains(h));
+    let hand_on_top = [Limb::LHand, Limb::RHand].iter().find_map(|l| {
+        out.summary
+            .final_grips
+            .get(l.name())
+            .filter(|h| top.contains(h))
+            .cloned()
+    });
+    let reached_top = !out.summary.fell && hand_on_top.is_some();
+    let route = prepared
+        .plan
+        .as_ref()
+        .map(|p| p.route.clone())
+        .unwrap_or_default();
     let mut summary = ClimbSummary {
         reached_top,
         route,
         holds_used,
         limb_moves,
         planned,
-        holds_source,
-        holds_seen,
+        holds_source: holds_source_name(prepared.holds_source).into(),
+        holds_seen: prepared.holds_seen,
         top_row: top,
         frames,
         timings,
     };
 
     let t = Instant::now();
-    if scene.outputs.cog_plot {
+    if world.outputs.cog_plot {
         let trace = CogTrace {
             t_s: out.samples.iter().map(|s| s.t_s).collect(),
             cog_m: out.samples.iter().map(|s| s.cog.coords.into()).collect(),
         };
-        let holds = scene.holds();
         let title = format!(
             "{}: centre of gravity",
-            if scene.name.is_empty() {
+            if world.name.is_empty() {
                 "scene"
             } else {
-                &scene.name
+                &world.name
             }
         );
         // Highlight the route's right-hand holds, or for an unplanned run every hold used.
@@ -431,97 +499,64 @@ pub fn run(
         };
         let ctx = PlotContext {
             title: &title,
-            wall: &scene.wall,
-            holds: &holds,
+            wall: &world.wall,
+            holds: world.holds.all(),
             highlight,
         };
         let png = climb_report::cog_plot_png(&trace, &ctx, &dir.join("cog.png"))?;
         write_atomic(&dir.join("cog.png"), &png)?;
     }
-    write_atomic(&dir.join("trace.csv"), out.trace_csv.as_bytes())?;
-    write_atomic(&dir.join("events.jsonl"), out.events_jsonl.as_bytes())?;
+    write_atomic(
+        &dir.join("trace.csv"),
+        output::trace_csv(robot.model(), &out.samples).as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join("events.jsonl"),
+        output::events_jsonl(&out.events)?.as_bytes(),
+    )?;
     summary.timings.writing_s = t.elapsed().as_secs_f64();
     summary.timings.total_s = started.elapsed().as_secs_f64();
     let full = FullSummary {
         sim: &out.summary,
         climb: &summary,
     };
-    write_atomic(&dir.join("summary.json"), pretty(&full)?.as_bytes())?;
+    write_atomic(&dir.join("summary.json"), output::pretty(&full)?.as_bytes())?;
+    let outcome = if out.summary.fell {
+        Outcome::Fell(format!(
+            "the robot fell at t = {:.3} s ({})",
+            out.summary.sim_time_s,
+            out.summary.fall_reason.as_deref().unwrap_or("fall")
+        ))
+    } else if planned && !reached_top {
+        Outcome::MissedTop(format!(
+            "no hand reached a top-row hold ({}); the hands end on {} and {}",
+            summary.top_row.join(", "),
+            out.summary
+                .final_grips
+                .get("l_hand")
+                .map(String::as_str)
+                .unwrap_or("nothing"),
+            out.summary
+                .final_grips
+                .get("r_hand")
+                .map(String::as_str)
+                .unwrap_or("nothing"),
+        ))
+    } else {
+        Outcome::Done
+    };
     Ok(Climb {
-        run: out,
+        outcome,
+        run: Some(out),
         summary,
+        plan: prepared.plan,
         planned,
     })
 }
 
-/// Put the plan's motion in place: the start holds of its first configuration, and
-/// `trajectory.json` from the whole-body generator or the dissertation's local planner.
-fn motion_for_plan(
-    model: &Model,
-    scene: &mut Scene,
-    plan: &LocalPlan,
-    dir: &Path,
-) -> Result<(), PipelineError> {
-    match scene.planning.motion {
-        climb_scene::Motion::WholeBody => {
-            scene.robot.start_holds =
-                plan.configs.first().cloned().ok_or_else(|| {
-                    PipelineError::NoPlan("the plan has no configurations".into())
-                })?;
-            let traj = motion::whole_body_trajectory(model, scene, &plan.configs)?;
-            write_atomic(&dir.join("trajectory.json"), pretty(&traj)?.as_bytes())
-        }
-        climb_scene::Motion::Paper => {
-            start_from_plan(model, scene, plan)?;
-            let traj = motion::consistent_paper_trajectory(model, scene, plan)?;
-            write_atomic(&dir.join("trajectory.json"), pretty(&traj)?.as_bytes())
-        }
+fn holds_source_name(s: HoldsSource) -> &'static str {
+    match s {
+        HoldsSource::Scene => "scene",
+        HoldsSource::Kinect => "kinect",
     }
-}
-
-/// Start the simulation where the plan starts: its first stance's holds, root pose and joint
-/// angles (the simulator's stance solver then only polishes the plan's 0.1 mm IK tolerance).
-fn start_from_plan(
-    model: &Model,
-    scene: &mut Scene,
-    plan: &LocalPlan,
-) -> Result<(), PipelineError> {
-    let first = plan
-        .stances
-        .first()
-        .ok_or_else(|| PipelineError::NoPlan("the plan has no stances".into()))?;
-    scene.robot.start_holds = first.holds.clone();
-    scene.robot.base_position_m = Some(first.base_position_m);
-    let [x, y, z, w] = first.base_quaternion_xyzw;
-    let rot = climb_model::nalgebra::UnitQuaternion::from_quaternion(
-        climb_model::nalgebra::Quaternion::new(w, x, y, z),
-    );
-    let (r, p, yaw) = rot.euler_angles();
-    scene.robot.base_rpy_deg = [r.to_degrees(), p.to_degrees(), yaw.to_degrees()];
-    scene.robot.joints_deg = model
-        .dof_names()
-        .iter()
-        .zip(&first.q_rad)
-        .map(|(n, q)| (n.to_string(), q.to_degrees()))
-        .collect();
-    Ok(())
-}
-
-/// `plan.json`: route, family groups, and the local planner's stances and trajectory.
-fn write_plan(dir: &Path, route: &[String], plan: &LocalPlan) -> Result<(), PipelineError> {
-    let json = serde_json::json!({
-        "route": route,
-        "family_groups": plan.configs,
-        "start_holds": plan.configs.first().cloned().unwrap_or_else(BTreeMap::new),
-        "stances": plan.stances,
-        "trajectory": plan.trajectory,
-    });
-    write_atomic(&dir.join("plan.json"), pretty(&json)?.as_bytes())
-}
-
-/// Pretty JSON with a final newline.
-fn pretty<T: Serialize>(v: &T) -> Result<String, PipelineError> {
-    serde_json::to_string_pretty(v)
-        .map(|s| s + "\n")
-        .map_err(|e| PipelineError::Other(e.to_string()))
 }

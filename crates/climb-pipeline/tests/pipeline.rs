@@ -1,13 +1,13 @@
 //! Pieces of the pipeline: holds from the simulated Kinect, the top row, snapshot times.
 
-use climb_scene::Scene;
+use climb_scene::World;
 use std::path::PathBuf;
 
 /// Detected holds must sit within 5 mm of the scene's (the planner issue's detection bound).
 const DETECTION_TOL_MM: f64 = 5.0;
 
-fn pegboard() -> Scene {
-    Scene::from_file(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard.toml"))
+fn pegboard() -> World {
+    World::from_file(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard.toml"))
         .unwrap()
 }
 
@@ -17,14 +17,14 @@ fn pegboard() -> Scene {
 fn kinect_holds_are_the_scene_holds() {
     let scene = pegboard();
     let found = climb_pipeline::kinect_holds(&scene).expect("depth render and detection");
-    let truth = scene.holds();
+    let truth = scene.holds.all();
     assert_eq!(found.len(), truth.len());
-    for h in &truth {
+    for h in truth {
         let d = found
             .iter()
-            .find(|f| f.id.as_deref() == Some(h.id.as_str()))
+            .find(|f| f.id == h.id)
             .unwrap_or_else(|| panic!("{} not detected", h.id));
-        let err = (d.x_mm - h.x_mm).hypot(d.y_mm - h.y_mm);
+        let err = (d.wall_mm[0] - h.wall_mm[0]).hypot(d.wall_mm[1] - h.wall_mm[1]);
         assert!(err <= DETECTION_TOL_MM, "{}: {err:.2} mm off", h.id);
     }
 }

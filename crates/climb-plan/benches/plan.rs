@@ -7,8 +7,9 @@
 //! Run: `cargo bench -p climb-plan --bench plan` (add `-- --quick` for fewer repetitions).
 
 use climb_model::{LoadOptions, Model};
-use climb_plan::local::{self, LocalParams, Test};
+use climb_plan::local::{self, LocalParams};
 use climb_plan::rhsa::{self, BodyGeometry, RhsaParams, WallHold};
+use climb_scene::Equilibrium;
 use climb_scene::Scene;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -84,7 +85,9 @@ fn main() {
         "wall", "holds", "scan pts", "RHRHs", "route", "median"
     );
 
-    let holds = climb_plan::wall_holds(&scene);
+    let world = climb_scene::World::from_scene(&scene);
+    let robot = climb_robot::ClimbingRobot::new(model.clone()).expect("a climbing robot");
+    let holds = climb_plan::wall_holds(&world);
     let p = params(scene.wall.width_mm);
     let (t, runs, (map, route)) = time(budget, || {
         let m = rhsa::scan(&holds, &p).unwrap();
@@ -122,20 +125,14 @@ fn main() {
     }
 
     if let Some(route) = route {
-        let lp = LocalParams {
-            move_duration_s: pl.move_duration_s,
-            test: Test::Paper,
-            gravity_m_s2: scene.gravity(),
-            tau_max_nm: scene.servos.stall_torque_nm,
-            speed_max_rad_s: scene.servos.no_load_speed_rad_s,
-            wall_bottom_mm: scene.wall.bottom_mm,
-            wall_height_mm: scene.wall.height_mm,
-            standoff_mm: scene.wall.ring.standoff_mm,
-        };
-        for (name, test) in [("paper", Test::Paper), ("spatial", Test::Spatial)] {
+        let lp = climb_plan::local_params(&world, Equilibrium::Paper);
+        for (name, test) in [
+            ("paper", Equilibrium::Paper),
+            ("spatial", Equilibrium::Spatial),
+        ] {
             let lp = LocalParams { test, ..lp.clone() };
             let (t, runs, plan) = time(budget, || {
-                local::plan(&model, &holds, &p, &map, &route, &lp)
+                local::plan(&robot, &holds, &p, &map, &route, &lp)
             });
             match plan {
                 Ok(plan) => println!(

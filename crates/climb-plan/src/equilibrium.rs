@@ -22,23 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::PlanError;
 
-/// A contact's kind: a hand hooked on a ring, or a foot standing on one.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ContactKind {
-    Hook,
-    Foot,
-}
-
-impl ContactKind {
-    pub fn of_limb(limb: &str) -> ContactKind {
-        if limb.ends_with("hand") {
-            ContactKind::Hook
-        } else {
-            ContactKind::Foot
-        }
-    }
-}
+pub use climb_robot::ContactKind;
 
 /// Answer of an equilibrium test.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -114,17 +98,32 @@ pub fn planar(com: [f64; 2], contacts: &[(ContactKind, [f64; 2])], mg_n: f64) ->
     }
 }
 
-/// Half-angle tangent of a hook's force cone: tan 40°. The wire sits inside the hook: the
-/// ring can push the hook up (support) and toward the wall (the hook pulling back on it), and
-/// any mix of the two. The cone runs from straight up to 80° toward the wall — inside the
-/// simulator's rule that a hook lets go of a force pointing below horizontal — with the same
-/// allowance sideways along the wire.
-pub const MU_HOOK: f64 = 0.839_099_631_177_280;
-/// Friction coefficient of a foot (aluminium sole) on a ring.
-pub const MU_FOOT: f64 = 0.5;
-/// Cone axis of a hook's contact force in the world: 40° from up (+z) toward the wall (+y),
-/// see [`MU_HOOK`].
-pub const HOOK_AXIS: [f64; 3] = [0.0, 0.642_787_609_686_539, 0.766_044_443_118_978];
+/// The force cones of the 3-D test, from the world's one set of contact rules
+/// ([`climb_scene::ContactRules`]): a hook's cone spans from straight up to the simulator's
+/// hook cone less the planning margin toward the wall (the wire sits inside the hook: the ring
+/// can push it up and, when the hook pulls back on it, toward the wall), with the same
+/// allowance sideways; a foot stands on its ring with Coulomb friction about +z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cones {
+    /// Axis of a hook's force cone (unit, world).
+    pub hook_axis: Vector3<f64>,
+    /// Tangent of its half-angle.
+    pub hook_mu: f64,
+    /// Friction coefficient of a foot on a ring.
+    pub foot_mu: f64,
+}
+
+impl Cones {
+    pub fn from_rules(rules: &climb_scene::ContactRules) -> Cones {
+        let (hook_axis, hook_mu) = rules.plan_hook_cone();
+        Cones {
+            hook_axis,
+            hook_mu,
+            foot_mu: rules.foot_friction,
+        }
+    }
+}
+
 /// Cone axis of a foot's contact force: the ring holds the sole up.
 pub const FOOT_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
 
@@ -145,6 +144,7 @@ pub fn spatial(
     contacts: &[Contact],
     gravity: &Vector3<f64>,
     tau_max_nm: f64,
+    cones: &Cones,
 ) -> Result<Verdict, PlanError> {
     use clarabel::algebra::CscMatrix;
     use clarabel::solver::{
@@ -209,8 +209,8 @@ pub fn spatial(
     // Friction cones: (μ f·n, f·t1, f·t2) in the second-order cone, as s = −A f.
     for c in contacts {
         let (axis, mu) = match c.kind {
-            ContactKind::Hook => (Vector3::from(HOOK_AXIS).normalize(), MU_HOOK),
-            ContactKind::Foot => (Vector3::from(FOOT_AXIS).normalize(), MU_FOOT),
+            ContactKind::Hook => (cones.hook_axis.normalize(), cones.hook_mu),
+            ContactKind::Foot => (Vector3::from(FOOT_AXIS), cones.foot_mu),
         };
         let t1 = axis
             .cross(&Vector3::x())

@@ -40,6 +40,12 @@ pub enum PlanError {
     /// The robot model cannot answer a question the planner asks.
     #[error(transparent)]
     Model(#[from] climb_model::ModelError),
+    /// The robot cannot be used as a climber (missing frames), or a stance cannot be solved.
+    #[error(transparent)]
+    Robot(#[from] climb_robot::RobotError),
+    /// The scene's values cannot be used.
+    #[error(transparent)]
+    Scene(#[from] climb_scene::SceneError),
 }
 
 impl PlanError {

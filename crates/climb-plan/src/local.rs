@@ -27,16 +27,15 @@ use climb_model::{
     LinkId, Model, ik,
     nalgebra::{Isometry3, Point3, Translation3, Vector3},
 };
+use climb_robot::{ClimbingRobot, Limb, khr3hv};
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
+use climb_scene::{Equilibrium, WallGeometry};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
 
 use crate::PlanError;
-use crate::equilibrium::{self, Contact, ContactKind, Verdict};
+use crate::equilibrium::{self, Cones, Contact, ContactKind, Verdict};
 use crate::rhsa::{self, RhsaParams, Roadmap, Route, WallHold};
-
-/// Limb names in the order of a [`Config`].
-pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
 
 /// Joints move at most at this fraction of the no-load speed: the dissertation's robot
 /// climbed "at very slow velocity" (§6.6), and a DC servo at a quarter of its no-load speed
@@ -72,42 +71,47 @@ const SEARCH_OFFSETS_MM: [[f64; 2]; 9] = [
 /// Hold indices of the four limbs in [`LIMBS`] order.
 pub type Config = [usize; 4];
 
-/// Which equilibrium tests a stance must pass.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Test {
-    /// The dissertation's planar test only.
-    #[default]
-    Paper,
-    /// The planar test and the 3-D friction-cone/torque test.
-    Spatial,
-}
-
 /// Settings of the local planner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LocalParams {
     pub move_duration_s: f64,
-    pub test: Test,
+    /// The equilibrium test every stance must pass.
+    pub test: Equilibrium,
     pub gravity_m_s2: Vector3<f64>,
     pub tau_max_nm: f64,
     pub speed_max_rad_s: f64,
-    /// Wall: bottom edge and height (mm) and ring standoff (mm), to place holds in the world.
-    pub wall_bottom_mm: f64,
-    pub wall_height_mm: f64,
-    pub standoff_mm: f64,
+    /// The board, to place holds (wall mm) and the body in the world.
+    pub wall: WallGeometry,
+    /// The contact cones of the 3-D test.
+    pub cones: Cones,
+}
+
+/// The phase of a limb move a stance belongs to (§6.5).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// The start: four contacts.
+    Hang,
+    /// Four contacts, the body moved so the limb about to let go carries nothing.
+    Shift,
+    /// Three contacts, the free limb halfway, off the wall.
+    Swing,
+    /// The free limb on its new hold, still unloaded.
+    Reach,
+    /// Four contacts at the new family group's balance point.
+    Settle,
 }
 
 /// One emitted stance.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct StanceRecord {
-    /// `hang`, `shift`, `swing`, `reach` or `settle`.
-    pub phase: String,
+    pub phase: Phase,
     /// Number of limbs carrying load (4 or 3).
     pub contacts: usize,
     /// Holds by limb (the free limb's old hold during `shift`/`swing`, its new one at `reach`).
-    pub holds: BTreeMap<String, String>,
+    pub holds: BTreeMap<Limb, String>,
     /// The limb that moves in this limb move, if any.
-    pub free_limb: Option<String>,
+    pub free_limb: Option<Limb>,
     pub t_s: f64,
     /// Root link pose: position (m) and orientation as a quaternion (x, y, z, w).
     pub base_position_m: [f64; 3],
@@ -124,7 +128,7 @@ pub struct StanceRecord {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct LocalPlan {
     /// The configurations walked (hold ids by limb), one per limb move plus the start.
-    pub configs: Vec<BTreeMap<String, String>>,
+    pub configs: Vec<BTreeMap<Limb, String>>,
     pub stances: Vec<StanceRecord>,
     pub trajectory: Trajectory,
 }
@@ -264,7 +268,7 @@ struct Solver<'a> {
     model: &'a Model,
     /// The four limb chains (arms from the chest, legs from the pelvis) in [`LIMBS`] order,
     /// and each chain's root frame in the pelvis frame (the waist stays at 0).
-    limbs: Vec<ik::Limb>,
+    limbs: Vec<ik::Chain>,
     pelvis_from_root: Vec<Isometry3<f64>>,
     holds: &'a [WallHold],
     p: &'a LocalParams,
@@ -322,21 +326,14 @@ impl Solver<'_> {
 
     fn hold_world(&self, h: usize) -> Point3<f64> {
         let w = &self.holds[h];
-        Point3::new(
-            w.x_mm / 1000.0,
-            -self.p.standoff_mm / 1000.0,
-            (self.p.wall_bottom_mm + self.p.wall_height_mm - w.y_mm) / 1000.0,
-        )
+        self.p.wall.wall_to_world([w.x_mm, w.y_mm])
     }
 
     fn body_world(&self, body_mm: [f64; 2], off_m: f64) -> Isometry3<f64> {
+        let p = self.p.wall.wall_to_world(body_mm);
         Isometry3::from_parts(
-            Translation3::new(
-                body_mm[0] / 1000.0,
-                -self.p.standoff_mm / 1000.0 - off_m,
-                (self.p.wall_bottom_mm + self.p.wall_height_mm - body_mm[1]) / 1000.0,
-            ),
-            ik::facing_wall(),
+            Translation3::new(p.x, p.y - off_m, p.z),
+            climb_robot::stance::facing_wall(),
         )
     }
 
@@ -401,7 +398,7 @@ impl Solver<'_> {
                     .sum::<f64>()
             };
             let mut best: Option<Vec<f64>> = None;
-            if LIMBS[l].ends_with("hand") {
+            if Limb::ALL[l].is_hand() {
                 for yaw in [0.0, 0.4, -0.4, 0.8, -0.8, 1.2, -1.2, 1.5, -1.5] {
                     if let Ok(branches) = ik::arm_position(limb, &t, yaw) {
                         for br in branches {
@@ -456,7 +453,7 @@ impl Solver<'_> {
             .iter()
             .map(|&(l, h)| {
                 let p = self.hold_world(h);
-                (ContactKind::of_limb(LIMBS[l]), [p.x, p.z])
+                (Limb::ALL[l].contact(), [p.x, p.z])
             })
             .collect();
         let paper = equilibrium::planar([com.x, com.z], &contacts, mg);
@@ -464,12 +461,12 @@ impl Solver<'_> {
             return None;
         }
         let spatial = match self.p.test {
-            Test::Paper => None,
-            Test::Spatial => {
+            Equilibrium::Paper => None,
+            Equilibrium::Spatial => {
                 let cs: Vec<Contact> = loaded
                     .iter()
                     .map(|&(l, _)| Contact {
-                        kind: ContactKind::of_limb(LIMBS[l]),
+                        kind: Limb::ALL[l].contact(),
                         link: self.limb_links[l],
                         point_in_link: Point3::origin(),
                     })
@@ -481,6 +478,7 @@ impl Solver<'_> {
                     &cs,
                     &self.p.gravity_m_s2,
                     self.p.tau_max_nm,
+                    &self.p.cones,
                 )
                 .ok()?;
                 if !v.feasible {
@@ -501,26 +499,19 @@ impl Solver<'_> {
 
 /// Plan the stances and the trajectory along `route`.
 pub fn plan(
-    model: &Model,
+    robot: &ClimbingRobot,
     holds: &[WallHold],
     rp: &RhsaParams,
     map: &Roadmap,
     route: &Route,
     p: &LocalParams,
 ) -> Result<LocalPlan, PlanError> {
-    let mut limb_links = [LinkId(0); 4];
-    for (i, l) in LIMBS.iter().enumerate() {
-        let frame = climb_model::khr3hv::LIMB_FRAMES
-            .iter()
-            .find(|(n, _)| n == l)
-            .map(|(_, f)| *f)
-            .unwrap_or(l);
-        limb_links[i] = model.link_id(frame)?;
-    }
-    let posture = ik::khr3hv_climbing_posture(model)?;
-    let limbs: Vec<ik::Limb> = LIMBS
+    let model = robot.model();
+    let limb_links = Limb::ALL.map(|l| robot.frame(l));
+    let posture = khr3hv::reach_posture(model);
+    let limbs: Vec<ik::Chain> = Limb::ALL
         .iter()
-        .map(|l| ik::Limb::khr3hv(model, l))
+        .map(|l| robot.chain(*l))
         .collect::<Result<_, _>>()?;
     let zero = model.link_poses(&Isometry3::identity(), &model.zero_q())?;
     let pelvis_from_root = limbs
@@ -546,18 +537,18 @@ pub fn plan(
             s.solve_quick(b, &targets, &loaded, &s.posture).is_some()
         })
     })?;
-    let ids = |c: &Config| -> BTreeMap<String, String> {
-        LIMBS
+    let ids = |c: &Config| -> BTreeMap<Limb, String> {
+        Limb::ALL
             .iter()
             .zip(c)
-            .map(|(l, h)| (l.to_string(), holds[*h].id.clone()))
+            .map(|(l, h)| (*l, holds[*h].id.clone()))
             .collect()
     };
     let all = |c: &Config| -> Vec<(usize, Point3<f64>)> {
         (0..4).map(|l| (l, s.hold_world(c[l]))).collect()
     };
     let loaded_all = |c: &Config| -> Vec<(usize, usize)> { (0..4).map(|l| (l, c[l])).collect() };
-    let mut stances: Vec<(String, usize, Config, Option<usize>, Pose)> = Vec::new();
+    let mut stances: Vec<(Phase, usize, Config, Option<usize>, Pose)> = Vec::new();
     let fail =
         |what: String| PlanError::arg("local planner", what, "no balanced, reachable stance found");
 
@@ -566,7 +557,7 @@ pub fn plan(
         .solve(b0, &all(&c0), &loaded_all(&c0), &posture)
         .ok_or_else(|| fail(format!("start {:?}", ids(&c0))))?;
     let mut body = b0;
-    stances.push(("hang".into(), 4, c0, None, hang));
+    stances.push((Phase::Hang, 4, c0, None, hang));
     for w in configs.windows(2) {
         let ((ca, _), (cb, bb)) = (w[0], w[1]);
         let limb = (0..4)
@@ -593,7 +584,8 @@ pub fn plan(
         let shift = shift.ok_or_else(|| {
             fail(format!(
                 "shift before moving {} from {}",
-                LIMBS[limb], holds[ca[limb]].id
+                Limb::ALL[limb],
+                holds[ca[limb]].id
             ))
         })?;
         // Reach: the limb on its new hold, unloaded; the body where the shift left it, else
@@ -611,8 +603,13 @@ pub fn plan(
                 break;
             }
         }
-        let reach = reach
-            .ok_or_else(|| fail(format!("{} reaching {}", LIMBS[limb], holds[cb[limb]].id)))?;
+        let reach = reach.ok_or_else(|| {
+            fail(format!(
+                "{} reaching {}",
+                Limb::ALL[limb],
+                holds[cb[limb]].id
+            ))
+        })?;
         // Swing: halfway between the holds and lifted off the wall; the body halfway too.
         let (pa, pb) = (s.hold_world(ca[limb]), s.hold_world(cb[limb]));
         let mid =
@@ -643,7 +640,8 @@ pub fn plan(
         let swing = swing.ok_or_else(|| {
             fail(format!(
                 "{} swinging to {}",
-                LIMBS[limb], holds[cb[limb]].id
+                Limb::ALL[limb],
+                holds[cb[limb]].id
             ))
         })?;
         // Settle on all four at the new group's point.
@@ -658,10 +656,10 @@ pub fn plan(
         } else {
             bb
         };
-        stances.push(("shift".into(), 3, ca, Some(limb), shift));
-        stances.push(("swing".into(), 3, ca, Some(limb), swing));
-        stances.push(("reach".into(), 3, cb, Some(limb), reach));
-        stances.push(("settle".into(), 4, cb, Some(limb), settle));
+        stances.push((Phase::Shift, 3, ca, Some(limb), shift));
+        stances.push((Phase::Swing, 3, ca, Some(limb), swing));
+        stances.push((Phase::Reach, 3, cb, Some(limb), reach));
+        stances.push((Phase::Settle, 4, cb, Some(limb), settle));
     }
 
     // Timing and events.
@@ -672,13 +670,14 @@ pub fn plan(
         .map(|l| Event {
             t_s: 0.0,
             kind: EventKind::Grip,
-            limb: LIMBS[l].into(),
+            limb: Limb::ALL[l].name().into(),
             hold: Some(holds[c0[l]].id.clone()),
         })
         .collect();
     let mut records = Vec::new();
     // Which limbs are on a hold at a stance: all but the free limb during its swing.
-    let attached = |phase: &str, free: Option<usize>, l: usize| phase != "swing" || free != Some(l);
+    let attached =
+        |phase: Phase, free: Option<usize>, l: usize| phase != Phase::Swing || free != Some(l);
     let max_dq = |a: &[f64], b: &[f64]| {
         a.iter()
             .zip(b)
@@ -704,7 +703,7 @@ pub fn plan(
                 .collect();
             let held: Vec<(usize, Point3<f64>)> = (0..4)
                 .filter(|&l| {
-                    attached(pphase, *pfree, l) && attached(phase, *free, l) && pcfg[l] == cfg[l]
+                    attached(*pphase, *pfree, l) && attached(*phase, *free, l) && pcfg[l] == cfg[l]
                 })
                 .map(|l| (l, s.hold_world(cfg[l])))
                 .collect();
@@ -719,18 +718,18 @@ pub fn plan(
             });
             t += half.max(max_dq(&q_mid, &pose.q) / speed);
         }
-        match phase.as_str() {
-            "swing" => {
+        match phase {
+            Phase::Swing => {
                 // Released when the swing starts, i.e. at the shift waypoint.
                 let t_release = records.last().map(|r: &StanceRecord| r.t_s).unwrap_or(0.0);
                 events.push(Event {
                     t_s: t_release,
                     kind: EventKind::Release,
-                    limb: LIMBS[free.unwrap()].into(),
+                    limb: Limb::ALL[free.unwrap()].name().into(),
                     hold: None,
                 });
             }
-            "reach" => {
+            Phase::Reach => {
                 // Arrive, dwell so the servos settle onto the ring, then grip.
                 waypoints.push(Waypoint {
                     t_s: t,
@@ -740,7 +739,7 @@ pub fn plan(
                 events.push(Event {
                     t_s: t,
                     kind: EventKind::Grip,
-                    limb: LIMBS[free.unwrap()].into(),
+                    limb: Limb::ALL[free.unwrap()].name().into(),
                     hold: Some(holds[cfg[free.unwrap()]].id.clone()),
                 });
             }
@@ -752,10 +751,10 @@ pub fn plan(
         });
         let r = pose.base.rotation.coords;
         records.push(StanceRecord {
-            phase: phase.clone(),
+            phase: *phase,
             contacts: *contacts,
             holds: ids(cfg),
-            free_limb: free.map(|l| LIMBS[l].to_string()),
+            free_limb: free.map(|l| Limb::ALL[l]),
             t_s: t,
             base_position_m: pose.base.translation.vector.into(),
             base_quaternion_xyzw: [r.x, r.y, r.z, r.w],
@@ -770,6 +769,7 @@ pub fn plan(
         interpolation: Interpolation::Linear,
         waypoints,
         events,
+        source: None,
     };
     Ok(LocalPlan {
         configs: configs.iter().map(|(c, _)| ids(c)).collect(),
@@ -782,57 +782,32 @@ pub fn plan(
 mod tests {
     use super::*;
     use crate::equilibrium::spatial;
-    use crate::rhsa::{BodyGeometry, RhsaParams};
     use climb_model::LoadOptions;
 
     /// Residual tolerance of the SOCP's balance rows, N and N·m (clarabel's default
     /// feasibility tolerance is 1e-8 relative; forces here are a few newtons).
     const BALANCE_TOL: f64 = 1e-5;
 
-    fn pegboard() -> (Model, climb_scene::Scene) {
+    fn pegboard() -> (ClimbingRobot, climb_scene::World) {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let scene = climb_scene::Scene::from_file(root.join("scenes/pegboard.toml")).unwrap();
-        let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).unwrap();
-        (model, scene)
+        let world = climb_scene::World::from_file(root.join("scenes/pegboard.toml")).unwrap();
+        let model = Model::from_urdf_file(&world.urdf_path, &LoadOptions::default()).unwrap();
+        (ClimbingRobot::new(model).unwrap(), world)
     }
 
     #[test]
     fn pegboard_stances_pass_the_3d_test_and_its_forces_balance() {
-        let (model, scene) = pegboard();
+        let (robot, scene) = pegboard();
+        let model = robot.model();
         let holds = crate::wall_holds(&scene);
-        let body = BodyGeometry::from_model(&model, 0.0, 0.0).unwrap();
-        let rp = RhsaParams {
-            width_mm: 910.0,
-            height_mm: 910.0,
-            scan_step_mm: 10.0,
-            top_margin_mm: 200.0,
-            body,
-        };
+        let rp = crate::rhsa_params(&robot, &scene).unwrap();
         let map = rhsa::scan(&holds, &rp).unwrap();
         let route = rhsa::query(&map).unwrap();
-        let lp = LocalParams {
-            move_duration_s: 2.0,
-            test: Test::Paper,
-            gravity_m_s2: scene.gravity(),
-            tau_max_nm: 1.373,
-            speed_max_rad_s: 7.48,
-            wall_bottom_mm: 0.0,
-            wall_height_mm: 910.0,
-            standoff_mm: 20.0,
-        };
-        let plan = plan(&model, &holds, &rp, &map, &route, &lp).unwrap();
-        let g = scene.gravity();
-        let link = |l: &str| {
-            model
-                .link_id(
-                    climb_model::khr3hv::LIMB_FRAMES
-                        .iter()
-                        .find(|x| x.0 == l)
-                        .unwrap()
-                        .1,
-                )
-                .unwrap()
-        };
+        let lp = crate::local_params(&scene, Equilibrium::Paper);
+        let cones = lp.cones;
+        let plan = plan(&robot, &holds, &rp, &map, &route, &lp).unwrap();
+        let g = scene.sim.gravity_m_s2;
+        let link = |l: &Limb| robot.frame(*l);
         for s in plan.stances.iter().take(6) {
             let base = Isometry3::from_parts(
                 Translation3::from(Vector3::from(s.base_position_m)),
@@ -845,23 +820,23 @@ mod tests {
                     ),
                 ),
             );
-            let loaded: Vec<&str> = LIMBS
+            let loaded: Vec<Limb> = Limb::ALL
                 .iter()
                 .copied()
-                .filter(|l| s.contacts == 4 || s.free_limb.as_deref() != Some(*l))
+                .filter(|l| s.contacts == 4 || s.free_limb != Some(*l))
                 .collect();
             let cs: Vec<Contact> = loaded
                 .iter()
                 .map(|l| Contact {
-                    kind: ContactKind::of_limb(l),
+                    kind: l.contact(),
                     link: link(l),
                     point_in_link: Point3::origin(),
                 })
                 .collect();
-            let v = spatial(&model, &base, &s.q_rad, &cs, &g, 1.373).unwrap();
+            let v = spatial(model, &base, &s.q_rad, &cs, &g, 1.373, &cones).unwrap();
             assert!(
                 v.feasible && v.margin > 0.0 && v.margin <= 1.0,
-                "{} stance: {v:?}",
+                "{:?} stance: {v:?}",
                 s.phase
             );
             // The returned forces balance gravity and have no moment about the CoM.
@@ -880,7 +855,7 @@ mod tests {
             );
             // Servos a hundred times weaker cannot hold the stance.
             assert!(
-                !spatial(&model, &base, &s.q_rad, &cs, &g, 0.01)
+                !spatial(model, &base, &s.q_rad, &cs, &g, 0.01, &cones)
                     .unwrap()
                     .feasible
             );
@@ -890,10 +865,10 @@ mod tests {
                 .filter(|c| c.kind == ContactKind::Foot)
                 .collect();
             assert!(
-                !spatial(&model, &base, &s.q_rad, &feet, &g, 100.0)
+                !spatial(model, &base, &s.q_rad, &feet, &g, 100.0, &cones)
                     .unwrap()
                     .feasible,
-                "{} stance stands on its feet",
+                "{:?} stance stands on its feet",
                 s.phase
             );
         }

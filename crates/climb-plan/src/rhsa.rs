@@ -25,7 +25,8 @@
 //!   cost staying "no edge"; Dijkstra from all of St finds the least complemented cost to any
 //!   node of Fi. Ties go to the smaller node index (deterministic).
 
-use climb_model::{Model, khr3hv, nalgebra::Isometry3};
+use climb_model::{Model, nalgebra::Isometry3};
+use climb_robot::Limb;
 use serde::{Deserialize, Serialize};
 use std::collections::BinaryHeap;
 
@@ -73,33 +74,33 @@ impl BodyGeometry {
         arm_reach_mm: f64,
         leg_reach_mm: f64,
     ) -> Result<BodyGeometry, PlanError> {
-        let base = Isometry3::from_parts(Default::default(), climb_model::ik::facing_wall());
+        let base = Isometry3::from_parts(Default::default(), climb_robot::stance::facing_wall());
         let q = model.zero_q();
         let poses = model.link_poses(&base, &q)?;
         let at = |name: &str| -> Result<climb_model::nalgebra::Point3<f64>, PlanError> {
             Ok(poses[model.link_id(name)?.0].translation.vector.into())
         };
-        let frame = |limb: &str| {
-            khr3hv::LIMB_FRAMES
-                .iter()
-                .find(|(l, _)| *l == limb)
-                .map(|(_, f)| *f)
-                .unwrap_or("")
-        };
+        let frame = |limb: Limb| limb.frame_link();
         let root = at(&model.link(model.root()).name)?;
         // Wall mm of a world point relative to the root: x = world x, y down = −world z.
         let wall = |p: climb_model::nalgebra::Point3<f64>| {
             [(p.x - root.x) * 1000.0, -(p.z - root.z) * 1000.0]
         };
-        let (ls, rs) = (at("l_shoulder_link")?, at("r_shoulder_link")?);
-        let (lh, rh) = (at("l_thigh_link")?, at("r_thigh_link")?);
-        let arm = (at(frame("r_hand"))? - rs)
+        let (ls, rs) = (
+            at(Limb::LHand.reach_origin_link())?,
+            at(Limb::RHand.reach_origin_link())?,
+        );
+        let (lh, rh) = (
+            at(Limb::LFoot.reach_origin_link())?,
+            at(Limb::RFoot.reach_origin_link())?,
+        );
+        let arm = (at(frame(Limb::RHand))? - rs)
             .norm()
-            .min((at(frame("l_hand"))? - ls).norm())
+            .min((at(frame(Limb::LHand))? - ls).norm())
             * 1000.0;
-        let leg = (at(frame("r_foot"))? - rh)
+        let leg = (at(frame(Limb::RFoot))? - rh)
             .norm()
-            .min((at(frame("l_foot"))? - lh).norm())
+            .min((at(frame(Limb::LFoot))? - lh).norm())
             * 1000.0;
         let com = model.center_of_mass(&base, &q)?;
         Ok(BodyGeometry {
@@ -152,8 +153,9 @@ impl BodyGeometry {
     }
 }
 
-/// Limb order of [`BodyGeometry::discs`]: right hand, left hand, left foot, right foot.
-pub const LIMB_ORDER: [&str; 4] = ["r_hand", "l_hand", "l_foot", "r_foot"];
+/// Limb order of [`BodyGeometry::discs`]: right hand, left hand, left foot, right foot (the
+/// right hand leads the search).
+pub const LIMB_ORDER: [Limb; 4] = [Limb::RHand, Limb::LHand, Limb::LFoot, Limb::RFoot];
 
 /// A hold on the wall, mm (top-left origin, y down).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -37,7 +37,8 @@ fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let scene = Scene::from_file(root.join("scenes/pegboard.toml")).expect("pegboard scene");
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).expect("robot");
-    let pose = climb_render::initial_pose(&scene, &model).expect("pose");
+    let pose =
+        climb_render::initial_pose(&climb_scene::World::from_scene(&scene), &model).expect("pose");
     let frames: usize = std::env::var("FPS_FRAMES")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -79,7 +80,9 @@ fn main() {
                 let links = model.link_poses(&pose.world_from_root, &q).unwrap();
                 let frame = Frame {
                     camera: camera.clone(),
-                    wall: Some(climb_render::scene_wall(&scene)),
+                    wall: Some(climb_render::scene_wall(&climb_scene::World::from_scene(
+                        &scene,
+                    ))),
                     robot: Some(RobotView {
                         model: &model,
                         world_from_link: &links,
@@ -125,7 +128,9 @@ fn main() {
         }) {
             let frame = Frame {
                 camera: kinect.pinhole.clone(),
-                wall: Some(climb_render::scene_wall(&scene)),
+                wall: Some(climb_render::scene_wall(&climb_scene::World::from_scene(
+                    &scene,
+                ))),
                 robot: None,
                 floor: true,
                 overlays: Overlays::default(),

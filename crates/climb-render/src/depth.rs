@@ -203,7 +203,7 @@ impl KinectCamera {
 
     /// The board's corners in file pixels: A top-left as the climber sees it (world x = 0,
     /// top edge), B top-right, C bottom-left, D bottom-right, on the face y = 0.
-    pub fn board_corners(&self, wall: &climb_scene::Wall) -> Option<Corners> {
+    pub fn board_corners(&self, wall: &climb_scene::WallGeometry) -> Option<Corners> {
         let (x0, z0, w, h) = crate::frame::board_rect_m(wall);
         let p = |x: f64, z: f64| self.project_file(&Point3::new(x, 0.0, z));
         Some(Corners {
@@ -215,7 +215,7 @@ impl KinectCamera {
     }
 
     /// The metadata written beside a depth image of `wall`.
-    pub fn info(&self, wall: &climb_scene::Wall) -> Option<DepthInfo> {
+    pub fn info(&self, wall: &climb_scene::WallGeometry) -> Option<DepthInfo> {
         Some(DepthInfo {
             width_px: self.pinhole.width_px,
             height_px: self.pinhole.height_px,
@@ -226,9 +226,9 @@ impl KinectCamera {
             depth_unit: "mm",
             range_mm: [KINECT_MIN_MM, KINECT_MAX_MM],
             corners_px: self.board_corners(wall)?,
-            side_mm: wall.width_mm,
-            width_mm: wall.width_mm,
-            height_mm: wall.height_mm,
+            side_mm: wall.width_m * 1000.0,
+            width_mm: wall.width_m * 1000.0,
+            height_mm: wall.height_m * 1000.0,
             eye_m: self.pinhole.eye_m.coords.into(),
             target_m: self.pinhole.target_m.coords.into(),
         })

@@ -2,7 +2,7 @@
 //! mesh instances (pure CPU work, no GPU).
 
 use climb_model::{Model, Shape};
-use climb_scene::Wall;
+use climb_scene::WallGeometry;
 use nalgebra::{
     Isometry3, Matrix3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
@@ -42,7 +42,7 @@ pub struct Overlays {
 pub struct Frame<'a> {
     pub camera: Pinhole,
     /// The pegboard and its ring holds (ring centres in the world, m), if drawn.
-    pub wall: Option<WallView<'a>>,
+    pub wall: Option<WallView>,
     pub robot: Option<RobotView<'a>>,
     /// A floor at z = 0.
     pub floor: bool,
@@ -51,9 +51,9 @@ pub struct Frame<'a> {
 
 /// The wall of a scene and where its rings are.
 #[derive(Debug, Clone)]
-pub struct WallView<'a> {
-    pub wall: &'a Wall,
-    /// Ring centres in the world, m (`Scene::holds_world`).
+pub struct WallView {
+    pub wall: WallGeometry,
+    /// Ring centres in the world, m (`World::holds`).
     pub rings_m: Vec<Point3<f64>>,
 }
 
@@ -193,58 +193,13 @@ fn srgb_to_linear(c: f64) -> f32 {
     }) as f32
 }
 
-/// Colours of the robot's visuals by link index and visual index, from the URDF's named
-/// materials (`<material name="body"/>` referring to a top-level `<material>`), which
-/// `climb_model`'s loader does not resolve; `None` where the URDF gives no colour.
-pub type VisualColors = Vec<Vec<Option<[f64; 4]>>>;
-
-/// Resolve the URDF's named materials for `model` (read again from `model.source`). Links
-/// whose visuals carry an inline colour keep it.
-pub fn urdf_visual_colors(model: &Model) -> VisualColors {
-    let parsed = model
-        .source
-        .as_ref()
-        .and_then(|p| urdf_rs::read_file(p).ok());
-    model
-        .links
-        .iter()
-        .map(|link| {
-            let urdf_link = parsed
-                .as_ref()
-                .and_then(|r| r.links.iter().find(|l| l.name == link.name));
-            (0..link.visuals.len())
-                .map(|i| {
-                    let (robot, l) = (parsed.as_ref()?, urdf_link?);
-                    let m = l.visual.get(i)?.material.as_ref()?;
-                    if let Some(c) = &m.color {
-                        return Some(c.rgba.0);
-                    }
-                    robot
-                        .materials
-                        .iter()
-                        .find(|t| t.name == m.name)?
-                        .color
-                        .as_ref()
-                        .map(|c| c.rgba.0)
-                })
-                .collect()
-        })
-        .collect()
-}
-
 impl Frame<'_> {
     /// Lit instances (scene geometry, which casts and receives shadows) and overlay instances.
     pub fn instances(&self) -> (Vec<Instance>, Vec<Instance>) {
-        self.instances_with(None)
-    }
-
-    /// As [`Frame::instances`], with named-material colours for visuals the model leaves
-    /// uncoloured.
-    pub fn instances_with(&self, colors: Option<&VisualColors>) -> (Vec<Instance>, Vec<Instance>) {
         let mut lit = Vec::new();
         // Nearest first: the floor's box comes after the board's (see `MeshKey`).
         if let Some(r) = &self.robot {
-            robot_instances(r, colors, &mut lit);
+            robot_instances(r, &mut lit);
         }
         if let Some(w) = &self.wall {
             wall_instances(w, &mut lit);
@@ -277,9 +232,9 @@ impl Frame<'_> {
             hi = hi.sup(&p);
         };
         if let Some(w) = &self.wall {
-            let (x0, z0, wd, ht) = board_rect_m(w.wall);
+            let (x0, z0, wd, ht) = board_rect_m(&w.wall);
             add(Point3::new(x0, -0.1, z0.min(0.0)));
-            add(Point3::new(x0 + wd, w.wall.thickness_mm / 1000.0, z0 + ht));
+            add(Point3::new(x0 + wd, w.wall.thickness_m, z0 + ht));
         }
         if let Some(r) = &self.robot {
             for p in r.world_from_link {
@@ -296,19 +251,14 @@ impl Frame<'_> {
 }
 
 /// Board rectangle on the face y = 0: left x, bottom z, width, height (m).
-pub fn board_rect_m(w: &Wall) -> (f64, f64, f64, f64) {
-    (
-        0.0,
-        w.bottom_mm / 1000.0,
-        w.width_mm / 1000.0,
-        w.height_mm / 1000.0,
-    )
+pub fn board_rect_m(w: &WallGeometry) -> (f64, f64, f64, f64) {
+    (0.0, w.bottom_m, w.width_m, w.height_m)
 }
 
-fn wall_instances(w: &WallView<'_>, out: &mut Vec<Instance>) {
+fn wall_instances(w: &WallView, out: &mut Vec<Instance>) {
     let wall = w.wall;
-    let (x0, z0, wd, ht) = board_rect_m(wall);
-    let th = wall.thickness_mm / 1000.0;
+    let (x0, z0, wd, ht) = board_rect_m(&wall);
+    let th = wall.thickness_m;
     // The board: its climbing face is y = 0, its back y = thickness.
     out.push(Instance {
         mesh: MeshKey::Box,
@@ -320,11 +270,7 @@ fn wall_instances(w: &WallView<'_>, out: &mut Vec<Instance>) {
         rgb: BOARD_RGB,
         material: Material::Board,
     });
-    let ring = &wall.ring;
-    let (major, minor) = (
-        (ring.radius_mm / 1000.0) as f32,
-        (ring.wire_radius_mm / 1000.0) as f32,
-    );
+    let (major, minor) = (wall.ring_radius_m as f32, wall.wire_radius_m as f32);
     for c in &w.rings_m {
         // The ring lies level (axis z), like an eye bolt turned flat: the hooks drop into it
         // from above and the feet stand on it. Its bolt (8 mm long, hidden behind the ring's
@@ -338,9 +284,9 @@ fn wall_instances(w: &WallView<'_>, out: &mut Vec<Instance>) {
     }
 }
 
-fn robot_instances(r: &RobotView<'_>, colors: Option<&VisualColors>, out: &mut Vec<Instance>) {
-    for (li, (link, pose)) in r.model.links.iter().zip(r.world_from_link).enumerate() {
-        for (gi, g) in link.visuals.iter().enumerate() {
+fn robot_instances(r: &RobotView<'_>, out: &mut Vec<Instance>) {
+    for (link, pose) in r.model.links.iter().zip(r.world_from_link) {
+        for g in &link.visuals {
             let t = pose * g.link_from_geometry;
             let (mesh, m) = match &g.shape {
                 Shape::Box { size_m } => (MeshKey::Box, scaled(&t, *size_m)),
@@ -359,10 +305,9 @@ fn robot_instances(r: &RobotView<'_>, colors: Option<&VisualColors>, out: &mut V
                     (MeshKey::File(path.clone()), scaled(&t, *scale))
                 }
             };
-            let named = colors.and_then(|c| c.get(li)?.get(gi).copied().flatten());
+            // The loader resolves named URDF materials into `rgba`.
             let rgb = g
                 .rgba
-                .or(named)
                 .map(|c| {
                     [
                         srgb_to_linear(c[0]),

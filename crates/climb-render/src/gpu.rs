@@ -10,8 +10,7 @@ use crate::RenderError;
 use crate::camera::{Pinhole, light_clip_from_world};
 use crate::depth::{DepthImage, KinectCamera};
 use crate::frame::{
-    FLOOR_TILE_M, Frame, HOLE_RADIUS_M, Instance, InstanceRaw, Material, MeshKey, VisualColors,
-    board_rect_m, urdf_visual_colors,
+    FLOOR_TILE_M, Frame, HOLE_RADIUS_M, Instance, InstanceRaw, Material, MeshKey, board_rect_m,
 };
 use crate::geometry::{self, Vertex};
 
@@ -172,8 +171,6 @@ pub struct Renderer {
     shadow: (wgpu::RenderPipeline, wgpu::RenderPipeline),
     range: (wgpu::RenderPipeline, wgpu::RenderPipeline),
     meshes: HashMap<MeshKey, GpuMesh>,
-    /// Named-material colours per URDF file (see `frame::urdf_visual_colors`).
-    colors: HashMap<std::path::PathBuf, VisualColors>,
     instances: wgpu::Buffer,
     instance_capacity: usize,
     targets: Option<Targets>,
@@ -552,7 +549,6 @@ impl Renderer {
             shadow,
             range,
             meshes: HashMap::new(),
-            colors: HashMap::new(),
             instances,
             instance_capacity,
             targets: None,
@@ -683,15 +679,15 @@ impl Renderer {
         let f = camera.forward();
         let (bx, bz, bw, bh, pitch, ox, oy) = match &frame.wall {
             Some(w) => {
-                let (x, z, wd, ht) = board_rect_m(w.wall);
+                let (x, z, wd, ht) = board_rect_m(&w.wall);
                 (
                     x,
                     z,
                     wd,
                     ht,
-                    w.wall.hole_pitch_mm / 1000.0,
-                    w.wall.hole_offset_mm[0] / 1000.0,
-                    w.wall.hole_offset_mm[1] / 1000.0,
+                    w.wall.hole_pitch_m,
+                    w.wall.hole_offset_m[0],
+                    w.wall.hole_offset_m[1],
                 )
             }
             None => (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0),
@@ -824,17 +820,7 @@ impl Renderer {
 
     /// The frame's instances, robot visuals coloured by the URDF's named materials too.
     fn frame_instances(&mut self, frame: &Frame<'_>) -> (Vec<Instance>, Vec<Instance>) {
-        let model = frame.robot.map(|r| r.model);
-        match model.and_then(|m| Some((m, m.source.clone()?))) {
-            Some((m, path)) => {
-                let colors = self
-                    .colors
-                    .entry(path)
-                    .or_insert_with(|| urdf_visual_colors(m));
-                frame.instances_with(Some(colors))
-            }
-            None => frame.instances(),
-        }
+        frame.instances()
     }
 
     /// Render a frame to an RGBA image (sRGB, `frame.camera`'s size).

@@ -62,11 +62,11 @@ pub fn scene_camera(camera: &climb_scene::Camera) -> Result<Pinhole, CameraError
     )
 }
 
-/// The wall of a scene with its rings placed.
-pub fn scene_wall(scene: &climb_scene::Scene) -> WallView<'_> {
+/// The wall of a world with its rings placed.
+pub fn scene_wall(world: &climb_scene::World) -> WallView {
     WallView {
-        wall: &scene.wall,
-        rings_m: scene.holds_world().into_iter().map(|(_, p)| p).collect(),
+        wall: world.wall,
+        rings_m: world.holds.all().iter().map(|h| h.world_m).collect(),
     }
 }
 

@@ -1,13 +1,13 @@
-//! A standing pose for previews, tests and benchmarks that do not run the simulator
-//! (`climb render` draws the simulator's own initial stance, `climb_sim::stance`).
+//! A standing pose for previews, tests and benchmarks of a robot *in front of* the board (not
+//! a start pose: `climb render` draws the world's start state, `World::start_state`, the one
+//! the simulator starts from).
 
 use climb_model::Model;
 use climb_model::bounds::GeometrySet;
-use climb_scene::Scene;
+use climb_scene::World;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::RenderError;
-use crate::frame::rotation_from_rpy_deg;
 
 /// Gap between the robot's front and the wall face when it stands in front of the board, m
 /// (clear of the rings, whose fronts stand 34.5 mm out on the pegboard).
@@ -20,23 +20,22 @@ pub struct RobotPose {
     pub q: Vec<f64>,
 }
 
-/// The scene's initial pose from `robot.joints_deg`, `robot.base_rpy_deg` and
-/// `robot.base_position_m`. Without a base position the robot stands on the floor in front of
-/// the board's middle, facing it, its front [`STAND_OFF_WALL_M`] from the face.
-pub fn initial_pose(scene: &Scene, model: &Model) -> Result<RobotPose, RenderError> {
+/// A preview pose from the world's `robot.joints_deg`, `robot.base_rpy_deg` and
+/// `robot.base_position_m` (other joints 0). Without a base position the robot stands on the
+/// floor in front of the board's middle, facing it, its front [`STAND_OFF_WALL_M`] from the face.
+pub fn initial_pose(world: &World, model: &Model) -> Result<RobotPose, RenderError> {
     let mut q = model.zero_q();
-    for (name, deg) in &scene.robot.joints_deg {
+    for (name, rad) in &world.start.joints_rad {
         let i = model.dof_index(name).map_err(|_| RenderError::Scene {
-            path: scene.path.clone(),
+            path: world.scene_path.clone(),
             message: format!("`robot.joints_deg.{name}`: the robot has no movable joint `{name}`"),
         })?;
-        q[i] = deg.to_radians();
+        q[i] = *rad;
     }
-    let rot =
-        UnitQuaternion::from_rotation_matrix(&rotation_from_rpy_deg(scene.robot.base_rpy_deg));
-    if let Some(p) = scene.robot.base_position_m {
+    let rot: UnitQuaternion<f64> = world.start.base_rotation;
+    if let Some(p) = world.start.base_position_m {
         return Ok(RobotPose {
-            world_from_root: Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot),
+            world_from_root: Isometry3::from_parts(Translation3::from(p), rot),
             q,
         });
     }
@@ -45,7 +44,7 @@ pub fn initial_pose(scene: &Scene, model: &Model) -> Result<RobotPose, RenderErr
         .geometry_bounds(&at_origin, &q, GeometrySet::Visual)?
         .or(model.geometry_bounds(&at_origin, &q, GeometrySet::Collision)?)
         .unwrap_or((nalgebra::Point3::origin(), nalgebra::Point3::origin()));
-    let x = 0.5 * scene.wall.width_mm / 1000.0 - 0.5 * (lo.x + hi.x);
+    let x = 0.5 * world.wall.width_m - 0.5 * (lo.x + hi.x);
     let y = -STAND_OFF_WALL_M - hi.y;
     let z = -lo.z;
     Ok(RobotPose {

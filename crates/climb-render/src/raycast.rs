@@ -1,7 +1,7 @@
 //! Exact ray casts against the analytic scene the depth camera sees (board, floor and rings), independent of the GPU and of tessellation: the reference the depth images
 //! are checked against.
 
-use climb_scene::Wall;
+use climb_scene::WallGeometry;
 use nalgebra::{Point3, Vector3};
 
 use crate::frame::{FLOOR_HALF_M, board_rect_m};
@@ -18,7 +18,7 @@ pub enum Surface {
 /// The analytic scene: a wall with ring centres, and the floor.
 #[derive(Debug, Clone)]
 pub struct AnalyticScene<'a> {
-    pub wall: &'a Wall,
+    pub wall: &'a WallGeometry,
     pub rings_m: &'a [Point3<f64>],
     pub floor: bool,
 }
@@ -91,7 +91,7 @@ impl AnalyticScene<'_> {
             }
         };
         let (x0, z0, w, h) = board_rect_m(self.wall);
-        let th = self.wall.thickness_mm / 1000.0;
+        let th = self.wall.thickness_m;
         take(
             ray_box(
                 o,
@@ -109,8 +109,7 @@ impl AnalyticScene<'_> {
                 Surface::Floor,
             );
         }
-        let ring = &self.wall.ring;
-        let (major, minor) = (ring.radius_mm / 1000.0, ring.wire_radius_mm / 1000.0);
+        let (major, minor) = (self.wall.ring_radius_m, self.wall.wire_radius_m);
         for (k, c) in self.rings_m.iter().enumerate() {
             take(ray_torus(o, d, c, major, minor), Surface::Ring(k));
         }

@@ -37,7 +37,7 @@ fn check_backend(backend: BackendPreference) {
         y_mm: 455.0,
     });
     let kinect = KinectCamera::from_scene(&scene.camera).unwrap();
-    let wall = climb_render::scene_wall(&scene);
+    let wall = climb_render::scene_wall(&climb_scene::World::from_scene(&scene));
     let rings = wall.rings_m.clone();
     let frame = Frame {
         camera: kinect.pinhole.clone(),
@@ -50,7 +50,7 @@ fn check_backend(backend: BackendPreference) {
     assert_eq!((img.width, img.height), (640, 480));
 
     let truth = AnalyticScene {
-        wall: &scene.wall,
+        wall: &climb_scene::World::from_scene(&scene).wall,
         rings_m: &rings,
         floor: true,
     };
@@ -136,14 +136,16 @@ fn kinect_depth_matches_ray_casts_gl() {
 fn image_is_mirrored_like_the_kinect() {
     let scene = Scene::from_file(common::root().join("scenes/pegboard.toml")).unwrap();
     let kinect = KinectCamera::from_scene(&scene.camera).unwrap();
-    let c = kinect.board_corners(&scene.wall).unwrap();
+    let c = kinect
+        .board_corners(&climb_scene::World::from_scene(&scene).wall)
+        .unwrap();
     assert!(c.a[0] > 320.0 && c.b[0] < 320.0, "A {:?} B {:?}", c.a, c.b);
     assert!(c.a[1] < c.c[1] && (c.a[0] - c.c[0]).abs() < 1e-9);
-    let (_, h1) = scene
-        .holds_world()
-        .into_iter()
-        .find(|(id, _)| id == "H1")
-        .unwrap();
+    let h1 = climb_scene::World::from_scene(&scene)
+        .holds
+        .get("H1")
+        .unwrap()
+        .world_m;
     let p = kinect.project_file(&h1).unwrap();
     assert!(p[0] > 320.0, "H1 at {p:?}");
     let mut straight = kinect.clone();
@@ -156,7 +158,9 @@ fn image_is_mirrored_like_the_kinect() {
     };
     let frame = Frame {
         camera: kinect.pinhole.clone(),
-        wall: Some(climb_render::scene_wall(&scene)),
+        wall: Some(climb_render::scene_wall(&climb_scene::World::from_scene(
+            &scene,
+        ))),
         robot: None,
         floor: true,
         overlays: Overlays::default(),

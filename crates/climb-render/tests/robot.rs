@@ -24,7 +24,7 @@ fn robot_and_overlays_land_where_the_kinematics_put_them() {
     };
     let scene = Scene::from_file(common::root().join("scenes/pegboard.toml")).unwrap();
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).unwrap();
-    let pose = climb_render::initial_pose(&scene, &model).unwrap();
+    let pose = climb_render::initial_pose(&climb_scene::World::from_scene(&scene), &model).unwrap();
     let links = model.link_poses(&pose.world_from_root, &pose.q).unwrap();
     let mut cam = scene.camera.clone();
     // Close on the robot so that its links span many pixels.
@@ -35,7 +35,9 @@ fn robot_and_overlays_land_where_the_kinematics_put_them() {
     let camera = climb_render::scene_camera(&cam).unwrap();
     let empty = Frame {
         camera: camera.clone(),
-        wall: Some(climb_render::scene_wall(&scene)),
+        wall: Some(climb_render::scene_wall(&climb_scene::World::from_scene(
+            &scene,
+        ))),
         robot: None,
         floor: true,
         overlays: Overlays::default(),

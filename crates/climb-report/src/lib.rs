@@ -1,7 +1,7 @@
 //! Reports on a run: the centre-of-gravity plot, and golden-trace comparison for regression
 //! tests (where two CoG traces first diverge, and by how much on each axis).
 
-use climb_scene::{Hold, Wall};
+use climb_scene::{WallGeometry, WorldHold};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -234,8 +234,8 @@ pub fn compare(golden: &CogTrace, actual: &CogTrace, tolerance: Tolerance) -> Co
 /// What the CoG plot draws besides the trace.
 pub struct PlotContext<'a> {
     pub title: &'a str,
-    pub wall: &'a Wall,
-    pub holds: &'a [Hold],
+    pub wall: &'a WallGeometry,
+    pub holds: &'a [WorldHold],
     /// Hold ids drawn highlighted (the route's right-hand holds).
     pub highlight: &'a [String],
 }
@@ -336,11 +336,12 @@ pub fn cog_plot_png(
             .map_err(|e| plot_err(path_for_errors, e))?;
         // Right: the wall in wall coordinates (mm from the top-left corner, y down).
         let wall = ctx.wall;
+        let (width_mm, height_mm) = (wall.width_m * 1e3, wall.height_m * 1e3);
         let mut board = ChartBuilder::on(&right)
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(50)
-            .build_cartesian_2d(0.0..wall.width_mm, wall.height_mm..0.0)
+            .build_cartesian_2d(0.0..width_mm, height_mm..0.0)
             .map_err(|e| plot_err(path_for_errors, e))?;
         board
             .configure_mesh()
@@ -352,7 +353,7 @@ pub fn cog_plot_png(
             .map_err(|e| plot_err(path_for_errors, e))?;
         board
             .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, 0.0), (wall.width_mm, wall.height_mm)],
+                [(0.0, 0.0), (width_mm, height_mm)],
                 RGBColor(222, 196, 150).filled(),
             )))
             .map_err(|e| plot_err(path_for_errors, e))?;
@@ -365,7 +366,7 @@ pub fn cog_plot_png(
             };
             board
                 .draw_series(std::iter::once(Circle::new(
-                    (hold.x_mm, hold.y_mm),
+                    (hold.wall_mm[0], hold.wall_mm[1]),
                     if on_route { 6 } else { 4 },
                     style,
                 )))
@@ -373,7 +374,7 @@ pub fn cog_plot_png(
             board
                 .draw_series(std::iter::once(Text::new(
                     hold.id.clone(),
-                    (hold.x_mm + 9.0, hold.y_mm - 6.0),
+                    (hold.wall_mm[0] + 9.0, hold.wall_mm[1] - 6.0),
                     ("sans-serif", 11),
                 )))
                 .map_err(|e| plot_err(path_for_errors, e))?;
@@ -381,7 +382,7 @@ pub fn cog_plot_png(
         let path: Vec<(f64, f64)> = trace
             .cog_m
             .iter()
-            .map(|c| (c[0] * 1e3, wall.bottom_mm + wall.height_mm - c[2] * 1e3))
+            .map(|c| (c[0] * 1e3, (wall.top_m() - c[2]) * 1e3))
             .collect();
         board
             .draw_series(LineSeries::new(

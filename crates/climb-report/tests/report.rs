@@ -67,15 +67,14 @@ fn divergence_is_located_and_sized() {
 
 #[test]
 fn cog_plot_is_a_png() {
-    let scene = climb_scene::Scene::from_file(
+    let world = climb_scene::World::from_file(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard.toml"),
     )
     .unwrap();
-    let holds = scene.holds();
     let ctx = PlotContext {
         title: "test",
-        wall: &scene.wall,
-        holds: &holds,
+        wall: &world.wall,
+        holds: world.holds.all(),
         highlight: &["H17".to_string()],
     };
     let png =

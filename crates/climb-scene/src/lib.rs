@@ -17,10 +17,16 @@ use std::path::{Path, PathBuf};
 
 mod error;
 pub mod trajectory;
+pub mod world;
+pub use climb_robot::Limb;
 pub use error::SceneError;
+pub use world::{
+    ContactRules, Hold as WorldHold, Holds, PlanSettings, SimSettings, StartSpec, WallGeometry,
+    World,
+};
 
-/// The four limbs that grip holds, in the dissertation's order (LH, RH, LF, RF).
-pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
+/// The names of the four limbs in files, in [`Limb`] order (LH, RH, LF, RF).
+pub const LIMBS: [&str; 4] = Limb::NAMES;
 
 /// A whole scene as written in the file (units as written), after validation.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -275,7 +281,7 @@ pub enum SelfCollision {
 #[serde(deny_unknown_fields, default)]
 pub struct Planning {
     /// Planner: `rhsa` (the dissertation's Right Hand Search Algorithm).
-    pub planner: String,
+    pub planner: Planner,
     /// Spacing of the scan grid O, mm.
     pub scan_step_mm: f64,
     /// Reach of a hand from its shoulder, mm (defaults from the robot when 0).
@@ -291,11 +297,31 @@ pub struct Planning {
     pub holds_from: HoldsSource,
     /// Equilibrium test every planned stance must pass: `paper` (the planar test of
     /// chapter 5) or `spatial` (also the 3-D friction-cone and servo-torque test).
-    pub equilibrium: String,
+    pub equilibrium: Equilibrium,
     /// How `climb run` turns the plan into joint motion: `paper` (the trajectory of the
     /// dissertation's 4-3-4 local planner, as `climb plan` writes it) or `whole_body`
     /// (whole-body stances pulled toward the simulator's climbing posture).
     pub motion: Motion,
+}
+
+/// The climbing planner.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Planner {
+    /// The dissertation's Right Hand Search Algorithm (§6.4) and 4-3-4 local planner (§6.5).
+    #[default]
+    Rhsa,
+}
+
+/// The equilibrium test every planned stance must pass.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Equilibrium {
+    /// The planar test of chapter 5.
+    #[default]
+    Paper,
+    /// The planar test and the 3-D friction-cone and servo-torque test.
+    Spatial,
 }
 
 /// Motion generation for a planned climb.
@@ -319,14 +345,14 @@ pub enum HoldsSource {
 impl Default for Planning {
     fn default() -> Self {
         Planning {
-            planner: "rhsa".into(),
+            planner: Planner::Rhsa,
             scan_step_mm: 10.0,
             arm_reach_mm: 0.0,
             leg_reach_mm: 0.0,
             move_duration_s: 2.0,
             top_margin_mm: 200.0,
             holds_from: HoldsSource::Scene,
-            equilibrium: "paper".into(),
+            equilibrium: Equilibrium::Paper,
             motion: Motion::Paper,
         }
     }

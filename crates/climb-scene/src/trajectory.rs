@@ -60,16 +60,92 @@ pub struct Trajectory {
     pub waypoints: Vec<Waypoint>,
     #[serde(default)]
     pub events: Vec<Event>,
+    /// The file the trajectory was read from, for messages (not a key of the file).
+    #[serde(skip)]
+    pub source: Option<std::path::PathBuf>,
 }
 
 impl Trajectory {
-    /// Read and validate a trajectory file.
+    /// Read and validate a trajectory file: JSON, or the joints-only CSV form when the name
+    /// ends in `.csv`.
     pub fn from_file(path: &Path) -> Result<Trajectory, SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        Trajectory::from_str_at(&text, path)
+        let mut t = if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+        {
+            Trajectory::from_csv_str_at(&text, path)?
+        } else {
+            Trajectory::from_str_at(&text, path)?
+        };
+        t.source = Some(path.to_path_buf());
+        Ok(t)
+    }
+
+    /// A joints-only trajectory as CSV: a header `t_s,<joint>,<joint>,...` (a `_rad` suffix on
+    /// a joint name is allowed), then one waypoint a line, angles in radians; cubic
+    /// interpolation, no grip events. Validated like the JSON form.
+    pub fn from_csv_str_at(text: &str, path: &Path) -> Result<Trajectory, SceneError> {
+        let bad = |line: usize, value: &str, message: &str| SceneError::Invalid {
+            path: path.to_path_buf(),
+            at: Some((line, 1)),
+            key: format!("line {line}"),
+            value: format!("{value:?}"),
+            message: message.into(),
+        };
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+        let (_, header) = lines.next().ok_or_else(|| {
+            bad(
+                1,
+                "",
+                "empty trajectory CSV: expected a header `t_s,<joint>,...`",
+            )
+        })?;
+        let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+        if cols.first() != Some(&"t_s") || cols.len() < 2 {
+            return Err(bad(
+                1,
+                header,
+                "the header must be `t_s` followed by joint names",
+            ));
+        }
+        let joints: Vec<String> = cols[1..]
+            .iter()
+            .map(|c| c.strip_suffix("_rad").unwrap_or(c).to_string())
+            .collect();
+        let mut waypoints = Vec::new();
+        for (i, line) in lines {
+            let vals: Result<Vec<f64>, _> =
+                line.split(',').map(|v| v.trim().parse::<f64>()).collect();
+            let vals =
+                vals.map_err(|_| bad(i + 1, line, "expected numbers separated by commas"))?;
+            if vals.len() != cols.len() {
+                return Err(bad(
+                    i + 1,
+                    line,
+                    &format!("expected {} values, as in the header", cols.len()),
+                ));
+            }
+            waypoints.push(Waypoint {
+                t_s: vals[0],
+                q_rad: vals[1..].to_vec(),
+            });
+        }
+        let t = Trajectory {
+            joints,
+            interpolation: Interpolation::Cubic,
+            waypoints,
+            events: Vec::new(),
+            source: None,
+        };
+        t.validate(path)?;
+        Ok(t)
     }
 
     /// Parse and validate trajectory JSON text.
@@ -80,6 +156,13 @@ impl Trajectory {
             column: e.column(),
             message: e.to_string(),
         })?;
+        t.validate(path)?;
+        Ok(t)
+    }
+
+    /// The checks every trajectory must pass.
+    fn validate(&self, path: &Path) -> Result<(), SceneError> {
+        let t = self;
         let bad = |key: String, value: String, message: String| SceneError::Invalid {
             path: path.to_path_buf(),
             at: None,
@@ -142,7 +225,7 @@ impl Trajectory {
                 ));
             }
         }
-        Ok(t)
+        Ok(())
     }
 
     /// Interpolated joint positions at time `t` (held constant outside the waypoints).

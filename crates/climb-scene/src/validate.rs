@@ -290,24 +290,6 @@ impl Scene {
         let p = &self.planning;
         positive("planning", "scan_step_mm", p.scan_step_mm)?;
         positive("planning", "move_duration_s", p.move_duration_s)?;
-        if p.planner != "rhsa" {
-            let at = loc.key_after(loc.table("[planning]", 0), "planner");
-            return Err(bad(
-                at,
-                "planning.planner",
-                format!("{:?}", p.planner),
-                "unknown planner (available: \"rhsa\")",
-            ));
-        }
-        if p.equilibrium != "paper" && p.equilibrium != "spatial" {
-            let at = loc.key_after(loc.table("[planning]", 0), "equilibrium");
-            return Err(bad(
-                at,
-                "planning.equilibrium",
-                format!("{:?}", p.equilibrium),
-                "unknown equilibrium test (use \"paper\" or \"spatial\")",
-            ));
-        }
         let c = &self.camera;
         if !(c.fov_deg > 1.0 && c.fov_deg < 179.0) {
             let at = loc.key_after(loc.table("[camera]", 0), "fov_deg");

@@ -174,7 +174,8 @@ fn bad_numbers_are_refused() {
         err(&format!("{MINIMAL}\n[robot.start_holds]\ntail = \"H1\"\n")).contains("unknown limb")
     );
     assert!(
-        err(&format!("{MINIMAL}\n[planning]\nplanner = \"astar\"\n")).contains("unknown planner")
+        err(&format!("{MINIMAL}\n[planning]\nplanner = \"astar\"\n"))
+            .contains("`planning.planner`: unknown variant `astar`, expected `rhsa`")
     );
 }
 

@@ -26,7 +26,13 @@ fn run(
     let mut scene = scene.clone();
     scene.simulation.dt_s = dt;
     scene.simulation.substeps = substeps;
-    let mut sim = Sim::new(model, &scene).expect("hang builds");
+    let world = climb_scene::World::from_scene(&scene);
+    let robot = climb_robot::ClimbingRobot::new(model.clone()).expect("a climbing robot");
+    let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())
+        .expect("hang builds")
+        .shared();
+    let start = world.start_state(&robot).expect("hang start");
+    let mut sim = Sim::new(sim_model, &start).expect("hang builds");
     if profile {
         sim.enable_profiling();
     }
@@ -37,9 +43,9 @@ fn run(
     let t = std::time::Instant::now();
     let cpu0 = cpu_time_s();
     for i in 1..=steps {
-        sim.step().expect("hang steps");
+        let s = sim.step().expect("hang steps");
         if i % per_sample == 0 {
-            cog.push(sim.state().cog);
+            cog.push(s.cog);
         }
     }
     let times = Times {

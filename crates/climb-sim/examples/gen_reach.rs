@@ -33,25 +33,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| root.join("scenes/reach.trajectory.json"));
     let scene = Scene::from_file(&scene_path)?;
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default())?;
-    let start = climb_sim::stance::initial_stance(&model, &scene)?;
-    let holds = scene.holds_world();
+    let world = climb_scene::World::from_scene(&scene);
+    let robot = climb_robot::ClimbingRobot::new(model.clone())?;
+    let start = world.start_state(&robot)?;
     let hold = |id: &str| {
-        holds
-            .iter()
-            .find(|(h, _)| h == id)
-            .map(|(_, p)| *p)
+        world
+            .holds
+            .get(id)
+            .map(|h| h.world_m)
             .ok_or(format!("no hold {id}"))
     };
-    let frames = climb_sim::stance::limb_frames(&model)?;
     let target = |limb: &str, p: Point3<f64>| StanceTarget {
-        link: frames.iter().find(|(l, _)| *l == limb).unwrap().1,
+        link: robot.frame(limb.parse().expect("a limb name")),
         point_in_link: Point3::origin(),
         world_target: p,
     };
-    let locked: Vec<usize> = ["neck_yaw", "waist_yaw"]
-        .iter()
-        .map(|n| model.dof_index(n).unwrap())
-        .collect();
+    let locked: Vec<usize> = robot.locked_dofs();
     let solve = |targets: Vec<StanceTarget>, base: Isometry3<f64>, q: &[f64], free_base: bool| {
         ik::solve_stance(
             &model,

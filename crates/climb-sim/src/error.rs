@@ -6,13 +6,16 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// The robot model rejected a query (unknown link, wrong joint count, ...).
-    #[error("robot model: {0}")]
+    #[error(transparent)]
     Model(#[from] climb_model::ModelError),
-    /// The scene or trajectory file is unusable.
-    #[error("{0}")]
+    /// The scene or trajectory file is unusable, or its start cannot be solved.
+    #[error(transparent)]
     Scene(#[from] climb_scene::SceneError),
+    /// A value fed to the simulator is not finite.
+    #[error("non-finite input at t = {t_s:.4} s: {what}")]
+    NonFinite { t_s: f64, what: String },
     /// A scene value the simulator cannot use, named by its key.
-    #[error("{path}: `{key}` = {value}: {message}")]
+    #[error("{}: `{key}` = {value}: {message}", path.display())]
     BadInput {
         path: PathBuf,
         key: String,
@@ -26,9 +29,6 @@ pub enum SimError {
         value: String,
         hint: String,
     },
-    /// The initial pose could not be solved from the start holds.
-    #[error("{path}: cannot place the robot on its start holds: {message}")]
-    Stance { path: PathBuf, message: String },
     /// The simulation became numerically unusable.
     #[error("simulation blew up at t = {t_s:.4} s: link `{link}` {what}")]
     BlowUp {
@@ -37,7 +37,7 @@ pub enum SimError {
         what: String,
     },
     /// Writing an output failed.
-    #[error("cannot read or write `{path}`: {source}")]
+    #[error("cannot read or write `{}`", path.display())]
     Io {
         path: PathBuf,
         #[source]

@@ -1,19 +1,56 @@
 //! The KHR-3HV as a rapier multibody on the pegboard wall, driven by simulated servos,
 //! replaying joint trajectories.
 //!
-//! This is the only crate that uses rapier. Callers build a [`Sim`] from a
-//! [`climb_model::Model`] and a [`climb_scene::Scene`], step it and read [`SimState`] (plain
-//! data), or let [`run_scene`] drive a whole scene and write `trace.csv`, `events.jsonl` and
-//! `summary.json`. See `docs/simulation.md` for the model, its parameters and its limits.
+//! This is the only crate that uses rapier (inside [`engine`]). The shape follows MuJoCo's
+//! `mjModel`/`mjData`: a [`SimModel`] built once from the validated world and the robot, a
+//! [`Sim`] built from any [`RobotState`](climb_robot::RobotState) and stepped, returning plain
+//! [`SimState`] values; [`replay::run`] drives a whole run from a trajectory value and returns
+//! its samples, events and summary ([`RunRecord`]). See `docs/simulation.md` for the model,
+//! its parameters and its limits.
 
+pub mod controller;
+pub mod engine;
 pub mod error;
-pub mod run;
+pub mod model;
+pub mod replay;
 pub mod servo;
 pub mod sim;
-pub mod stance;
 
 pub use error::SimError;
 
-pub use run::{RunOptions, RunOutput, Summary, run_scene};
+pub use controller::{MotorCommand, ServoController};
+pub use model::{LimbFrame, SimModel, SimOptions};
+pub use replay::{RunOptions, RunRecord, RunSummary, run};
 pub use servo::ServoParams;
-pub use sim::{GripState, Sim, SimEvent, SimOptions, SimState, StepProfile};
+pub use sim::{GripState, Sim, SimEvent, SimEventKind, SimState, StepProfile, hook_excess};
+
+use climb_robot::ClimbingRobot;
+use climb_scene::World;
+use climb_scene::trajectory::Trajectory;
+
+/// A whole run of a world as its scene describes it: the robot at the scene's start state,
+/// replaying `trajectory` (or holding still). For tests, tools and benchmarks; `climb run`
+/// goes through the pipeline.
+pub fn run_world(
+    world: &World,
+    robot: &ClimbingRobot,
+    trajectory: Option<&Trajectory>,
+    sim_options: SimOptions,
+    duration_s: Option<f64>,
+) -> Result<RunRecord, SimError> {
+    let model = SimModel::new(world, robot, sim_options)?.shared();
+    let start = world.start_state(robot)?;
+    let options = RunOptions {
+        duration_s,
+        default_duration_s: world.sim.duration_s,
+        trace_rate_hz: world.outputs.trace_rate_hz,
+    };
+    run(
+        &model,
+        &start,
+        trajectory,
+        &options,
+        &world.name,
+        &mut |_, _| {},
+    )
+}

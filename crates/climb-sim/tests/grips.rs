@@ -3,7 +3,9 @@
 
 mod common;
 
-use climb_sim::{RunOptions, run_scene};
+use climb_sim::SimEventKind;
+
+use common::{RunOptions, run_scene};
 
 #[test]
 fn a_hold_limit_below_the_load_breaks_the_grips_and_the_robot_falls() {
@@ -14,8 +16,12 @@ fn a_hold_limit_below_the_load_breaks_the_grips_and_the_robot_falls() {
         duration_s: Some(1.0),
         ..Default::default()
     };
-    let out = run_scene(&model, &scene, &opts, &mut |_, _| {}).unwrap();
-    let breaks: Vec<_> = out.events.iter().filter(|e| e.kind == "break").collect();
+    let out = run_scene(&model, &scene, &opts).unwrap();
+    let breaks: Vec<_> = out
+        .events
+        .iter()
+        .filter(|e| e.kind == SimEventKind::Break)
+        .collect();
     assert!(breaks.len() >= 3, "{:?}", out.events);
     assert!(
         breaks
@@ -34,12 +40,12 @@ fn hooks_let_go_when_pushed_down_feet_do_not() {
         duration_s: Some(0.5),
         ..Default::default()
     };
-    let out = run_scene(&model, &scene, &opts, &mut |_, _| {}).unwrap();
+    let out = run_scene(&model, &scene, &opts).unwrap();
     let broken: Vec<&str> = out
         .events
         .iter()
-        .filter(|e| e.kind == "break")
-        .map(|e| e.limb.as_str())
+        .filter(|e| e.kind == SimEventKind::Break)
+        .map(|e| e.limb.map_or("", |l| l.name()))
         .collect();
     assert!(
         broken.contains(&"l_hand") && broken.contains(&"r_hand"),
@@ -54,7 +60,7 @@ fn hooks_let_go_when_pushed_down_feet_do_not() {
     let why = out
         .events
         .iter()
-        .find(|e| e.kind == "break")
+        .find(|e| e.kind == SimEventKind::Break)
         .unwrap()
         .detail
         .clone()

@@ -4,7 +4,7 @@
 
 mod common;
 
-use climb_sim::{RunOptions, run_scene};
+use common::{RunOptions, run_scene};
 use nalgebra::Vector3;
 
 /// The grip forces must sum to the weight within this fraction (issue 6).
@@ -19,8 +19,8 @@ const SETTLE_S: f64 = 0.05;
 fn static_hang_carries_the_weight_and_stays_still_for_10_s() {
     let (model, scene) = common::scene("scenes/hang.toml");
     assert_eq!(scene.simulation.duration_s, 10.0);
-    let out = run_scene(&model, &scene, &RunOptions::default(), &mut |_, _| {}).expect("hang runs");
-    let weight = model.total_mass() * scene.gravity();
+    let out = run_scene(&model, &scene, &RunOptions::default()).expect("hang runs");
+    let weight = model.total_mass() * nalgebra::Vector3::from(scene.simulation.gravity_m_s2);
     let mut worst: f64 = 0.0;
     for s in out.samples.iter().filter(|s| s.t_s >= SETTLE_S) {
         assert!(
@@ -86,7 +86,7 @@ fn steady_error(compensation: bool) -> f64 {
         duration_s: Some(2.0),
         ..Default::default()
     };
-    let out = run_scene(&model, &scene, &opts, &mut |_, _| {}).expect("hang runs");
+    let out = run_scene(&model, &scene, &opts).expect("hang runs");
     let tail: Vec<f64> = out
         .samples
         .iter()
@@ -126,8 +126,22 @@ fn same_scene_gives_bit_identical_traces() {
         duration_s: Some(1.0),
         ..Default::default()
     };
-    let a = run_scene(&model, &scene, &opts, &mut |_, _| {}).unwrap();
-    let b = run_scene(&model, &scene, &opts, &mut |_, _| {}).unwrap();
-    assert!(a.trace_csv.len() > 10_000);
-    assert!(a.trace_csv == b.trace_csv, "traces differ");
+    let a = run_scene(&model, &scene, &opts).unwrap();
+    let b = run_scene(&model, &scene, &opts).unwrap();
+    assert!(a.samples.len() > 100);
+    // Bit for bit: every float of every sample (f64 `==` on finite values is bit equality up to ±0).
+    let bits = |r: &climb_sim::RunRecord| -> Vec<u64> {
+        r.samples
+            .iter()
+            .flat_map(|s| {
+                s.q.iter()
+                    .chain(&s.qd)
+                    .chain(&s.torques_nm)
+                    .chain(s.cog.coords.iter())
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    assert!(bits(&a) == bits(&b), "traces differ");
 }

@@ -2,7 +2,10 @@
 
 mod common;
 
-use climb_sim::{RunOptions, SimError, SimOptions, run_scene};
+use climb_sim::SimEventKind;
+
+use climb_sim::{SimError, SimOptions};
+use common::{RunOptions, run_scene};
 use nalgebra::Vector3;
 
 /// Before its release the right hand must carry less than this share of the weight: the
@@ -13,8 +16,7 @@ const UNLOADED_SHARE: f64 = 0.05;
 #[test]
 fn reach_ends_with_the_right_hand_on_the_new_hold() {
     let (model, scene) = common::scene("scenes/reach.toml");
-    let out =
-        run_scene(&model, &scene, &RunOptions::default(), &mut |_, _| {}).expect("reach runs");
+    let out = run_scene(&model, &scene, &RunOptions::default()).expect("reach runs");
     assert!(!out.summary.fell, "fell: {:?}", out.summary.fall_reason);
     assert_eq!(
         out.summary.final_grips.get("r_hand").map(String::as_str),
@@ -23,26 +25,32 @@ fn reach_ends_with_the_right_hand_on_the_new_hold() {
         out.summary.final_grips
     );
     assert_eq!(out.summary.final_grips.len(), 4);
-    let kinds: Vec<(&str, &str)> = out
+    let kinds: Vec<(SimEventKind, &str)> = out
         .events
         .iter()
-        .map(|e| (e.kind.as_str(), e.limb.as_str()))
+        .map(|e| (e.kind, e.limb.map_or("", |l| l.name())))
         .collect();
     assert!(
-        kinds.contains(&("release", "r_hand")) && kinds.contains(&("grip", "r_hand")),
+        kinds.contains(&(SimEventKind::Release, "r_hand"))
+            && kinds.contains(&(SimEventKind::Grip, "r_hand")),
         "{kinds:?}"
     );
     assert!(
         !out.events
             .iter()
-            .any(|e| e.kind == "break" || e.kind == "grip_missed"),
+            .any(|e| e.kind == SimEventKind::Break || e.kind == SimEventKind::GripMissed),
         "{:?}",
         out.events
     );
     // The hand was unloaded before it let go.
-    let release_t = out.events.iter().find(|e| e.kind == "release").unwrap().t_s;
+    let release_t = out
+        .events
+        .iter()
+        .find(|e| e.kind == SimEventKind::Release)
+        .unwrap()
+        .t_s;
     let before = out.samples.iter().rfind(|s| s.t_s < release_t).unwrap();
-    let weight = model.total_mass() * scene.gravity().norm();
+    let weight = model.total_mass() * nalgebra::Vector3::from(scene.simulation.gravity_m_s2).norm();
     let f = Vector3::from(before.grips[1].force_n).norm();
     println!(
         "right hand carries {f:.3} N of {weight:.3} N just before its release at {release_t} s; max tracking error {:.3e} rad; max torque fraction {:.3}",
@@ -62,7 +70,7 @@ fn letting_go_of_three_holds_is_a_fall() {
     std::fs::create_dir_all(&dir).unwrap();
     let traj = dir.join("fall.json");
     let joints: Vec<&str> = model.dof_names();
-    let q0 = climb_sim::stance::initial_stance(&model, &scene).unwrap().q;
+    let q0 = common::start(&model, &scene).q;
     let json = serde_json::json!({
         "joints": joints,
         "waypoints": [{"t_s": 0.0, "q_rad": q0}],
@@ -78,13 +86,12 @@ fn letting_go_of_three_holds_is_a_fall() {
         duration_s: Some(2.0),
         ..Default::default()
     };
-    let out =
-        run_scene(&model, &scene, &opts, &mut |_, _| {}).expect("a fall is a result, not an error");
+    let out = run_scene(&model, &scene, &opts).expect("a fall is a result, not an error");
     assert!(out.summary.fell);
     let fall = out
         .events
         .iter()
-        .find(|e| e.kind == "fall")
+        .find(|e| e.kind == SimEventKind::Fall)
         .expect("a fall event");
     assert!((fall.t_s - 0.5).abs() < 0.02, "fall at {}", fall.t_s);
     assert!(out.summary.sim_time_s < 1.0, "the run ends at the fall");
@@ -103,7 +110,7 @@ fn absurd_velocity_is_an_error_naming_time_and_link() {
         },
         ..Default::default()
     };
-    match run_scene(&model, &scene, &opts, &mut |_, _| {}) {
+    match run_scene(&model, &scene, &opts) {
         Err(e @ SimError::BlowUp { .. }) => {
             let msg = e.to_string();
             println!("{msg}");
@@ -128,14 +135,12 @@ fn a_csv_trajectory_drives_the_joints() {
         duration_s: Some(1.5),
         ..Default::default()
     };
-    let out = run_scene(&model, &scene, &opts, &mut |_, _| {}).unwrap();
+    let out = run_scene(&model, &scene, &opts).unwrap();
     let d = model.dof_index("neck_yaw").unwrap();
     let end = out.samples.last().unwrap();
     assert!((end.q[d] - 0.3).abs() < 0.01, "neck at {}", end.q[d]);
     std::fs::write(&csv, "t_s,neck_yaw\n0.0,zero\n").unwrap();
-    let err = run_scene(&model, &scene, &opts, &mut |_, _| {})
-        .unwrap_err()
-        .to_string();
+    let err = run_scene(&model, &scene, &opts).unwrap_err().to_string();
     assert!(err.contains("line 2") && err.contains("neck.csv"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -3,8 +3,6 @@
 
 mod common;
 
-use climb_sim::Sim;
-
 /// Agreement of the simulator's holding torques with `Model::gravity_torques`, relative to
 /// each joint's torque (issue 6: 1 %).
 const GRAVITY_TORQUE_REL_TOL: f64 = 0.01;
@@ -26,13 +24,17 @@ fn holding_torques_match_analytic_gravity_torques() {
     ]);
     // Without compensation the servo's droop carries the whole gravity load.
     scene.servos.gravity_compensation = false;
-    let mut sim = Sim::with_options(&model, &scene, options).unwrap();
+    let mut sim = common::sim(&model, &scene, options);
     for _ in 0..(2.0 / sim.dt()) as usize {
         sim.step().unwrap();
     }
     let s = sim.state();
     let g = model
-        .gravity_torques(&s.world_from_root, &s.q, &scene.gravity())
+        .gravity_torques(
+            &s.world_from_root,
+            &s.q,
+            &nalgebra::Vector3::from(scene.simulation.gravity_m_s2),
+        )
         .unwrap();
     let names = model.dof_names();
     let mut worst: f64 = 0.0;
@@ -68,12 +70,12 @@ fn torque_speed_line_caps_joint_speed() {
     let (model, mut scene, mut options) = common::fixed_base_bench(&[]);
     scene.simulation.gravity_m_s2 = [0.0; 3];
     options.rate_limit_setpoints = false;
-    let mut sim = Sim::with_options(&model, &scene, options.clone()).unwrap();
+    let mut sim = common::sim(&model, &scene, options.clone());
     let d = model.dof_index("r_shoulder_pitch").unwrap();
     let mut q = sim.state().q;
     q[d] += 2.0;
     sim.set_targets(&q).unwrap();
-    let omega0 = sim.servos()[d].no_load_speed_rad_s;
+    let omega0 = sim.model().servos[d].no_load_speed_rad_s;
     let mut peak: f64 = 0.0;
     for _ in 0..(0.6 / sim.dt()) as usize {
         sim.step().unwrap();

@@ -1,7 +1,7 @@
 //! `climb check SCENE`: validate a scene and print a short summary.
 
-use climb_model::{LoadOptions, Model};
-use climb_scene::Scene;
+use anyhow::Context;
+use climb_scene::{Scene, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -13,18 +13,19 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scene = Scene::from_file(&args.scene)?;
-    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
-    for name in scene.robot.joints_deg.keys() {
-        if model.dof_index(name).is_err() {
-            anyhow::bail!(
-                "{}: `robot.joints_deg.{name}`: the robot `{}` has no movable joint of that name",
-                args.scene.display(),
-                model.name
-            );
-        }
-    }
-    if let Some(t) = scene.trajectory_path() {
-        climb_scene::trajectory::Trajectory::from_file(&t)?;
+    let world = World::from_scene(&scene);
+    // Every check `climb run` makes before it simulates: the robot and its grip frames, the
+    // servo table (overrides name real joints), the start stance, the trajectory's joints,
+    // limbs and holds.
+    let robot = climb_pipeline::load_robot(&world)
+        .with_context(|| format!("{}: robot.urdf", args.scene.display()))?;
+    let model = robot.model();
+    let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())?.shared();
+    world.start_state(&robot)?;
+    if let Some(t) = &world.trajectory_path {
+        let traj = climb_scene::trajectory::Trajectory::from_file(t)?;
+        climb_sim::replay::check_trajectory(&sim_model, &traj)
+            .with_context(|| format!("{}: simulation.trajectory", args.scene.display()))?;
     }
     let holds = scene.holds();
     let w = &scene.wall;

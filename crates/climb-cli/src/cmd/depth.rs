@@ -3,11 +3,11 @@
 //! with `<stem>.json` beside it: the board's corner pixels, its side and the intrinsics.
 
 use anyhow::Context;
-use climb_model::{LoadOptions, Model};
+
 use climb_render::{
     BackendPreference, Frame, KinectCamera, Overlays, Renderer, RendererOptions, RobotView,
 };
-use climb_scene::Scene;
+use climb_scene::World;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -35,29 +35,31 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     super::render::quiet_device_select();
-    let scene = Scene::from_file(&args.scene)?;
-    let mut kinect = KinectCamera::from_scene(&scene.camera).with_context(|| {
+    let world = World::from_file(&args.scene)?;
+    let mut kinect = KinectCamera::from_scene(&world.camera).with_context(|| {
         format!(
             "{}: [camera] kinect_eye_m/kinect_target_m",
             args.scene.display()
         )
     })?;
     kinect.mirror_x = !args.no_mirror;
-    let info = kinect.info(&scene.wall).ok_or_else(|| {
+    let info = kinect.info(&world.wall).ok_or_else(|| {
         anyhow::anyhow!(
             "{}: [camera] the Kinect at {:?} has a board corner behind it; put `kinect_eye_m` on the climber's side (y < 0) looking at the wall",
             args.scene.display(),
-            scene.camera.kinect_eye_m
+            world.camera.kinect_eye_m
         )
     })?;
-    let model;
+    let climber;
     let links;
     let robot = if args.with_robot {
-        model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
-        let stance = climb_sim::stance::initial_stance(&model, &scene)?;
-        links = model.link_poses(&stance.world_from_root, &stance.q)?;
+        climber = climb_pipeline::load_robot(&world)?;
+        let start = world.start_state(&climber)?;
+        links = climber
+            .model()
+            .link_poses(&start.world_from_root, &start.q)?;
         Some(RobotView {
-            model: &model,
+            model: climber.model(),
             world_from_link: &links,
         })
     } else {
@@ -65,7 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     let frame = Frame {
         camera: kinect.pinhole.clone(),
-        wall: Some(climb_render::scene_wall(&scene)),
+        wall: Some(climb_render::scene_wall(&world)),
         robot,
         floor: true,
         overlays: Overlays::default(),

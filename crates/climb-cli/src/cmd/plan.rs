@@ -3,13 +3,11 @@
 //! writes the route, the stances and the replayable trajectory. Exit 1 when there is no route.
 
 use anyhow::Context;
-use climb_model::{LoadOptions, Model};
-use climb_plan::local::{self, Test};
 use climb_plan::rhsa;
-use climb_scene::Scene;
+use climb_robot::Limb;
+use climb_scene::{Equilibrium, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
 use crate::cmd::Failure;
 
@@ -35,33 +33,27 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let scene = Scene::from_file(&args.scene)?;
-    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
-    let pl = &scene.planning;
-    let equilibrium = args
-        .equilibrium
-        .clone()
-        .unwrap_or_else(|| pl.equilibrium.clone());
-    let holds = climb_plan::wall_holds(&scene);
-    let params = climb_plan::rhsa_params(&model, &scene)?;
-    let body = params.body;
-    let t0 = Instant::now();
-    let map = rhsa::scan(&holds, &params)?;
-    let t_scan = t0.elapsed();
-    let route = rhsa::query(&map);
-    let t_global = t0.elapsed();
-    let v_name = |i: usize| format!("V{}={}", i + 1, holds[map.v[i].hold].id);
+    let world = World::from_file(&args.scene)?;
+    let robot = climb_pipeline::load_robot(&world)?;
+    let equilibrium = match args.equilibrium.as_deref() {
+        Some("spatial") => Equilibrium::Spatial,
+        Some(_) => Equilibrium::Paper,
+        None => world.planning.equilibrium,
+    };
+    let (global, map, route) = climb_plan::global_plan(&world, &robot)?;
+    let name = |i: usize| world.holds.all()[map.v[i].hold].id.clone();
+    let v_name = |i: usize| format!("V{}={}", i + 1, name(i));
     println!(
         "scene      {} ({} holds)",
         args.scene.display(),
-        holds.len()
+        world.holds.len()
     );
     println!(
         "reach      arm {:.1} mm, leg {:.1} mm (from the model, × {}); scan step {} mm, {} scan points",
-        body.arm_reach_mm,
-        body.leg_reach_mm,
+        global.body.arm_reach_mm,
+        global.body.leg_reach_mm,
         rhsa::REACH_MARGIN,
-        pl.scan_step_mm,
+        world.planning.scan_step_m * 1000.0,
         map.scan_points
     );
     println!(
@@ -80,14 +72,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         map.max_cost
     );
     let Some(route) = route else {
-        println!(
-            "global     {:.2} ms (scan {:.2} ms)",
-            t_global.as_secs_f64() * 1e3,
-            t_scan.as_secs_f64() * 1e3
-        );
+        println!("global     {:.2} ms", global.global_ms);
         return Err(anyhow::Error::new(Failure(format!(
-            "no route: no right-hand reachable hold within {} mm of the top of `{}` can be reached from the start set ({} RHRHs, {} in St, {} in Fi)",
-            pl.top_margin_mm,
+            "no route: no right-hand reachable hold within {:.0} mm of the top of `{}` can be reached from the start set ({} RHRHs, {} in St, {} in Fi)",
+            world.planning.top_margin_m * 1000.0,
             args.scene.display(),
             map.v.len(),
             map.start.len(),
@@ -105,85 +93,61 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         route.total_cost,
         route.complement_cost
     );
-    println!(
-        "global     {:.2} ms (scan {:.2} ms, Dijkstra {:.3} ms)",
-        t_global.as_secs_f64() * 1e3,
-        t_scan.as_secs_f64() * 1e3,
-        (t_global - t_scan).as_secs_f64() * 1e3
-    );
-    let route_ids: Vec<String> = route
-        .nodes
-        .iter()
-        .map(|&i| holds[map.v[i].hold].id.clone())
-        .collect();
-    let mut out = serde_json::json!({
-        "scene": args.scene.display().to_string(),
-        "planner": pl.planner,
-        "equilibrium": equilibrium,
-        "route": route_ids,
-        "route_v": route.nodes.iter().map(|i| format!("V{}", i + 1)).collect::<Vec<_>>(),
-        "total_cost": route.total_cost,
-        "complement_cost": route.complement_cost,
-        "body": body,
-        "rhrh_count": map.v.len(),
-        "start_set": map.start.iter().map(|&i| holds[map.v[i].hold].id.clone()).collect::<Vec<_>>(),
-        "final_set": map.finals.iter().map(|&i| holds[map.v[i].hold].id.clone()).collect::<Vec<_>>(),
-        "global_ms": t_global.as_secs_f64() * 1e3,
-    });
-    if !args.global_only {
-        let t1 = Instant::now();
-        let test = if equilibrium == "spatial" {
-            Test::Spatial
-        } else {
-            Test::Paper
-        };
-        let lp = climb_plan::local_params(&scene, test);
-        let plan = local::plan(&model, &holds, &params, &map, &route, &lp)
-            .map_err(|e| anyhow::Error::new(Failure(format!("local planner: {e}"))))?;
-        let t_local = t1.elapsed();
-        println!("family groups (LH, RH; LF, RF), one limb move each:");
-        for c in &plan.configs {
-            println!(
-                "  [{} {}; {} {}]",
-                c["l_hand"], c["r_hand"], c["l_foot"], c["r_foot"]
-            );
+    println!("global     {:.2} ms", global.global_ms);
+    if args.global_only {
+        if let Some(p) = &args.out {
+            crate::cmd::write_atomic(p, climb_pipeline::output::pretty(&global)?.as_bytes())
+                .with_context(|| format!("writing the plan to `{}`", p.display()))?;
+            println!("wrote      {}", p.display());
         }
-        let worst = plan
-            .stances
-            .iter()
-            .map(|s| s.paper.margin)
-            .fold(f64::INFINITY, f64::min);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let plan = match climb_plan::plan(&world, &robot, equilibrium)? {
+        Ok(p) => p,
+        Err(no) => return Err(anyhow::Error::new(Failure(no.to_string()))),
+    };
+    println!("family groups (LH, RH; LF, RF), one limb move each:");
+    for c in &plan.family_groups {
+        let h = |l: Limb| c.get(&l).map(String::as_str).unwrap_or("-");
         println!(
-            "local      {} stances, {:.1} s of motion, smallest planar margin {:.3}{}, {:.0} ms",
-            plan.stances.len(),
-            plan.trajectory.end_time(),
-            worst,
-            match equilibrium.as_str() {
-                "spatial" => format!(
-                    ", smallest torque margin {:.3}",
-                    plan.stances
-                        .iter()
-                        .filter_map(|s| s.spatial.as_ref().map(|v| v.margin))
-                        .fold(f64::INFINITY, f64::min)
-                ),
-                _ => String::new(),
-            },
-            t_local.as_secs_f64() * 1e3
+            "  [{} {}; {} {}]",
+            h(Limb::LHand),
+            h(Limb::RHand),
+            h(Limb::LFoot),
+            h(Limb::RFoot)
         );
-        out["family_groups"] = serde_json::to_value(&plan.configs)?;
-        out["start_holds"] = serde_json::to_value(&plan.configs[0])?;
-        out["stances"] = serde_json::to_value(&plan.stances)?;
-        out["trajectory"] = serde_json::to_value(&plan.trajectory)?;
-        out["local_ms"] = (t_local.as_secs_f64() * 1e3).into();
-        if let Some(p) = &args.trajectory {
-            crate::cmd::write_atomic(
-                p,
-                serde_json::to_string_pretty(&plan.trajectory)?.as_bytes(),
-            )?;
-        }
+    }
+    let worst = plan
+        .stances
+        .iter()
+        .map(|s| s.paper.margin)
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "local      {} stances, {:.1} s of motion, smallest planar margin {:.3}{}, {:.0} ms",
+        plan.stances.len(),
+        plan.trajectory.end_time(),
+        worst,
+        match equilibrium {
+            Equilibrium::Spatial => format!(
+                ", smallest torque margin {:.3}",
+                plan.stances
+                    .iter()
+                    .filter_map(|s| s.spatial.as_ref().map(|v| v.margin))
+                    .fold(f64::INFINITY, f64::min)
+            ),
+            Equilibrium::Paper => String::new(),
+        },
+        plan.local_ms
+    );
+    // The motion `climb run` replays for this scene.
+    if let Some(p) = &args.trajectory {
+        crate::cmd::write_atomic(
+            p,
+            climb_pipeline::output::pretty(&plan.trajectory)?.as_bytes(),
+        )?;
     }
     if let Some(p) = &args.out {
-        crate::cmd::write_atomic(p, serde_json::to_string_pretty(&out)?.as_bytes())
+        crate::cmd::write_atomic(p, climb_pipeline::output::plan_json(&plan)?.as_bytes())
             .with_context(|| format!("writing the plan to `{}`", p.display()))?;
         println!("wrote      {}", p.display());
     }

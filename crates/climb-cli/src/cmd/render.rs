@@ -4,11 +4,11 @@
 //! at `robot.base_position_m`). The adapter used is printed on stderr.
 
 use anyhow::Context;
-use climb_model::{LoadOptions, Model};
+
 use climb_render::{
     BackendPreference, Frame, GripForce, Overlays, Renderer, RendererOptions, RobotView,
 };
-use climb_scene::Scene;
+use climb_scene::World;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -59,28 +59,37 @@ pub fn quiet_device_select() {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     quiet_device_select();
-    let scene = Scene::from_file(&args.scene)?;
+    let world = World::from_file(&args.scene)?;
     if !(args.time.is_finite() && args.time >= 0.0) {
         anyhow::bail!(
             "`--time {}`: must be a time of zero or more seconds",
             args.time
         );
     }
-    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())
+    let robot = climb_pipeline::load_robot(&world)
         .with_context(|| format!("loading the robot of `{}`", args.scene.display()))?;
-    // The state at T: the simulator run to T (zero steps at T = 0: the initial stance).
-    let options = climb_sim::RunOptions {
-        duration_s: Some(args.time),
-        ..Default::default()
-    };
-    let out =
-        climb_sim::run_scene(&model, &scene, &options, &mut |_, _| {}).with_context(|| {
-            format!(
-                "simulating `{}` to t = {} s",
-                args.scene.display(),
-                args.time
-            )
-        })?;
+    let model = robot.model();
+    // The state at T: the simulator run from the scene's start to T, replaying the scene's
+    // trajectory (zero steps at T = 0: the initial stance). A planned climb is not planned here.
+    let trajectory = world
+        .trajectory_path
+        .as_deref()
+        .map(climb_scene::trajectory::Trajectory::from_file)
+        .transpose()?;
+    let out = climb_sim::run_world(
+        &world,
+        &robot,
+        trajectory.as_ref(),
+        Default::default(),
+        Some(args.time),
+    )
+    .with_context(|| {
+        format!(
+            "simulating `{}` to t = {} s",
+            args.scene.display(),
+            args.time
+        )
+    })?;
     let state = out.samples.last().expect("a run has its first sample");
     if out.summary.fell {
         eprintln!(
@@ -90,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
 
-    let mut cam = scene.camera.clone();
+    let mut cam = world.camera.clone();
     cam.width_px = args.width.unwrap_or(cam.width_px);
     cam.height_px = args.height.unwrap_or(cam.height_px);
     let camera = climb_render::scene_camera(&cam)
@@ -101,15 +110,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         overlays.cog_path_m = out.samples.iter().map(|s| s.cog).collect();
     }
     if args.forces {
-        let holds = scene.holds_world();
         for g in state.grips.iter().filter(|g| g.active) {
-            let at = g
-                .hold
-                .as_ref()
-                .and_then(|h| holds.iter().find(|(id, _)| id == h));
-            if let Some((_, p)) = at {
+            if let Some(h) = g.hold.as_ref().and_then(|h| world.holds.get(h)) {
                 overlays.grip_forces.push(GripForce {
-                    at_m: *p,
+                    at_m: h.world_m,
                     force_n: g.force_n.into(),
                 });
             }
@@ -117,9 +121,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     let frame = Frame {
         camera,
-        wall: Some(climb_render::scene_wall(&scene)),
+        wall: Some(climb_render::scene_wall(&world)),
         robot: Some(RobotView {
-            model: &model,
+            model,
             world_from_link: &state.world_from_links,
         }),
         floor: true,

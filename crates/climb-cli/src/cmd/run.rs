@@ -8,8 +8,9 @@
 //! on a top-row hold); 1 the robot fell, did not reach the top, or no plan exists (outputs
 //! written as far as they got); 2 bad input or a numerical blow-up.
 
-use climb_pipeline::{ClimbOptions, PipelineError};
-use climb_plan::local::Test;
+use anyhow::Context;
+use climb_pipeline::{ClimbOptions, Outcome};
+use climb_scene::Equilibrium;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -46,16 +47,21 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     {
         anyhow::bail!("--duration {d}: must be a positive number of seconds");
     }
+    let trajectory = args
+        .trajectory
+        .as_deref()
+        .map(climb_scene::trajectory::Trajectory::from_file)
+        .transpose()?;
     let options = ClimbOptions {
         out_dir: args.out.clone(),
-        trajectory: args.trajectory.clone(),
+        trajectory,
         duration_s: args.duration,
         no_frames: args.no_frames,
         test: args.equilibrium.as_deref().map(|e| {
             if e == "spatial" {
-                Test::Spatial
+                Equilibrium::Spatial
             } else {
-                Test::Paper
+                Equilibrium::Paper
             }
         }),
     };
@@ -85,19 +91,20 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(b) = bar.take() {
         b.finish_and_clear();
     }
-    let climb = match result {
-        Ok(c) => c,
-        Err(PipelineError::NoPlan(m)) => return Err(anyhow::Error::new(Failure(m))),
-        Err(e) => return Err(e.into()),
-    };
-    let s = &climb.run.summary;
-    let c = &climb.summary;
+    let climb = result.with_context(|| format!("climb run `{}`", args.scene.display()))?;
     let dir = args.out.display();
-    if s.fell {
+    let Some(out) = &climb.run else {
+        let why = match &climb.outcome {
+            Outcome::NoPlan(m) => m.clone(),
+            other => format!("{other:?}"),
+        };
+        return Err(anyhow::Error::new(Failure(why)));
+    };
+    let s = &out.summary;
+    let c = &climb.summary;
+    if let Outcome::Fell(m) = &climb.outcome {
         return Err(anyhow::Error::new(Failure(format!(
-            "the robot fell at t = {:.3} s ({}); outputs in `{dir}`",
-            s.sim_time_s,
-            s.fall_reason.as_deref().unwrap_or("fall")
+            "{m}; outputs in `{dir}`"
         ))));
     }
     let grips: Vec<String> = s
@@ -126,15 +133,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         c.frames.len(),
         c.timings.total_s,
     );
-    if climb.planned && !c.reached_top {
-        return Err(anyhow::Error::new(Failure(format!(
-            "the right hand did not reach a top-row hold ({}); it ends on {}",
-            c.top_row.join(", "),
-            s.final_grips
-                .get("r_hand")
-                .map(String::as_str)
-                .unwrap_or("nothing")
-        ))));
+    if let Outcome::MissedTop(m) = &climb.outcome {
+        return Err(anyhow::Error::new(Failure(m.clone())));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -35,3 +35,53 @@ pub fn fixed_base_bench(joints_deg: &[(&str, f64)]) -> (Model, Scene, climb_sim:
     };
     (model, scene, options)
 }
+
+/// What a test run replays, for how long, and with which simulator options.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub trajectory: Option<PathBuf>,
+    pub duration_s: Option<f64>,
+    pub sim: climb_sim::SimOptions,
+}
+
+/// A world and its robot from a (possibly edited) scene value.
+pub fn world(model: &Model, scene: &Scene) -> (climb_scene::World, climb_robot::ClimbingRobot) {
+    let robot = climb_robot::ClimbingRobot::new(model.clone()).expect("a climbing robot");
+    (climb_scene::World::from_scene(scene), robot)
+}
+
+/// Run a scene as `climb run` simulates it (the trajectory given, else the scene's).
+pub fn run_scene(
+    model: &Model,
+    scene: &Scene,
+    opts: &RunOptions,
+) -> Result<climb_sim::RunRecord, climb_sim::SimError> {
+    let (world, robot) = world(model, scene);
+    let path = opts.trajectory.clone().or(world.trajectory_path.clone());
+    let traj = path
+        .map(|p| climb_scene::trajectory::Trajectory::from_file(&p))
+        .transpose()?;
+    climb_sim::run_world(
+        &world,
+        &robot,
+        traj.as_ref(),
+        opts.sim.clone(),
+        opts.duration_s,
+    )
+}
+
+/// A simulator of a scene at its start state.
+pub fn sim(model: &Model, scene: &Scene, options: climb_sim::SimOptions) -> climb_sim::Sim {
+    let (world, robot) = world(model, scene);
+    let m = climb_sim::SimModel::new(&world, &robot, options)
+        .expect("sim model")
+        .shared();
+    let start = world.start_state(&robot).expect("start state");
+    climb_sim::Sim::new(m, &start).expect("sim builds")
+}
+
+/// The scene's start state.
+pub fn start(model: &Model, scene: &Scene) -> climb_robot::RobotState {
+    let (world, robot) = world(model, scene);
+    world.start_state(&robot).expect("start state")
+}

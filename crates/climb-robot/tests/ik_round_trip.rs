@@ -3,7 +3,8 @@
 
 mod common;
 
-use climb_model::ik::{self, DlsOptions, Limb, Target};
+use climb_model::ik::{self, Chain, DlsOptions, Target};
+use climb_robot::{ClimbingRobot, Limb};
 use common::{Rng, khr3hv};
 
 /// Samples per limb (the issue asks for at least 10,000).
@@ -17,7 +18,7 @@ const SAME_BRANCH_TOL_RAD: f64 = 1e-6;
 /// since their branches coincide and the recovered angles are ill-conditioned.
 const SINGULAR_MARGIN_RAD: f64 = 1e-3;
 
-fn random_angles(limb: &Limb, rng: &mut Rng) -> Vec<f64> {
+fn random_angles(limb: &Chain, rng: &mut Rng) -> Vec<f64> {
     limb.limits
         .iter()
         .map(|(lo, hi)| rng.uniform(*lo, *hi))
@@ -29,7 +30,7 @@ fn arm_hook_position_round_trip() {
     let model = khr3hv();
     let mut rng = Rng(7);
     for limb_name in ["l_hand", "r_hand"] {
-        let limb = Limb::khr3hv(&model, limb_name).unwrap();
+        let limb = chain(&model, limb_name);
         let (mut checked, mut recovered) = (0, 0);
         for i in 0..SAMPLES {
             let a = random_angles(&limb, &mut rng);
@@ -75,7 +76,7 @@ fn leg_pose_round_trip() {
     let model = khr3hv();
     let mut rng = Rng(11);
     for limb_name in ["l_foot", "r_foot"] {
-        let limb = Limb::khr3hv(&model, limb_name).unwrap();
+        let limb = chain(&model, limb_name);
         let (mut checked, mut recovered) = (0, 0);
         for i in 0..SAMPLES {
             let a = random_angles(&limb, &mut rng);
@@ -122,7 +123,7 @@ fn analytic_and_numeric_agree() {
     let model = khr3hv();
     let mut rng = Rng(3);
     for limb_name in ["r_hand", "l_foot"] {
-        let limb = Limb::khr3hv(&model, limb_name).unwrap();
+        let limb = chain(&model, limb_name);
         for _ in 0..200 {
             // Well-conditioned interior: 0.15 rad inside every limit, knee or elbow bent.
             let a: Vec<f64> = limb
@@ -166,7 +167,15 @@ fn analytic_and_numeric_agree() {
 #[test]
 fn unreachable_targets_give_no_solution() {
     let model = khr3hv();
-    let limb = Limb::khr3hv(&model, "r_hand").unwrap();
+    let limb = chain(&model, "r_hand");
     let far = climb_model::nalgebra::Point3::new(0.0, -0.0489, 0.081 + 0.5);
     assert!(ik::arm_position(&limb, &far, 0.0).unwrap().is_empty());
+}
+
+/// The analytic solvers' chain of a limb named in the file (`l_hand`, …).
+fn chain(model: &climb_model::Model, limb: &str) -> Chain {
+    ClimbingRobot::new(model.clone())
+        .unwrap()
+        .chain(limb.parse::<Limb>().unwrap())
+        .unwrap()
 }

@@ -19,11 +19,45 @@
 use climb_model::ik::{self, StanceRequest, StanceTarget};
 use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use climb_model::{LinkId, Model};
+use climb_robot::{ClimbingRobot, HangRequest, Limb, RobotState};
+use climb_scene::World;
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
-use climb_scene::{LIMBS, Scene};
 use std::collections::BTreeMap;
 
-use crate::PipelineError;
+use crate::{NoPlan, PlanError};
+
+/// A motion, or why none exists.
+pub type MotionResult = Result<Result<(RobotState, Trajectory), NoPlan>, PlanError>;
+
+/// Early exit from a motion builder: a missing stance is [`NoPlan`], anything else an error.
+enum Stop {
+    NoPlan(NoPlan),
+    Error(PlanError),
+}
+
+impl From<PlanError> for Stop {
+    fn from(e: PlanError) -> Stop {
+        Stop::Error(e)
+    }
+}
+
+impl From<climb_model::ModelError> for Stop {
+    fn from(e: climb_model::ModelError) -> Stop {
+        Stop::Error(e.into())
+    }
+}
+
+fn no_plan(m: String) -> Stop {
+    Stop::NoPlan(NoPlan(m))
+}
+
+fn finish(r: Result<(RobotState, Trajectory), Stop>) -> MotionResult {
+    match r {
+        Ok(v) => Ok(Ok(v)),
+        Err(Stop::NoPlan(n)) => Ok(Err(n)),
+        Err(Stop::Error(e)) => Err(e),
+    }
+}
 
 /// How far the pelvis moves toward the centroid of the three holds that stay, as a fraction
 /// of the way, before a release (the reach scene's hand-tuned 12 mm shift generalised).
@@ -41,8 +75,8 @@ const GRIP_AFTER_S: f64 = 0.2;
 const SETTLE_S: f64 = 1.0;
 /// Waypoint spacing along a phase, s (cubic interpolation between them).
 const STEP_S: f64 = 0.1;
-/// Stance tolerance, m: the simulator's own (far below its 15 mm capture radius).
-const STANCE_TOL_M: f64 = climb_sim::stance::STANCE_TOLERANCE_M;
+/// Stance tolerance, m: the stance solver's own (far below the simulator's 15 mm capture radius).
+const STANCE_TOL_M: f64 = climb_robot::STANCE_TOLERANCE_M;
 /// Tolerance accepted where the tight one cannot be met (a limb at the edge of its reach), m:
 /// a grip engages within the 15 mm capture radius and anchors where the limb is, so 3 mm off
 /// a ring centre costs nothing but a 3 mm shorter move.
@@ -50,7 +84,7 @@ const LOOSE_TOL_M: f64 = 3e-3;
 
 struct Builder<'a> {
     model: &'a Model,
-    frames: Vec<(&'static str, LinkId)>,
+    frames: [LinkId; 4],
     holds: BTreeMap<String, Point3<f64>>,
     locked: Vec<usize>,
     preferred: Vec<f64>,
@@ -62,18 +96,17 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
-    fn hold(&self, id: &str) -> Result<Point3<f64>, PipelineError> {
-        self.holds
-            .get(id)
-            .copied()
-            .ok_or_else(|| PipelineError::Other(format!("the plan names an unknown hold `{id}`")))
+    fn hold(&self, id: &str) -> Result<Point3<f64>, Stop> {
+        self.holds.get(id).copied().ok_or_else(|| {
+            Stop::Error(PlanError::arg("plan", id, "the plan names an unknown hold"))
+        })
     }
 
     fn targets(&self, points: &[(usize, Point3<f64>)]) -> Vec<StanceTarget> {
         points
             .iter()
             .map(|&(l, p)| StanceTarget {
-                link: self.frames[l].1,
+                link: self.frames[l],
                 point_in_link: Point3::origin(),
                 world_target: p,
             })
@@ -88,7 +121,7 @@ impl Builder<'_> {
         free_base: bool,
         dt: f64,
         what: &str,
-    ) -> Result<(), PipelineError> {
+    ) -> Result<(), Stop> {
         let req = StanceRequest {
             targets: self.targets(points),
             world_from_root_seed: base_seed,
@@ -111,7 +144,7 @@ impl Builder<'_> {
                 ik::solve_stance(self.model, &loose)
             })
             .map_err(|e| {
-                PipelineError::NoPlan(format!(
+                no_plan(format!(
                     "whole-body motion, {what} at t = {:.1} s: {e}",
                     self.t + dt
                 ))
@@ -138,7 +171,7 @@ impl Builder<'_> {
         self.events.push(Event {
             t_s: round_us(t),
             kind,
-            limb: LIMBS[limb].to_string(),
+            limb: Limb::ALL[limb].name().to_string(),
             hold,
         });
     }
@@ -153,23 +186,46 @@ fn ease(s: f64) -> f64 {
     0.5 - 0.5 * (std::f64::consts::PI * s).cos()
 }
 
-/// The trajectory of a family-group walk, starting from `scene.robot.start_holds` (which
-/// must be `configs[0]`): joint names in model order, cubic waypoints, grip/release events.
+/// The trajectory of a family-group walk, starting hung on `configs[0]` (the stance solver
+/// pulled toward the hang posture): the start state and the motion (joint names in model
+/// order, cubic waypoints, grip/release events).
 pub fn whole_body_trajectory(
-    model: &Model,
-    scene: &Scene,
-    configs: &[BTreeMap<String, String>],
-) -> Result<Trajectory, PipelineError> {
-    let start = climb_sim::stance::initial_stance(model, scene)?;
-    let frames = climb_sim::stance::limb_frames(model)?;
-    let locked = ["neck_yaw", "waist_yaw"]
+    world: &World,
+    robot: &ClimbingRobot,
+    configs: &[BTreeMap<Limb, String>],
+) -> MotionResult {
+    finish(whole_body(world, robot, configs))
+}
+
+fn world_holds(world: &World) -> BTreeMap<String, Point3<f64>> {
+    world
+        .holds
+        .all()
         .iter()
-        .filter_map(|n| model.dof_index(n).ok())
-        .collect();
+        .map(|h| (h.id.clone(), h.world_m))
+        .collect()
+}
+
+fn whole_body(
+    world: &World,
+    robot: &ClimbingRobot,
+    configs: &[BTreeMap<Limb, String>],
+) -> Result<(RobotState, Trajectory), Stop> {
+    let model = robot.model();
+    let first = configs
+        .first()
+        .ok_or_else(|| no_plan("the plan has no configurations".into()))?;
+    let holds = world_holds(world);
+    let mut start_world = world.clone();
+    start_world.start.holds = Limb::ALL.map(|l| first.get(&l).cloned());
+    let start = start_world
+        .start_state(robot)
+        .map_err(|e| Stop::Error(e.into()))?;
+    let locked = robot.locked_dofs();
     let mut b = Builder {
         model,
-        frames,
-        holds: scene.holds_world().into_iter().collect(),
+        frames: Limb::ALL.map(|l| robot.frame(l)),
+        holds,
         locked,
         preferred: start.q.clone(),
         base: start.world_from_root,
@@ -184,12 +240,16 @@ pub fn whole_body_trajectory(
     b.hold_still(0.5);
     for w in configs.windows(2) {
         let (from, to) = (&w[0], &w[1]);
-        let Some(limb) = (0..4).find(|&l| from.get(LIMBS[l]) != to.get(LIMBS[l])) else {
+        let Some(limb) = (0..4).find(|&l| from.get(&Limb::ALL[l]) != to.get(&Limb::ALL[l])) else {
             continue;
         };
-        let at = |c: &BTreeMap<String, String>, l: usize| -> Result<Point3<f64>, PipelineError> {
-            let id = c.get(LIMBS[l]).ok_or_else(|| {
-                PipelineError::Other(format!("a plan configuration lacks `{}`", LIMBS[l]))
+        let at = |c: &BTreeMap<Limb, String>, l: usize| -> Result<Point3<f64>, Stop> {
+            let id = c.get(&Limb::ALL[l]).ok_or_else(|| {
+                Stop::Error(PlanError::arg(
+                    "plan",
+                    Limb::ALL[l],
+                    "a plan configuration lacks this limb",
+                ))
             })?;
             b.hold(id)
         };
@@ -198,7 +258,7 @@ pub fn whole_body_trajectory(
             stay.push((l, at(from, l)?));
         }
         let (old, new) = (at(from, limb)?, at(to, limb)?);
-        let new_id = to[LIMBS[limb]].clone();
+        let new_id = to[&Limb::ALL[limb]].clone();
         // 1. Shift the pelvis toward the three holds that stay (four grips, base pinned).
         let centroid = stay.iter().map(|(_, p)| p.coords).sum::<Vector3<f64>>() / 3.0;
         let b0 = b.base;
@@ -225,7 +285,8 @@ pub fn whole_body_trajectory(
                 SHIFT_S / n as f64,
                 &format!(
                     "shifting before {} lets go of {}",
-                    LIMBS[limb], from[LIMBS[limb]]
+                    Limb::ALL[limb],
+                    from[&Limb::ALL[limb]]
                 ),
             )?;
         }
@@ -249,7 +310,7 @@ pub fn whole_body_trajectory(
                     seed,
                     true,
                     dur / n as f64,
-                    &format!("{} moving to {new_id}", LIMBS[limb]),
+                    &format!("{} moving to {new_id}", Limb::ALL[limb]),
                 )?;
             }
         }
@@ -276,12 +337,14 @@ pub fn whole_body_trajectory(
         }
     }
     b.hold_still(1.0);
-    Ok(Trajectory {
+    let trajectory = Trajectory {
         joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
         interpolation: Interpolation::Cubic,
         waypoints: b.waypoints,
         events: b.events,
-    })
+        source: None,
+    };
+    Ok((start, trajectory))
 }
 
 /// Spacing of the re-solved waypoints of [`consistent_paper_trajectory`], s.
@@ -294,24 +357,31 @@ const CONSISTENT_STEP_S: f64 = 0.1;
 /// whole-body stance: gripping limbs on their holds, a free limb where the interpolated pose
 /// puts it, the base free near its interpolated pose. Stances and events are the planner's.
 pub fn consistent_paper_trajectory(
-    model: &Model,
-    scene: &Scene,
-    plan: &climb_plan::local::LocalPlan,
-) -> Result<Trajectory, PipelineError> {
-    let frames = climb_sim::stance::limb_frames(model)?;
-    let holds: BTreeMap<String, Point3<f64>> = scene.holds_world().into_iter().collect();
-    let locked: Vec<usize> = ["neck_yaw", "waist_yaw"]
-        .iter()
-        .filter_map(|n| model.dof_index(n).ok())
-        .collect();
+    world: &World,
+    robot: &ClimbingRobot,
+    plan: &crate::local::LocalPlan,
+) -> MotionResult {
+    finish(consistent_paper(world, robot, plan))
+}
+
+fn consistent_paper(
+    world: &World,
+    robot: &ClimbingRobot,
+    plan: &crate::local::LocalPlan,
+) -> Result<(RobotState, Trajectory), Stop> {
+    let model = robot.model();
+    let frames: Vec<(Limb, LinkId)> = Limb::ALL.iter().map(|l| (*l, robot.frame(*l))).collect();
+    let holds = world_holds(world);
+    let locked: Vec<usize> = robot.locked_dofs();
+    let start_holds = plan.configs.first().cloned().unwrap_or_default();
     let mut events = plan.trajectory.events.clone();
     events.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     // The hold a limb grips at time t (None while free).
-    let gripping = |limb: &str, t: f64| -> Option<String> {
-        let mut hold = scene.robot.start_holds.get(limb).cloned();
+    let gripping = |limb: Limb, t: f64| -> Option<String> {
+        let mut hold = start_holds.get(&limb).cloned();
         for e in events
             .iter()
-            .filter(|e| e.limb == limb && e.t_s <= t + 1e-9)
+            .filter(|e| e.limb == limb.name() && e.t_s <= t + 1e-9)
         {
             hold = match e.kind {
                 EventKind::Grip => e.hold.clone(),
@@ -320,7 +390,7 @@ pub fn consistent_paper_trajectory(
         }
         hold
     };
-    let pose_of = |s: &climb_plan::local::StanceRecord| {
+    let pose_of = |s: &crate::local::StanceRecord| {
         let [x, y, z, w] = s.base_quaternion_xyzw;
         let rot = climb_model::nalgebra::UnitQuaternion::from_quaternion(
             climb_model::nalgebra::Quaternion::new(w, x, y, z),
@@ -330,7 +400,7 @@ pub fn consistent_paper_trajectory(
     let stances = &plan.stances;
     let first = stances
         .first()
-        .ok_or_else(|| PipelineError::NoPlan("the plan has no stances".into()))?;
+        .ok_or_else(|| no_plan("the plan has no stances".into()))?;
     let mut waypoints = vec![Waypoint {
         t_s: first.t_s,
         q_rad: first.q_rad.clone(),
@@ -360,9 +430,9 @@ pub fn consistent_paper_trajectory(
             let poses = model.link_poses(&base, &q_lin)?;
             let mut targets = Vec::new();
             for (limb, link) in &frames {
-                let p = match gripping(limb, t - 1e-6) {
+                let p = match gripping(*limb, t - 1e-6) {
                     Some(h) => *holds.get(&h).ok_or_else(|| {
-                        PipelineError::Other(format!("the plan names an unknown hold `{h}`"))
+                        Stop::Error(PlanError::arg("plan", &h, "the plan names an unknown hold"))
                     })?,
                     None => poses[link.0] * Point3::origin(),
                 };
@@ -392,9 +462,7 @@ pub fn consistent_paper_trajectory(
                         },
                     )
                 })
-                .map_err(|e| {
-                    PipelineError::NoPlan(format!("consistent paper motion at t = {t:.2} s: {e}"))
-                })?;
+                .map_err(|e| no_plan(format!("consistent paper motion at t = {t:.2} s: {e}")))?;
             q = st.q;
             waypoints.push(Waypoint {
                 t_s: round_us(t),
@@ -410,10 +478,36 @@ pub fn consistent_paper_trajectory(
             q_rad: q,
         });
     }
-    Ok(Trajectory {
+    // Start where the plan starts: its first stance's holds, root pose and joint angles,
+    // polished by the stance solver to its tolerance (the plan's IK stops at 0.1 mm).
+    let mut hang = HangRequest::new(
+        start_holds
+            .iter()
+            .map(|(l, h)| {
+                holds
+                    .get(h)
+                    .map(|p| (*l, *p))
+                    .ok_or_else(|| Stop::Error(PlanError::arg("plan", h, "unknown hold")))
+            })
+            .collect::<Result<_, _>>()?,
+        first.q_rad.clone(),
+    );
+    let first_pose = pose_of(first);
+    hang.base_rotation = first_pose.rotation;
+    hang.base_seed = Some(first_pose.translation.vector);
+    let s = climb_robot::hang(robot, &hang)
+        .map_err(|e| no_plan(format!("the plan's first stance: {e}")))?;
+    let start = RobotState {
+        world_from_root: s.world_from_root,
+        q: s.q,
+        grips: Limb::ALL.map(|l| start_holds.get(&l).cloned()),
+    };
+    let trajectory = Trajectory {
         joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
         interpolation: Interpolation::Linear,
         waypoints,
         events,
-    })
+        source: None,
+    };
+    Ok((start, trajectory))
 }

@@ -3,9 +3,9 @@
 mod common;
 
 use climb_model::bounds::GeometrySet;
-use climb_model::khr3hv::{self, JOINT_NAMES};
 use climb_model::nalgebra::Isometry3;
 use climb_model::{JointKind, Shape};
+use climb_robot::khr3hv::{self, JOINT_NAMES};
 use common::{khr3hv, repo};
 
 /// Table 3.1 and the CAD cross-checks are met within 2 mm (the tolerance).
@@ -16,7 +16,7 @@ fn committed_urdf_is_the_generators_output() {
     let committed = std::fs::read_to_string(repo().join("urdf/khr3hv.urdf")).unwrap();
     assert!(
         committed == khr3hv::urdf(),
-        "urdf/khr3hv.urdf differs from the generator: run `cargo run --release -p climb-model --example gen_khr3hv`"
+        "urdf/khr3hv.urdf differs from the generator: run `cargo run --release -p climb-robot --example gen_khr3hv`"
     );
     for (name, mesh) in khr3hv::meshes() {
         let path = repo().join(khr3hv::MESH_DIR).join(&name);
@@ -170,7 +170,7 @@ fn visuals_are_package_meshes_that_resolve() {
         }
     }
     assert_eq!(n, 23);
-    for (_, frame) in khr3hv::LIMB_FRAMES {
+    for frame in climb_robot::Limb::ALL.map(|l| l.frame_link()) {
         m.link_id(frame).unwrap();
     }
 }

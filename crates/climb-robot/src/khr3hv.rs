@@ -1,5 +1,5 @@
 //! The Kondo KHR-3HV as modified for climbing (§3.1): the generator of `urdf/khr3hv.urdf`
-//! and its visual meshes under `assets/khr3hv/meshes/`.
+//! and its visual meshes under `assets/khr3hv/meshes/`, and its two climbing postures.
 //!
 //! Frames: the root link `pelvis` sits at the height of the hip points; x forward, y left,
 //! z up; every joint frame is parallel to the pelvis frame in the zero pose (standing straight,
@@ -14,10 +14,9 @@
 //! - shoulder roll: positive lifts the arm sideways away from the body (axis −x right, +x left).
 //! - knee: positive bends the shank backwards (axis +y), 0 = straight.
 
-use nalgebra::Point3;
 use std::fmt::Write;
 
-use crate::mesh::TriMesh;
+use climb_model::mesh::{TriMesh, push_box};
 
 /// Name of the ROS-style package (the repository root holds its `package.xml`).
 pub const PACKAGE: &str = "climb";
@@ -47,14 +46,6 @@ pub const FOREARM_M: f64 = 0.095;
 pub const SHOULDER_HEIGHT_M: f64 = 0.181;
 /// Height of the hip points above the soles in the zero pose, m.
 pub const HIP_HEIGHT_M: f64 = THIGH_M + SHANK_M + ANKLE_HEIGHT_M;
-
-/// The limb frames where hooks and feet engage ring holds, by limb name.
-pub const LIMB_FRAMES: [(&str, &str); 4] = [
-    ("l_hand", "l_hand_hook"),
-    ("r_hand", "r_hand_hook"),
-    ("l_foot", "l_foot_sole"),
-    ("r_foot", "r_foot_sole"),
-];
 
 /// The 22 joints in REFERENCE.md order.
 pub const JOINT_NAMES: [&str; 22] = [
@@ -496,29 +487,6 @@ pub fn urdf() -> String {
     s
 }
 
-/// Append a box (centre, full size, m) to a mesh, outward-wound.
-pub fn push_box(center: [f64; 3], size: [f64; 3], mesh: &mut TriMesh) {
-    let base = mesh.vertices.len() as u32;
-    for i in 0..8u32 {
-        let s = |bit: u32, k: usize| if i & bit != 0 { 0.5 } else { -0.5 } * size[k] + center[k];
-        mesh.vertices
-            .push(Point3::new(s(1, 0) as f32, s(2, 1) as f32, s(4, 2) as f32));
-    }
-    // Vertex index bits: 1 = +x, 2 = +y, 4 = +z.
-    const QUADS: [[u32; 4]; 6] = [
-        [0, 2, 6, 4],
-        [1, 5, 7, 3],
-        [0, 4, 5, 1],
-        [2, 3, 7, 6],
-        [0, 1, 3, 2],
-        [4, 6, 7, 5],
-    ];
-    for [a, b, c, d] in QUADS {
-        mesh.triangles.push([base + a, base + b, base + c]);
-        mesh.triangles.push([base + a, base + c, base + d]);
-    }
-}
-
 /// Visual meshes, one per link with geometry: (file name, mesh in the link frame).
 pub fn meshes() -> Vec<(String, TriMesh)> {
     let (links, _) = spec();
@@ -531,4 +499,68 @@ pub fn meshes() -> Vec<(String, TriMesh)> {
         out.push((format!("{}.stl", l.name), m));
     }
     out
+}
+
+/// The posture the simulator's hang holds with the least servo torque (arms raised forward,
+/// elbows and knees slightly bent), by joint name, rad; joints not listed prefer 0. The stance
+/// solver is pulled toward it when the robot is hung on its start holds and when the motion
+/// between stances is re-solved.
+pub const HANG_POSTURE: [(&str, f64); 14] = [
+    ("r_shoulder_pitch", 2.6),
+    ("l_shoulder_pitch", 2.6),
+    ("r_shoulder_roll", 0.15),
+    ("l_shoulder_roll", 0.15),
+    ("r_elbow_pitch", -0.4),
+    ("l_elbow_pitch", -0.4),
+    ("r_hip_pitch", 0.35),
+    ("l_hip_pitch", 0.35),
+    ("r_knee_pitch", 0.7),
+    ("l_knee_pitch", 0.7),
+    ("r_ankle_pitch", 0.35),
+    ("l_ankle_pitch", 0.35),
+    ("r_hip_roll", 0.05),
+    ("l_hip_roll", 0.05),
+];
+
+/// The posture the dissertation's local planner seeds its base-fixed limb IK with: arms
+/// raised forward (shoulder pitch 150°, elbows slightly bent), thighs forward and shanks down
+/// (hip pitch 90°, knee 90°) so that hands and feet both reach forward to the wall; degrees.
+pub const REACH_POSTURE_DEG: [(&str, f64); 12] = [
+    ("r_shoulder_pitch", 150.0),
+    ("l_shoulder_pitch", 150.0),
+    ("r_shoulder_roll", 10.0),
+    ("l_shoulder_roll", 10.0),
+    ("r_elbow_pitch", -20.0),
+    ("l_elbow_pitch", -20.0),
+    ("r_hip_pitch", 90.0),
+    ("l_hip_pitch", 90.0),
+    ("r_hip_roll", 5.0),
+    ("l_hip_roll", 5.0),
+    ("r_knee_pitch", 90.0),
+    ("l_knee_pitch", 90.0),
+];
+
+/// A posture table as a joint vector of `model` (joints the model lacks are skipped, the rest 0).
+pub fn posture_q(model: &climb_model::Model, table: &[(&str, f64)]) -> Vec<f64> {
+    let mut q = model.zero_q();
+    for (name, v) in table {
+        if let Ok(d) = model.dof_index(name) {
+            q[d] = *v;
+        }
+    }
+    q
+}
+
+/// [`HANG_POSTURE`] as a joint vector.
+pub fn hang_posture(model: &climb_model::Model) -> Vec<f64> {
+    posture_q(model, &HANG_POSTURE)
+}
+
+/// [`REACH_POSTURE_DEG`] as a joint vector, rad.
+pub fn reach_posture(model: &climb_model::Model) -> Vec<f64> {
+    let rad: Vec<(&str, f64)> = REACH_POSTURE_DEG
+        .iter()
+        .map(|(n, d)| (*n, d.to_radians()))
+        .collect();
+    posture_q(model, &rad)
 }

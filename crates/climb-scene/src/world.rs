@@ -1,0 +1,424 @@
+//! The validated world: a scene file turned once into SI, typed values. Every consumer (the
+//! planners, the simulator, the renderer, the writers) takes a [`World`], never the file form.
+//!
+//! The file speaks millimetres, degrees and strings; here the wall is in metres, the holds are
+//! numbered once and carry their world positions, every choice is an enum, and the contact
+//! rules (hook cone, foot friction, force limit, capture radius) live in one place,
+//! [`ContactRules`], read by both the planner and the simulator.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use climb_robot::{ClimbingRobot, HangRequest, Limb, RobotState, khr3hv};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+
+use crate::{
+    Camera, Equilibrium, HoldsSource, Motion, Outputs, Planner, Scene, SceneError, SelfCollision,
+    Servos,
+};
+
+/// A hook lets go of its ring when the part of its load outside the hook cone exceeds this,
+/// N: the ring sits in the hook's bend, so a load just outside the cone (a lightly loaded hook
+/// pressed sideways, |F|·sin(θ − cone) small) is held by the seat and friction; a load well
+/// outside it (the ring pushing the hook down off itself) unhooks it. Half a newton is a
+/// thirtieth of the robot's weight; solver noise on an unloaded grip is ~1e-3 N.
+pub const HOOK_SLIP_N: f64 = 0.5;
+/// For this long after a grip is made the hook's load direction is not judged, s: the hook
+/// seats on its ring while the arm's last motion dies out (the limb-move phases last ≥ 0.5 s).
+pub const HOOK_SEAT_S: f64 = 0.3;
+/// Friction coefficient of a foot (aluminium sole) on a ring.
+pub const FOOT_FRICTION: f64 = 0.5;
+/// The planner keeps a hook's force this far inside the simulator's hook cone, degrees, so a
+/// planned stance does not sit on the edge of the rule that unhooks it.
+pub const PLAN_HOOK_MARGIN_DEG: f64 = 10.0;
+
+/// One ring hold: its id (numbered once), wall coordinates and world position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hold {
+    /// `H1`, `H2`, … (or the file's own id).
+    pub id: String,
+    /// Wall coordinates from the top-left corner A, x right, y down, mm (eq. 6.2).
+    pub wall_mm: [f64; 2],
+    /// Ring centre in the world, m.
+    pub world_m: Point3<f64>,
+}
+
+/// The holds of a wall, sorted by id number, with lookup by id.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Holds {
+    list: Vec<Hold>,
+    by_id: BTreeMap<String, usize>,
+}
+
+impl Holds {
+    /// Index the holds (ids must be unique; the scene validator ensures it).
+    pub fn new(list: Vec<Hold>) -> Holds {
+        let by_id = list
+            .iter()
+            .enumerate()
+            .map(|(i, h)| (h.id.clone(), i))
+            .collect();
+        Holds { list, by_id }
+    }
+
+    /// Every hold, sorted by id number.
+    pub fn all(&self) -> &[Hold] {
+        &self.list
+    }
+
+    /// A hold by id.
+    pub fn get(&self, id: &str) -> Option<&Hold> {
+        self.by_id.get(id).map(|&i| &self.list[i])
+    }
+
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    /// The top row: every hold within half a hole pitch of the highest one. This is the goal of
+    /// a planned climb: [`top_row`](Holds::top_row) is the one definition the planners' goal and
+    /// `reached_top` in the summary share.
+    pub fn top_row(&self, hole_pitch_m: f64) -> Vec<String> {
+        let top = self
+            .list
+            .iter()
+            .map(|h| h.world_m.z)
+            .fold(f64::NEG_INFINITY, f64::max);
+        self.list
+            .iter()
+            .filter(|h| h.world_m.z >= top - hole_pitch_m / 2.0)
+            .map(|h| h.id.clone())
+            .collect()
+    }
+}
+
+/// The board, m (world frame: face y = 0, left edge x = 0, bottom edge z = `bottom_m`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallGeometry {
+    pub width_m: f64,
+    pub height_m: f64,
+    pub thickness_m: f64,
+    pub bottom_m: f64,
+    pub hole_pitch_m: f64,
+    /// Offset of the first hole from the top-left corner along x and y, m.
+    pub hole_offset_m: [f64; 2],
+    /// Radius of a ring's centre line, m.
+    pub ring_radius_m: f64,
+    /// Radius of a ring's wire, m.
+    pub wire_radius_m: f64,
+    /// Distance of a ring's centre in front of the face, m.
+    pub standoff_m: f64,
+}
+
+impl WallGeometry {
+    /// World z of the board's top edge, m.
+    pub fn top_m(&self) -> f64 {
+        self.bottom_m + self.height_m
+    }
+
+    /// World position of a ring at wall coordinates (mm from the top-left corner, y down), m.
+    pub fn wall_to_world(&self, wall_mm: [f64; 2]) -> Point3<f64> {
+        Point3::new(
+            wall_mm[0] / 1000.0,
+            -self.standoff_m,
+            self.top_m() - wall_mm[1] / 1000.0,
+        )
+    }
+}
+
+/// How holds and limbs interact: the simulator enforces these rules and the planner plans
+/// inside them. One definition, read from the scene's `[simulation]` keys.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactRules {
+    /// A grip engages when the limb's frame is within this distance of a ring's centre, m.
+    pub capture_radius_m: f64,
+    /// A grip breaks when its pull exceeds this force, N.
+    pub break_force_n: f64,
+    /// A hook lets go when the ring's force on it points more than this far from straight up,
+    /// rad (π/2: it can only hang).
+    pub hook_cone_rad: f64,
+    /// See [`HOOK_SLIP_N`].
+    pub hook_slip_n: f64,
+    /// See [`HOOK_SEAT_S`].
+    pub hook_seat_s: f64,
+    /// Coulomb friction of a foot on a ring.
+    pub foot_friction: f64,
+    /// See [`PLAN_HOOK_MARGIN_DEG`], rad.
+    pub plan_hook_margin_rad: f64,
+}
+
+impl ContactRules {
+    /// The hook's force cone the planner uses: it spans from straight up to
+    /// `hook_cone − margin` toward the wall (the ring pushes the hook up and, when the hook pulls
+    /// back on it, toward the wall), with the same allowance sideways. Returns the cone's axis
+    /// (unit, world) and the tangent of its half-angle.
+    pub fn plan_hook_cone(&self) -> (Vector3<f64>, f64) {
+        let span = (self.hook_cone_rad - self.plan_hook_margin_rad).max(1e-3);
+        let half = span / 2.0;
+        (Vector3::new(0.0, half.sin(), half.cos()), half.tan())
+    }
+}
+
+/// `[simulation]` in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    /// Simulated duration, s (a trajectory may extend it).
+    pub duration_s: f64,
+    /// Physics time step, s.
+    pub dt_s: f64,
+    /// Solver substeps per step.
+    pub substeps: usize,
+    /// Gravity, m/s², world frame.
+    pub gravity_m_s2: Vector3<f64>,
+    pub self_collision: SelfCollision,
+}
+
+/// `[planning]` in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanSettings {
+    pub planner: Planner,
+    pub equilibrium: Equilibrium,
+    pub motion: Motion,
+    pub holds_from: HoldsSource,
+    /// RHSA scan grid spacing, m.
+    pub scan_step_m: f64,
+    /// Reach of a hand from its shoulder, m (`None`: measured on the model).
+    pub arm_reach_m: Option<f64>,
+    /// Reach of a foot from its hip, m (`None`: measured on the model).
+    pub leg_reach_m: Option<f64>,
+    /// Duration of one limb move, s.
+    pub move_duration_s: f64,
+    /// Goal margin of RHSA: the route ends on a hold at most this far below the top edge, m.
+    pub top_margin_m: f64,
+}
+
+/// Where the robot starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartSpec {
+    /// Hold gripped by each limb at t = 0 (index = `Limb::index`).
+    pub holds: [Option<String>; 4],
+    /// Root position, m (`None`: solved from the holds, or in front of the board).
+    pub base_position_m: Option<Vector3<f64>>,
+    /// Root orientation.
+    pub base_rotation: UnitQuaternion<f64>,
+    /// Initial joint angles by name, rad (others from the posture, or 0).
+    pub joints_rad: BTreeMap<String, f64>,
+}
+
+impl StartSpec {
+    /// Whether any limb starts on a hold.
+    pub fn has_holds(&self) -> bool {
+        self.holds.iter().any(Option::is_some)
+    }
+
+    /// The start holds as (limb, hold id) pairs, in limb order.
+    pub fn hold_pairs(&self) -> Vec<(Limb, String)> {
+        Limb::ALL
+            .iter()
+            .filter_map(|l| self.holds[l.index()].clone().map(|h| (*l, h)))
+            .collect()
+    }
+}
+
+/// A validated scene in SI units: what every part of the workbench takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct World {
+    pub name: String,
+    /// The scene file (for messages and relative paths).
+    pub scene_path: PathBuf,
+    /// The robot's URDF.
+    pub urdf_path: PathBuf,
+    pub start: StartSpec,
+    pub wall: WallGeometry,
+    pub holds: Holds,
+    pub contact: ContactRules,
+    pub servos: Servos,
+    pub sim: SimSettings,
+    pub planning: PlanSettings,
+    pub camera: Camera,
+    pub outputs: Outputs,
+    /// The trajectory to replay, when the scene names one.
+    pub trajectory_path: Option<PathBuf>,
+}
+
+impl World {
+    /// Read, validate and convert a scene file.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<World, SceneError> {
+        Ok(World::from_scene(&Scene::from_file(path)?))
+    }
+
+    /// Convert a validated scene (units as written) into the world (SI).
+    pub fn from_scene(scene: &Scene) -> World {
+        let w = &scene.wall;
+        let mm = |v: f64| v / 1000.0;
+        let holds = Holds::new(
+            scene
+                .holds()
+                .into_iter()
+                .map(|h| Hold {
+                    world_m: w.wall_to_world(h.x_mm, h.y_mm),
+                    wall_mm: [h.x_mm, h.y_mm],
+                    id: h.id,
+                })
+                .collect(),
+        );
+        let mut start_holds: [Option<String>; 4] = Default::default();
+        for (limb, hold) in &scene.robot.start_holds {
+            if let Some(l) = Limb::from_name(limb) {
+                start_holds[l.index()] = Some(hold.clone());
+            }
+        }
+        let [r, p, y] = scene.robot.base_rpy_deg;
+        let sim = &scene.simulation;
+        let pl = &scene.planning;
+        let reach = |v: f64| (v > 0.0).then(|| mm(v));
+        World {
+            name: scene.name.clone(),
+            scene_path: scene.path.clone(),
+            urdf_path: scene.urdf_path(),
+            start: StartSpec {
+                holds: start_holds,
+                base_position_m: scene.robot.base_position_m.map(Vector3::from),
+                base_rotation: UnitQuaternion::from_euler_angles(
+                    r.to_radians(),
+                    p.to_radians(),
+                    y.to_radians(),
+                ),
+                joints_rad: scene
+                    .robot
+                    .joints_deg
+                    .iter()
+                    .map(|(j, d)| (j.clone(), d.to_radians()))
+                    .collect(),
+            },
+            wall: WallGeometry {
+                width_m: mm(w.width_mm),
+                height_m: mm(w.height_mm),
+                thickness_m: mm(w.thickness_mm),
+                bottom_m: mm(w.bottom_mm),
+                hole_pitch_m: mm(w.hole_pitch_mm),
+                hole_offset_m: [mm(w.hole_offset_mm[0]), mm(w.hole_offset_mm[1])],
+                ring_radius_m: mm(w.ring.radius_mm),
+                wire_radius_m: mm(w.ring.wire_radius_mm),
+                standoff_m: mm(w.ring.standoff_mm),
+            },
+            holds,
+            contact: ContactRules {
+                capture_radius_m: mm(sim.capture_radius_mm),
+                break_force_n: sim.grip_break_force_n,
+                hook_cone_rad: sim.hook_cone_deg.to_radians(),
+                hook_slip_n: HOOK_SLIP_N,
+                hook_seat_s: HOOK_SEAT_S,
+                foot_friction: FOOT_FRICTION,
+                plan_hook_margin_rad: PLAN_HOOK_MARGIN_DEG.to_radians(),
+            },
+            servos: scene.servos.clone(),
+            sim: SimSettings {
+                duration_s: sim.duration_s,
+                dt_s: sim.dt_s,
+                substeps: sim.substeps,
+                gravity_m_s2: Vector3::from(sim.gravity_m_s2),
+                self_collision: sim.self_collision,
+            },
+            planning: PlanSettings {
+                planner: pl.planner,
+                equilibrium: pl.equilibrium,
+                motion: pl.motion,
+                holds_from: pl.holds_from,
+                scan_step_m: mm(pl.scan_step_mm),
+                arm_reach_m: reach(pl.arm_reach_mm),
+                leg_reach_m: reach(pl.leg_reach_mm),
+                move_duration_s: pl.move_duration_s,
+                top_margin_m: mm(pl.top_margin_mm),
+            },
+            camera: scene.camera.clone(),
+            outputs: scene.outputs.clone(),
+            trajectory_path: scene.trajectory_path(),
+        }
+    }
+
+    /// The same world with other holds (e.g. those the simulated Kinect detected).
+    pub fn with_holds(&self, holds: Vec<Hold>) -> World {
+        World {
+            holds: Holds::new(holds),
+            ..self.clone()
+        }
+    }
+
+    /// World position of wall coordinates (mm from the top-left corner, y down), m.
+    pub fn wall_to_world(&self, wall_mm: [f64; 2]) -> Point3<f64> {
+        self.wall.wall_to_world(wall_mm)
+    }
+
+    /// The robot where the scene starts it: hung on `robot.start_holds` by the stance solver
+    /// (pulled toward the KHR-3HV hang posture with `robot.joints_deg` on top, the root seeded
+    /// at `robot.base_position_m` when given), or, without start holds, at the scene's base pose
+    /// (default: in front of the board's middle, 0.15 m off the face, 0.3 m up) and joint angles.
+    pub fn start_state(&self, robot: &ClimbingRobot) -> Result<RobotState, SceneError> {
+        let model = robot.model();
+        let mut q = khr3hv::hang_posture(model);
+        for (name, v) in &self.start.joints_rad {
+            let d = model.dof_index(name).map_err(|_| SceneError::Invalid {
+                path: self.scene_path.clone(),
+                at: None,
+                key: format!("robot.joints_deg.{name}"),
+                value: format!("{}", v.to_degrees()),
+                message: format!(
+                    "the robot `{}` has no movable joint of this name",
+                    model.name
+                ),
+            })?;
+            q[d] = *v;
+        }
+        let grips = self.start.holds.clone();
+        if !self.start.has_holds() {
+            let p = self.start.base_position_m.unwrap_or(Vector3::new(
+                self.wall.width_m / 2.0,
+                -0.15,
+                0.3,
+            ));
+            return Ok(RobotState {
+                world_from_root: nalgebra::Isometry3::from_parts(
+                    p.into(),
+                    self.start.base_rotation,
+                ),
+                q,
+                grips,
+            });
+        }
+        let mut holds = Vec::new();
+        for (limb, id) in self.start.hold_pairs() {
+            let h = self.holds.get(&id).ok_or_else(|| SceneError::Invalid {
+                path: self.scene_path.clone(),
+                at: None,
+                key: format!("robot.start_holds.{limb}"),
+                value: format!("{id:?}"),
+                message: "no hold has this id".into(),
+            })?;
+            holds.push((limb, h.world_m));
+        }
+        let req = HangRequest {
+            base_rotation: self.start.base_rotation,
+            base_seed: self.start.base_position_m,
+            ..HangRequest::new(holds, q)
+        };
+        let s = climb_robot::hang(robot, &req).map_err(|source| SceneError::Robot {
+            path: self.scene_path.clone(),
+            source: Box::new(source),
+        })?;
+        Ok(RobotState {
+            world_from_root: s.world_from_root,
+            q: s.q,
+            grips,
+        })
+    }
+
+    /// The top-row hold ids ([`Holds::top_row`]).
+    pub fn top_row(&self) -> Vec<String> {
+        self.holds.top_row(self.wall.hole_pitch_m)
+    }
+}
