@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 mod error;
 pub mod trajectory;
+pub mod walls;
 pub use error::SceneError;
 
 /// The four limbs that grip holds, in the dissertation's order (LH, RH, LF, RF).
