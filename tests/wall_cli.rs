@@ -444,3 +444,63 @@ fn an_unperturbed_generated_pegboard_climbs_like_the_shipped_one() {
     assert_eq!(v["route"], serde_json::json!(["H23", "H17", "H12"]), "{v}");
     assert_eq!(v["limb_moves"], 8, "{v}");
 }
+
+/// Image-plane position of a world point seen by a camera, as tangents (right, up) of the angle
+/// off the view axis, and its distance along the view axis, m.
+fn view_tangents(eye: [f64; 3], target: [f64; 3], up: [f64; 3], p: [f64; 3]) -> (f64, f64, f64) {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let unit = |a: [f64; 3]| {
+        let n = dot(a, a).sqrt();
+        [a[0] / n, a[1] / n, a[2] / n]
+    };
+    let f = unit(sub(target, eye));
+    let r = unit(cross(f, up));
+    let u = cross(r, f);
+    let d = sub(p, eye);
+    let z = dot(d, f);
+    (dot(d, r) / z, dot(d, u) / z, z)
+}
+
+/// The fitted render camera frames the whole board (its four corners inside the 40° × 53°
+/// view) at every generated height, and the Kinect sees the whole board, within its 4 m
+/// range, up to the 2.6 m the docs promise.
+#[test]
+fn the_fitted_cameras_see_the_whole_board() {
+    for h_mm in [500.0, 910.0, 1500.0, 2200.0, 2600.0, 3000.0] {
+        let s = walls::ladder(h_mm, 70.0, LadderPattern::Pairs, 0, &urdf()).unwrap();
+        let c = &s.camera;
+        let (w, h) = (s.wall.width_mm / 1000.0, s.wall.height_mm / 1000.0);
+        let corners = [[0.0, 0.0, 0.0], [w, 0.0, 0.0], [0.0, 0.0, h], [w, 0.0, h]];
+        let tv = (c.fov_deg.to_radians() / 2.0).tan();
+        let th = tv * c.width_px as f64 / c.height_px as f64;
+        for p in corners {
+            let (x, y, _) = view_tangents(c.eye_m, c.target_m, c.up, p);
+            assert!(
+                x.abs() < th && y.abs() < tv,
+                "{h_mm} mm: corner {p:?} at ({x}, {y})"
+            );
+            if h_mm <= 2600.0 {
+                // Kinect v1: 57° × 43°, readings to 4 m.
+                let (x, y, _) = view_tangents(c.kinect_eye_m, c.kinect_target_m, c.up, p);
+                let eye = c.kinect_eye_m;
+                let range =
+                    ((p[0] - eye[0]).powi(2) + (p[1] - eye[1]).powi(2) + (p[2] - eye[2]).powi(2))
+                        .sqrt();
+                assert!(
+                    x.abs() < 28.5f64.to_radians().tan()
+                        && y.abs() < 21.5f64.to_radians().tan()
+                        && range < 4.0,
+                    "{h_mm} mm: Kinect sees corner {p:?} at ({x}, {y}), {range} m"
+                );
+            }
+        }
+    }
+}

@@ -9,7 +9,7 @@
 //!
 //! Options: `--seeds A..B` (default 0..5), `--families perturbed,random,ladder-pairs,…` (default
 //! all five), `--height-mm H` of perturbed/random walls (910; the pegboard stays 910),
-//! `--ladder-height-mm H` (1500), `--climb PATH` (default `target/release/climb` of this
+//! `--ladder-height-mm H[,H…]` (1500; several heights make one family each, `ladder-pairs@3000`), `--climb PATH` (default `target/release/climb` of this
 //! repository), `--dir DIR` (default a fresh folder under the system's temp folder; the walls,
 //! run folders and `study.csv` stay there). A wall succeeds when `climb run` exits 0 and its
 //! summary says `reached_top`.
@@ -30,7 +30,7 @@ struct Options {
     seeds: std::ops::Range<u64>,
     families: Vec<String>,
     height_mm: f64,
-    ladder_height_mm: f64,
+    ladder_heights_mm: Vec<f64>,
     climb: PathBuf,
     dir: PathBuf,
 }
@@ -44,7 +44,7 @@ fn parse_args() -> Result<Options, String> {
         seeds: 0..5,
         families: FAMILIES.iter().map(|s| s.to_string()).collect(),
         height_mm: 910.0,
-        ladder_height_mm: 1500.0,
+        ladder_heights_mm: vec![1500.0],
         climb: repo().join("target/release/climb"),
         dir: std::env::temp_dir().join(format!("climb-wall-study-{}", std::process::id())),
     };
@@ -82,13 +82,18 @@ fn parse_args() -> Result<Options, String> {
                 }
             }
             "--height-mm" => o.height_mm = num(value()?)?,
-            "--ladder-height-mm" => o.ladder_height_mm = num(value()?)?,
+            "--ladder-height-mm" => {
+                o.ladder_heights_mm = value()?
+                    .split(',')
+                    .map(|v| num(v.trim().to_string()))
+                    .collect::<Result<_, _>>()?;
+            }
             "--climb" => o.climb = PathBuf::from(value()?),
             "--dir" => o.dir = PathBuf::from(value()?),
             "-h" | "--help" => {
                 return Err(
                     "usage: wall_study [--seeds A..B] [--families F,…] [--height-mm H] \
-                            [--ladder-height-mm H] [--climb PATH] [--dir DIR]"
+                            [--ladder-height-mm H,…] [--climb PATH] [--dir DIR]"
                         .into(),
                 );
             }
@@ -118,7 +123,7 @@ impl Outcome {
 }
 
 /// The `climb wall` arguments of a family.
-fn wall_args(family: &str, o: &Options) -> Vec<String> {
+fn wall_args(family: &str, ladder_height_mm: f64, o: &Options) -> Vec<String> {
     let h = |v: f64| v.to_string();
     let mut a: Vec<String> = match family {
         "perturbed" => vec![
@@ -144,7 +149,7 @@ fn wall_args(family: &str, o: &Options) -> Vec<String> {
         ladder => vec![
             "ladder".into(),
             "--height-mm".into(),
-            h(o.ladder_height_mm),
+            h(ladder_height_mm),
             "--row-mm".into(),
             "70".into(),
             "--pattern".into(),
@@ -169,11 +174,11 @@ fn last_line(bytes: &[u8]) -> String {
         .to_string()
 }
 
-fn study_one(family: &str, seed: u64, o: &Options) -> Outcome {
-    let wall = o.dir.join(format!("{family}-{seed}.toml"));
-    let run_dir = o.dir.join(format!("{family}-{seed}"));
+fn study_one(label: &str, family: &str, ladder_height_mm: f64, seed: u64, o: &Options) -> Outcome {
+    let wall = o.dir.join(format!("{label}-{seed}.toml"));
+    let run_dir = o.dir.join(format!("{label}-{seed}"));
     let mut out = Outcome {
-        family: family.to_string(),
+        family: label.to_string(),
         seed,
         code: None,
         reached_top: None,
@@ -185,7 +190,7 @@ fn study_one(family: &str, seed: u64, o: &Options) -> Outcome {
     };
     let gen_out = Command::new(&o.climb)
         .arg("wall")
-        .args(wall_args(family, o))
+        .args(wall_args(family, ladder_height_mm, o))
         .args(["--seed", &seed.to_string(), "--out"])
         .arg(&wall)
         .output();
@@ -289,15 +294,26 @@ fn main() -> std::process::ExitCode {
     }
     println!("walls and runs in {}", o.dir.display());
     println!(
-        "{:<17} {:>4} {:>4} {:>7} {:>5} {:>5} {:>6} {:>6}  failure",
+        "{:<22} {:>4} {:>4} {:>7} {:>5} {:>5} {:>6} {:>6}  failure",
         "family", "seed", "exit", "top", "moves", "fell", "torque", "run_s"
     );
-    let mut rows = Vec::new();
+    // (label, family, ladder height): one entry per ladder height when several are asked for.
+    let mut groups: Vec<(String, String, f64)> = Vec::new();
     for family in &o.families {
+        if family.starts_with("ladder") && o.ladder_heights_mm.len() > 1 {
+            for &h in &o.ladder_heights_mm {
+                groups.push((format!("{family}@{h}"), family.clone(), h));
+            }
+        } else {
+            groups.push((family.clone(), family.clone(), o.ladder_heights_mm[0]));
+        }
+    }
+    let mut rows = Vec::new();
+    for (label, family, height) in &groups {
         for seed in o.seeds.clone() {
-            let r = study_one(family, seed, &o);
+            let r = study_one(label, family, *height, seed, &o);
             println!(
-                "{:<17} {:>4} {:>4} {:>7} {:>5} {:>5} {:>6} {:>6.1}  {}",
+                "{:<22} {:>4} {:>4} {:>7} {:>5} {:>5} {:>6} {:>6.1}  {}",
                 r.family,
                 r.seed,
                 opt(&r.code),
@@ -317,7 +333,7 @@ fn main() -> std::process::ExitCode {
     println!(
         "| family | walls | exit 0 | reached top | fell | success |\n|---|---|---|---|---|---|"
     );
-    for family in &o.families {
+    for (family, _, _) in &groups {
         let f: Vec<&Outcome> = rows.iter().filter(|r| &r.family == family).collect();
         let n = f.len();
         let ok = f.iter().filter(|r| r.success()).count();
