@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 mod error;
 pub mod trajectory;
+pub mod walls;
 pub mod world;
 pub use climb_robot::Limb;
 pub use error::SceneError;
