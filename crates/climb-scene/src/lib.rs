@@ -16,8 +16,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 mod error;
+pub mod limits;
 pub mod trajectory;
-pub use error::SceneError;
+pub use error::{SceneError, num, read_text_file, shorten};
 
 /// The four limbs that grip holds, in the dissertation's order (LH, RH, LF, RF).
 pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
@@ -397,10 +398,8 @@ impl Scene {
     /// Read and validate a scene file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let limit = limits::value(limits::SCENE_FILE_BYTES) as u64;
+        let text = read_text_file(path, "a scene", limit, limits::SCENE_FILE_BYTES.0)?;
         Scene::from_str_at(&text, path)
     }
 

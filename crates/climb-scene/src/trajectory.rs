@@ -1,4 +1,5 @@
-//! Trajectory files: timed joint waypoints with grip and release events (JSON).
+//! Trajectory files: timed joint waypoints with grip and release events (JSON), or joints
+//! only (CSV).
 //!
 //! ```json
 //! { "joints": ["neck_yaw", ...], "interpolation": "cubic",
@@ -10,7 +11,26 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-use crate::SceneError;
+use crate::error::human_serde_message;
+use crate::{SceneError, limits, num, read_text_file};
+
+/// How far past a joint limit a setpoint may lie (the planner writes limits back rounded to
+/// f64; 1e-6 rad is far below a servo's resolution of ~0.002 rad).
+pub const JOINT_LIMIT_TOL_RAD: f64 = 1e-6;
+
+fn kind_name(k: EventKind) -> &'static str {
+    match k {
+        EventKind::Grip => "grip",
+        EventKind::Release => "release",
+    }
+}
+
+fn other(k: EventKind) -> EventKind {
+    match k {
+        EventKind::Grip => EventKind::Release,
+        EventKind::Release => EventKind::Grip,
+    }
+}
 
 /// How positions are interpolated between waypoints.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
@@ -63,72 +83,253 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// Read and validate a trajectory file.
+    /// Read and validate a trajectory file: CSV when the name ends in `.csv` (any case),
+    /// JSON otherwise. At most [`limits::TRAJECTORY_FILE_BYTES`] are read.
     pub fn from_file(path: &Path) -> Result<Trajectory, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Trajectory::from_str_at(&text, path)
+        let limit = limits::value(limits::TRAJECTORY_FILE_BYTES) as u64;
+        let text = read_text_file(path, "a trajectory", limit, limits::TRAJECTORY_FILE_BYTES.0)?;
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+        {
+            Trajectory::from_csv_str_at(&text, path)
+        } else {
+            Trajectory::from_str_at(&text, path)
+        }
     }
 
     /// Parse and validate trajectory JSON text.
     pub fn from_str_at(text: &str, path: &Path) -> Result<Trajectory, SceneError> {
-        let t: Trajectory = serde_json::from_str(text).map_err(|e| SceneError::Syntax {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let t: Trajectory = serde_json::from_str(text).map_err(|e| {
+            let raw = e.to_string();
+            let raw = raw.rsplit_once(" at line ").map(|(m, _)| m).unwrap_or(&raw);
+            SceneError::Syntax {
+                path: path.to_path_buf(),
+                line: e.line(),
+                column: e.column(),
+                message: human_serde_message(raw),
+            }
         })?;
-        let bad = |key: String, value: String, message: String| SceneError::Invalid {
+        t.validate(path, &|_| None)?;
+        Ok(t)
+    }
+
+    /// A joints-only trajectory as CSV: a header `t_s,<joint>,<joint>,...` (a `_rad` suffix
+    /// on a joint name is allowed), then one waypoint a line, angles in radians; blank lines
+    /// and lines starting with `#` are skipped. Cubic interpolation, no grip events.
+    /// Validated like the JSON form; errors name the CSV line and the joint.
+    pub fn from_csv_str_at(text: &str, path: &Path) -> Result<Trajectory, SceneError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let bad = |line: usize, key: String, value: &str, message: String| SceneError::Invalid {
             path: path.to_path_buf(),
-            at: None,
+            at: Some((line, 1)),
             key,
-            value,
+            value: format!("{value:?}"),
             message,
         };
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let (header_at, header) = lines.next().ok_or_else(|| {
+            bad(
+                1,
+                "header".into(),
+                "",
+                "empty trajectory CSV: expected a header `t_s,<joint>,...`".into(),
+            )
+        })?;
+        let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+        if cols.first() != Some(&"t_s") || cols.len() < 2 {
+            return Err(bad(
+                header_at + 1,
+                "header".into(),
+                header,
+                "the header must be `t_s` followed by joint names".into(),
+            ));
+        }
+        let joints: Vec<String> = cols[1..]
+            .iter()
+            .map(|c| c.strip_suffix("_rad").unwrap_or(c).to_string())
+            .collect();
+        let mut waypoints = Vec::new();
+        let mut csv_lines = Vec::new();
+        for (i, line) in lines {
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            if fields.len() != cols.len() {
+                return Err(bad(
+                    i + 1,
+                    format!("line {}", i + 1),
+                    line,
+                    format!(
+                        "expected {} values, as in the header, found {}",
+                        cols.len(),
+                        fields.len()
+                    ),
+                ));
+            }
+            let mut vals = Vec::with_capacity(fields.len());
+            for (k, f) in fields.iter().enumerate() {
+                let name = if k == 0 {
+                    "t_s"
+                } else {
+                    joints[k - 1].as_str()
+                };
+                let v: f64 = f.parse().map_err(|_| {
+                    bad(
+                        i + 1,
+                        format!("line {}, {name}", i + 1),
+                        f,
+                        "expected a number".into(),
+                    )
+                })?;
+                if !v.is_finite() {
+                    return Err(bad(
+                        i + 1,
+                        format!("line {}, {name}", i + 1),
+                        f,
+                        "must be finite".into(),
+                    ));
+                }
+                vals.push(v);
+            }
+            waypoints.push(Waypoint {
+                t_s: vals[0],
+                q_rad: vals[1..].to_vec(),
+            });
+            csv_lines.push(i + 1);
+        }
+        let t = Trajectory {
+            joints,
+            interpolation: Interpolation::Cubic,
+            waypoints,
+            events: Vec::new(),
+        };
+        t.validate(path, &|w| csv_lines.get(w).map(|l| (*l, 1)))?;
+        Ok(t)
+    }
+
+    /// The checks every trajectory passes; `waypoint_at` places waypoint `i` in the file
+    /// where known (CSV lines).
+    fn validate(
+        &self,
+        path: &Path,
+        waypoint_at: &dyn Fn(usize) -> Option<(usize, usize)>,
+    ) -> Result<(), SceneError> {
+        let bad = |at: Option<(usize, usize)>, key: String, value: String, message: String| {
+            SceneError::Invalid {
+                path: path.to_path_buf(),
+                at,
+                key,
+                value,
+                message,
+            }
+        };
+        let t = self;
+        if t.joints.is_empty() {
+            return Err(bad(
+                None,
+                "joints".into(),
+                "[]".into(),
+                "a trajectory drives at least one joint".into(),
+            ));
+        }
+        let mut first: std::collections::HashMap<&str, usize> = Default::default();
+        for (i, j) in t.joints.iter().enumerate() {
+            if let Some(k) = first.insert(j.as_str(), i) {
+                return Err(bad(
+                    None,
+                    format!("joints[{i}]"),
+                    format!("{j:?}"),
+                    format!("the joint is already listed as joints[{k}]; each joint once"),
+                ));
+            }
+        }
         if t.waypoints.is_empty() {
             return Err(bad(
+                None,
                 "waypoints".into(),
                 "[]".into(),
                 "a trajectory needs at least one waypoint".into(),
             ));
         }
+        let end_max = limits::value(limits::TRAJECTORY_END_S);
+        let q_max = limits::value(limits::SETPOINT_RAD);
         let mut last = f64::NEG_INFINITY;
         for (i, w) in t.waypoints.iter().enumerate() {
-            if !w.t_s.is_finite() || w.t_s <= last {
+            let at = waypoint_at(i);
+            if !w.t_s.is_finite() || w.t_s <= last || w.t_s < 0.0 {
                 return Err(bad(
+                    at,
                     format!("waypoints[{i}].t_s"),
-                    w.t_s.to_string(),
-                    "waypoint times must be finite and strictly increasing".into(),
+                    num(w.t_s),
+                    "waypoint times must be finite, 0 or more, and strictly increasing".into(),
+                ));
+            }
+            if w.t_s > end_max {
+                return Err(bad(
+                    at,
+                    format!("waypoints[{i}].t_s"),
+                    num(w.t_s),
+                    format!(
+                        "the trajectory ends too late: {} s",
+                        limits::above(limits::TRAJECTORY_END_S)
+                    ),
                 ));
             }
             last = w.t_s;
             if w.q_rad.len() != t.joints.len() {
                 return Err(bad(
+                    at,
                     format!("waypoints[{i}].q_rad"),
                     format!("{} values", w.q_rad.len()),
                     format!("expected {} values, one per joint", t.joints.len()),
                 ));
             }
-            if let Some(v) = w.q_rad.iter().find(|v| !v.is_finite()) {
-                return Err(bad(
-                    format!("waypoints[{i}].q_rad"),
-                    v.to_string(),
-                    "joint angles must be finite".into(),
-                ));
+            for (j, v) in w.q_rad.iter().enumerate() {
+                if !(v.is_finite() && v.abs() <= q_max) {
+                    let message = if v.is_finite() {
+                        format!(
+                            "joint `{}`: |setpoint| is {} rad",
+                            t.joints[j],
+                            limits::above(limits::SETPOINT_RAD)
+                        )
+                    } else {
+                        format!("joint `{}`: must be finite", t.joints[j])
+                    };
+                    return Err(bad(
+                        at,
+                        format!("waypoints[{i}].q_rad[{j}]"),
+                        num(*v),
+                        message,
+                    ));
+                }
             }
         }
         for (i, e) in t.events.iter().enumerate() {
-            if !e.t_s.is_finite() {
+            if !(e.t_s.is_finite() && e.t_s >= 0.0) {
                 return Err(bad(
+                    None,
                     format!("events[{i}].t_s"),
-                    e.t_s.to_string(),
-                    "must be finite".into(),
+                    num(e.t_s),
+                    "event times must be finite and 0 or more".into(),
+                ));
+            }
+            if e.t_s > end_max {
+                return Err(bad(
+                    None,
+                    format!("events[{i}].t_s"),
+                    num(e.t_s),
+                    format!(
+                        "the event is too late: {} s",
+                        limits::above(limits::TRAJECTORY_END_S)
+                    ),
                 ));
             }
             if !crate::LIMBS.contains(&e.limb.as_str()) {
                 return Err(bad(
+                    None,
                     format!("events[{i}].limb"),
                     format!("{:?}", e.limb),
                     "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into(),
@@ -136,13 +337,117 @@ impl Trajectory {
             }
             if e.kind == EventKind::Grip && e.hold.is_none() {
                 return Err(bad(
+                    None,
                     format!("events[{i}].hold"),
                     "none".into(),
                     "a grip event names the hold".into(),
                 ));
             }
         }
-        Ok(t)
+        // Replay the events in time order (file order at equal times): a limb alternates
+        // grip and release, and two hands never hold one ring at once.
+        let mut order: Vec<usize> = (0..t.events.len()).collect();
+        order.sort_by(|&a, &b| t.events[a].t_s.total_cmp(&t.events[b].t_s));
+        let mut state: std::collections::HashMap<&str, (EventKind, usize, Option<&str>)> =
+            Default::default();
+        for &i in &order {
+            let e = &t.events[i];
+            if let Some((kind, k, _)) = state.get(e.limb.as_str())
+                && *kind == e.kind
+            {
+                let what = match e.kind {
+                    EventKind::Grip => "grips while already gripping",
+                    EventKind::Release => "is released twice",
+                };
+                return Err(bad(
+                    None,
+                    format!("events[{i}]"),
+                    format!("{} {} at {} s", kind_name(e.kind), e.limb, num(e.t_s)),
+                    format!(
+                        "the limb {what} (events[{k}] at {} s; no {} between)",
+                        num(t.events[*k].t_s),
+                        kind_name(other(e.kind))
+                    ),
+                ));
+            }
+            if e.kind == EventKind::Grip && e.limb.ends_with("_hand") {
+                let hold = e.hold.as_deref();
+                if let Some((limb, (_, k, _))) = state.iter().find(|(l, (kind, _, h))| {
+                    l.ends_with("_hand") && **l != e.limb && *kind == EventKind::Grip && *h == hold
+                }) {
+                    return Err(bad(
+                        None,
+                        format!("events[{i}]"),
+                        format!(
+                            "grip {} on {} at {} s",
+                            e.limb,
+                            hold.unwrap_or(""),
+                            num(e.t_s)
+                        ),
+                        format!(
+                            "two hands on one hold: {limb} holds it since events[{k}] at {} s",
+                            num(t.events[*k].t_s)
+                        ),
+                    ));
+                }
+            }
+            state.insert(e.limb.as_str(), (e.kind, i, e.hold.as_deref()));
+        }
+        Ok(())
+    }
+
+    /// Checks the trajectory against the robot: every joint exists among `joints` (name,
+    /// lower and upper limit in rad; infinite for a continuous joint) and every setpoint lies
+    /// within its joint's limits (by [`JOINT_LIMIT_TOL_RAD`]). `climb check` and `climb run`
+    /// call this once the URDF is loaded. Errors name the file as `trajectory`; use
+    /// [`Trajectory::check_against_model_at`] to name it.
+    pub fn check_against_model(&self, joints: &[(&str, f64, f64)]) -> Result<(), SceneError> {
+        self.check_against_model_at(Path::new("trajectory"), joints)
+    }
+
+    /// [`Trajectory::check_against_model`], with `path` naming the trajectory in errors.
+    pub fn check_against_model_at(
+        &self,
+        path: &Path,
+        joints: &[(&str, f64, f64)],
+    ) -> Result<(), SceneError> {
+        let mut limits_of = Vec::with_capacity(self.joints.len());
+        for (i, name) in self.joints.iter().enumerate() {
+            match joints.iter().find(|(n, _, _)| n == name) {
+                Some(&(_, lo, hi)) => limits_of.push((lo, hi)),
+                None => {
+                    return Err(SceneError::Invalid {
+                        path: path.to_path_buf(),
+                        at: None,
+                        key: format!("joints[{i}]"),
+                        value: format!("{name:?}"),
+                        message: "the robot has no movable joint of this name".into(),
+                    });
+                }
+            }
+        }
+        for (i, w) in self.waypoints.iter().enumerate() {
+            for (j, (&q, &(lo, hi))) in w.q_rad.iter().zip(&limits_of).enumerate() {
+                if q < lo - JOINT_LIMIT_TOL_RAD || q > hi + JOINT_LIMIT_TOL_RAD {
+                    return Err(SceneError::Invalid {
+                        path: path.to_path_buf(),
+                        at: None,
+                        key: format!("waypoints[{i}].q_rad[{j}]"),
+                        value: num(q),
+                        message: format!(
+                            "joint `{}` at t = {} s is outside its limits {} to {} rad ({:.1}° to {:.1}°)",
+                            self.joints[j],
+                            num(w.t_s),
+                            num(lo),
+                            num(hi),
+                            lo.to_degrees(),
+                            hi.to_degrees()
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Interpolated joint positions at time `t` (held constant outside the waypoints).

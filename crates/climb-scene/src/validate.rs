@@ -1,6 +1,7 @@
 //! Checks a parsed scene for values that parse but make no sense.
 
-use crate::error::line_col;
+use crate::error::{line_col, num};
+use crate::limits::{self, above, below};
 use crate::{LIMBS, Scene, SceneError};
 
 /// Finds where a key sits in the text, for errors.
@@ -57,10 +58,151 @@ impl Locator<'_> {
     }
 }
 
+/// Builds errors that name the scene, the place and the key.
+struct Check<'a> {
+    scene: &'a Scene,
+    loc: Locator<'a>,
+}
+
+impl Check<'_> {
+    /// Where `key` of `[table]` is written.
+    fn at(&self, table: &str, key: &str) -> Option<(usize, usize)> {
+        let header = format!("[{table}]");
+        let start = self.loc.table(&header, 0);
+        if start.is_some() {
+            return self.loc.key_after(start, key);
+        }
+        // `[robot]`-level dotted keys such as `wall.ring.radius_mm` or a parent table.
+        match table.rsplit_once('.') {
+            Some((parent, last)) => self
+                .loc
+                .key_after(self.loc.table(&format!("[{parent}]"), 0), last),
+            None => None,
+        }
+    }
+
+    fn bad(&self, table: &str, key: &str, value: String, message: String) -> SceneError {
+        SceneError::Invalid {
+            path: self.scene.path.clone(),
+            at: self.at(table, key.split(['.', '[']).next().unwrap_or(key)),
+            key: if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            },
+            value,
+            message,
+        }
+    }
+
+    /// `v` must be finite and in `[lo, hi]` (`lo_open`: strictly above `lo`).
+    fn range(
+        &self,
+        table: &str,
+        key: &str,
+        v: f64,
+        lo: f64,
+        lo_open: bool,
+        hi: f64,
+        unit: &str,
+    ) -> Result<(), SceneError> {
+        let low_ok = if lo_open { v > lo } else { v >= lo };
+        if v.is_finite() && low_ok && v <= hi {
+            return Ok(());
+        }
+        let what = if !v.is_finite() {
+            "must be a finite number".to_string()
+        } else if lo == 0.0 && lo_open && !low_ok {
+            "must be a positive number".to_string()
+        } else if lo == 0.0 && !low_ok {
+            "must be zero or positive".to_string()
+        } else {
+            String::new()
+        };
+        let range = format!(
+            "{}{} to {}{unit}",
+            if lo_open { "above " } else { "" },
+            num(lo),
+            num(hi)
+        );
+        let message = if what.is_empty() {
+            format!("must lie in {range}")
+        } else {
+            format!("{what} ({range})")
+        };
+        Err(self.bad(table, key, num(v), message))
+    }
+
+    fn positive(
+        &self,
+        table: &str,
+        key: &str,
+        v: f64,
+        hi: f64,
+        unit: &str,
+    ) -> Result<(), SceneError> {
+        self.range(table, key, v, 0.0, true, hi, unit)
+    }
+
+    fn vec3(
+        &self,
+        table: &str,
+        key: &str,
+        v: &[f64; 3],
+        bound: f64,
+        unit: &str,
+    ) -> Result<(), SceneError> {
+        if let Some(x) = v.iter().find(|x| !(x.is_finite() && x.abs() <= bound)) {
+            let message = if x.is_finite() {
+                format!(
+                    "every component must lie in -{b} to {b}{unit}",
+                    b = num(bound)
+                )
+            } else {
+                "every component must be a finite number".to_string()
+            };
+            return Err(self.bad(table, key, vec_text(v), message));
+        }
+        Ok(())
+    }
+
+    /// A count of work that must stay under a limit.
+    fn work(
+        &self,
+        table: &str,
+        key: &str,
+        value: String,
+        count: f64,
+        what: &str,
+        limit: (&str, f64),
+    ) -> Result<(), SceneError> {
+        if count.is_nan() || count > limits::value(limit) {
+            return Err(self.bad(
+                table,
+                key,
+                value,
+                format!("implies {} {what}, {}", num(count.ceil()), above(limit)),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn vec_text(v: &[f64]) -> String {
+    format!(
+        "[{}]",
+        v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+    )
+}
+
 impl Scene {
     pub(crate) fn validate(&self, text: &str) -> Result<(), SceneError> {
-        let loc = Locator { text };
-        let bad = |at: Option<(usize, usize)>, key: &str, value: String, message: &str| {
+        let c = Check {
+            scene: self,
+            loc: Locator { text },
+        };
+        let loc = &c.loc;
+        let bad_at = |at: Option<(usize, usize)>, key: &str, value: String, message: &str| {
             SceneError::Invalid {
                 path: self.path.clone(),
                 at,
@@ -69,53 +211,135 @@ impl Scene {
                 message: message.to_string(),
             }
         };
-        let positive = |table: &str, key: &str, v: f64| -> Result<(), SceneError> {
-            if !(v.is_finite() && v > 0.0) {
-                let at = loc.key_after(loc.table(&format!("[{table}]"), 0), key);
-                return Err(bad(
+
+        // [robot]
+        let r = &self.robot;
+        if let Some(p) = &r.base_position_m {
+            c.vec3(
+                "robot",
+                "base_position_m",
+                p,
+                limits::value(limits::POSITION_M),
+                " m",
+            )?;
+        }
+        c.vec3("robot", "base_rpy_deg", &r.base_rpy_deg, 360.0, "°")?;
+        for (j, v) in &r.joints_deg {
+            if !(v.is_finite() && v.abs() <= 360.0) {
+                let at = loc.key_after(loc.table("[robot.joints_deg]", 0), j);
+                return Err(bad_at(
                     at,
-                    &format!("{table}.{key}"),
-                    v.to_string(),
-                    "must be a positive number",
+                    &format!("robot.joints_deg.{j}"),
+                    num(*v),
+                    "must be a finite angle in degrees (-360 to 360)",
                 ));
             }
-            Ok(())
-        };
+        }
+
+        // [wall]
         let w = &self.wall;
-        positive("wall", "width_mm", w.width_mm)?;
-        positive("wall", "height_mm", w.height_mm)?;
-        positive("wall", "thickness_mm", w.thickness_mm)?;
-        positive("wall", "hole_pitch_mm", w.hole_pitch_mm)?;
-        if !w.bottom_mm.is_finite() || w.bottom_mm < 0.0 {
-            let at = loc.key_after(loc.table("[wall]", 0), "bottom_mm");
-            return Err(bad(
-                at,
-                "wall.bottom_mm",
-                w.bottom_mm.to_string(),
-                "must be zero or positive",
+        let side = limits::value(limits::WALL_SIDE_MM);
+        if !(w.width_mm.is_finite() && w.width_mm > 0.0) {
+            c.positive("wall", "width_mm", w.width_mm, side, " mm")?;
+        }
+        if w.width_mm > side {
+            return Err(c.bad(
+                "wall",
+                "width_mm",
+                num(w.width_mm),
+                above(limits::WALL_SIDE_MM),
             ));
         }
-        positive("wall.ring", "radius_mm", w.ring.radius_mm)?;
-        positive("wall.ring", "wire_radius_mm", w.ring.wire_radius_mm)?;
-        positive("wall.ring", "standoff_mm", w.ring.standoff_mm)?;
+        if !(w.height_mm.is_finite() && w.height_mm > 0.0) {
+            c.positive("wall", "height_mm", w.height_mm, side, " mm")?;
+        }
+        if w.height_mm > side {
+            return Err(c.bad(
+                "wall",
+                "height_mm",
+                num(w.height_mm),
+                above(limits::WALL_SIDE_MM),
+            ));
+        }
+        c.positive("wall", "thickness_mm", w.thickness_mm, side, " mm")?;
+        c.range("wall", "bottom_mm", w.bottom_mm, 0.0, false, side, " mm")?;
+        c.positive(
+            "wall",
+            "hole_pitch_mm",
+            w.hole_pitch_mm,
+            w.width_mm.max(w.height_mm),
+            " mm",
+        )?;
+        for (k, v) in w.hole_offset_mm.iter().enumerate() {
+            if !(v.is_finite() && v.abs() <= side) {
+                return Err(c.bad(
+                    "wall",
+                    "hole_offset_mm",
+                    vec_text(&w.hole_offset_mm),
+                    format!(
+                        "the {} offset must be a finite number of mm (at most {} mm either way)",
+                        ["x", "y"][k],
+                        num(side)
+                    ),
+                ));
+            }
+        }
+        c.range(
+            "wall",
+            "hole_tolerance_mm",
+            w.hole_tolerance_mm,
+            0.0,
+            false,
+            0.5 * w.hole_pitch_mm,
+            " mm (half the hole pitch)",
+        )?;
+        c.positive("wall.ring", "radius_mm", w.ring.radius_mm, 1000.0, " mm")?;
+        c.positive(
+            "wall.ring",
+            "wire_radius_mm",
+            w.ring.wire_radius_mm,
+            w.ring.radius_mm,
+            " mm (the ring radius)",
+        )?;
+        c.positive(
+            "wall.ring",
+            "standoff_mm",
+            w.ring.standoff_mm,
+            1000.0,
+            " mm",
+        )?;
+        if w.holds.len() as f64 > limits::value(limits::HOLDS) {
+            return Err(c.bad(
+                "",
+                "wall.holds",
+                format!("{} holds", w.holds.len()),
+                above(limits::HOLDS),
+            ));
+        }
         let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
         for (i, h) in w.holds.iter().enumerate() {
             let start = loc.table("[[wall.holds]]", i);
             let key = |k: &str| format!("wall.holds[{i}].{k}");
             if !(h.x_mm.is_finite() && (0.0..=w.width_mm).contains(&h.x_mm)) {
-                return Err(bad(
+                return Err(bad_at(
                     loc.key_after(start, "x_mm"),
                     &key("x_mm"),
-                    h.x_mm.to_string(),
-                    &format!("the hold must lie on the board (0 to {} mm)", w.width_mm),
+                    num(h.x_mm),
+                    &format!(
+                        "the hold must lie on the board (0 to {} mm)",
+                        num(w.width_mm)
+                    ),
                 ));
             }
             if !(h.y_mm.is_finite() && (0.0..=w.height_mm).contains(&h.y_mm)) {
-                return Err(bad(
+                return Err(bad_at(
                     loc.key_after(start, "y_mm"),
                     &key("y_mm"),
-                    h.y_mm.to_string(),
-                    &format!("the hold must lie on the board (0 to {} mm)", w.height_mm),
+                    num(h.y_mm),
+                    &format!(
+                        "the hold must lie on the board (0 to {} mm)",
+                        num(w.height_mm)
+                    ),
                 ));
             }
             for (k, v, o) in [
@@ -123,34 +347,36 @@ impl Scene {
                 ("y_mm", h.y_mm, w.hole_offset_mm[1]),
             ] {
                 let r = (v - o) / w.hole_pitch_mm;
-                if (r - r.round()).abs() * w.hole_pitch_mm > w.hole_tolerance_mm {
-                    return Err(bad(
+                let off_grid = (r - r.round()).abs() * w.hole_pitch_mm;
+                if !(off_grid <= w.hole_tolerance_mm) {
+                    return Err(bad_at(
                         loc.key_after(start, k),
                         &key(k),
-                        v.to_string(),
+                        num(v),
                         &format!(
                             "not on the hole grid (pitch {} mm, offset {} mm); nearest hole is at {} mm",
-                            w.hole_pitch_mm,
-                            o,
-                            o + r.round() * w.hole_pitch_mm
+                            num(w.hole_pitch_mm),
+                            num(o),
+                            num(o + r.round() * w.hole_pitch_mm)
                         ),
                     ));
                 }
             }
             if let Some(id) = &h.id {
                 let ok = id.len() > 1
+                    && id.len() <= 32
                     && id.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
                     && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
                 if !ok {
-                    return Err(bad(
+                    return Err(bad_at(
                         loc.key_after(start, "id"),
                         &key("id"),
                         format!("{id:?}"),
-                        "a hold id is a letter followed by letters, digits or `_`, such as `H17`",
+                        "a hold id is a letter followed by up to 31 letters, digits or `_`, such as `H17`",
                     ));
                 }
                 if let Some(j) = seen.insert(id.clone(), i) {
-                    return Err(bad(
+                    return Err(bad_at(
                         loc.key_after(start, "id"),
                         &key("id"),
                         format!("{id:?}"),
@@ -159,16 +385,26 @@ impl Scene {
                 }
             }
         }
-        // Two holds in the same hole.
-        for (i, a) in w.holds.iter().enumerate() {
-            for (j, b) in w.holds.iter().enumerate().skip(i + 1) {
-                if (a.x_mm - b.x_mm).hypot(a.y_mm - b.y_mm) < 0.5 * w.hole_pitch_mm {
-                    let start = loc.table("[[wall.holds]]", j);
-                    return Err(bad(
+        // Two holds in the same hole (sorted by x so the check stays near-linear for big walls).
+        let mut by_x: Vec<usize> = (0..w.holds.len()).collect();
+        by_x.sort_by(|&a, &b| w.holds[a].x_mm.total_cmp(&w.holds[b].x_mm));
+        let near = 0.5 * w.hole_pitch_mm;
+        for (n, &i) in by_x.iter().enumerate() {
+            let a = &w.holds[i];
+            for &j in &by_x[n + 1..] {
+                let b = &w.holds[j];
+                if b.x_mm - a.x_mm >= near {
+                    break;
+                }
+                if (a.x_mm - b.x_mm).hypot(a.y_mm - b.y_mm) < near {
+                    let (first, second) = (i.min(j), i.max(j));
+                    let h2 = &w.holds[second];
+                    let start = loc.table("[[wall.holds]]", second);
+                    return Err(bad_at(
                         loc.key_after(start, "x_mm"),
-                        &format!("wall.holds[{j}]"),
-                        format!("({}, {})", b.x_mm, b.y_mm),
-                        &format!("sits in the same hole as wall.holds[{i}]"),
+                        &format!("wall.holds[{second}]"),
+                        format!("({}, {})", num(h2.x_mm), num(h2.y_mm)),
+                        &format!("sits in the same hole as wall.holds[{first}]"),
                     ));
                 }
             }
@@ -179,7 +415,7 @@ impl Scene {
                 .key_after(loc.table("[robot.start_holds]", 0), limb)
                 .or_else(|| loc.key_after(loc.table("[robot]", 0), "start_holds"));
             if !LIMBS.contains(&limb.as_str()) {
-                return Err(bad(
+                return Err(bad_at(
                     at,
                     &format!("robot.start_holds.{limb}"),
                     format!("{hold:?}"),
@@ -187,7 +423,7 @@ impl Scene {
                 ));
             }
             if !ids.contains(hold) {
-                return Err(bad(
+                return Err(bad_at(
                     at,
                     &format!("robot.start_holds.{limb}"),
                     format!("{hold:?}"),
@@ -195,180 +431,400 @@ impl Scene {
                 ));
             }
         }
-        for (j, v) in &self.robot.joints_deg {
-            if !v.is_finite() {
-                let at = loc.key_after(loc.table("[robot.joints_deg]", 0), j);
-                return Err(bad(
-                    at,
-                    &format!("robot.joints_deg.{j}"),
-                    v.to_string(),
-                    "must be a finite angle in degrees",
-                ));
-            }
-        }
+
+        // [servos]
         let s = &self.servos;
-        positive("servos", "stall_torque_nm", s.stall_torque_nm)?;
-        positive("servos", "no_load_speed_rad_s", s.no_load_speed_rad_s)?;
-        positive("servos", "kp_nm_per_rad", s.kp_nm_per_rad)?;
-        if !(s.kd_nm_s_per_rad.is_finite() && s.kd_nm_s_per_rad >= 0.0) {
-            let at = loc.key_after(loc.table("[servos]", 0), "kd_nm_s_per_rad");
-            return Err(bad(
-                at,
-                "servos.kd_nm_s_per_rad",
-                s.kd_nm_s_per_rad.to_string(),
-                "must be zero or positive",
+        c.positive(
+            "servos",
+            "stall_torque_nm",
+            s.stall_torque_nm,
+            1000.0,
+            " N·m",
+        )?;
+        if s.no_load_speed_rad_s.is_finite()
+            && s.no_load_speed_rad_s > 0.0
+            && s.no_load_speed_rad_s < limits::value(limits::NO_LOAD_SPEED_MIN_RAD_S)
+        {
+            return Err(c.bad(
+                "servos",
+                "no_load_speed_rad_s",
+                num(s.no_load_speed_rad_s),
+                format!(
+                    "{} (so slow a servo makes every move last for ages)",
+                    below(limits::NO_LOAD_SPEED_MIN_RAD_S)
+                ),
             ));
         }
-        let nonneg = |key: String, v: Option<f64>, table: &str| -> Result<(), SceneError> {
-            match v {
-                Some(v) if !(v.is_finite() && v >= 0.0) => {
-                    let at =
-                        loc.key_after(loc.table(table, 0), key.rsplit('.').next().unwrap_or(&key));
-                    Err(bad(at, &key, v.to_string(), "must be zero or positive"))
-                }
-                _ => Ok(()),
-            }
-        };
-        nonneg(
-            "servos.armature_kg_m2".into(),
-            Some(s.armature_kg_m2),
-            "[servos]",
+        c.positive(
+            "servos",
+            "no_load_speed_rad_s",
+            s.no_load_speed_rad_s,
+            1000.0,
+            " rad/s",
+        )?;
+        c.positive(
+            "servos",
+            "kp_nm_per_rad",
+            s.kp_nm_per_rad,
+            1.0e4,
+            " N·m/rad",
+        )?;
+        c.range(
+            "servos",
+            "kd_nm_s_per_rad",
+            s.kd_nm_s_per_rad,
+            0.0,
+            false,
+            1.0e3,
+            " N·m·s/rad",
+        )?;
+        c.range(
+            "servos",
+            "armature_kg_m2",
+            s.armature_kg_m2,
+            0.0,
+            false,
+            1.0,
+            " kg·m²",
         )?;
         for (j, o) in &s.overrides {
-            let table = format!("[servos.overrides.{j}]");
-            for (k, v) in [
-                ("kp_nm_per_rad", o.kp_nm_per_rad),
-                ("kd_nm_s_per_rad", o.kd_nm_s_per_rad),
-                ("stall_torque_nm", o.stall_torque_nm),
-                ("armature_kg_m2", o.armature_kg_m2),
-                ("damping_nm_s_per_rad", o.damping_nm_s_per_rad),
+            let table = format!("servos.overrides.{j}");
+            for (k, v, hi) in [
+                ("kp_nm_per_rad", o.kp_nm_per_rad, 1.0e4),
+                ("kd_nm_s_per_rad", o.kd_nm_s_per_rad, 1.0e3),
+                ("stall_torque_nm", o.stall_torque_nm, 1000.0),
+                ("armature_kg_m2", o.armature_kg_m2, 1.0),
+                ("damping_nm_s_per_rad", o.damping_nm_s_per_rad, 1.0e3),
             ] {
-                nonneg(format!("servos.overrides.{j}.{k}"), v, &table)?;
+                if let Some(v) = v {
+                    c.range(&table, k, v, 0.0, false, hi, "")?;
+                }
             }
         }
+
+        // [simulation]
         let sim = &self.simulation;
-        positive("simulation", "duration_s", sim.duration_s)?;
-        positive("simulation", "dt_s", sim.dt_s)?;
-        if sim.dt_s > 0.02 {
-            let at = loc.key_after(loc.table("[simulation]", 0), "dt_s");
-            return Err(bad(
-                at,
-                "simulation.dt_s",
-                sim.dt_s.to_string(),
-                "a step above 0.02 s is unstable for this robot",
+        let max_duration = limits::value(limits::DURATION_S);
+        if sim.duration_s > max_duration && sim.duration_s.is_finite() {
+            return Err(c.bad(
+                "simulation",
+                "duration_s",
+                num(sim.duration_s),
+                format!("{} s", above(limits::DURATION_S)),
             ));
         }
+        c.positive(
+            "simulation",
+            "duration_s",
+            sim.duration_s,
+            max_duration,
+            " s",
+        )?;
+        let dt_min = limits::value(limits::DT_MIN_S);
+        if sim.dt_s.is_finite() && sim.dt_s > 0.0 && sim.dt_s < dt_min {
+            return Err(c.bad("simulation", "dt_s", num(sim.dt_s), below(limits::DT_MIN_S)));
+        }
+        c.positive(
+            "simulation",
+            "dt_s",
+            sim.dt_s,
+            0.02,
+            " s; a step above 0.02 s is unstable for this robot",
+        )?;
+        c.work(
+            "simulation",
+            "dt_s",
+            num(sim.dt_s),
+            sim.duration_s / sim.dt_s,
+            "physics steps (duration_s / dt_s)",
+            limits::SIM_STEPS,
+        )?;
         if sim.substeps == 0 {
-            let at = loc.key_after(loc.table("[simulation]", 0), "substeps");
-            return Err(bad(
-                at,
-                "simulation.substeps",
+            return Err(c.bad(
+                "simulation",
+                "substeps",
                 "0".into(),
-                "must be at least 1",
+                "must be at least 1".into(),
             ));
         }
-        positive("simulation", "capture_radius_mm", sim.capture_radius_mm)?;
-        positive("simulation", "grip_break_force_n", sim.grip_break_force_n)?;
-        if !(sim.hook_cone_deg > 0.0 && sim.hook_cone_deg <= 180.0) {
-            let at = loc.key_after(loc.table("[simulation]", 0), "hook_cone_deg");
-            return Err(bad(
-                at,
-                "simulation.hook_cone_deg",
-                sim.hook_cone_deg.to_string(),
-                "must lie in (0, 180] degrees",
+        if sim.substeps as f64 > limits::value(limits::SUBSTEPS) {
+            return Err(c.bad(
+                "simulation",
+                "substeps",
+                num(sim.substeps as f64),
+                above(limits::SUBSTEPS),
             ));
         }
-        if sim.gravity_m_s2.iter().any(|g| !g.is_finite()) {
-            let at = loc.key_after(loc.table("[simulation]", 0), "gravity_m_s2");
-            return Err(bad(
-                at,
-                "simulation.gravity_m_s2",
-                format!("{:?}", sim.gravity_m_s2),
-                "must be finite",
-            ));
-        }
+        c.positive(
+            "simulation",
+            "capture_radius_mm",
+            sim.capture_radius_mm,
+            1000.0,
+            " mm",
+        )?;
+        c.positive(
+            "simulation",
+            "grip_break_force_n",
+            sim.grip_break_force_n,
+            1.0e6,
+            " N",
+        )?;
+        c.positive("simulation", "hook_cone_deg", sim.hook_cone_deg, 180.0, "°")?;
+        c.vec3(
+            "simulation",
+            "gravity_m_s2",
+            &sim.gravity_m_s2,
+            1000.0,
+            " m/s²",
+        )?;
+
+        // [planning]
         let p = &self.planning;
-        positive("planning", "scan_step_mm", p.scan_step_mm)?;
-        positive("planning", "move_duration_s", p.move_duration_s)?;
+        c.positive(
+            "planning",
+            "scan_step_mm",
+            p.scan_step_mm,
+            w.width_mm.max(w.height_mm),
+            " mm (the wall)",
+        )?;
+        c.work(
+            "planning",
+            "scan_step_mm",
+            num(p.scan_step_mm),
+            (w.width_mm / p.scan_step_mm).ceil() * (w.height_mm / p.scan_step_mm).ceil(),
+            "scan points",
+            limits::SCAN_POINTS,
+        )?;
+        c.range(
+            "planning",
+            "arm_reach_mm",
+            p.arm_reach_mm,
+            0.0,
+            false,
+            side,
+            " mm; 0 takes it from the robot",
+        )?;
+        c.range(
+            "planning",
+            "leg_reach_mm",
+            p.leg_reach_mm,
+            0.0,
+            false,
+            side,
+            " mm; 0 takes it from the robot",
+        )?;
+        c.range(
+            "planning",
+            "top_margin_mm",
+            p.top_margin_mm,
+            0.0,
+            false,
+            w.height_mm,
+            " mm (the wall height)",
+        )?;
+        let max_move = limits::value(limits::MOVE_DURATION_S);
+        if p.move_duration_s.is_finite() && p.move_duration_s > max_move {
+            return Err(c.bad(
+                "planning",
+                "move_duration_s",
+                num(p.move_duration_s),
+                above(limits::MOVE_DURATION_S),
+            ));
+        }
+        c.positive(
+            "planning",
+            "move_duration_s",
+            p.move_duration_s,
+            max_move,
+            " s",
+        )?;
         if p.planner != "rhsa" {
-            let at = loc.key_after(loc.table("[planning]", 0), "planner");
-            return Err(bad(
-                at,
-                "planning.planner",
+            return Err(c.bad(
+                "planning",
+                "planner",
                 format!("{:?}", p.planner),
-                "unknown planner (available: \"rhsa\")",
+                "unknown planner (available: \"rhsa\")".into(),
             ));
         }
         if p.equilibrium != "paper" && p.equilibrium != "spatial" {
-            let at = loc.key_after(loc.table("[planning]", 0), "equilibrium");
-            return Err(bad(
-                at,
-                "planning.equilibrium",
+            return Err(c.bad(
+                "planning",
+                "equilibrium",
                 format!("{:?}", p.equilibrium),
-                "unknown equilibrium test (use \"paper\" or \"spatial\")",
+                "unknown equilibrium test (use \"paper\" or \"spatial\")".into(),
             ));
         }
-        let c = &self.camera;
-        if !(c.fov_deg > 1.0 && c.fov_deg < 179.0) {
-            let at = loc.key_after(loc.table("[camera]", 0), "fov_deg");
-            return Err(bad(
-                at,
-                "camera.fov_deg",
-                c.fov_deg.to_string(),
-                "must lie between 1 and 179 degrees",
+
+        // [camera]
+        let cam = &self.camera;
+        let far = limits::value(limits::POSITION_M);
+        c.vec3("camera", "eye_m", &cam.eye_m, far, " m")?;
+        c.vec3("camera", "target_m", &cam.target_m, far, " m")?;
+        c.vec3("camera", "up", &cam.up, 1.0e6, "")?;
+        c.vec3("camera", "kinect_eye_m", &cam.kinect_eye_m, far, " m")?;
+        c.vec3("camera", "kinect_target_m", &cam.kinect_target_m, far, " m")?;
+        if !(cam.fov_deg > 1.0 && cam.fov_deg < 179.0) {
+            return Err(c.bad(
+                "camera",
+                "fov_deg",
+                num(cam.fov_deg),
+                "must lie between 1 and 179 degrees".into(),
             ));
         }
         // Eye, target and up must make a camera: a view direction, and an up not along it.
-        let view: Vec<f64> = (0..3).map(|k| c.target_m[k] - c.eye_m[k]).collect();
-        let cross = [
-            c.up[1] * view[2] - c.up[2] * view[1],
-            c.up[2] * view[0] - c.up[0] * view[2],
-            c.up[0] * view[1] - c.up[1] * view[0],
-        ];
-        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let sin = norm(&cross) / (norm(&view) * norm(&c.up));
-        if sin.is_nan() || sin <= 1e-6 {
-            let key = if norm(&view) > 0.0 { "up" } else { "target_m" };
-            let at = loc.key_after(loc.table("[camera]", 0), key);
-            return Err(bad(
-                at,
-                &format!("camera.{key}"),
-                format!("{:?}", if key == "up" { c.up } else { c.target_m }),
-                "the camera needs a target away from its eye and an up direction not along the view",
+        for (eye, target, ekey) in [
+            (cam.eye_m, cam.target_m, "target_m"),
+            (cam.kinect_eye_m, cam.kinect_target_m, "kinect_target_m"),
+        ] {
+            let view: Vec<f64> = (0..3).map(|k| target[k] - eye[k]).collect();
+            let cross = [
+                cam.up[1] * view[2] - cam.up[2] * view[1],
+                cam.up[2] * view[0] - cam.up[0] * view[2],
+                cam.up[0] * view[1] - cam.up[1] * view[0],
+            ];
+            let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm(&view) <= 1e-9 {
+                return Err(c.bad(
+                    "camera",
+                    ekey,
+                    vec_text(&target),
+                    "the camera needs a target away from its eye".into(),
+                ));
+            }
+            let sin = norm(&cross) / (norm(&view) * norm(&cam.up));
+            if ekey == "target_m" && (sin.is_nan() || sin <= 1e-6) {
+                return Err(c.bad(
+                    "camera",
+                    "up",
+                    vec_text(&cam.up),
+                    "the up direction must not lie along the view direction".into(),
+                ));
+            }
+        }
+        if cam.width_px == 0 || cam.height_px == 0 || cam.width_px > 8192 || cam.height_px > 8192 {
+            return Err(c.bad(
+                "camera",
+                "width_px",
+                format!("{}x{}", cam.width_px, cam.height_px),
+                "image size must be 1 to 8192 pixels a side".into(),
             ));
         }
-        if c.width_px == 0 || c.height_px == 0 || c.width_px > 8192 || c.height_px > 8192 {
-            let at = loc.key_after(loc.table("[camera]", 0), "width_px");
-            return Err(bad(
-                at,
-                "camera.width_px",
-                format!("{}x{}", c.width_px, c.height_px),
-                "image size must be 1 to 8192 pixels a side",
-            ));
-        }
-        positive("outputs", "trace_rate_hz", self.outputs.trace_rate_hz)?;
+
+        // [outputs]
         let o = &self.outputs;
-        if !(o.snapshot_every_s.is_finite() && o.snapshot_every_s >= 0.0) {
-            let at = loc.key_after(loc.table("[outputs]", 0), "snapshot_every_s");
-            return Err(bad(
-                at,
-                "outputs.snapshot_every_s",
-                o.snapshot_every_s.to_string(),
-                "must be zero (none) or a positive interval in seconds",
-            ));
-        }
+        c.positive("outputs", "trace_rate_hz", o.trace_rate_hz, 1.0e6, " Hz")?;
+        c.work(
+            "outputs",
+            "trace_rate_hz",
+            num(o.trace_rate_hz),
+            o.trace_rate_hz * sim.duration_s,
+            "trace rows (trace_rate_hz × simulation.duration_s)",
+            limits::TRACE_ROWS,
+        )?;
+        c.range(
+            "outputs",
+            "snapshot_every_s",
+            o.snapshot_every_s,
+            0.0,
+            false,
+            max_duration,
+            " s; 0: none",
+        )?;
         if let Some(t) = o
             .snapshots_s
             .iter()
-            .find(|t| !(t.is_finite() && **t >= 0.0))
+            .find(|t| !(t.is_finite() && **t >= 0.0 && **t <= max_duration))
         {
-            let at = loc.key_after(loc.table("[outputs]", 0), "snapshots_s");
-            return Err(bad(
-                at,
-                "outputs.snapshots_s",
-                t.to_string(),
-                "snapshot times must be zero or more seconds",
+            return Err(c.bad(
+                "outputs",
+                "snapshots_s",
+                num(*t),
+                format!("snapshot times must lie in 0 to {} s", num(max_duration)),
             ));
+        }
+        let periodic = if o.snapshot_every_s > 0.0 {
+            (sim.duration_s / o.snapshot_every_s).floor() + 1.0
+        } else {
+            0.0
+        };
+        let frames = o.snapshots_s.len() as f64 + periodic;
+        if frames > limits::value(limits::SNAPSHOTS) {
+            let key = if periodic > 0.0 {
+                "snapshot_every_s"
+            } else {
+                "snapshots_s"
+            };
+            let value = if periodic > 0.0 {
+                num(o.snapshot_every_s)
+            } else {
+                format!("{} times", o.snapshots_s.len())
+            };
+            c.work(
+                "outputs",
+                key,
+                value,
+                frames,
+                "snapshot frames",
+                limits::SNAPSHOTS,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Checks the scene's joint names against the robot's movable joints: every
+    /// `robot.joints_deg` key must be a joint, and every `servos.overrides` key a joint or a
+    /// group prefix of at least one joint (`r_shoulder` for `r_shoulder_pitch`, …).
+    /// `climb check` and `climb run` call this once the URDF is loaded.
+    pub fn check_against_joints(&self, joint_names: &[&str]) -> Result<(), SceneError> {
+        // The text only places the error; a scene built from text without a file has none.
+        let limit = limits::value(limits::SCENE_FILE_BYTES) as u64;
+        let text = crate::read_text_file(&self.path, "a scene", limit, limits::SCENE_FILE_BYTES.0)
+            .unwrap_or_default();
+        let c = Check {
+            scene: self,
+            loc: Locator { text: &text },
+        };
+        let list = |names: &[&str]| {
+            let mut shown: Vec<&str> = names.iter().take(8).copied().collect();
+            if names.len() > 8 {
+                shown.push("…");
+            }
+            shown.join(", ")
+        };
+        for j in self.robot.joints_deg.keys() {
+            if !joint_names.contains(&j.as_str()) {
+                return Err(c.bad(
+                    "robot.joints_deg",
+                    j,
+                    num(self.robot.joints_deg[j]),
+                    format!(
+                        "the robot has no movable joint of this name (it has {})",
+                        list(joint_names)
+                    ),
+                ));
+            }
+        }
+        for key in self.servos.overrides.keys() {
+            let hit = joint_names
+                .iter()
+                .any(|n| *n == key || n.starts_with(&format!("{key}_")));
+            if !hit {
+                let at = c
+                    .loc
+                    .table(&format!("[servos.overrides.{key}]"), 0)
+                    .map(|o| line_col(&text, o))
+                    .or_else(|| c.at("servos.overrides", key));
+                return Err(SceneError::Invalid {
+                    path: self.path.clone(),
+                    at,
+                    key: format!("servos.overrides.{key}"),
+                    value: "{ … }".into(),
+                    message: format!(
+                        "names no joint and no group of joints (a group key is a prefix such as `r_shoulder`; joints: {})",
+                        list(joint_names)
+                    ),
+                });
+            }
         }
         Ok(())
     }

@@ -116,7 +116,7 @@ fn unknown_key_names_line_column_and_key() {
 fn wrong_type_names_the_place() {
     let msg = err(&MINIMAL.replace("width_mm = 910", "width_mm = \"wide\""));
     assert!(
-        msg.starts_with("scenes/test.toml:6:12:") && msg.contains("invalid type"),
+        msg.starts_with("scenes/test.toml:6:12:") && msg.contains("expected a number"),
         "{msg}"
     );
 }

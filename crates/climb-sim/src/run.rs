@@ -109,70 +109,15 @@ struct Replay {
     dofs: Vec<usize>,
 }
 
-/// A joints-only trajectory as CSV: a header `t_s,<joint>,<joint>,...` (a `_rad` suffix on a
-/// joint name is allowed), then one waypoint a line, angles in radians; cubic interpolation,
-/// no grip events. Validated like the JSON form.
+/// A joints-only trajectory as CSV (see [`Trajectory::from_csv_str_at`], where the parser
+/// lives now).
 pub fn trajectory_from_csv(text: &str, path: &Path) -> Result<Trajectory, SimError> {
-    let bad = |line: usize, value: &str, message: &str| SimError::BadInput {
-        path: path.to_path_buf(),
-        key: format!("line {line}"),
-        value: format!("{value:?}"),
-        message: message.into(),
-    };
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-    let (_, header) = lines.next().ok_or_else(|| {
-        bad(
-            1,
-            "",
-            "empty trajectory CSV: expected a header `t_s,<joint>,...`",
-        )
-    })?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    if cols.first() != Some(&"t_s") || cols.len() < 2 {
-        return Err(bad(
-            1,
-            header,
-            "the header must be `t_s` followed by joint names",
-        ));
-    }
-    let joints: Vec<String> = cols[1..]
-        .iter()
-        .map(|c| c.strip_suffix("_rad").unwrap_or(c).to_string())
-        .collect();
-    let mut waypoints = Vec::new();
-    for (i, line) in lines {
-        let vals: Result<Vec<f64>, _> = line.split(',').map(|v| v.trim().parse::<f64>()).collect();
-        let vals = vals.map_err(|_| bad(i + 1, line, "expected numbers separated by commas"))?;
-        if vals.len() != cols.len() {
-            return Err(bad(
-                i + 1,
-                line,
-                &format!("expected {} values, as in the header", cols.len()),
-            ));
-        }
-        waypoints.push(serde_json::json!({"t_s": vals[0], "q_rad": vals[1..]}));
-    }
-    let json =
-        serde_json::json!({"joints": joints, "interpolation": "cubic", "waypoints": waypoints});
-    Ok(Trajectory::from_str_at(&json.to_string(), path)?)
+    Ok(Trajectory::from_csv_str_at(text, path)?)
 }
 
 fn load_trajectory(model: &Model, path: &Path) -> Result<Replay, SimError> {
-    let traj = if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
-    {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        trajectory_from_csv(&text, path)?
-    } else {
-        Trajectory::from_file(path)?
-    };
+    // JSON or CSV by the file's extension.
+    let traj = Trajectory::from_file(path)?;
     let mut dofs = Vec::with_capacity(traj.joints.len());
     for (i, name) in traj.joints.iter().enumerate() {
         let d = model.dof_index(name).map_err(|_| SimError::BadInput {
