@@ -185,9 +185,16 @@ fn walk(
     out: &mut Vec<[Point3<f64>; 3]>,
 ) -> Result<(), String> {
     let m = parent * node_transform(node)?;
+    let env = "CLIMB_LIMIT_MESH_TRIANGLES";
+    let max = crate::error::limit_value(env, crate::error::MESH_MAX_TRIANGLES);
     for ig in kids(node, "instance_geometry") {
         let id = attr(ig, "url").unwrap_or("").trim_start_matches('#');
         if let Some(tris) = geoms.get(id) {
+            if (out.len() + tris.len()) as u64 > max {
+                return Err(format!(
+                    "the scene's nodes expand to more than {max} triangles (raise the limit with {env})"
+                ));
+            }
             for t in tris {
                 out.push(t.map(|p| m.transform_point(&p)));
             }
@@ -201,6 +208,13 @@ fn walk(
 
 /// Parse COLLADA text into a triangle mesh (metres, Z up).
 pub fn parse_dae(text: &str) -> Result<TriMesh, String> {
+    // RustyXML builds (and drops) its tree recursively: refuse deep nesting first.
+    let max = crate::error::COLLADA_MAX_DEPTH;
+    if let Err((line, column)) = crate::error::check_xml_depth(text, max) {
+        return Err(format!(
+            "line {line}, column {column}: elements nest more than {max} deep"
+        ));
+    }
     let root: Element = text.parse().map_err(|e| format!("not valid XML: {e:?}"))?;
     let asset = kid(&root, "asset");
     let meter = asset

@@ -4,7 +4,10 @@ use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, V
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::error::{Location, ModelError};
+use crate::error::{
+    Location, ModelError, URDF_FILE_MAX_BYTES, URDF_MAX_DEPTH,
+    check_xml_depth, limit_value, read_capped,
+};
 use crate::model::{
     Geometry, Inertial, Joint, JointId, JointKind, Limits, Link, LinkId, Model, Shape,
 };
@@ -49,10 +52,7 @@ impl Model {
         options: &LoadOptions,
     ) -> Result<Model, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_urdf_text(path)?;
         let mut m = Model::from_urdf_str(&text, path, options)?;
         m.source = Some(path.to_path_buf());
         Ok(m)
@@ -66,6 +66,17 @@ impl Model {
     ) -> Result<Model, ModelError> {
         // urdf-rs refuses an empty `<texture/>` (no filename), which some exporters write;
         // it carries nothing, so drop it (same line count, so locations stay right).
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        // The XML parsers recurse per element: refuse deep nesting before handing them the text.
+        if let Err((line, column)) = check_xml_depth(text, URDF_MAX_DEPTH) {
+            return Err(ModelError::Invalid {
+                path: path.to_path_buf(),
+                location: Some(Location { line, column }),
+                message: format!(
+                    "elements nest more than {URDF_MAX_DEPTH} deep here (a URDF nests about 6 deep)"
+                ),
+            });
+        }
         let cleaned = text.replace("<texture />", "").replace("<texture/>", "");
         let text = cleaned.as_str();
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
@@ -82,7 +93,39 @@ impl Model {
     }
 }
 
-/// Turn urdf-rs's message into one that names the joint type or value when it can.
+/// Read a URDF file: a regular file of at most [`URDF_FILE_MAX_BYTES`], UTF-8.
+fn read_urdf_text(path: &Path) -> Result<String, ModelError> {
+    let env = "CLIMB_LIMIT_URDF_FILE_BYTES";
+    let limit = limit_value(env, URDF_FILE_MAX_BYTES);
+    let unreadable = |message: String| ModelError::Unreadable {
+        path: path.to_path_buf(),
+        message,
+    };
+    let bytes = read_capped(path, "the URDF", limit, env).map_err(unreadable)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let text = std::str::from_utf8(&e.as_bytes()[..good]).unwrap_or("");
+        let l = locate_offset(text, good);
+        ModelError::Invalid {
+            path: path.to_path_buf(),
+            location: Some(l),
+            message: format!(
+                "the file is not UTF-8 text (invalid byte 0x{:02x})",
+                e.as_bytes()[good]
+            ),
+        }
+    })
+}
+
+/// Attributes that hold numbers (or lists of numbers) in a URDF, with their element.
+const NUMERIC_ATTRS: [&str; 20] = [
+    "xyz", "rpy", "size", "radius", "length", "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz",
+    "lower", "upper", "effort", "velocity", "damping", "friction", "scale", "rgba",
+];
+
+/// Turn urdf-rs's message into one that names the place, the element and the value when it
+/// can: an unknown joint type, an attribute that is not a number, malformed XML, an element
+/// where the URDF schema does not allow it.
 fn parse_message(text: &str, raw: &str) -> String {
     let raw = raw.trim();
     if raw.contains("unknown variant") {
@@ -106,7 +149,90 @@ fn parse_message(text: &str, raw: &str) -> String {
             }
         }
     }
-    raw.to_string()
+    // Malformed XML: xml-rs knows the place.
+    use xml_rs::common::Position;
+    let mut reader = xml_rs::EventReader::new(text.as_bytes());
+    loop {
+        match reader.next() {
+            Ok(xml_rs::reader::XmlEvent::EndDocument) => break,
+            Ok(_) => {}
+            Err(e) => {
+                let p = e.position();
+                return format!(
+                    "line {}, column {}: malformed XML: {}",
+                    p.row + 1,
+                    p.column + 1,
+                    short(e.msg())
+                );
+            }
+        }
+    }
+    // A number attribute that is not a number.
+    for attr in NUMERIC_ATTRS {
+        for (at, v) in find_attr_values(text, attr) {
+            if v.split_whitespace().any(|x| x.parse::<f64>().is_err()) {
+                let element = element_at(text, at);
+                return format!(
+                    "line {}, column {}: `<{element} {attr}=\"{}\">`: `{attr}` must be {}",
+                    at.line,
+                    at.column,
+                    short(&v),
+                    if matches!(attr, "xyz" | "rpy" | "size" | "scale" | "rgba") {
+                        "numbers separated by spaces"
+                    } else {
+                        "a number"
+                    }
+                );
+            }
+        }
+    }
+    // serde-xml-rs: "Expected token XmlEvent::EndElement { name, .. }, found StartElement(material, …)"
+    if let Some(rest) = raw.split("found StartElement(").nth(1) {
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+            .collect();
+        if let Some(at) = text.find(&format!("<{name}")) {
+            let l = locate_offset(text, at);
+            return format!(
+                "line {}, column {}: the element `<{name}>` is not allowed here by the URDF schema (first `<{name}>` of the file; check where it sits)",
+                l.line, l.column
+            );
+        }
+    }
+    if raw.contains("missing field") {
+        return format!("{} (an element lacks a required attribute or child)", short(raw));
+    }
+    short(raw)
+}
+
+/// The element name whose tag holds the attribute at `at`.
+fn element_at(text: &str, at: Location) -> String {
+    let offset: usize = text
+        .split_inclusive('\n')
+        .take(at.line - 1)
+        .map(str::len)
+        .sum::<usize>()
+        + at.column
+        - 1;
+    let head = &text[..offset.min(text.len())];
+    head.rfind('<')
+        .map(|p| {
+            head[p + 1..]
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// A message part shortened to 200 characters.
+fn short(s: &str) -> String {
+    if s.chars().count() > 200 {
+        s.chars().take(160).collect::<String>() + "…"
+    } else {
+        s.to_string()
+    }
 }
 
 /// Every `attr="value"` in the text with its location.
@@ -548,6 +674,16 @@ impl Builder<'_> {
             return Ok(found.clone());
         }
         if self.options.allow_missing_meshes {
+            self.warnings.borrow_mut().push(format!(
+                "{}: mesh `{uri}` of link `{link}` not found (looked for {}); loaded without it",
+                self.path.display(),
+                candidates
+                    .iter()
+                    .take(4)
+                    .map(|p| format!("`{}`", p.display()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
             return Ok(candidates
                 .into_iter()
                 .next()
@@ -686,6 +822,12 @@ pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<Pa
             {
                 out.push(anc.join(rel));
             }
+            // A package folder beside the URDF or one of its ancestors (the xarm layout:
+            // `<dir>/xarm_description/...` next to `<dir>/xarm.urdf`).
+            let beside = anc.join(pkg);
+            if beside.is_dir() {
+                out.push(beside.join(rel));
+            }
         }
         for root in roots {
             if package_name(root).as_deref() == Some(pkg)
@@ -704,8 +846,11 @@ pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<Pa
                 }
             }
         }
-        // Last resort: the URDF's folder and its parent, as many exported description packages expect.
+        // Last resort: the URDF's folder and its parent, as many exported description packages
+        // expect; and `package://meshes/x.stl` read as a bare path from the URDF's folder
+        // (ROS tools do so when no package is named so).
         out.push(urdf_dir.join(rel));
+        out.push(urdf_dir.join(pkg).join(rel));
         if let Some(up) = urdf_dir.parent() {
             out.push(up.join(rel));
         }
@@ -724,7 +869,8 @@ pub fn mesh_candidates(uri: &str, urdf_path: &Path, roots: &[PathBuf]) -> Vec<Pa
 
 /// The `<name>` declared by `dir/package.xml`, if there is one.
 fn package_name(dir: &Path) -> Option<String> {
-    let text = std::fs::read_to_string(dir.join("package.xml")).ok()?;
+    let bytes = read_capped(&dir.join("package.xml"), "package.xml", 1 << 20, "").ok()?;
+    let text = String::from_utf8(bytes).ok()?;
     let start = text.find("<name>")? + "<name>".len();
     let end = text[start..].find("</name>")? + start;
     Some(text[start..end].trim().to_string())

@@ -19,7 +19,9 @@ impl TriMesh {
             path: path.to_path_buf(),
             message,
         };
-        let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+        let env = "CLIMB_LIMIT_MESH_FILE_BYTES";
+        let limit = crate::error::limit_value(env, crate::error::MESH_FILE_MAX_BYTES);
+        let bytes = crate::error::read_capped(path, "the mesh", limit, env).map_err(err)?;
         let ext = path
             .extension()
             .and_then(|e| e.to_str())

@@ -14,17 +14,20 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scene = Scene::from_file(&args.scene)?;
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
-    for name in scene.robot.joints_deg.keys() {
-        if model.dof_index(name).is_err() {
-            anyhow::bail!(
-                "{}: `robot.joints_deg.{name}`: the robot `{}` has no movable joint of that name",
-                args.scene.display(),
-                model.name
-            );
-        }
-    }
+    // Movable joints with their limits, in `q` order.
+    let joints: Vec<(&str, f64, f64)> = model
+        .dof_joints
+        .iter()
+        .map(|j| {
+            let j = &model.joints[j.0];
+            (j.name.as_str(), j.limits.lower, j.limits.upper)
+        })
+        .collect();
+    let names: Vec<&str> = joints.iter().map(|j| j.0).collect();
+    scene.check_against_joints(&names)?;
     if let Some(t) = scene.trajectory_path() {
-        climb_scene::trajectory::Trajectory::from_file(&t)?;
+        let traj = climb_scene::trajectory::Trajectory::from_file(&t)?;
+        traj.check_against_model_at(&t, &joints)?;
     }
     let holds = scene.holds();
     let w = &scene.wall;

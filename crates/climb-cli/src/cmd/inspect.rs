@@ -18,6 +18,10 @@ pub struct Args {
     /// Extra folder to search for `package://` URIs (repeatable; ROS_PACKAGE_PATH is also used).
     #[arg(long = "package-path", value_name = "DIR")]
     package_path: Vec<PathBuf>,
+    /// Refuse a URDF whose meshes are missing (by default: a warning, and the summary
+    /// without them).
+    #[arg(long)]
+    strict: bool,
 }
 
 #[derive(Serialize)]
@@ -50,6 +54,7 @@ struct JointRow {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut opts = LoadOptions::lenient_from_env();
     opts.package_roots.extend(args.package_path.iter().cloned());
+    opts.allow_missing_meshes = !args.strict;
     let model = Model::from_urdf_file(&args.urdf, &opts)?;
     for w in &model.warnings {
         eprintln!("warning: {w}");
@@ -61,15 +66,21 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         [0.0; 3]
     };
-    let (height_m, height_from) = match model
-        .geometry_bounds(&base, &q, GeometrySet::Collision)
-        .context("measuring the collision geometry")?
-    {
+    // A mesh that is missing or unreadable: a warning, and the height from the other set
+    // (`--strict`: an error).
+    let bounds = |set: GeometrySet, what: &str| -> anyhow::Result<_> {
+        match model.geometry_bounds(&base, &q, set) {
+            Ok(b) => Ok(b),
+            Err(e) if !args.strict => {
+                eprintln!("warning: {what} geometry not measured: {e}");
+                Ok(None)
+            }
+            Err(e) => Err(e).context(format!("measuring the {what} geometry")),
+        }
+    };
+    let (height_m, height_from) = match bounds(GeometrySet::Collision, "collision")? {
         Some((lo, hi)) => (hi.z - lo.z, "collision"),
-        None => match model
-            .geometry_bounds(&base, &q, GeometrySet::Visual)
-            .context("measuring the visual geometry")?
-        {
+        None => match bounds(GeometrySet::Visual, "visual")? {
             Some((lo, hi)) => (hi.z - lo.z, "visual"),
             None => (0.0, "none"),
         },
