@@ -20,7 +20,10 @@ impl std::fmt::Display for Location {
 pub enum ModelError {
     /// The OS text is in the message once (no `source`, so chain printers do not repeat it).
     #[error("cannot read `{}`: {error}", path.display())]
-    Io { path: PathBuf, error: std::io::Error },
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
     /// A file that is not a regular file, too large, or not UTF-8 text.
     #[error("cannot read `{}`: {message}", path.display())]
     Unreadable { path: PathBuf, message: String },
@@ -86,11 +89,20 @@ pub fn limit_value(env: &str, default: u64) -> u64 {
 
 /// Read a whole file that must be a regular file (links followed) of at most `limit` bytes;
 /// the error says what is wrong without repeating the OS text.
-pub(crate) fn read_capped(path: &std::path::Path, what: &str, limit: u64, env: &str) -> Result<Vec<u8>, String> {
+pub(crate) fn read_capped(
+    path: &std::path::Path,
+    what: &str,
+    limit: u64,
+    env: &str,
+) -> Result<Vec<u8>, String> {
     use std::io::Read;
     let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
     if !meta.is_file() {
-        let kind = if meta.is_dir() { "a folder" } else { "a device, pipe or socket" };
+        let kind = if meta.is_dir() {
+            "a folder"
+        } else {
+            "a device, pipe or socket"
+        };
         return Err(format!("not a regular file (it is {kind})"));
     }
     let too_big = |n: u64| {

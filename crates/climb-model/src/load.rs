@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use crate::error::{
-    Location, ModelError, URDF_FILE_MAX_BYTES, URDF_MAX_DEPTH,
-    check_xml_depth, limit_value, read_capped,
+    Location, ModelError, URDF_FILE_MAX_BYTES, URDF_MAX_DEPTH, check_xml_depth, limit_value,
+    read_capped,
 };
 use crate::model::{
     Geometry, Inertial, Joint, JointId, JointKind, Limits, Link, LinkId, Model, Shape,
@@ -201,7 +201,10 @@ fn parse_message(text: &str, raw: &str) -> String {
         }
     }
     if raw.contains("missing field") {
-        return format!("{} (an element lacks a required attribute or child)", short(raw));
+        return format!(
+            "{} (an element lacks a required attribute or child)",
+            short(raw)
+        );
     }
     short(raw)
 }
