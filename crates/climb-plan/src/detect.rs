@@ -36,6 +36,11 @@ use std::path::Path;
 
 use crate::PlanError;
 
+/// Largest depth image side read from memory, px (a Kinect v1 image is 640 × 480).
+pub const DEPTH_IMAGE_MAX_SIDE_PX: u32 = 8192;
+/// Most memory the PNG decoder may allocate for one depth image, bytes (8192² × 2 bytes).
+pub const DEPTH_IMAGE_MAX_ALLOC_BYTES: u64 = 8192 * 8192 * 2;
+
 /// A depth image, mm, row-major; 0 = no reading.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DepthImage {
@@ -59,6 +64,37 @@ impl DepthImage {
                     img.color()
                 ),
             });
+        };
+        let (width, height) = buf.dimensions();
+        Ok(DepthImage {
+            width,
+            height,
+            depth_mm: buf.into_raw(),
+        })
+    }
+
+    /// Decode a 16-bit grayscale PNG (values in mm) from memory; `path` names it in errors.
+    /// Images larger than [`DEPTH_IMAGE_MAX_SIDE_PX`] a side are refused before decoding.
+    pub fn from_png_bytes(bytes: &[u8], path: &Path) -> Result<DepthImage, PlanError> {
+        let bad = |message: String| PlanError::Image {
+            path: path.into(),
+            message,
+        };
+        let mut reader =
+            image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(DEPTH_IMAGE_MAX_SIDE_PX);
+        limits.max_image_height = Some(DEPTH_IMAGE_MAX_SIDE_PX);
+        limits.max_alloc = Some(DEPTH_IMAGE_MAX_ALLOC_BYTES);
+        reader.limits(limits);
+        let img = reader
+            .decode()
+            .map_err(|e| bad(format!("cannot decode the PNG: {e}")))?;
+        let image::DynamicImage::ImageLuma16(buf) = img else {
+            return Err(bad(format!(
+                "expected a 16-bit grayscale PNG of depths in mm, found {:?}",
+                img.color()
+            )));
         };
         let (width, height) = buf.dimensions();
         Ok(DepthImage {

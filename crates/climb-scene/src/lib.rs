@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 mod error;
 pub mod limits;
 pub mod trajectory;
-pub use error::{SceneError, num, read_text_file, shorten};
+pub use error::{SceneError, num, read_text_file, shorten, text_from_bytes};
 
 /// The four limbs that grip holds, in the dissertation's order (LH, RH, LF, RF).
 pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
