@@ -71,13 +71,13 @@ pub fn shorten(s: &str) -> String {
     }
 }
 
-/// A number as a person writes it: `0.001`, `910`, `1e308`, `1e-9`, `nan`, `inf`.
+/// A number as a person writes it: `0.001`, `910`, `1e6`, `1e308`, `1e-9`, `nan`, `inf`.
 pub fn num(v: f64) -> String {
     if v.is_nan() {
         "nan".into()
     } else if v.is_infinite() {
         if v > 0.0 { "inf".into() } else { "-inf".into() }
-    } else if v != 0.0 && (v.abs() >= 1e7 || v.abs() < 1e-4) {
+    } else if v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-4) {
         format!("{v:e}")
     } else {
         format!("{v}")

@@ -273,7 +273,7 @@ impl Trajectory {
                     format!("waypoints[{i}].t_s"),
                     num(w.t_s),
                     format!(
-                        "the trajectory ends too late: {} s",
+                        "the trajectory ends too late: {}",
                         limits::above(limits::TRAJECTORY_END_S)
                     ),
                 ));
@@ -291,7 +291,7 @@ impl Trajectory {
                 if !(v.is_finite() && v.abs() <= q_max) {
                     let message = if v.is_finite() {
                         format!(
-                            "joint `{}`: |setpoint| is {} rad",
+                            "joint `{}`: the setpoint is {}",
                             t.joints[j],
                             limits::above(limits::SETPOINT_RAD)
                         )
@@ -322,7 +322,7 @@ impl Trajectory {
                     format!("events[{i}].t_s"),
                     num(e.t_s),
                     format!(
-                        "the event is too late: {} s",
+                        "the event is too late: {}",
                         limits::above(limits::TRAJECTORY_END_S)
                     ),
                 ));

@@ -510,7 +510,7 @@ impl Scene {
                 "simulation",
                 "duration_s",
                 num(sim.duration_s),
-                format!("{} s", above(limits::DURATION_S)),
+                above(limits::DURATION_S),
             ));
         }
         c.positive(

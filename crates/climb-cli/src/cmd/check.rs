@@ -1,5 +1,6 @@
 //! `climb check SCENE`: validate a scene and print a short summary.
 
+use anyhow::Context;
 use climb_model::{LoadOptions, Model};
 use climb_scene::Scene;
 use std::path::PathBuf;
@@ -13,7 +14,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scene = Scene::from_file(&args.scene)?;
-    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())?;
+    let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::from_env())
+        .with_context(|| format!("{}: `robot.urdf`", args.scene.display()))?;
     // Movable joints with their limits, in `q` order.
     let joints: Vec<(&str, f64, f64)> = model
         .dof_joints
