@@ -200,6 +200,30 @@ fn parse_message(text: &str, raw: &str) -> String {
             );
         }
     }
+    // "duplicate field `dynamics`": the second such element is the place.
+    if let Some(rest) = raw.split("duplicate field `").nth(1) {
+        let name = rest.split('`').next().unwrap_or("");
+        let tag = format!("<{name}");
+        if let Some(second) = text
+            .match_indices(&tag)
+            .map(|(i, _)| i)
+            .filter(|&i| {
+                text[i + tag.len()..]
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_whitespace() || c == '>' || c == '/')
+            })
+            .nth(1)
+        {
+            let l = locate_offset(text, second);
+            return format!(
+                "line {}, column {}: a second `<{}>` where only one is allowed",
+                l.line,
+                l.column,
+                short(name)
+            );
+        }
+    }
     if raw.contains("missing field") {
         return format!(
             "{} (an element lacks a required attribute or child)",
@@ -243,12 +267,23 @@ fn find_attr_values(text: &str, attr: &str) -> Vec<(Location, String)> {
     let needle = format!("{attr}=\"");
     let mut out = Vec::new();
     let mut start = 0;
+    // Lines counted as the search goes (one pass: a fuzzed 0.5 MB file with 10,000 attributes
+    // took 5 s when each location was counted from the start).
+    let (mut counted, mut line, mut line_start) = (0usize, 1usize, 0usize);
     while let Some(i) = text[start..].find(&needle) {
         let at = start + i;
+        for (k, c) in text.as_bytes()[counted..at].iter().enumerate() {
+            if *c == b'\n' {
+                line += 1;
+                line_start = counted + k + 1;
+            }
+        }
+        counted = at;
         let vstart = at + needle.len();
         if let Some(end) = text[vstart..].find('"') {
+            let column = text[line_start..at].len() + 1;
             out.push((
-                locate_offset(text, at),
+                Location { line, column },
                 text[vstart..vstart + end].to_string(),
             ));
         }

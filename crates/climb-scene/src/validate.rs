@@ -96,6 +96,7 @@ impl Check<'_> {
     }
 
     /// `v` must be finite and in `[lo, hi]` (`lo_open`: strictly above `lo`).
+    #[allow(clippy::too_many_arguments)] // the place (table, key), the value and its range
     fn range(
         &self,
         table: &str,
@@ -318,11 +319,12 @@ impl Scene {
         }
         let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
         for (i, h) in w.holds.iter().enumerate() {
-            let start = loc.table("[[wall.holds]]", i);
+            // Found only for an error: a scan of the text per hold would be quadratic.
+            let start = || loc.table("[[wall.holds]]", i);
             let key = |k: &str| format!("wall.holds[{i}].{k}");
             if !(h.x_mm.is_finite() && (0.0..=w.width_mm).contains(&h.x_mm)) {
                 return Err(bad_at(
-                    loc.key_after(start, "x_mm"),
+                    loc.key_after(start(), "x_mm"),
                     &key("x_mm"),
                     num(h.x_mm),
                     &format!(
@@ -333,7 +335,7 @@ impl Scene {
             }
             if !(h.y_mm.is_finite() && (0.0..=w.height_mm).contains(&h.y_mm)) {
                 return Err(bad_at(
-                    loc.key_after(start, "y_mm"),
+                    loc.key_after(start(), "y_mm"),
                     &key("y_mm"),
                     num(h.y_mm),
                     &format!(
@@ -348,9 +350,9 @@ impl Scene {
             ] {
                 let r = (v - o) / w.hole_pitch_mm;
                 let off_grid = (r - r.round()).abs() * w.hole_pitch_mm;
-                if !(off_grid <= w.hole_tolerance_mm) {
+                if off_grid.is_nan() || off_grid > w.hole_tolerance_mm {
                     return Err(bad_at(
-                        loc.key_after(start, k),
+                        loc.key_after(start(), k),
                         &key(k),
                         num(v),
                         &format!(
@@ -369,7 +371,7 @@ impl Scene {
                     && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
                 if !ok {
                     return Err(bad_at(
-                        loc.key_after(start, "id"),
+                        loc.key_after(start(), "id"),
                         &key("id"),
                         format!("{id:?}"),
                         "a hold id is a letter followed by up to 31 letters, digits or `_`, such as `H17`",
@@ -377,7 +379,7 @@ impl Scene {
                 }
                 if let Some(j) = seen.insert(id.clone(), i) {
                     return Err(bad_at(
-                        loc.key_after(start, "id"),
+                        loc.key_after(start(), "id"),
                         &key("id"),
                         format!("{id:?}"),
                         &format!("the id is already used by wall.holds[{j}]"),
