@@ -30,6 +30,8 @@ use std::time::{Duration, Instant};
 const PER_INPUT_TIMEOUT: Duration = Duration::from_secs(5);
 /// Mutants are cut to this size (the readers' own caps are tested by the unit tests).
 const MAX_INPUT_BYTES: usize = 512 * 1024;
+/// Inputs larger than this are not used as mutation seeds by the fuzz workers.
+const SEED_MAX_BYTES: usize = 64 * 1024;
 /// Mutants of each target tried by the plain `cargo test` replay.
 const REPLAY_MUTATIONS: usize = 300;
 /// An error message longer than this is counted as unclear.
@@ -496,6 +498,9 @@ fn worker(target: &str, seconds: f64, seed: u64) {
         .into_iter()
         .chain(read_dir_files(&fuzz_dir().join("regressions").join(target)))
         .map(|(_, b)| b)
+        // Big regressions (0.5 MB of repeated lines) are replayed, not mutated: they would
+        // slow every mutant down twentyfold.
+        .filter(|b| b.len() <= SEED_MAX_BYTES)
         .collect();
     let out = fuzz_dir().join("out");
     let _ = std::fs::create_dir_all(&out);

@@ -200,6 +200,46 @@ fn parse_message(text: &str, raw: &str) -> String {
             );
         }
     }
+    // "Wrong vector element count, expected 3 found 4 for [1 1 1 1]": find the value.
+    if let Some(v) = raw.split(" for [").nth(1).and_then(|r| r.strip_suffix(']')) {
+        let want: Vec<&str> = v.split_whitespace().collect();
+        for attr in NUMERIC_ATTRS {
+            if let Some((at, value)) = find_attr_values(text, attr)
+                .into_iter()
+                .find(|(_, value)| value.split_whitespace().collect::<Vec<_>>() == want)
+            {
+                let element = element_at(text, at);
+                let count = raw
+                    .split("expected ")
+                    .nth(1)
+                    .and_then(|r| r.split(' ').next());
+                return format!(
+                    "line {}, column {}: `<{element} {attr}=\"{}\">`: `{attr}` must have {} numbers",
+                    at.line,
+                    at.column,
+                    short(&value),
+                    count.unwrap_or("3")
+                );
+            }
+        }
+    }
+    // "unknown variant `plane`, expected one of `box`, …": an unknown geometry element.
+    if let Some(name) = raw
+        .split("unknown variant `")
+        .nth(1)
+        .and_then(|r| r.split('`').next())
+        && let Some(at) = text.find(&format!("<{name}"))
+    {
+        let l = locate_offset(text, at);
+        let expected = raw.split("expected ").nth(1).unwrap_or("");
+        return format!(
+            "line {}, column {}: unknown element `<{}>` (expected {})",
+            l.line,
+            l.column,
+            short(name),
+            short(expected)
+        );
+    }
     // "duplicate field `dynamics`": the second such element is the place.
     if let Some(rest) = raw.split("duplicate field `").nth(1) {
         let name = rest.split('`').next().unwrap_or("");
