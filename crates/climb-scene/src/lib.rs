@@ -16,11 +16,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 mod error;
+pub mod limits;
 pub mod trajectory;
 pub mod walls;
 pub mod world;
 pub use climb_robot::Limb;
-pub use error::SceneError;
+pub use error::{SceneError, num, read_text_file, shorten, text_from_bytes};
 pub use world::{
     ContactRules, Hold as WorldHold, Holds, PlanSettings, SimSettings, StartSpec, WallGeometry,
     World,
@@ -424,10 +425,8 @@ impl Scene {
     /// Read and validate a scene file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let limit = limits::value(limits::SCENE_FILE_BYTES) as u64;
+        let text = read_text_file(path, "a scene", limit, limits::SCENE_FILE_BYTES.0)?;
         Scene::from_str_at(&text, path)
     }
 

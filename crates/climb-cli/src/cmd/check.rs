@@ -20,10 +20,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let robot = climb_pipeline::load_robot(&world)
         .with_context(|| format!("{}: robot.urdf", args.scene.display()))?;
     let model = robot.model();
+    // Movable joints with their limits, in `q` order.
+    let joints: Vec<(&str, f64, f64)> = model
+        .dof_joints
+        .iter()
+        .map(|j| {
+            let j = &model.joints[j.0];
+            (j.name.as_str(), j.limits.lower, j.limits.upper)
+        })
+        .collect();
+    let names: Vec<&str> = joints.iter().map(|j| j.0).collect();
+    scene.check_against_joints(&names)?;
     let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())?.shared();
     world.start_state(&robot)?;
     if let Some(t) = &world.trajectory_path {
         let traj = climb_scene::trajectory::Trajectory::from_file(t)?;
+        traj.check_against_model_at(t, &joints)?;
         climb_sim::replay::check_trajectory(&sim_model, &traj)
             .with_context(|| format!("{}: simulation.trajectory", args.scene.display()))?;
     }
