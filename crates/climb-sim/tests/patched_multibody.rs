@@ -1,0 +1,280 @@
+//! The vendored, patched rapier3d multibody (`vendor/README.md`, issue 12) against pristine
+//! rapier3d 0.36.1: the hang and the reach give the same physics, and the patch's fallback
+//! paths (kinematic dofs, a vanishing pivot) give the same answers as the dense LU.
+//!
+//! Pristine and patched rapier cannot be linked into one binary (same crate name), so the
+//! pristine figures are committed constants: the output of `pristine_figures` (run it with
+//! `CLIMB_PRINT_PRISTINE=1 cargo test --release -p climb-sim --test patched_multibody -- --nocapture`)
+//! on the unpatched vendored copy, at commit "vendor: pristine rapier3d 0.36.1".
+
+mod common;
+
+use climb_sim::{RunOptions, run_scene};
+use nalgebra::{Point3, Vector3};
+
+/// Patched vs pristine CoG, m: a tenth of the CoG goldens' 0.1 mm per axis. The patch
+/// reorders f32 sums (tree factorisation instead of a pivoted LU, structured 6×6 products);
+/// the note's prototype measured 1.6e-7 m over 4 s of the hang.
+const PATCHED_VS_PRISTINE_COG_M: f64 = 1e-5;
+/// Patched vs pristine grip force, N: 1e-3 of the robot's 14.8 N weight (f32 solver noise on
+/// a grip force is ~1e-4 N step to step).
+const PATCHED_VS_PRISTINE_FORCE_N: f64 = 0.015;
+
+/// Sample times of the committed figures, s.
+const TIMES_S: [f64; 6] = [0.5, 1.0, 2.0, 4.0, 6.0, 8.0];
+
+/// Pristine rapier3d 0.36.1, `scenes/hang.toml` (dt 5 ms, 1 substep, 8 PGS iterations):
+/// CoG at `TIMES_S`, m.
+#[rustfmt::skip]
+const PRISTINE_HANG_COG_M: [[f64; 3]; 6] = [[4.5500008872548786e-1, -9.785730539648278e-2, 3.859578869424494e-1], [4.5500009293876587e-1, -9.785732044496852e-2, 3.8595785379681896e-1], [4.550000987532594e-1, -9.785729791029182e-2, 3.8595788641108186e-1], [4.550001265516262e-1, -9.785735076624376e-2, 3.8595788582880375e-1], [4.5500010756824477e-1, -9.785731396589668e-2, 3.859578880310462e-1], [4.5500008086706556e-1, -9.785729863280179e-2, 3.8595788652743934e-1]];
+/// Pristine rapier3d 0.36.1, `scenes/hang.toml`: the four grip forces at t = 2 s, N.
+#[rustfmt::skip]
+const PRISTINE_HANG_GRIPS_N: [[f64; 3]; 4] = [[-6.645393295912072e-3, 1.3774973340332508e0, 5.929755046963692e0], [2.652640796441119e-3, 1.362841110676527e0, 5.915828049182892e0], [3.3774758776417e-3, -1.3780904933810234e0, 1.4957942999899387e0], [5.132907972438261e-4, -1.3631691224873066e0, 1.4667622745037079e0]];
+/// Pristine rapier3d 0.36.1, `scenes/reach.toml`: CoG at `TIMES_S`, m.
+#[rustfmt::skip]
+const PRISTINE_REACH_COG_M: [[f64; 3]; 6] = [[4.548745182099874e-1, -9.785680023753311e-2, 3.8595782413177304e-1], [4.5007117783030254e-1, -9.788767193517298e-2, 3.8596829519356346e-1], [4.45371630790171e-1, -9.79963167744895e-2, 3.860149621651537e-1], [4.3758049197574633e-1, -1.0486730132180001e-1, 3.785793448929809e-1], [4.365057393483936e-1, -1.0461714772989869e-1, 3.7856287470098277e-1], [4.365056820286264e-1, -1.0461692465307637e-1, 3.785628722781482e-1]];
+
+/// CoG at `TIMES_S` and the grip forces at 2 s of a shipped scene's run.
+fn figures(scene: &str) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+    let (model, scene) = common::scene(scene);
+    let opts = RunOptions {
+        duration_s: Some(8.0),
+        ..Default::default()
+    };
+    let out = run_scene(&model, &scene, &opts, &mut |_, _| {}).expect("scene runs");
+    let at = |t: f64| {
+        out.samples
+            .iter()
+            .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
+            .expect("samples")
+    };
+    let cog = TIMES_S.iter().map(|&t| at(t).cog).collect();
+    let grips = at(2.0)
+        .grips
+        .iter()
+        .map(|g| Vector3::from(g.force_n))
+        .collect();
+    (cog, grips)
+}
+
+fn rust_rows(rows: impl Iterator<Item = [f64; 3]>) -> String {
+    rows.map(|r| format!("[{:e}, {:e}, {:e}]", r[0], r[1], r[2]))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+#[test]
+fn pristine_figures() {
+    if std::env::var_os("CLIMB_PRINT_PRISTINE").is_none() {
+        return;
+    }
+    let (hang, grips) = figures("scenes/hang.toml");
+    let (reach, _) = figures("scenes/reach.toml");
+    println!(
+        "const PRISTINE_HANG_COG_M: [[f64; 3]; 6] = [{}];",
+        rust_rows(hang.iter().map(|p| [p.x, p.y, p.z]))
+    );
+    println!(
+        "const PRISTINE_HANG_GRIPS_N: [[f64; 3]; 4] = [{}];",
+        rust_rows(grips.iter().map(|f| [f.x, f.y, f.z]))
+    );
+    println!(
+        "const PRISTINE_REACH_COG_M: [[f64; 3]; 6] = [{}];",
+        rust_rows(reach.iter().map(|p| [p.x, p.y, p.z]))
+    );
+}
+
+/// Largest distance between two point lists, m.
+fn max_dist(a: &[Point3<f64>], b: &[[f64; 3]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - Point3::from(*q)).norm())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn hang_on_the_patched_multibody_matches_pristine_rapier() {
+    let (cog, grips) = figures("scenes/hang.toml");
+    let dev = max_dist(&cog, &PRISTINE_HANG_COG_M);
+    let force_dev = grips
+        .iter()
+        .zip(&PRISTINE_HANG_GRIPS_N)
+        .map(|(f, g)| (f - Vector3::from(*g)).norm())
+        .fold(0.0, f64::max);
+    println!(
+        "hang, patched vs pristine: CoG {:.3e} m, grip forces {:.3e} N",
+        dev, force_dev
+    );
+    assert!(dev <= PATCHED_VS_PRISTINE_COG_M, "CoG off pristine by {dev} m");
+    assert!(
+        force_dev <= PATCHED_VS_PRISTINE_FORCE_N,
+        "grip forces off pristine by {force_dev} N: {grips:?}"
+    );
+    // The physics itself: the four grips carry the weight (issue 6's 1 %).
+    let (model, scene) = common::scene("scenes/hang.toml");
+    let weight = model.total_mass() * scene.gravity();
+    let sum: Vector3<f64> = grips.iter().sum();
+    assert!(
+        (sum + weight).norm() <= 0.01 * weight.norm(),
+        "grips {sum:?} vs weight {weight:?}"
+    );
+}
+
+#[test]
+fn reach_on_the_patched_multibody_matches_pristine_rapier() {
+    let (cog, _) = figures("scenes/reach.toml");
+    let dev = max_dist(&cog, &PRISTINE_REACH_COG_M);
+    println!("reach, patched vs pristine: CoG {dev:.3e} m");
+    assert!(dev <= PATCHED_VS_PRISTINE_COG_M, "CoG off pristine by {dev} m");
+}
+
+mod fallback {
+    //! The patch's fallback paths, on small rapier models built directly.
+
+    use rapier3d::na::{DMatrix, DVector};
+    use rapier3d::prelude::*;
+
+    /// Kinematic-chain vs welded-chain joint angles after 1 s, rad: both are the same
+    /// physics (a kinematic dof at rest is a weld); f32 rounding over 200 steps of a swinging
+    /// pendulum stays below 1e-4 rad.
+    const KINEMATIC_VS_WELDED_RAD: f32 = 1e-3;
+
+    /// A three-link pendulum hanging from a fixed base, swinging about x under a tilted gravity: joint 1
+    /// and joint 3 free revolutes, joint 2 a revolute made kinematic (`kinematic`: true; its
+    /// dof is removed from the mass matrix, the patch's dense fallback) or a weld (false: the
+    /// tree path). Returns the two free joint angles after 1 s and whether the multibody's
+    /// last factorisation took the tree path.
+    fn pendulum(kinematic: bool) -> ([f32; 2], bool) {
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let mut impulse_joints = ImpulseJointSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let base = bodies.insert(RigidBodyBuilder::fixed());
+        let rod = 0.1;
+        let mut parent = base;
+        let mut handles = Vec::new();
+        for i in 0..3 {
+            let body = bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(Vector::new(0.0, 0.0, -rod * (i as f32 + 1.0)))
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::ZERO,
+                        0.1,
+                        Vector::new(1e-4, 1e-4, 1e-4),
+                    ))
+                    .can_sleep(false),
+            );
+            let joint = RevoluteJointBuilder::new(Vector::X)
+                .local_anchor1(Vector::new(0.0, 0.0, if i == 0 { 0.0 } else { -rod }))
+                .local_anchor2(Vector::ZERO)
+                .contacts_enabled(false);
+            let h = if i == 1 {
+                if kinematic {
+                    multibody_joints.insert_kinematic(parent, body, joint, true)
+                } else {
+                    let weld = FixedJointBuilder::new()
+                        .local_anchor1(Vector::new(0.0, 0.0, -rod))
+                        .local_anchor2(Vector::ZERO)
+                        .contacts_enabled(false);
+                    multibody_joints.insert(parent, body, weld, true)
+                }
+            } else {
+                multibody_joints.insert(parent, body, joint, true)
+            };
+            handles.push(h.expect("a tree joint"));
+            parent = body;
+        }
+        let params = IntegrationParameters {
+            dt: 0.005,
+            ..Default::default()
+        };
+        let mut pipeline = PhysicsPipeline::new();
+        let mut islands = IslandManager::new();
+        let mut broad_phase = DefaultBroadPhase::default();
+        let mut narrow_phase = NarrowPhase::new();
+        let mut soft_bodies = SoftBodySet::new();
+        let mut ccd = CCDSolver::new();
+        for _ in 0..200 {
+            pipeline.step(
+                // Tilted gravity: the chain, hanging straight down, starts to swing about x.
+                Vector::new(0.0, 4.0, -9.0),
+                &params,
+                &mut islands,
+                &mut broad_phase,
+                &mut narrow_phase,
+                &mut bodies,
+                &mut colliders,
+                &mut impulse_joints,
+                &mut multibody_joints,
+                &mut soft_bodies,
+                &mut ccd,
+                &(),
+                &(),
+            );
+        }
+        let angle = |h: MultibodyJointHandle| {
+            let (mb, link) = multibody_joints.get(h).expect("joint");
+            mb.link(link).unwrap().joint().coords()[3]
+        };
+        let (mb, _) = multibody_joints.get(handles[0]).expect("joint 1");
+        (
+            [angle(handles[0]), angle(handles[2])],
+            mb.inv_augmented_mass().is_tree(),
+        )
+    }
+
+    #[test]
+    fn a_kinematic_dof_takes_the_dense_path_and_moves_like_a_weld() {
+        let (welded, welded_tree) = pendulum(false);
+        let (kinematic, kinematic_tree) = pendulum(true);
+        println!("after 1 s: welded {welded:?}, kinematic {kinematic:?}");
+        assert!(welded_tree, "no kinematic dof: the tree factorisation");
+        assert!(!kinematic_tree, "a kinematic dof: the dense LU fallback");
+        // It swings (gravity acts): joint 1 has left its start angle.
+        assert!(welded[0].abs() > 0.05, "{welded:?}");
+        for (w, k) in welded.iter().zip(&kinematic) {
+            assert!((w - k).abs() <= KINEMATIC_VS_WELDED_RAD, "{welded:?} vs {kinematic:?}");
+        }
+    }
+
+    /// Residual of a solve, relative to the right-hand side: f32 round-off on a 3 × 3.
+    const SOLVE_REL_TOL: f32 = 1e-5;
+
+    fn residual(m: &DMatrix<f32>, x: &DVector<f32>, b: &DVector<f32>) -> f32 {
+        (m * x - b).norm() / b.norm()
+    }
+
+    #[test]
+    fn a_vanishing_pivot_takes_the_dense_path_and_still_solves() {
+        // A chain 0 ← 1 ← 2 (one root-to-leaf path: every entry is on the tree pattern).
+        let chain = [None, Some(0), Some(1)];
+        // Eliminating dof 2 leaves dof 1 a zero pivot (1 − 1·1/1); the matrix is regular
+        // (det = −1), which the pivoted LU handles.
+        let singular_pivot =
+            DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0]);
+        let b = DVector::from_vec(vec![1.0, 2.0, 3.0]);
+        let mut f = MassFactor::new();
+        f.factor(&singular_pivot, &chain);
+        assert!(!f.is_tree(), "a zero pivot must send it to the dense LU");
+        let mut x = b.clone();
+        assert!(f.solve_mut(&mut x));
+        assert!(residual(&singular_pivot, &x, &b) <= SOLVE_REL_TOL, "{x}");
+
+        // A regular tree: root 0 with two branches 1 and 2 (entries (1, 2) off the pattern).
+        let tree = [None, Some(0), Some(0)];
+        let m = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 0.8, 3.0, 0.0, 0.5, 0.0, 2.0]);
+        f.factor(&m, &tree);
+        assert!(f.is_tree());
+        let mut x = b.clone();
+        assert!(f.solve_mut(&mut x));
+        assert!(residual(&m, &x, &b) <= SOLVE_REL_TOL, "{x}");
+        // A unit right-hand side (a motor row), the sparse case of the solve.
+        let e1 = DVector::from_vec(vec![0.0, 1.0, 0.0]);
+        let mut x = e1.clone();
+        f.solve_mut(&mut x);
+        assert!(residual(&m, &x, &e1) <= SOLVE_REL_TOL, "{x}");
+        // A dof numbered before its parent is not a tree numbering: dense.
+        f.factor(&m, &[Some(1), None, Some(0)]);
+        assert!(!f.is_tree());
+    }
+}
