@@ -1,20 +1,51 @@
-//! Benchmark of the four-grip hang (`scenes/hang.toml`) on one core: wall time per simulated
-//! second for several (dt, substeps), with the accuracy each buys — the largest deviation of
-//! the CoG trace from a reference run at dt = 0.25 ms — and a profile of where a step's time
-//! goes. Prints medians of wall time and of the thread's CPU time (the machine is shared);
-//! asserts nothing.
+//! Benchmark of the four-grip hang (`scenes/hang.toml`) on one core (issue 12): per (dt,
+//! substeps, PGS iterations) the thread's CPU time per step and per simulated second, the wall
+//! time, and the accuracy each buys — the largest deviation of the CoG trace from a reference
+//! run at dt = 0.25 ms; then a profile of a step; then, when the Python package `mujoco` is
+//! importable, the same hang in MuJoCo from the same URDF (`mujoco_hang.py` beside this file),
+//! and as the last line climb/MuJoCo CPU per simulated second at equal accuracy. Medians of
+//! `REPEATS` runs; asserts nothing.
+//!
+//! The PGS iteration count is the compiled-in `SOLVER_PGS_ITERATIONS` (the simulator takes no
+//! option for it); rows for other counts come from rebuilding with the constant changed.
 //!
 //! `cargo bench -p climb-sim --bench hang [-- SECONDS REPEATS]`
 
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
 use climb_model::{LoadOptions, Model};
-use climb_scene::Scene;
+use climb_scene::{LIMBS, Scene};
+use climb_sim::sim::SOLVER_PGS_ITERATIONS;
 use climb_sim::{Sim, StepProfile};
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 /// The reference run's time step, s (issue 6).
 const REFERENCE_DT_S: f64 = 0.00025;
+/// "Equal accuracy": the CoG stays within this of each simulator's own dt = 0.25 ms
+/// reference, m (issue 12).
+const ACCURACY_M: f64 = 1e-5;
+/// Foot share of the weight in the feed-forward (climb-sim's `FOOT_WEIGHT_SHARE`).
+const FOOT_SHARE: f64 = climb_sim::sim::FOOT_WEIGHT_SHARE;
+/// The (dt s, substeps) rows.
+const CONFIGS: [(f64, usize); 10] = [
+    (0.001, 1),
+    (0.002, 1),
+    (0.004, 1),
+    (0.005, 1),
+    (0.008, 1),
+    (0.01, 1),
+    (0.02, 1),
+    (0.005, 2),
+    (0.01, 2),
+    (0.01, 4),
+];
 
-/// CoG sampled every 10 ms of simulated time (dt must divide 10 ms), and the wall seconds.
+/// The CoG is sampled this often, s (every dt of the table divides it).
+const SAMPLE_S: f64 = 0.02;
+
+/// CoG sampled every `SAMPLE_S` of simulated time, and the times.
 fn run(
     model: &Model,
     scene: &Scene,
@@ -31,9 +62,13 @@ fn run(
         sim.enable_profiling();
     }
     let steps = (seconds / dt).round() as usize;
-    let per_sample = (0.01 / dt).round() as usize;
+    let per_sample = (SAMPLE_S / dt).round() as usize;
+    assert!(
+        per_sample >= 1 && (per_sample as f64 * dt - SAMPLE_S).abs() < 1e-9,
+        "dt {dt} s must divide {SAMPLE_S} s"
+    );
     let mut cog = vec![sim.state().cog];
-    // The wall time includes the 100 Hz state sampling (a few µs per sample).
+    // The times include the 100 Hz state sampling (a few µs per sample).
     let t = std::time::Instant::now();
     let cpu0 = cpu_time_s();
     for i in 1..=steps {
@@ -67,6 +102,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// One row of a simulator's table.
+struct Row {
+    label: String,
+    cpu_ms_per_s: f64,
+    dev_m: f64,
+}
+
 fn main() {
     // `profile`: only the scene's own setting, for `perf record`.
     let profile_only = std::env::args().any(|a| a == "profile");
@@ -75,46 +117,49 @@ fn main() {
         .filter_map(|a| a.parse().ok())
         .collect();
     let seconds = args.first().copied().unwrap_or(2.0);
-    let repeats = args.get(1).copied().unwrap_or(5.0) as usize;
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let repeats = args.get(1).copied().unwrap_or(3.0) as usize;
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let scene = Scene::from_file(root.join("scenes/hang.toml")).expect("hang scene");
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).expect("robot");
-    if !profile_only {
-        table(&model, &scene, seconds, repeats);
+    if profile_only {
+        profile(&model, &scene, seconds);
+        return;
     }
+    let climb = table(&model, &scene, seconds, repeats);
     profile(&model, &scene, seconds);
+    let mujoco = mujoco(&root, &model, &scene, seconds, repeats);
+    last_line(&climb, mujoco.as_deref());
 }
 
-fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) {
-    println!("four-grip hang, {seconds} s simulated, median of {repeats} runs, one thread");
+fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) -> Vec<Row> {
+    println!(
+        "four-grip hang, {seconds} s simulated, median of {repeats} runs, one thread, patched rapier3d (vendor/)"
+    );
     let (reference, ref_t, _) = run(model, scene, REFERENCE_DT_S, 1, seconds, false);
     println!(
-        "reference dt = {} ms, 1 substep: {:.1} ms wall per simulated s",
+        "climb reference dt = {} ms, 1 substep, {SOLVER_PGS_ITERATIONS} PGS iterations: {:.1} ms CPU per simulated s",
         REFERENCE_DT_S * 1000.0,
-        1000.0 * ref_t.wall_s / seconds
+        1000.0 * ref_t.cpu_s.unwrap_or(ref_t.wall_s) / seconds
     );
     println!(
-        "{:>8} {:>9} {:>12} {:>10} {:>14} {:>22}",
-        "dt_ms", "substeps", "us_per_step", "ms_per_s", "cpu_ms_per_s", "max_cog_dev_vs_ref_mm"
+        "{:>8} {:>9} {:>10} {:>15} {:>13} {:>14} {:>22}",
+        "dt_ms",
+        "substeps",
+        "pgs_iters",
+        "cpu_us_per_step",
+        "cpu_ms_per_s",
+        "wall_ms_per_s",
+        "max_cog_dev_vs_ref_mm"
     );
-    let configs = [
-        (0.001, 4),
-        (0.001, 1),
-        (0.002, 1),
-        (0.004, 1),
-        (0.005, 1),
-        (0.008, 1),
-        (0.01, 1),
-        (0.02, 1),
-    ];
-    for (dt, sub) in configs {
+    let mut rows = Vec::new();
+    for (dt, sub) in CONFIGS {
         let mut walls = Vec::new();
         let mut cpus = Vec::new();
         let mut cog = Vec::new();
         for _ in 0..repeats {
             let (c, t, _) = run(model, scene, dt, sub, seconds, false);
             walls.push(t.wall_s);
-            cpus.push(t.cpu_s.unwrap_or(f64::NAN));
+            cpus.push(t.cpu_s.unwrap_or(t.wall_s));
             cog = c;
         }
         let dev = cog
@@ -122,19 +167,28 @@ fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) {
             .zip(&reference)
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
-        let w = median(walls);
-        let c = median(cpus);
+        let (w, c) = (median(walls), median(cpus));
         let steps = seconds / dt;
         println!(
-            "{:>8} {:>9} {:>12.1} {:>10.1} {:>14.1} {:>22.4}",
+            "{:>8} {:>9} {:>10} {:>15.1} {:>13.2} {:>14.1} {:>22.4}",
             dt * 1000.0,
             sub,
-            1e6 * w / steps,
-            1000.0 * w / seconds,
+            SOLVER_PGS_ITERATIONS,
+            1e6 * c / steps,
             1000.0 * c / seconds,
+            1000.0 * w / seconds,
             dev * 1000.0
         );
+        rows.push(Row {
+            label: format!(
+                "dt {} ms, {sub} substep(s), {SOLVER_PGS_ITERATIONS} PGS iterations",
+                dt * 1000.0
+            ),
+            cpu_ms_per_s: 1000.0 * c / seconds,
+            dev_m: dev,
+        });
     }
+    rows
 }
 
 /// Where a step's time goes at the scene's own setting.
@@ -145,7 +199,7 @@ fn profile(model: &Model, scene: &Scene, seconds: f64) {
     let per = |x: f64| 1e6 * x / p.steps as f64;
     let step = per(p.control_s + p.physics_s + p.readout_s);
     println!(
-        "profile at the scene's dt = {} ms, {} substep(s), {} steps (µs per step, share):",
+        "profile at the scene's dt = {} ms, {} substep(s), {} steps (wall µs per step, share):",
         dt * 1000.0,
         sub,
         p.steps
@@ -162,4 +216,194 @@ fn profile(model: &Model, scene: &Scene, seconds: f64) {
         );
     }
     println!("  {:<52} {:>8.1}", "total", step);
+}
+
+/// The hang as `mujoco_hang.py` takes it (JSON): the URDF, the initial root pose and joint
+/// angles, per joint the servo (gains, torque limit, armature, damping) and its target with
+/// climb's gravity feed-forward folded in (q* + τ_ff / kp), and the grips (engagement link,
+/// ring centre).
+fn mujoco_input(model: &Model, scene: &Scene) -> serde_json::Value {
+    let sim = Sim::new(model, scene).expect("hang builds");
+    let state = sim.state();
+    let servos = climb_sim::servo::servo_table(model, &scene.servos, &scene.path).expect("servos");
+    let frames = climb_sim::stance::limb_frames(model).expect("limb frames");
+    let mut grips = Vec::new();
+    let mut points = Vec::new();
+    let mut weights = Vec::new();
+    let mut comp_grips = Vec::new();
+    for (limb, link) in &frames {
+        let Some(hold) = scene.robot.start_holds.get(*limb) else {
+            continue;
+        };
+        let centre = sim.holds()[hold];
+        grips.push(serde_json::json!({
+            "limb": limb,
+            "link": model.link(*link).name,
+            "world_m": [centre.x, centre.y, centre.z],
+        }));
+        points.push(centre);
+        weights.push(if limb.ends_with("foot") {
+            FOOT_SHARE
+        } else {
+            1.0
+        });
+        comp_grips.push(*link);
+    }
+    let weight_force = model.total_mass() * scene.gravity();
+    let forces = climb_sim::servo::distribute_weight(&points, &weights, &state.cog, &weight_force);
+    let grips_ff: Vec<_> = comp_grips
+        .iter()
+        .zip(&forces)
+        .map(|(l, f)| (*l, Point3::origin(), *f))
+        .collect();
+    let tau_ff = if scene.servos.gravity_compensation {
+        climb_sim::servo::gravity_compensation(
+            model,
+            &state.world_from_links,
+            &scene.gravity(),
+            &grips_ff,
+        )
+    } else {
+        nalgebra::DVector::zeros(model.dof())
+    };
+    let joints: Vec<_> = model
+        .dof_names()
+        .iter()
+        .enumerate()
+        .map(|(d, name)| {
+            let s = &servos[d];
+            serde_json::json!({
+                "name": name,
+                "q0_rad": state.q[d],
+                "target_rad": state.setpoints[d] + tau_ff[d] / s.kp_nm_per_rad,
+                "kp_nm_per_rad": s.kp_nm_per_rad,
+                "kd_nm_s_per_rad": s.kd_nm_s_per_rad,
+                "force_limit_nm": s.stall_torque_nm,
+                "armature_kg_m2": s.armature_kg_m2,
+                "damping_nm_s_per_rad": s.damping_nm_s_per_rad,
+            })
+        })
+        .collect();
+    let r = state.world_from_root;
+    let q = r.rotation.quaternion();
+    let g: Vector3<f64> = scene.gravity();
+    serde_json::json!({
+        "urdf": scene.urdf_path(),
+        "root_pos_m": [r.translation.x, r.translation.y, r.translation.z],
+        "root_quat_wxyz": [q.w, q.i, q.j, q.k],
+        "gravity_m_s2": [g.x, g.y, g.z],
+        "joints": joints,
+        "grips": grips,
+        "limbs": LIMBS,
+    })
+}
+
+/// MuJoCo's rows, or `None` (with the reason printed) when it cannot run.
+fn mujoco(
+    root: &Path,
+    model: &Model,
+    scene: &Scene,
+    seconds: f64,
+    repeats: usize,
+) -> Option<Vec<Row>> {
+    let probe = Command::new("python3")
+        .args(["-c", "import mujoco; print(mujoco.__version__)"])
+        .output();
+    let version = match probe {
+        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).trim().to_string(),
+        _ => {
+            println!(
+                "mujoco: the Python package is not importable (`pip install mujoco`); climb's figures only"
+            );
+            return None;
+        }
+    };
+    let dir = std::env::temp_dir().join(format!("climb-hang-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).ok()?;
+    let input = dir.join("hang.json");
+    let mut f = std::fs::File::create(&input).ok()?;
+    f.write_all(mujoco_input(model, scene).to_string().as_bytes())
+        .ok()?;
+    drop(f);
+    let script = root.join("crates/climb-sim/benches/mujoco_hang.py");
+    let dts: Vec<String> = CONFIGS
+        .iter()
+        .filter(|c| c.1 == 1)
+        .map(|c| c.0.to_string())
+        .collect();
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(&input)
+        .args(["--seconds", &seconds.to_string()])
+        .args(["--repeats", &repeats.to_string()])
+        .args(["--reference-dt", &REFERENCE_DT_S.to_string()])
+        .args(["--sample", &SAMPLE_S.to_string()])
+        .arg("--dt")
+        .args(&dts)
+        .output();
+    if std::env::var_os("CLIMB_BENCH_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let out = match out {
+        Ok(o) if o.status.success() => o,
+        Ok(o) => {
+            println!(
+                "mujoco {version}: mujoco_hang.py failed: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+            return None;
+        }
+        Err(e) => {
+            println!("mujoco {version}: cannot run python3: {e}");
+            return None;
+        }
+    };
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut rows = Vec::new();
+    for line in text.lines() {
+        println!("{line}");
+        // Data rows: "dt_ms cpu_us_per_step cpu_ms_per_s max_cog_dev_mm".
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .unwrap_or_default();
+        if v.len() == 4 {
+            rows.push(Row {
+                label: format!("dt {} ms", v[0]),
+                cpu_ms_per_s: v[2],
+                dev_m: v[3] / 1000.0,
+            });
+        }
+    }
+    Some(rows)
+}
+
+/// The cheapest row within `ACCURACY_M` of its reference.
+fn cheapest(rows: &[Row]) -> Option<&Row> {
+    rows.iter()
+        .filter(|r| r.dev_m <= ACCURACY_M)
+        .min_by(|a, b| a.cpu_ms_per_s.total_cmp(&b.cpu_ms_per_s))
+}
+
+fn last_line(climb: &[Row], mujoco: Option<&[Row]>) {
+    let acc = ACCURACY_M * 1000.0;
+    let c = cheapest(climb);
+    match (c, mujoco.and_then(cheapest)) {
+        (Some(c), Some(m)) => println!(
+            "climb/MuJoCo at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.2} ms / {:.2} ms CPU per simulated s = {:.1}x (climb {}; MuJoCo {})",
+            c.cpu_ms_per_s,
+            m.cpu_ms_per_s,
+            c.cpu_ms_per_s / m.cpu_ms_per_s,
+            c.label,
+            m.label
+        ),
+        (Some(c), None) => println!(
+            "climb at CoG <= {acc} mm: {:.2} ms CPU per simulated s ({}); no MuJoCo figure to compare",
+            c.cpu_ms_per_s, c.label
+        ),
+        (None, _) => println!(
+            "climb: no setting in the table keeps the CoG within {acc} mm at {SOLVER_PGS_ITERATIONS} PGS iterations"
+        ),
+    }
 }

@@ -39,9 +39,11 @@ pub const FOOT_WEIGHT_SHARE: f64 = 0.25;
 /// seats on its ring while the arm's last motion dies out (the limb-move phases last ≥ 0.5 s).
 pub const HOOK_SEAT_S: f64 = 0.3;
 /// PGS iterations per substep. rapier does not warm-start a multibody's internal (motor)
-/// constraints, so one iteration leaves the servos short of their law: 2.4e-3 rad steady error
-/// in the hang at dt = 4 ms; 8 iterations give 9e-5 rad for 6 % more time (docs/simulation.md).
-pub const SOLVER_PGS_ITERATIONS: usize = 8;
+/// constraints, so few iterations leave the servos short of their law and the CoG off: on the
+/// hang at dt = 5 ms, 8 iterations put the CoG 0.094 mm from a dt = 0.25 ms run, 16 give
+/// 0.014 mm, 32 give 0.0005 mm (0.0026 mm at dt = 10 ms) for ~1 µs per iteration and step
+/// with the patched multibody (issue 12, `cargo bench -p climb-sim --bench hang`).
+pub const SOLVER_PGS_ITERATIONS: usize = 32;
 /// A joint's limit constraint is active when the joint is within this angle (plus two steps
 /// of travel) of a limit, rad; farther away it cannot be reached within the step.
 pub const LIMIT_ACTIVATION_RAD: f64 = 0.05;

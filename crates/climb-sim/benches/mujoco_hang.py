@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""The four-grip hang of scenes/hang.toml in MuJoCo, for `cargo bench -p climb-sim --bench hang`.
+
+The bench writes the hang as JSON (URDF path, initial root pose and joint angles, per joint the
+servo gains, torque limit, armature, damping and the target with climb's gravity feed-forward
+folded in, the grips' engagement links and ring centres). This builds the same model from the
+same URDF (free pelvis, the URDF's hinges and limits, position actuators kp / kv with climb's
+torque limit, the grips as `connect` equalities between a site at the engagement frame and one
+at the ring centre, solimp 0.9999; gravity 9.80665; implicitfast, Newton; contacts off — the
+hang touches nothing), and prints per dt: CPU µs per step, CPU ms per simulated second and the
+largest CoG deviation from its own dt = 0.25 ms run (CoG sampled every --sample s), one row a line:
+"dt_ms cpu_us_per_step cpu_ms_per_s max_cog_dev_mm". Other lines are comments.
+"""
+
+import argparse
+import json
+import re
+import sys
+import time
+
+import mujoco
+import numpy as np
+
+
+def build(hang, dt):
+    text = open(hang["urdf"]).read()
+    # Collisions and visuals are not needed (the hang touches nothing; meshes are package://).
+    text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
+    text = re.sub(r"<collision>.*?</collision>", "", text, flags=re.S)
+    # Keep the engagement frames (fixed links) as bodies for the grip sites.
+    text = re.sub(
+        r"(<robot[^>]*>)",
+        r'\1<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="true"/></mujoco>',
+        text,
+        count=1,
+    )
+    spec = mujoco.MjSpec.from_string(text)
+    spec.option.timestep = dt
+    spec.option.gravity = hang["gravity_m_s2"]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    root = spec.worldbody.first_body()
+    root.add_freejoint(name="root")
+    for j in hang["joints"]:
+        js = spec.joint(j["name"])
+        js.armature = j["armature_kg_m2"]
+        js.damping = [j["damping_nm_s_per_rad"], 0.0, 0.0]
+        act = spec.add_actuator(name=j["name"], target=j["name"])
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.set_to_position(kp=j["kp_nm_per_rad"], kv=j["kd_nm_s_per_rad"])
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-j["force_limit_nm"], j["force_limit_nm"]]
+    for g in hang["grips"]:
+        spec.body(g["link"]).add_site(name=g["limb"] + "_frame", pos=[0, 0, 0])
+        spec.worldbody.add_site(name=g["limb"] + "_ring", pos=g["world_m"])
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_CONNECT,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            name1=g["limb"] + "_frame",
+            name2=g["limb"] + "_ring",
+            solimp=[0.9999, 0.9999, 0.001, 0.5, 2],
+        )
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.joint("root").qpos[:] = hang["root_pos_m"] + hang["root_quat_wxyz"]
+    for j in hang["joints"]:
+        data.joint(j["name"]).qpos[0] = j["q0_rad"]
+        data.actuator(j["name"]).ctrl[0] = j["target_rad"]
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def run(hang, dt, seconds, sample):
+    model, data = build(hang, dt)
+    per_sample = round(sample / dt)
+    if per_sample < 1 or abs(per_sample * dt - sample) > 1e-9:
+        raise SystemExit(f"dt {dt} s must divide the sampling interval {sample} s")
+    samples = round(seconds / sample)
+    cog = [data.subtree_com[0].copy()]
+    t0 = time.thread_time()
+    for _ in range(samples):
+        mujoco.mj_step(model, data, nstep=per_sample)
+        cog.append(data.subtree_com[0].copy())
+    cpu = time.thread_time() - t0
+    return np.array(cog), cpu
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("hang")
+    ap.add_argument("--seconds", type=float, default=2.0)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--reference-dt", type=float, default=0.00025)
+    ap.add_argument("--sample", type=float, default=0.02)
+    ap.add_argument("--dt", type=float, nargs="+", required=True)
+    a = ap.parse_args()
+    hang = json.load(open(a.hang))
+    ref, ref_cpu = run(hang, a.reference_dt, a.seconds, a.sample)
+    model, data = build(hang, a.reference_dt)
+    print(
+        f"# mujoco {mujoco.__version__}: {model.nv} dofs, {model.nu} actuators, "
+        f"{model.neq} connect equalities, mass {sum(model.body_mass):.4f} kg; "
+        f"reference dt = {a.reference_dt * 1000} ms: {1000 * ref_cpu / a.seconds:.1f} ms CPU per simulated s"
+    )
+    print("# dt_ms cpu_us_per_step cpu_ms_per_s max_cog_dev_vs_ref_mm")
+    for dt in a.dt:
+        cpus = []
+        for _ in range(a.repeats):
+            cog, cpu = run(hang, dt, a.seconds, a.sample)
+            cpus.append(cpu)
+        cpu = sorted(cpus)[len(cpus) // 2]
+        n = min(len(cog), len(ref))
+        dev = np.linalg.norm(cog[:n] - ref[:n], axis=1).max()
+        steps = a.seconds / dt
+        print(f"{dt * 1000:g} {1e6 * cpu / steps:.2f} {1000 * cpu / a.seconds:.3f} {dev * 1000:.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
