@@ -43,7 +43,7 @@ const CONFIGS: [(f64, usize); 10] = [
 ];
 
 /// The CoG is sampled this often, s (every dt of the table divides it).
-const SAMPLE_S: f64 = 0.02;
+const SAMPLE_S: f64 = 0.04;
 
 /// CoG sampled every `SAMPLE_S` of simulated time, and the times.
 fn run(

@@ -92,7 +92,7 @@ def main():
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--reference-dt", type=float, default=0.00025)
-    ap.add_argument("--sample", type=float, default=0.02)
+    ap.add_argument("--sample", type=float, default=0.04)
     ap.add_argument("--dt", type=float, nargs="+", required=True)
     a = ap.parse_args()
     hang = json.load(open(a.hang))

@@ -106,7 +106,10 @@ fn hang_on_the_patched_multibody_matches_pristine_rapier() {
         "hang, patched vs pristine: CoG {:.3e} m, grip forces {:.3e} N",
         dev, force_dev
     );
-    assert!(dev <= PATCHED_VS_PRISTINE_COG_M, "CoG off pristine by {dev} m");
+    assert!(
+        dev <= PATCHED_VS_PRISTINE_COG_M,
+        "CoG off pristine by {dev} m"
+    );
     assert!(
         force_dev <= PATCHED_VS_PRISTINE_FORCE_N,
         "grip forces off pristine by {force_dev} N: {grips:?}"
@@ -126,7 +129,10 @@ fn reach_on_the_patched_multibody_matches_pristine_rapier() {
     let (cog, _) = figures("scenes/reach.toml");
     let dev = max_dist(&cog, &PRISTINE_REACH_COG_M);
     println!("reach, patched vs pristine: CoG {dev:.3e} m");
-    assert!(dev <= PATCHED_VS_PRISTINE_COG_M, "CoG off pristine by {dev} m");
+    assert!(
+        dev <= PATCHED_VS_PRISTINE_COG_M,
+        "CoG off pristine by {dev} m"
+    );
 }
 
 mod fallback {
@@ -234,7 +240,10 @@ mod fallback {
         // It swings (gravity acts): joint 1 has left its start angle.
         assert!(welded[0].abs() > 0.05, "{welded:?}");
         for (w, k) in welded.iter().zip(&kinematic) {
-            assert!((w - k).abs() <= KINEMATIC_VS_WELDED_RAD, "{welded:?} vs {kinematic:?}");
+            assert!(
+                (w - k).abs() <= KINEMATIC_VS_WELDED_RAD,
+                "{welded:?} vs {kinematic:?}"
+            );
         }
     }
 
