@@ -9,7 +9,8 @@
 //! The PGS iteration count is the compiled-in `SOLVER_PGS_ITERATIONS` (the simulator takes no
 //! option for it); rows for other counts come from rebuilding with the constant changed.
 //!
-//! `cargo bench -p climb-sim --bench hang [-- SECONDS REPEATS]`
+//! `cargo bench -p climb-sim --bench hang [-- SECONDS REPEATS]` (defaults 2 s, 3 runs);
+//! `CLIMB_BENCH_KEEP=1` keeps the JSON handed to `mujoco_hang.py` (in the temp folder).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
