@@ -38,6 +38,8 @@ enum Command {
     Render(cmd::render::Args),
     /// Render the simulated Kinect depth image of a scene.
     Depth(cmd::depth::Args),
+    /// Monte Carlo sweeps: run (locally or as one shard), `merge` shard folders, `report`.
+    Sweep(cmd::sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
         Command::Run(a) => cmd::run::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::Depth(a) => cmd::depth::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
     };
     match result {
         Ok(code) => code,

@@ -8,6 +8,7 @@ pub mod plan;
 pub mod render;
 pub mod run;
 pub mod statics;
+pub mod sweep;
 
 /// An error meaning "the job ran but did not reach its goal": exit code 1, not 2.
 #[derive(Debug)]

@@ -1,0 +1,158 @@
+//! From a run index to its parameter values and its derived scene. Pure functions of the
+//! sweep and the index: the same index gives the same run on any worker, shard or machine.
+
+use crate::file::{Sweep, Variation};
+use crate::rng::Stream;
+use std::path::Path;
+
+/// The point and draw of a run. Runs are numbered draw-major (all points of draw 0, then all
+/// of draw 1, …) so a sweep stopped early has covered every point about equally.
+pub fn point_and_draw(sweep: &Sweep, index: u64) -> (u64, u64) {
+    let points = sweep.points();
+    (index % points, index / points)
+}
+
+/// The value of every parameter (in file order) in run `index`.
+pub fn values(sweep: &Sweep, index: u64) -> Vec<f64> {
+    let (mut point, _) = point_and_draw(sweep, index);
+    // Mixed radix over the listed parameters, the last one varying fastest.
+    let mut listed: Vec<Option<f64>> = vec![None; sweep.parameters.len()];
+    for (k, p) in sweep.parameters.iter().enumerate().rev() {
+        if let Some(v) = p.variation.listed() {
+            let n = v.len() as u64;
+            listed[k] = Some(v[(point % n) as usize]);
+            point /= n;
+        }
+    }
+    sweep
+        .parameters
+        .iter()
+        .zip(listed)
+        .map(|(p, l)| {
+            let s = Stream::new(sweep.seed, index, &p.name);
+            match (&p.variation, l) {
+                (_, Some(v)) => v,
+                (Variation::Normal { mean, std }, None) => mean + std * s.normal_at(0),
+                (Variation::Uniform { low, high }, None) => low + (high - low) * s.uniform_at(0),
+                (Variation::Values(_), None) => unreachable!("listed values are assigned above"),
+            }
+        })
+        .collect()
+}
+
+/// The scene of run `index` as TOML text: the base scene written out in full (paths made
+/// absolute so the file works from the run's folder), with every parameter applied.
+/// `keep_all` leaves the CoG plot on; otherwise it is switched off to save time.
+pub fn scene_text(sweep: &Sweep, index: u64, keep_all: bool) -> Result<String, String> {
+    let scene = climb_scene::Scene::from_file(&sweep.base_scene).map_err(|e| e.to_string())?;
+    let mut v = toml::Value::try_from(&scene).map_err(|e| e.to_string())?;
+    let abs = |p: &Path| scene.resolve(p).display().to_string();
+    set(&mut v, "robot.urdf", toml::Value::String(abs(&scene.robot.urdf)))?;
+    if let Some(t) = &scene.simulation.trajectory {
+        set(&mut v, "simulation.trajectory", toml::Value::String(abs(t)))?;
+    }
+    if !keep_all {
+        set(&mut v, "outputs.cog_plot", toml::Value::Boolean(false))?;
+    }
+    let vals = values(sweep, index);
+    let mut header = format!(
+        "# Run {index} of the sweep `{}` (seed {}):\n",
+        sweep.path.display(),
+        sweep.seed
+    );
+    for (p, x) in sweep.parameters.iter().zip(&vals) {
+        header.push_str(&format!("#   {} = {x}\n", p.name));
+        let x = *x;
+        match p.name.as_str() {
+            "hold_noise_mm" => {
+                let s = Stream::new(sweep.seed, index, "hold_noise_mm.offsets");
+                if let Some(holds) = get_mut(&mut v, "wall.holds").and_then(|h| h.as_array_mut()) {
+                    for (i, h) in holds.iter_mut().enumerate() {
+                        for (c, key) in ["x_mm", "y_mm"].iter().enumerate() {
+                            let dz = x * s.normal_at(2 * i as u64 + c as u64);
+                            if let Some(val) = h.get_mut(*key) {
+                                *val = toml::Value::Float(number(val)? + dz);
+                            }
+                        }
+                    }
+                }
+                // Moved holds leave the drilled grid: a tolerance of half a pitch admits any
+                // position (no point is farther than that from the nearest hole).
+                if x > 0.0 {
+                    let half = scene.wall.hole_pitch_mm / 2.0;
+                    set(
+                        &mut v,
+                        "wall.hole_tolerance_mm",
+                        toml::Value::Float(scene.wall.hole_tolerance_mm.max(half)),
+                    )?;
+                }
+            }
+            "stall_torque_scale" => scale_servo(&mut v, "stall_torque_nm", x)?,
+            "kp_scale" => scale_servo(&mut v, "kp_nm_per_rad", x)?,
+            "kd_scale" => scale_servo(&mut v, "kd_nm_s_per_rad", x)?,
+            "no_load_speed_scale" => {
+                let old = number(get_mut(&mut v, "servos.no_load_speed_rad_s").ok_or("no servos.no_load_speed_rad_s")?)?;
+                set(&mut v, "servos.no_load_speed_rad_s", toml::Value::Float(old * x))?;
+            }
+            "dt_s" => set(&mut v, "simulation.dt_s", toml::Value::Float(x))?,
+            key => {
+                let old = get_mut(&mut v, key).ok_or_else(|| format!("the scene has no key `{key}`"))?;
+                *old = match old {
+                    toml::Value::Integer(_) if x.fract() == 0.0 => toml::Value::Integer(x as i64),
+                    toml::Value::Integer(_) => {
+                        return Err(format!("`{key}` = {x}: the scene key takes a whole number"));
+                    }
+                    _ => toml::Value::Float(x),
+                };
+            }
+        }
+    }
+    let body = toml::to_string(&v).map_err(|e| e.to_string())?;
+    Ok(header + &body)
+}
+
+/// Multiply a servo value and every override of it by `factor`.
+fn scale_servo(v: &mut toml::Value, key: &str, factor: f64) -> Result<(), String> {
+    let path = format!("servos.{key}");
+    let old = number(get_mut(v, &path).ok_or_else(|| format!("no `{path}`"))?)?;
+    set(v, &path, toml::Value::Float(old * factor))?;
+    if let Some(overrides) = get_mut(v, "servos.overrides").and_then(|o| o.as_table_mut()) {
+        for (_, o) in overrides.iter_mut() {
+            if let Some(val) = o.get_mut(key) {
+                *val = toml::Value::Float(number(val)? * factor);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn number(v: &toml::Value) -> Result<f64, String> {
+    match v {
+        toml::Value::Float(x) => Ok(*x),
+        toml::Value::Integer(i) => Ok(*i as f64),
+        other => Err(format!("expected a number, found a {}", other.type_str())),
+    }
+}
+
+fn get_mut<'a>(v: &'a mut toml::Value, key: &str) -> Option<&'a mut toml::Value> {
+    key.split('.').try_fold(v, |v, part| v.get_mut(part))
+}
+
+/// Set a dotted key, creating the tables on the way.
+fn set(v: &mut toml::Value, key: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().unwrap_or(key);
+    let mut t = v;
+    for p in parts {
+        let table = t
+            .as_table_mut()
+            .ok_or_else(|| format!("`{key}`: `{p}` is not a table"))?;
+        t = table
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+    }
+    t.as_table_mut()
+        .ok_or_else(|| format!("`{key}`: not inside a table"))?
+        .insert(last.to_string(), value);
+    Ok(())
+}
