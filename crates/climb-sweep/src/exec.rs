@@ -26,7 +26,11 @@ pub struct Shard {
 impl Shard {
     /// Parse `I/N` (0 ≤ I < N).
     pub fn parse(s: &str) -> Result<Shard, SweepError> {
-        let bad = || SweepError::Shard(format!("--shard `{s}`: expected I/N with 0 <= I < N, e.g. 0/4"));
+        let bad = || {
+            SweepError::Shard(format!(
+                "--shard `{s}`: expected I/N with 0 <= I < N, e.g. 0/4"
+            ))
+        };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index = i.trim().parse().map_err(|_| bad())?;
         let count = n.trim().parse().map_err(|_| bad())?;
@@ -46,13 +50,17 @@ impl Shard {
             match get(k) {
                 None => Ok(None),
                 Some(v) => v.trim().parse().map(Some).map_err(|_| {
-                    SweepError::Shard(format!("environment variable {k} = `{v}`: not a whole number"))
+                    SweepError::Shard(format!(
+                        "environment variable {k} = `{v}`: not a whole number"
+                    ))
                 }),
             }
         };
         if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
             let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
-                SweepError::Shard("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not".into())
+                SweepError::Shard(
+                    "SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not".into(),
+                )
             })?;
             let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
             let index = id.checked_sub(min).unwrap_or(u64::MAX);
@@ -68,7 +76,9 @@ impl Shard {
                 SweepError::Shard("JOB_COMPLETION_INDEX is set but CLIMB_SHARD_COUNT (the Job's completions) is not".into())
             })?;
             return Shard::new(index, count).map(Some).ok_or_else(|| {
-                SweepError::Shard(format!("JOB_COMPLETION_INDEX {index} is not below CLIMB_SHARD_COUNT {count}"))
+                SweepError::Shard(format!(
+                    "JOB_COMPLETION_INDEX {index} is not below CLIMB_SHARD_COUNT {count}"
+                ))
             });
         }
         Ok(None)
@@ -236,7 +246,9 @@ pub fn read_row(sweep: &Sweep, out_dir: &Path, index: u64) -> Option<Row> {
         row.failure = if row.fell {
             format!(
                 "fell: {}",
-                s.get("fall_reason").and_then(|v| v.as_str()).unwrap_or("fall")
+                s.get("fall_reason")
+                    .and_then(|v| v.as_str())
+                    .unwrap_or("fall")
             )
         } else if b("planned") && !row.reached_top {
             "did not reach the top row".into()
@@ -271,7 +283,10 @@ pub fn run_sweep(
     let manifest_path = out.join(MANIFEST);
     if let Ok(text) = std::fs::read_to_string(&manifest_path) {
         let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-            SweepError::Folder(format!("`{}`: not a sweep manifest: {e}", manifest_path.display()))
+            SweepError::Folder(format!(
+                "`{}`: not a sweep manifest: {e}",
+                manifest_path.display()
+            ))
         })?;
         if !m.sweep.same_runs(sweep) || m.shard != options.shard {
             return Err(SweepError::Folder(format!(
@@ -296,7 +311,10 @@ pub fn run_sweep(
         .collect();
     let total = all.len() as u64;
     let skipped = total - pending.len() as u64;
-    let limit = options.stop_after.unwrap_or(u64::MAX).min(pending.len() as u64);
+    let limit = options
+        .stop_after
+        .unwrap_or(u64::MAX)
+        .min(pending.len() as u64);
     let next = AtomicU64::new(0);
     let done = AtomicU64::new(skipped);
     progress(skipped, total);
@@ -320,10 +338,18 @@ pub fn run_sweep(
             });
         }
     });
-    if let Some(e) = errors.into_inner().unwrap_or_else(|p| p.into_inner()).into_iter().next() {
+    if let Some(e) = errors
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+        .into_iter()
+        .next()
+    {
         return Err(e);
     }
-    let rows: Vec<Row> = all.iter().filter_map(|&i| read_row(sweep, out, i)).collect();
+    let rows: Vec<Row> = all
+        .iter()
+        .filter_map(|&i| read_row(sweep, out, i))
+        .collect();
     write_atomic(&out.join(TABLE), csv(sweep, &rows).as_bytes())?;
     Ok(Outcome {
         rows,
@@ -383,7 +409,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged, SweepError> {
             Some(_) => {}
         }
     }
-    let sweep = sweep.ok_or_else(|| SweepError::Folder("nothing to merge: give shard folders".into()))?;
+    let sweep =
+        sweep.ok_or_else(|| SweepError::Folder("nothing to merge: give shard folders".into()))?;
     let out_canon = std::fs::canonicalize(out).ok();
     for d in dirs {
         if out_canon.is_some() && std::fs::canonicalize(d).ok() == out_canon {
@@ -399,10 +426,16 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged, SweepError> {
             let _ = std::fs::remove_dir_all(&tmp);
             copy_dir(&run_dir(d, i), &tmp)?;
             let _ = std::fs::remove_dir_all(&to);
-            std::fs::rename(&tmp, &to).map_err(|source| SweepError::Write { path: to.clone(), source })?;
+            std::fs::rename(&tmp, &to).map_err(|source| SweepError::Write {
+                path: to.clone(),
+                source,
+            })?;
         }
     }
-    let manifest = Manifest { sweep: sweep.clone(), shard: None };
+    let manifest = Manifest {
+        sweep: sweep.clone(),
+        shard: None,
+    };
     let json = serde_json::to_string_pretty(&manifest).unwrap_or_default();
     write_atomic(&out.join(MANIFEST), json.as_bytes())?;
     let mut rows = Vec::new();
@@ -418,16 +451,28 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged, SweepError> {
 }
 
 fn copy_dir(from: &Path, to: &Path) -> Result<(), SweepError> {
-    let w = |source| SweepError::Write { path: to.to_path_buf(), source };
+    let w = |source| SweepError::Write {
+        path: to.to_path_buf(),
+        source,
+    };
     std::fs::create_dir_all(to).map_err(w)?;
-    let entries = std::fs::read_dir(from).map_err(|source| SweepError::Read { path: from.to_path_buf(), source })?;
+    let entries = std::fs::read_dir(from).map_err(|source| SweepError::Read {
+        path: from.to_path_buf(),
+        source,
+    })?;
     for e in entries {
-        let e = e.map_err(|source| SweepError::Read { path: from.to_path_buf(), source })?;
+        let e = e.map_err(|source| SweepError::Read {
+            path: from.to_path_buf(),
+            source,
+        })?;
         let target = to.join(e.file_name());
         if e.path().is_dir() {
             copy_dir(&e.path(), &target)?;
         } else {
-            std::fs::copy(e.path(), &target).map_err(|source| SweepError::Write { path: target.clone(), source })?;
+            std::fs::copy(e.path(), &target).map_err(|source| SweepError::Write {
+                path: target.clone(),
+                source,
+            })?;
         }
     }
     Ok(())

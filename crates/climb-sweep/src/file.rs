@@ -12,10 +12,7 @@ pub const NAMED_PARAMETERS: [(&str, &str); 6] = [
         "hold_noise_mm",
         "σ of Gaussian noise added to every hold's x and y, mm",
     ),
-    (
-        "stall_torque_scale",
-        "factor on every servo's stall torque",
-    ),
+    ("stall_torque_scale", "factor on every servo's stall torque"),
     ("no_load_speed_scale", "factor on the servos' no-load speed"),
     ("kp_scale", "factor on every position gain"),
     ("kd_scale", "factor on every speed gain"),
@@ -238,7 +235,10 @@ impl Sweep {
                         p.name.span(),
                         &key("name"),
                         format!("\"{name}\""),
-                        &format!("{m}; a parameter is one of {} or a dotted scene key holding a number", known.join(", ")),
+                        &format!(
+                            "{m}; a parameter is one of {} or a dotted scene key holding a number",
+                            known.join(", ")
+                        ),
                     )
                 })?;
             }
@@ -258,7 +258,12 @@ impl Sweep {
             let finite = |v: &Option<Spanned<f64>>, k: &str| -> Result<f64, SweepError> {
                 match v {
                     Some(x) if x.get_ref().is_finite() => Ok(*x.get_ref()),
-                    Some(x) => Err(bad(x.span(), &key(k), x.get_ref().to_string(), "must be a finite number")),
+                    Some(x) => Err(bad(
+                        x.span(),
+                        &key(k),
+                        x.get_ref().to_string(),
+                        "must be a finite number",
+                    )),
                     None => Err(bad(
                         p.name.span(),
                         &key(k),
@@ -279,11 +284,17 @@ impl Sweep {
                 Variation::Values(v.get_ref().clone())
             } else if let Some(g) = &p.grid {
                 let r = g.get_ref();
-                if !(r.from.is_finite() && r.to.is_finite()) || r.steps < 1 || (r.steps == 1 && r.from != r.to) {
+                if !(r.from.is_finite() && r.to.is_finite())
+                    || r.steps < 1
+                    || (r.steps == 1 && r.from != r.to)
+                {
                     return Err(bad(
                         g.span(),
                         &key("grid"),
-                        format!("{{ from = {}, to = {}, steps = {} }}", r.from, r.to, r.steps),
+                        format!(
+                            "{{ from = {}, to = {}, steps = {} }}",
+                            r.from, r.to, r.steps
+                        ),
                         "needs finite `from` and `to` and `steps` >= 2 (1 only when from = to)",
                     ));
                 }
@@ -302,7 +313,12 @@ impl Sweep {
             } else if let Some(d) = &p.distribution {
                 let unused = |v: &Option<Spanned<f64>>, k: &str| -> Result<(), SweepError> {
                     match v {
-                        Some(x) => Err(bad(x.span(), &key(k), x.get_ref().to_string(), &format!("not a parameter of the {} distribution", d.get_ref()))),
+                        Some(x) => Err(bad(
+                            x.span(),
+                            &key(k),
+                            x.get_ref().to_string(),
+                            &format!("not a parameter of the {} distribution", d.get_ref()),
+                        )),
                         None => Ok(()),
                     }
                 };
@@ -313,7 +329,12 @@ impl Sweep {
                         let mean = finite(&p.mean, "mean")?;
                         let std = finite(&p.std, "std")?;
                         if std < 0.0 {
-                            return Err(bad(p.std.as_ref().map(|s| s.span()).unwrap_or(p.name.span()), &key("std"), std.to_string(), "must be zero or positive"));
+                            return Err(bad(
+                                p.std.as_ref().map(|s| s.span()).unwrap_or(p.name.span()),
+                                &key("std"),
+                                std.to_string(),
+                                "must be zero or positive",
+                            ));
                         }
                         Variation::Normal { mean, std }
                     }
@@ -323,7 +344,12 @@ impl Sweep {
                         let low = finite(&p.low, "low")?;
                         let high = finite(&p.high, "high")?;
                         if high < low {
-                            return Err(bad(p.high.as_ref().map(|s| s.span()).unwrap_or(p.name.span()), &key("high"), high.to_string(), &format!("must not be below `low` = {low}")));
+                            return Err(bad(
+                                p.high.as_ref().map(|s| s.span()).unwrap_or(p.name.span()),
+                                &key("high"),
+                                high.to_string(),
+                                &format!("must not be below `low` = {low}"),
+                            ));
                         }
                         Variation::Uniform { low, high }
                     }
@@ -340,9 +366,19 @@ impl Sweep {
                 unreachable!("exactly one variation was checked above")
             };
             if variation.listed().is_some() || p.distribution.is_none() {
-                for (v, k) in [(&p.mean, "mean"), (&p.std, "std"), (&p.low, "low"), (&p.high, "high")] {
+                for (v, k) in [
+                    (&p.mean, "mean"),
+                    (&p.std, "std"),
+                    (&p.low, "low"),
+                    (&p.high, "high"),
+                ] {
                     if let Some(x) = v {
-                        return Err(bad(x.span(), &key(k), x.get_ref().to_string(), "only a `distribution` takes this key"));
+                        return Err(bad(
+                            x.span(),
+                            &key(k),
+                            x.get_ref().to_string(),
+                            "only a `distribution` takes this key",
+                        ));
                     }
                 }
             }
@@ -361,7 +397,8 @@ impl Sweep {
                 // A normal draw can be anything; the run that gets a bad one fails on its own.
                 Variation::Normal { mean, .. } => (*mean, *mean),
             };
-            if (positive && lo <= 0.0) || (nonnegative && lo < 0.0) || (name == "dt_s" && hi > 0.1) {
+            if (positive && lo <= 0.0) || (nonnegative && lo < 0.0) || (name == "dt_s" && hi > 0.1)
+            {
                 return Err(bad(
                     p.name.span(),
                     &key("name"),

@@ -47,7 +47,11 @@ pub fn scene_text(sweep: &Sweep, index: u64, keep_all: bool) -> Result<String, S
     let scene = climb_scene::Scene::from_file(&sweep.base_scene).map_err(|e| e.to_string())?;
     let mut v = toml::Value::try_from(&scene).map_err(|e| e.to_string())?;
     let abs = |p: &Path| scene.resolve(p).display().to_string();
-    set(&mut v, "robot.urdf", toml::Value::String(abs(&scene.robot.urdf)))?;
+    set(
+        &mut v,
+        "robot.urdf",
+        toml::Value::String(abs(&scene.robot.urdf)),
+    )?;
     if let Some(t) = &scene.simulation.trajectory {
         set(&mut v, "simulation.trajectory", toml::Value::String(abs(t)))?;
     }
@@ -91,12 +95,20 @@ pub fn scene_text(sweep: &Sweep, index: u64, keep_all: bool) -> Result<String, S
             "kp_scale" => scale_servo(&mut v, "kp_nm_per_rad", x)?,
             "kd_scale" => scale_servo(&mut v, "kd_nm_s_per_rad", x)?,
             "no_load_speed_scale" => {
-                let old = number(get_mut(&mut v, "servos.no_load_speed_rad_s").ok_or("no servos.no_load_speed_rad_s")?)?;
-                set(&mut v, "servos.no_load_speed_rad_s", toml::Value::Float(old * x))?;
+                let old = number(
+                    get_mut(&mut v, "servos.no_load_speed_rad_s")
+                        .ok_or("no servos.no_load_speed_rad_s")?,
+                )?;
+                set(
+                    &mut v,
+                    "servos.no_load_speed_rad_s",
+                    toml::Value::Float(old * x),
+                )?;
             }
             "dt_s" => set(&mut v, "simulation.dt_s", toml::Value::Float(x))?,
             key => {
-                let old = get_mut(&mut v, key).ok_or_else(|| format!("the scene has no key `{key}`"))?;
+                let old =
+                    get_mut(&mut v, key).ok_or_else(|| format!("the scene has no key `{key}`"))?;
                 *old = match old {
                     toml::Value::Integer(_) if x.fract() == 0.0 => toml::Value::Integer(x as i64),
                     toml::Value::Integer(_) => {

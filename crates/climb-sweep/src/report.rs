@@ -57,7 +57,11 @@ fn group(lo: f64, hi: f64, rows: &[&Row]) -> Group {
         hi,
         runs,
         successes,
-        rate: if runs > 0 { successes as f64 / runs as f64 } else { f64::NAN },
+        rate: if runs > 0 {
+            successes as f64 / runs as f64
+        } else {
+            f64::NAN
+        },
         ci_lo,
         ci_hi,
     }
@@ -85,8 +89,14 @@ pub fn curves(sweep: &Sweep, rows: &[Row]) -> Vec<Curve> {
                         .collect()
                 }
                 _ => {
-                    let lo = rows.iter().map(|r| r.values[k]).fold(f64::INFINITY, f64::min);
-                    let hi = rows.iter().map(|r| r.values[k]).fold(f64::NEG_INFINITY, f64::max);
+                    let lo = rows
+                        .iter()
+                        .map(|r| r.values[k])
+                        .fold(f64::INFINITY, f64::min);
+                    let hi = rows
+                        .iter()
+                        .map(|r| r.values[k])
+                        .fold(f64::NEG_INFINITY, f64::max);
                     if !lo.is_finite() {
                         Vec::new()
                     } else {
@@ -167,7 +177,11 @@ pub fn table(rows: &[Row], curves: &[Curve]) -> String {
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
 /// The curves as a PNG: one panel per parameter, the success rate with its 95 % interval.
-pub fn plot_png(title: &str, curves: &[Curve], path_for_errors: &Path) -> Result<Vec<u8>, SweepError> {
+pub fn plot_png(
+    title: &str,
+    curves: &[Curve],
+    path_for_errors: &Path,
+) -> Result<Vec<u8>, SweepError> {
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| SweepError::Plot {
         path: path_for_errors.to_path_buf(),
@@ -180,11 +194,17 @@ pub fn plot_png(title: &str, curves: &[Curve], path_for_errors: &Path) -> Result
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
-        let root = root.titled(title, ("sans-serif", 22)).map_err(|e| err(&e))?;
+        let root = root
+            .titled(title, ("sans-serif", 22))
+            .map_err(|e| err(&e))?;
         let areas = root.split_evenly((1, panels));
         for (c, area) in curves.iter().zip(areas.iter()) {
             let xs: Vec<f64> = c.groups.iter().map(|g| 0.5 * (g.lo + g.hi)).collect();
-            let (mut lo, mut hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+            let (mut lo, mut hi) = xs
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(*x), b.max(*x))
+                });
             if !lo.is_finite() {
                 (lo, hi) = (0.0, 1.0);
             }
@@ -235,7 +255,8 @@ pub fn plot_png(title: &str, curves: &[Curve], path_for_errors: &Path) -> Result
     }
     let img = image::RgbImage::from_raw(w, h, buf).ok_or_else(|| err(&"image buffer size"))?;
     let mut png = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut png, image::ImageFormat::Png).map_err(|e| err(&e))?;
+    img.write_to(&mut png, image::ImageFormat::Png)
+        .map_err(|e| err(&e))?;
     Ok(png.into_inner())
 }
 
@@ -249,7 +270,11 @@ pub fn report(dir: &Path) -> Result<String, SweepError> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let png = plot_png(&format!("{name}: success rate, {} runs", rows.len()), &curves, &path)?;
+    let png = plot_png(
+        &format!("{name}: success rate, {} runs", rows.len()),
+        &curves,
+        &path,
+    )?;
     crate::exec::write_atomic(&path, &png)?;
     Ok(table(&rows, &curves))
 }
@@ -263,7 +288,10 @@ mod tests {
     #[test]
     fn wilson_reference() {
         let (lo, hi) = wilson(81, 263, Z95);
-        assert!((lo - 0.2553).abs() < 5e-4 && (hi - 0.3662).abs() < 5e-4, "{lo} {hi}");
+        assert!(
+            (lo - 0.2553).abs() < 5e-4 && (hi - 0.3662).abs() < 5e-4,
+            "{lo} {hi}"
+        );
         let (lo, hi) = wilson(0, 10, Z95);
         assert!(lo == 0.0 && (hi - 0.2775).abs() < 5e-4, "{lo} {hi}");
     }

@@ -47,7 +47,10 @@ fn sweep_file_errors_name_file_line_and_key() {
             "[[parameter]]\nname = \"dt_s\"\nvalues = [0.005]\n[[parameter]]\nname = \"kp_scale\"\nvalues = [1]\nmean = 2\n",
             ":8:8: `parameter[1].mean` = 2: only a `distribution` takes this key",
         ),
-        ("[outputs]\nkeep = \"some\"\n", ":3:8: `outputs.keep` = \"some\""),
+        (
+            "[outputs]\nkeep = \"some\"\n",
+            ":3:8: `outputs.keep` = \"some\"",
+        ),
         (
             "[[parameter]]\nname = \"robot.urdf\"\nvalues = [1]\n",
             ":3:8: `parameter[0].name` = \"robot.urdf\": scene key `robot.urdf` holds a string",
@@ -63,7 +66,10 @@ fn sweep_file_errors_name_file_line_and_key() {
     let p = dir.join("missing.toml");
     std::fs::write(&p, "draws = 1\nbase_scene = \"nowhere.toml\"\n").unwrap();
     let e = Sweep::from_file(&p).unwrap_err().to_string();
-    assert!(e.starts_with(&format!("{}:2:14: `base_scene`", p.display())), "{e}");
+    assert!(
+        e.starts_with(&format!("{}:2:14: `base_scene`", p.display())),
+        "{e}"
+    );
 }
 
 #[test]
@@ -94,21 +100,35 @@ fn parameters_depend_only_on_the_index() {
     }
     // Each draw covers every listed point once; random values differ from run to run.
     for d in 0..3 {
-        let mut pts: Vec<(f64, f64)> = (0..6).map(|k| (forward[d * 6 + k][0], forward[d * 6 + k][1])).collect();
+        let mut pts: Vec<(f64, f64)> = (0..6)
+            .map(|k| (forward[d * 6 + k][0], forward[d * 6 + k][1]))
+            .collect();
         pts.sort_by(|a, b| a.partial_cmp(b).unwrap());
         let v: Vec<(f64, f64)> = [0.0, 5.0]
             .iter()
             .flat_map(|n| [0.8, 1.0, 1.2].map(|k| (*n, k)))
             .collect();
         for (a, b) in pts.iter().zip(&v) {
-            assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12, "{pts:?}");
+            assert!(
+                (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12,
+                "{pts:?}"
+            );
         }
     }
     let stall: Vec<f64> = forward.iter().map(|v| v[2]).collect();
     assert!(stall.windows(2).all(|w| w[0] != w[1]));
     assert!(forward.iter().all(|v| (20.0..40.0).contains(&v[3])));
     // Another seed gives other draws.
-    let p2 = write_sweep(&dir, &std::fs::read_to_string(&p).unwrap().lines().skip(1).collect::<Vec<_>>().join("\n").replace("seed = 99", "seed = 100"));
+    let p2 = write_sweep(
+        &dir,
+        &std::fs::read_to_string(&p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .collect::<Vec<_>>()
+            .join("\n")
+            .replace("seed = 99", "seed = 100"),
+    );
     let other = Sweep::from_file(&p2).unwrap();
     assert_ne!(point::values(&other, 0)[2], forward[0][2]);
     // The derived scene loads, and its holds moved by about the noise.
@@ -126,7 +146,10 @@ fn parameters_depend_only_on_the_index() {
     let rms = (moved.iter().map(|d| d * d).sum::<f64>() / moved.len() as f64).sqrt();
     if sigma > 0.0 {
         // 68 offsets: the sample σ is within 30 % of the true one (about 2.5 standard errors).
-        assert!((rms / sigma - 1.0).abs() < 0.3, "rms {rms} for sigma {sigma}");
+        assert!(
+            (rms / sigma - 1.0).abs() < 0.3,
+            "rms {rms} for sigma {sigma}"
+        );
     } else {
         assert_eq!(rms, 0.0);
     }
@@ -173,7 +196,10 @@ fn small_sweep_same_table_for_jobs_shards_and_restart() {
     // The nominal board (runs 0 and 2, noise 0) climbs as `climb run` does: eight limb moves.
     for i in [0, 2] {
         let r = &o.rows[i];
-        assert!(r.reached_top && !r.fell && r.limb_moves == 8, "run {i}: {r:?}");
+        assert!(
+            r.reached_top && !r.fell && r.limb_moves == 8,
+            "run {i}: {r:?}"
+        );
     }
     assert!(one.join("runs/0/scene.toml").exists() && !one.join("runs/0/trace.csv").exists());
     let reference = table_without_wall_time(&one);
@@ -185,27 +211,43 @@ fn small_sweep_same_table_for_jobs_shards_and_restart() {
 
     let shards: Vec<PathBuf> = (0..3).map(|i| dir.join(format!("shard{i}"))).collect();
     for (i, s) in shards.iter().enumerate() {
-        let shard = Shard { index: i as u64, count: 3 };
+        let shard = Shard {
+            index: i as u64,
+            count: 3,
+        };
         let o = climb_sweep::run_sweep(&sweep, &options(s, 1, Some(shard), None), &none).unwrap();
         assert_eq!(o.total, if i == 0 { 2 } else { 1 });
     }
     let merged = dir.join("merged");
     let m = climb_sweep::merge(&shards, &merged).unwrap();
     assert!(m.missing.is_empty());
-    assert_eq!(table_without_wall_time(&merged), reference, "3 shards merged");
+    assert_eq!(
+        table_without_wall_time(&merged),
+        reference,
+        "3 shards merged"
+    );
 
     // Killed after 2 runs, then restarted: only the other 2 run.
     let restart = dir.join("restart");
     let o = climb_sweep::run_sweep(&sweep, &options(&restart, 2, None, Some(2)), &none).unwrap();
     assert_eq!((o.executed, o.rows.len()), (2, 2));
     let first: Vec<u64> = o.rows.iter().map(|r| r.index).collect();
-    let stamp = |i: u64| std::fs::metadata(restart.join(format!("runs/{i}/summary.json"))).unwrap().modified().unwrap();
+    let stamp = |i: u64| {
+        std::fs::metadata(restart.join(format!("runs/{i}/summary.json")))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
     let before: Vec<_> = first.iter().map(|&i| stamp(i)).collect();
     let o = climb_sweep::run_sweep(&sweep, &options(&restart, 2, None, None), &none).unwrap();
     assert_eq!((o.executed, o.skipped), (2, 2));
     let after: Vec<_> = first.iter().map(|&i| stamp(i)).collect();
     assert_eq!(before, after, "finished runs were not rerun");
-    assert_eq!(table_without_wall_time(&restart), reference, "killed and restarted");
+    assert_eq!(
+        table_without_wall_time(&restart),
+        reference,
+        "killed and restarted"
+    );
 
     // The report: one group per noise level, with Wilson intervals.
     let table = climb_sweep::report::report(&merged).unwrap();
@@ -229,7 +271,13 @@ fn failing_runs_are_rows() {
         assert!(!r.success() && r.failure.contains("wall.holds"), "{r:?}");
     }
     let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
-    assert!(csv.lines().nth(1).unwrap().contains("the hold must lie on the board"), "{csv}");
+    assert!(
+        csv.lines()
+            .nth(1)
+            .unwrap()
+            .contains("the hold must lie on the board"),
+        "{csv}"
+    );
     // Restart: failed runs count as finished.
     let o = climb_sweep::run_sweep(&sweep, &options(&out, 2, None, None), &|_, _| {}).unwrap();
     assert_eq!(o.skipped, 2);
@@ -243,16 +291,40 @@ fn failing_runs_are_rows() {
 #[test]
 fn shards_from_the_environment() {
     let env = |pairs: &'static [(&'static str, &'static str)]| {
-        move |k: &str| pairs.iter().find(|(a, _)| *a == k).map(|(_, v)| v.to_string())
+        move |k: &str| {
+            pairs
+                .iter()
+                .find(|(a, _)| *a == k)
+                .map(|(_, v)| v.to_string())
+        }
     };
-    let s = Shard::from_env(env(&[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "4")])).unwrap();
+    let s = Shard::from_env(env(&[
+        ("SLURM_ARRAY_TASK_ID", "3"),
+        ("SLURM_ARRAY_TASK_COUNT", "4"),
+    ]))
+    .unwrap();
     assert_eq!(s, Some(Shard { index: 3, count: 4 }));
-    let s = Shard::from_env(env(&[("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_COUNT", "4"), ("SLURM_ARRAY_TASK_MIN", "2")])).unwrap();
+    let s = Shard::from_env(env(&[
+        ("SLURM_ARRAY_TASK_ID", "5"),
+        ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ("SLURM_ARRAY_TASK_MIN", "2"),
+    ]))
+    .unwrap();
     assert_eq!(s, Some(Shard { index: 3, count: 4 }));
-    let s = Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "1"), ("CLIMB_SHARD_COUNT", "2")])).unwrap();
+    let s = Shard::from_env(env(&[
+        ("JOB_COMPLETION_INDEX", "1"),
+        ("CLIMB_SHARD_COUNT", "2"),
+    ]))
+    .unwrap();
     assert_eq!(s, Some(Shard { index: 1, count: 2 }));
     assert!(Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "1")])).is_err());
-    assert!(Shard::from_env(env(&[("SLURM_ARRAY_TASK_ID", "4"), ("SLURM_ARRAY_TASK_COUNT", "4")])).is_err());
+    assert!(
+        Shard::from_env(env(&[
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_COUNT", "4")
+        ]))
+        .is_err()
+    );
     assert_eq!(Shard::from_env(env(&[])).unwrap(), None);
     assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
     assert!(Shard::parse("3/3").is_err() && Shard::parse("x").is_err());

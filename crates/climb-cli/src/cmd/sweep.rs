@@ -82,6 +82,9 @@ fn sweep(args: Args) -> anyhow::Result<ExitCode> {
     let (Some(path), Some(out)) = (args.sweep, args.out) else {
         anyhow::bail!("give a sweep file and --out DIR");
     };
+    // Kept runs render frames through wgpu: keep Mesa's device-select layer quiet (before
+    // any worker thread starts).
+    super::render::quiet_device_select();
     let sweep = Sweep::from_file(&path)?;
     let shard = match &args.shard {
         Some(s) => Some(Shard::parse(s)?),
@@ -117,12 +120,18 @@ fn sweep(args: Args) -> anyhow::Result<ExitCode> {
     println!(
         "{} runs{}: {} made now, {} found finished; {} succeeded; {:.1} s ({:.0} runs per hour on {jobs} workers) -> {}",
         o.total,
-        shard.map(|s| format!(" (shard {}/{})", s.index, s.count)).unwrap_or_default(),
+        shard
+            .map(|s| format!(" (shard {}/{})", s.index, s.count))
+            .unwrap_or_default(),
         o.executed,
         o.skipped,
         ok,
         secs,
-        if o.executed > 0 { o.executed as f64 * 3600.0 / secs } else { 0.0 },
+        if o.executed > 0 {
+            o.executed as f64 * 3600.0 / secs
+        } else {
+            0.0
+        },
         out.join("runs.csv").display()
     );
     Ok(ExitCode::SUCCESS)
