@@ -161,17 +161,34 @@ pub fn table(rows: &[Row], curves: &[Curve]) -> String {
             ));
         }
     }
-    let mut causes: std::collections::BTreeMap<&str, usize> = Default::default();
+    let mut causes: std::collections::BTreeMap<String, usize> = Default::default();
     for r in rows.iter().filter(|r| !r.success()) {
-        *causes.entry(r.failure.as_str()).or_default() += 1;
+        *causes.entry(cause_kind(&r.failure)).or_default() += 1;
     }
     if !causes.is_empty() {
-        s.push_str("\nfailure causes:\n");
+        s.push_str("\nfailure causes (numbers as #):\n");
         for (c, n) in causes {
             s.push_str(&format!("{n:>6}  {c}\n"));
         }
     }
     s
+}
+
+/// A failure cause with its numbers replaced by `#`, so causes that differ only in a time or
+/// a distance count together.
+pub fn cause_kind(failure: &str) -> String {
+    let mut out = String::new();
+    let mut in_number = false;
+    for c in failure.chars() {
+        let digit = c.is_ascii_digit() || (in_number && matches!(c, '.' | 'e' | '-'));
+        if digit && !in_number {
+            out.push('#');
+        } else if !digit {
+            out.push(c);
+        }
+        in_number = digit;
+    }
+    out
 }
 
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
@@ -285,6 +302,14 @@ mod tests {
 
     /// Wilson intervals against published values (Newcombe 1998, table I: 81/263 gives
     /// 0.2553–0.3662; 0/10 gives 0–0.2775).
+    #[test]
+    fn causes_count_together() {
+        assert_eq!(
+            cause_kind("motion at t = 41.40 s: stays 5.383e-3 m from H12"),
+            "motion at t = # s: stays # m from H#"
+        );
+    }
+
     #[test]
     fn wilson_reference() {
         let (lo, hi) = wilson(81, 263, Z95);
