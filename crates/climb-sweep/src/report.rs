@@ -135,7 +135,7 @@ pub fn table(rows: &[Row], curves: &[Curve]) -> String {
         "{} runs, {} succeeded ({:.1} %, 95 % Wilson interval {:.1}–{:.1} %)\n",
         rows.len(),
         ok,
-        100.0 * ok as f64 / (rows.len().max(1)) as f64,
+        100.0 * ok as f64 / rows.len().max(1) as f64,
         100.0 * lo,
         100.0 * hi
     );
