@@ -40,6 +40,8 @@ enum Command {
     Depth(cmd::depth::Args),
     /// Write a seeded wall scene: a perturbed pegboard, a random wall, a ladder, or from holds.
     Wall(cmd::wall::Args),
+    /// Monte Carlo sweeps: run (locally or as one shard), `merge` shard folders, `report`.
+    Sweep(cmd::sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::Render(a) => cmd::render::run(a),
         Command::Depth(a) => cmd::depth::run(a),
         Command::Wall(a) => cmd::wall::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
     };
     match result {
         Ok(code) => code,
