@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub mod motion;
+pub mod video;
 
 /// Everything that can stop a climb.
 #[derive(Debug, thiserror::Error)]
@@ -63,6 +64,8 @@ pub struct ClimbOptions {
     pub no_frames: bool,
     /// Equilibrium test of the local planner (default: the scene's `planning.equilibrium`).
     pub test: Option<Test>,
+    /// Skip the video (`climb.mp4`) even when the scene's `outputs.video` asks for it.
+    pub no_video: bool,
 }
 
 /// Wall time of each stage, s.
@@ -97,6 +100,9 @@ pub struct ClimbSummary {
     pub top_row: Vec<String>,
     pub frames: Vec<String>,
     pub timings: Timings,
+    /// The video (`climb.mp4`): what was written and what it cost, or why it was skipped.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub video: Option<video::VideoReport>,
 }
 
 /// The result of a climb.
@@ -377,6 +383,17 @@ pub fn run(
         }
     }
     timings.rendering_s = t.elapsed().as_secs_f64();
+    let video = (scene.outputs.video && !options.no_video)
+        .then(|| {
+            video::write_video(
+                &scene,
+                &model,
+                &out.samples,
+                &dir.join(video::VIDEO_FILE),
+                progress,
+            )
+        })
+        .transpose()?;
 
     // The climb's own summary.
     let top = top_row(&scene);
@@ -406,6 +423,7 @@ pub fn run(
         top_row: top,
         frames,
         timings,
+        video,
     };
 
     let t = Instant::now();

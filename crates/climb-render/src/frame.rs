@@ -102,6 +102,9 @@ pub enum MeshKey {
     Capsule(u32, u32),
     Sphere,
     Cylinder,
+    /// The CoG path's low-poly sphere and cylinder (`geometry::THIN_SEGMENTS` facets).
+    ThinSphere,
+    ThinCylinder,
     Cone,
     /// Torus centre-line and tube radius (m) as `f32` bits.
     Torus(u32, u32),
@@ -393,11 +396,11 @@ fn overlay_instances(o: &Overlays) -> Vec<Instance> {
     };
     for (a, b) in o.cog_path_m.iter().zip(o.cog_path_m.iter().skip(1)) {
         if let Some(m) = along(a, b, COG_PATH_RADIUS_M, true) {
-            push(&mut out, MeshKey::Cylinder, m, COG_PATH_RGB);
+            push(&mut out, MeshKey::ThinCylinder, m, COG_PATH_RGB);
         }
         push(
             &mut out,
-            MeshKey::Sphere,
+            MeshKey::ThinSphere,
             Matrix4::new_translation(&b.coords) * Matrix4::new_scaling(COG_PATH_RADIUS_M),
             COG_PATH_RGB,
         );

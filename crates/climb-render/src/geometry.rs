@@ -23,6 +23,11 @@ pub const ROUND_SEGMENTS: usize = 32;
 /// per triangle (34 rings at 12 × 48 facets cost lavapipe about half of each frame).
 pub const TUBE_SEGMENTS: usize = 8;
 pub const RING_SEGMENTS: usize = 24;
+/// Segments around the CoG path's thin tube and its joints: the path is 3 mm thick, 2–3
+/// pixels at 640 × 480, where 6 facets look round; 200 path points at [`ROUND_SEGMENTS`]
+/// were about 230,000 triangles a frame, several times the rest of the scene on a CPU
+/// rasteriser.
+pub const THIN_SEGMENTS: usize = 6;
 
 fn v(p: [f32; 3], n: [f32; 3]) -> Vertex {
     Vertex {
@@ -84,7 +89,12 @@ pub fn unit_box() -> Vec<Vertex> {
 
 /// A cylinder of radius 1 along z from −0.5 to 0.5, with caps.
 pub fn unit_cylinder() -> Vec<Vertex> {
-    let n = ROUND_SEGMENTS;
+    cylinder_with(ROUND_SEGMENTS)
+}
+
+/// [`unit_cylinder`] with `n` segments around.
+pub fn cylinder_with(n: usize) -> Vec<Vertex> {
+    let n = n.max(3);
     let mut out = Vec::with_capacity(n * 12);
     for k in 0..n {
         let (a0, a1) = (TAU * k as f32 / n as f32, TAU * (k + 1) as f32 / n as f32);
@@ -142,9 +152,20 @@ pub fn unit_sphere() -> Vec<Vertex> {
     capsule(1.0, 0.0)
 }
 
+/// A UV sphere of radius 1 with `n` segments around (and `n / 2` from pole to pole).
+pub fn sphere_with(n: usize) -> Vec<Vertex> {
+    capsule_with(1.0, 0.0, n)
+}
+
 /// A capsule along z: hemispheres of `radius` whose centres are `length` apart (0 = sphere).
 pub fn capsule(radius: f32, length: f32) -> Vec<Vertex> {
-    let (n, rings) = (ROUND_SEGMENTS, ROUND_SEGMENTS / 2);
+    capsule_with(radius, length, ROUND_SEGMENTS)
+}
+
+/// [`capsule`] with `n` segments around.
+fn capsule_with(radius: f32, length: f32, n: usize) -> Vec<Vertex> {
+    let n = n.max(4);
+    let rings = n / 2;
     let half = 0.5 * length;
     // Latitude k from the south pole (0) to the north pole (rings); the southern hemisphere
     // is shifted down by half the length, the northern one up, and a cylinder band joins them.

@@ -580,6 +580,8 @@ impl Renderer {
                 MeshKey::Box => geometry::unit_box(),
                 MeshKey::Cylinder => geometry::unit_cylinder(),
                 MeshKey::Sphere => geometry::unit_sphere(),
+                MeshKey::ThinCylinder => geometry::cylinder_with(geometry::THIN_SEGMENTS),
+                MeshKey::ThinSphere => geometry::sphere_with(geometry::THIN_SEGMENTS),
                 MeshKey::Cone => geometry::unit_cone(),
                 MeshKey::Capsule(r, l) => geometry::capsule(f32::from_bits(*r), f32::from_bits(*l)),
                 MeshKey::Torus(a, b) => geometry::torus(f32::from_bits(*a), f32::from_bits(*b)),

@@ -16,12 +16,14 @@ mod gpu;
 pub mod pose;
 pub mod raycast;
 pub mod snapshot;
+pub mod text;
 
 pub use camera::{CameraError, Intrinsics, Pinhole};
 pub use depth::{DepthImage, DepthInfo, KinectCamera};
 pub use frame::{Frame, GripForce, Overlays, RobotView, WallView};
 pub use gpu::{AdapterSummary, BackendPreference, Renderer, RendererOptions};
 pub use pose::{RobotPose, initial_pose};
+pub use text::{PixelRect, TextOverlay, time_stamp};
 
 use std::path::PathBuf;
 

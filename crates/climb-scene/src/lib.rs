@@ -380,6 +380,10 @@ pub struct Outputs {
     pub snapshot_every_s: f64,
     /// Whether to draw the CoG plot.
     pub cog_plot: bool,
+    /// Whether `climb run` writes `climb.mp4` (needs `ffmpeg` on the PATH).
+    pub video: bool,
+    /// Frame rate of the video, frames per simulated second.
+    pub video_fps: f64,
 }
 
 impl Default for Outputs {
@@ -389,6 +393,8 @@ impl Default for Outputs {
             snapshots_s: Vec::new(),
             snapshot_every_s: 0.0,
             cog_plot: true,
+            video: true,
+            video_fps: 30.0,
         }
     }
 }

@@ -347,6 +347,7 @@ impl Scene {
             ));
         }
         positive("outputs", "trace_rate_hz", self.outputs.trace_rate_hz)?;
+        positive("outputs", "video_fps", self.outputs.video_fps)?;
         let o = &self.outputs;
         if !(o.snapshot_every_s.is_finite() && o.snapshot_every_s >= 0.0) {
             let at = loc.key_after(loc.table("[outputs]", 0), "snapshot_every_s");

@@ -32,6 +32,10 @@ pub struct Args {
     /// Do not render snapshot frames.
     #[arg(long)]
     no_frames: bool,
+    /// Do not write the video `climb.mp4` (default: written when the scene's `outputs.video`
+    /// is true and `ffmpeg` is on the PATH).
+    #[arg(long)]
+    no_video: bool,
     /// Equilibrium test of the local planner: `paper` (chapter 5) or `spatial` (3-D);
     /// default: the scene's `planning.equilibrium`.
     #[arg(long, value_parser = ["paper", "spatial"])]
@@ -51,6 +55,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         trajectory: args.trajectory.clone(),
         duration_s: args.duration,
         no_frames: args.no_frames,
+        no_video: args.no_video,
         test: args.equilibrium.as_deref().map(|e| {
             if e == "spatial" {
                 Test::Spatial
@@ -77,6 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             b.set_message(match stage {
                 "simulating" => format!("simulating {done:.2}/{total:.2} s"),
                 "rendering" => format!("rendering frame {}/{}", done as usize + 1, total as usize),
+                "video" => format!("video frame {}/{}", done as usize + 1, total as usize),
                 other => other.to_string(),
             });
         }
@@ -93,6 +99,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let s = &climb.run.summary;
     let c = &climb.summary;
     let dir = args.out.display();
+    if let Some(v) = &c.video {
+        match &v.skipped {
+            Some(why) => eprintln!("warning: {why}"),
+            None => eprintln!(
+                "video      {} frames at {} fps in {:.2} s ({:.1} frames/s, {:.3} s per simulated s; MSAA {}x, shadows {}, {})",
+                v.frames,
+                v.fps,
+                v.wall_time_s,
+                v.frames_per_s,
+                v.s_per_sim_s,
+                v.msaa,
+                if v.shadows { "on" } else { "off" },
+                v.adapter
+            ),
+        }
+    }
     if s.fell {
         return Err(anyhow::Error::new(Failure(format!(
             "the robot fell at t = {:.3} s ({}); outputs in `{dir}`",
