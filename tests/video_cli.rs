@@ -163,14 +163,17 @@ fn decode_frame(video: &Path, n: usize) -> RgbaImage {
 }
 
 /// How far a decoded frame may be from the snapshot at its time, outside the time stamp's box.
-/// Set by measurement (reach scene, 320 × 240, x264 `ultrafast` at CRF 20, yuv420p): H.264 and
-/// 4:2:0 chroma leave a mean difference of about MEASURED_MEAN per channel and move thin
-/// high-contrast edges (ring wires, the CoG path) by up to one pixel.
-const MEAN_ABS_TOL: f64 = 3.0;
+/// The video renders without MSAA (the snapshots with 4x) and x264 `ultrafast` at CRF 20 in
+/// yuv420p blurs colour edges. Set by measurement (this scene at 320 × 240, Mesa lavapipe,
+/// 15 Dec 2026): the right frames differ by a mean 1.9–2.1/255 per channel with 0.054–0.069 %
+/// of the pixels beyond 64/255 (aliased edges of the rings and the CoG path); the last frame
+/// against the snapshot 3 s earlier (the right hand moved) differs by 3.2/255 with 1.39 % of
+/// the pixels beyond 64, which the fraction bound (0.3 %) rejects by a factor of four.
+const MEAN_ABS_TOL: f64 = 2.8;
 /// A pixel "differs" beyond this channel difference (0–255) …
 const PIXEL_TOL: u8 = 64;
 /// … and at most this fraction of the pixels may differ.
-const MAX_DIFFERING: f64 = 0.01;
+const MAX_DIFFERING: f64 = 0.003;
 
 /// Mean absolute channel difference (RGB) and the fraction of pixels beyond [`PIXEL_TOL`],
 /// skipping the pixels inside `mask`.
@@ -251,22 +254,27 @@ fn video_has_the_frames_and_matches_the_snapshots() {
         // The time stamp is there: white text in the box.
         let white = (mask.y..mask.y + mask.height)
             .flat_map(|y| (mask.x..mask.x + mask.width).map(move |x| (x, y)))
-            .filter(|&(x, y)| decoded.get_pixel(x, y)[0] > 200)
+            .filter(|&(x, y)| decoded.get_pixel(x, y)[0] > 150)
             .count();
         assert!(
             white > 20,
             "frame {k}: no time stamp ({white} white pixels)"
         );
     }
-    // The climb moves: the last frame is not the first.
-    let (mean, _) = difference(
-        &decode_frame(&video, 0),
-        &decode_frame(&video, frames - 1),
-        text.rect(&climb_render::time_stamp(DURATION_S), WIDTH, HEIGHT),
+    // The tolerance sees time: the last frame against the first snapshot (3 s earlier, the
+    // right hand moved) fails it.
+    let last = decode_frame(&video, frames - 1);
+    let first_snapshot = image::open(dir.join(&snaps[0])).unwrap().into_rgba8();
+    let mask = text.rect(&climb_render::time_stamp(DURATION_S), WIDTH, HEIGHT);
+    let (mean, frac) = difference(&last, &first_snapshot, mask);
+    eprintln!(
+        "last frame vs the first snapshot: mean |Δ| {mean:.2}/255, {:.4} % beyond {PIXEL_TOL}",
+        100.0 * frac
     );
     assert!(
-        mean > 0.2,
-        "first and last frames alike (mean |Δ| {mean:.3})"
+        mean > MEAN_ABS_TOL || frac > MAX_DIFFERING,
+        "the tolerance cannot tell t = 0 from t = {DURATION_S} s (mean |Δ| {mean:.2}, {:.3} %)",
+        100.0 * frac
     );
 }
 

@@ -12,7 +12,7 @@ static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 /// Text height (em size) per image height: 480 px images get 20 px text.
 pub const TEXT_PX_PER_IMAGE_PX: f32 = 20.0 / 480.0;
 /// Smallest text size, px (below this the digits blur together).
-pub const MIN_TEXT_PX: f32 = 10.0;
+pub const MIN_TEXT_PX: f32 = 12.0;
 /// Box margin around the text and offset from the image corner, in text heights.
 const PAD_EM: f32 = 0.3;
 /// Opacity of the box behind the text (0–1).
