@@ -49,12 +49,16 @@ fn main() {
 
     println!("pegboard + robot, 640 × 480, {frames} frames each, medians");
     for backend in [BackendPreference::Vulkan, BackendPreference::Gl] {
-        for (label, msaa, shadows) in [
-            ("MSAA 4x + shadows", 4, true),
-            ("MSAA 4x, no shadows", 4, false),
-            ("MSAA 2x + shadows", 2, true),
-            ("no MSAA, shadows", 1, true),
-            ("no MSAA, no shadows", 1, false),
+        // `video`: the video frame of `climb run` (climb-pipeline's `video::VIDEO_MSAA` and
+        // `VIDEO_SHADOWS`): a 200-point CoG path (the snapshots' and video's thinning) and the
+        // time stamp drawn onto the read-back image.
+        for (label, msaa, shadows, video) in [
+            ("MSAA 4x + shadows", 4, true, false),
+            ("MSAA 4x, no shadows", 4, false, false),
+            ("MSAA 2x + shadows", 2, true, false),
+            ("no MSAA, shadows", 1, true, false),
+            ("no MSAA, no shadows", 1, false, false),
+            ("video: 1x, shadows, path", 1, true, true),
         ] {
             let mut r = match Renderer::new(&RendererOptions {
                 backend,
@@ -69,6 +73,7 @@ fn main() {
                 }
             };
             let mut times = Vec::with_capacity(frames);
+            let mut text = climb_render::TextOverlay::new(480);
             let mut png_ms = Vec::new();
             let mut cpu_start = None;
             for k in 0..frames + 5 {
@@ -77,6 +82,18 @@ fn main() {
                 q[model.dof_index("r_shoulder_pitch").unwrap()] = 0.02 * k as f64;
                 let t0 = Instant::now();
                 let links = model.link_poses(&pose.world_from_root, &q).unwrap();
+                let cog = model.center_of_mass_from_poses(&links).unwrap();
+                // A 200-point path wandering 0.1 m around the CoG, as a climb's would.
+                let path = if video {
+                    (0..200)
+                        .map(|j| {
+                            let a = 0.05 * j as f64;
+                            cog + nalgebra::Vector3::new(0.1 * a.cos(), 0.0, 0.1 * (0.7 * a).sin())
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                };
                 let frame = Frame {
                     camera: camera.clone(),
                     wall: Some(climb_render::scene_wall(&scene)),
@@ -86,11 +103,15 @@ fn main() {
                     }),
                     floor: true,
                     overlays: Overlays {
-                        cog_m: Some(model.center_of_mass_from_poses(&links).unwrap()),
+                        cog_m: Some(cog),
+                        cog_path_m: path,
                         ..Default::default()
                     },
                 };
-                let img = r.render(&frame).unwrap();
+                let mut img = r.render(&frame).unwrap();
+                if video {
+                    text.draw(&mut img, &climb_render::time_stamp(0.01 * k as f64));
+                }
                 let dt = t0.elapsed().as_secs_f64();
                 if k == 4 {
                     cpu_start = process_cpu_s();
