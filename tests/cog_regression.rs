@@ -38,7 +38,7 @@ fn check_run(name: &str, extra: &[&str], expect_code: Option<i32>) -> Summary {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cog_regression_{name}"));
     let _ = std::fs::remove_dir_all(&out);
     let run = Command::new(env!("CARGO_BIN_EXE_climb"))
-        .args(["run", &format!("scenes/{name}.toml"), "--out"])
+        .args(["run", &format!("scenes/{name}.toml"), "--no-video", "--out"])
         .arg(&out)
         .args(extra)
         .current_dir(repo())

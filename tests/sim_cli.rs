@@ -17,7 +17,7 @@ fn out_dir(name: &str) -> PathBuf {
 fn climb_run(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_climb"))
         .current_dir(repo())
-        .arg("run")
+        .args(["run", "--no-video"])
         .args(args)
         .output()
         .expect("climb runs")

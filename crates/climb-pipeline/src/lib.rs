@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub mod output;
+pub mod video;
 pub use output::write_atomic;
 
 /// Everything that can stop a climb.
@@ -53,6 +54,9 @@ pub enum PipelineError {
     /// An output could not be encoded.
     #[error("encoding an output: {0}")]
     Encode(String),
+    /// The video encoder failed.
+    #[error("video: {0}")]
+    Video(String),
 }
 
 impl From<climb_sim::SimError> for PipelineError {
@@ -74,6 +78,8 @@ pub struct ClimbOptions {
     pub no_frames: bool,
     /// Equilibrium test of the local planner (default: the scene's `planning.equilibrium`).
     pub test: Option<Equilibrium>,
+    /// Skip the video (`climb.mp4`) even when the scene's `outputs.video` asks for it.
+    pub no_video: bool,
 }
 
 /// Wall time of each stage, s.
@@ -108,6 +114,9 @@ pub struct ClimbSummary {
     pub top_row: Vec<String>,
     pub frames: Vec<String>,
     pub timings: Timings,
+    /// The video (`climb.mp4`): what was written and what it cost, or why it was skipped.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub video: Option<video::VideoReport>,
 }
 
 /// How a climb ended: the outcome a script acts on (exit 0 or 1), not an error.
@@ -348,6 +357,7 @@ pub fn run_world(
                 top_row: world.top_row(),
                 frames: Vec::new(),
                 timings,
+                video: None,
             };
             return Ok(Climb {
                 outcome: Outcome::NoPlan(why),
@@ -435,6 +445,17 @@ pub fn run_world(
         }
     }
     timings.rendering_s = t.elapsed().as_secs_f64();
+    let video = (world.outputs.video && !options.no_video)
+        .then(|| {
+            video::write_video(
+                world,
+                robot.model(),
+                &out.samples,
+                &dir.join(video::VIDEO_FILE),
+                progress,
+            )
+        })
+        .transpose()?;
 
     // The climb's own summary.
     let top = world.top_row();
@@ -475,6 +496,7 @@ pub fn run_world(
         top_row: top,
         frames,
         timings,
+        video,
     };
 
     let t = Instant::now();

@@ -699,6 +699,7 @@ impl Scene {
         // [outputs]
         let o = &self.outputs;
         c.positive("outputs", "trace_rate_hz", o.trace_rate_hz, 1.0e6, " Hz")?;
+        c.positive("outputs", "video_fps", o.video_fps, 240.0, " frames/s")?;
         c.work(
             "outputs",
             "trace_rate_hz",

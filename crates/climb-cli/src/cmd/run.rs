@@ -33,6 +33,10 @@ pub struct Args {
     /// Do not render snapshot frames.
     #[arg(long)]
     no_frames: bool,
+    /// Do not write the video `climb.mp4` (default: written when the scene's `outputs.video`
+    /// is true and `ffmpeg` is on the PATH).
+    #[arg(long)]
+    no_video: bool,
     /// Equilibrium test of the local planner: `paper` (chapter 5) or `spatial` (3-D);
     /// default: the scene's `planning.equilibrium`.
     #[arg(long, value_parser = ["paper", "spatial"])]
@@ -57,6 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         trajectory,
         duration_s: args.duration,
         no_frames: args.no_frames,
+        no_video: args.no_video,
         test: args.equilibrium.as_deref().map(|e| {
             if e == "spatial" {
                 Equilibrium::Spatial
@@ -83,6 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             b.set_message(match stage {
                 "simulating" => format!("simulating {done:.2}/{total:.2} s"),
                 "rendering" => format!("rendering frame {}/{}", done as usize + 1, total as usize),
+                "video" => format!("video frame {}/{}", done as usize + 1, total as usize),
                 other => other.to_string(),
             });
         }
@@ -102,6 +108,22 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     let s = &out.summary;
     let c = &climb.summary;
+    if let Some(v) = &c.video {
+        match &v.skipped {
+            Some(why) => eprintln!("warning: {why}"),
+            None => eprintln!(
+                "video      {} frames at {} fps in {:.2} s ({:.1} frames/s, {:.3} s per simulated s; MSAA {}x, shadows {}, {})",
+                v.frames,
+                v.fps,
+                v.wall_time_s,
+                v.frames_per_s,
+                v.s_per_sim_s,
+                v.msaa,
+                if v.shadows { "on" } else { "off" },
+                v.adapter
+            ),
+        }
+    }
     if let Outcome::Fell(m) = &climb.outcome {
         return Err(anyhow::Error::new(Failure(format!(
             "{m}; outputs in `{dir}`"
