@@ -4,6 +4,7 @@
 //! Pure computation: no physics engine, no GPU. Units are SI inside; wall positions in mm
 //! (top-left origin, y down, eq. 6.2) only where the dissertation speaks them.
 
+pub mod contact;
 pub mod detect;
 pub mod equilibrium;
 pub mod error;

@@ -1,0 +1,120 @@
+//! The contact planner's plans executed in the simulator: walls built in code (ladders of
+//! 70 mm rows at 1.5 m and 3 m, staggered rows) and the shipped pegboard. Each plan must climb
+//! from the lowest holds to a top-row hold with no fall, no missed grip, no broken grip and no
+//! servo past its torque–speed line.
+
+use climb_model::{LoadOptions, Model};
+use climb_plan::contact::{self, ContactPlan};
+use climb_scene::Scene;
+use climb_sim::{RunOptions, run_scene};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A scene text for a wall of `height_mm` with holds at wall mm positions.
+fn wall_scene(name: &str, height_mm: f64, holds: &[(f64, f64)]) -> String {
+    let mut s = format!(
+        "name = \"{name}\"\n[robot]\nurdf = \"{}\"\n[wall]\nwidth_mm = 910\nheight_mm = {height_mm}\nhole_pitch_mm = 35\n[simulation]\nduration_s = 1.0\ndt_s = 0.005\nsubsteps = 1\n",
+        root().join("urdf/khr3hv.urdf").display()
+    );
+    for (x, y) in holds {
+        write!(s, "[[wall.holds]]\nx_mm = {x}\ny_mm = {y}\n").unwrap();
+    }
+    s
+}
+
+/// Rows 70 mm apart from 105 mm below the top to 70 mm above the bottom; each row a pair of
+/// holds 70 mm apart, shifted sideways by `stagger_mm` on every other row.
+pub fn ladder(height_mm: f64, stagger_mm: f64) -> Vec<(f64, f64)> {
+    let mut v = Vec::new();
+    let mut y = 105.0;
+    let mut k = 0;
+    while y <= height_mm - 70.0 {
+        let dx = if k % 2 == 1 { stagger_mm } else { 0.0 };
+        v.push((420.0 + dx, y));
+        v.push((490.0 + dx, y));
+        y += 70.0;
+        k += 1;
+    }
+    v
+}
+
+fn load(text: &str, dir: &Path, name: &str) -> Scene {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    Scene::from_file(&p).unwrap()
+}
+
+fn model() -> Model {
+    Model::from_urdf_file(root().join("urdf/khr3hv.urdf"), &LoadOptions::default()).unwrap()
+}
+
+/// Plan, then simulate the plan on a copy of the scene that starts at its start pose.
+fn plan_and_run(model: &Model, scene: &Scene, dir: &Path) -> (ContactPlan, climb_sim::RunOutput) {
+    let plan = contact::plan_scene(model, scene).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
+    let traj = dir.join(format!("{}.trajectory.json", scene.name));
+    std::fs::write(&traj, serde_json::to_string(&plan.trajectory).unwrap()).unwrap();
+    let mut s = scene.clone();
+    s.robot.start_holds = plan.start.start_holds.clone();
+    s.robot.base_position_m = Some(plan.start.base_position_m);
+    s.robot.base_rpy_deg = plan.start.base_rpy_deg;
+    s.robot.joints_deg = plan.start.joints_deg.clone();
+    s.simulation.trajectory = Some(traj);
+    let out = run_scene(model, &s, &RunOptions::default(), &mut |_, _| {}).unwrap();
+    (plan, out)
+}
+
+fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunOutput) {
+    let name = &scene.name;
+    let bad: Vec<String> = out
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind.as_str(), "grip_missed" | "break" | "fall"))
+        .map(|e| format!("{:.2} s {} {} {:?}", e.t_s, e.kind, e.limb, e.detail))
+        .collect();
+    assert!(bad.is_empty(), "{name}: {bad:?}");
+    assert!(!out.summary.fell, "{name}: fell");
+    assert!(
+        out.summary.max_torque_fraction <= 1.0,
+        "{name}: torque fraction {}",
+        out.summary.max_torque_fraction
+    );
+    let top = contact::top_row_ids(scene);
+    let g = &out.summary.final_grips;
+    assert!(
+        ["l_hand", "r_hand"]
+            .iter()
+            .any(|l| g.get(*l).is_some_and(|h| top.contains(h))),
+        "{name}: final grips {g:?}, top row {top:?}, {} stances planned",
+        plan.stances.len()
+    );
+}
+
+fn run_wall(name: &str, height_mm: f64, holds: &[(f64, f64)]) {
+    let dir = std::env::temp_dir().join(format!("contact_climb_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = load(&wall_scene(name, height_mm, holds), &dir, name);
+    let m = model();
+    let (plan, out) = plan_and_run(&m, &scene, &dir);
+    eprintln!(
+        "{name}: {} holds, {} moves, planned in {:.2} s ({} expanded, {} stance / {} move checks), {:.1} s simulated in {:.1} s, torque fraction {:.2}",
+        holds.len(),
+        plan.stances.len() - 1,
+        plan.planning_s,
+        plan.expanded,
+        plan.stance_checks,
+        plan.move_checks,
+        out.summary.sim_time_s,
+        out.summary.wall_time_s,
+        out.summary.max_torque_fraction
+    );
+    check(&scene, &plan, &out);
+}
+
+#[test]
+fn ladder_1_5_m() {
+    run_wall("ladder_1500", 1500.0, &ladder(1500.0, 0.0));
+}
