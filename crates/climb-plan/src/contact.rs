@@ -294,15 +294,19 @@ pub struct SearchParams {
     pub hole_pitch_m: f64,
     /// Longest single-limb move considered, m.
     pub max_move_m: f64,
+    /// Height the highest hand gains per limb move on average, m: the heuristic's unit
+    /// (four moves, one per limb, climb two 70 mm rows). Smaller is greedier.
+    pub climb_per_move_m: f64,
 }
 
 impl Default for SearchParams {
     fn default() -> Self {
         SearchParams {
-            heuristic_weight: 3.0,
+            heuristic_weight: 2.0,
             max_expansions: 4000,
             hole_pitch_m: 0.035,
             max_move_m: 0.16,
+            climb_per_move_m: 0.035,
         }
     }
 }
@@ -373,6 +377,10 @@ pub const PREFERRED_POSTURE: [(&str, f64); 14] = [
 /// Limb frames reach their targets within this distance, m: the simulator's own stance
 /// tolerance (`climb_sim::stance::STANCE_TOLERANCE_M`), so the start pose is used as is.
 pub const IK_TOL_M: f64 = 1e-5;
+/// Iteration caps of the fixed-base IK: along a move (seeded by the last sample) and for a
+/// stance's base seeds (from the posture; a reachable stance converges in a few tens).
+pub const IK_ITERATIONS: usize = 200;
+pub const STANCE_IK_ITERATIONS: usize = 60;
 /// Where a free limb goes from its ring before swinging (and comes from onto the new one),
 /// tried in order: (out from the wall, up), m. Straight out by the ring radius (12 mm) plus
 /// the hook first; a foot folded under the hip goes up and out.
@@ -480,6 +488,8 @@ pub struct Checker<'a> {
     pub joint_offsets: [Vector3<f64>; 4],
     pub reach_m: [f64; 4],
     pub stance_checks: RefCell<usize>,
+    /// Iteration cap of [`Checker::solve_fixed`] (lower while searching stance seeds).
+    ik_iterations: std::cell::Cell<usize>,
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -586,6 +596,7 @@ impl<'a> Checker<'a> {
             joint_offsets,
             reach_m,
             stance_checks: RefCell::new(0),
+            ik_iterations: std::cell::Cell::new(IK_ITERATIONS),
         })
     }
 
@@ -756,7 +767,7 @@ impl<'a> Checker<'a> {
             locked_dofs: self.locked.clone(),
             free_base: false,
             tolerance_m: IK_TOL_M,
-            max_iterations: 200,
+            max_iterations: self.ik_iterations.get(),
         };
         ik::solve_stance(self.model, &req).ok().map(|s| s.q)
     }
@@ -782,7 +793,10 @@ impl<'a> Checker<'a> {
             seed.y = wall_y - off_y;
             seed.z += dz;
             let base = Isometry3::from_parts(Translation3::from(seed), ik::facing_wall());
-            let Some(q) = self.solve_fixed(&base, &pts, &self.posture, &self.posture) else {
+            self.ik_iterations.set(STANCE_IK_ITERATIONS);
+            let q = self.solve_fixed(&base, &pts, &self.posture, &self.posture);
+            self.ik_iterations.set(IK_ITERATIONS);
+            let Some(q) = q else {
                 continue;
             };
             let pose = Pose { base, q };
@@ -1357,7 +1371,7 @@ pub fn plan(
     let top_z = z.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let is_goal = |s: &Stance| top.contains(&s[0]) || top.contains(&s[1]);
     let hand_z = |s: &Stance| z[s[0]].max(z[s[1]]);
-    let gain = sp.max_move_m;
+    let gain = sp.climb_per_move_m;
     let heur = |s: &Stance| ((top_z - 0.5 * sp.hole_pitch_m - hand_z(s)).max(0.0)) / gain;
 
     let mut stances: HashMap<Stance, Result<(Pose, Verdict), Check>> = HashMap::new();
