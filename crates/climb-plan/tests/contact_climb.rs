@@ -53,7 +53,12 @@ fn model() -> Model {
 }
 
 /// Plan, then simulate the plan on a copy of the scene that starts at its start pose.
-fn plan_and_run(model: &Model, scene: &Scene, dir: &Path) -> (ContactPlan, climb_sim::RunOutput) {
+fn plan_and_run(
+    model: &Model,
+    scene: &Scene,
+    dir: &Path,
+    sim_s: Option<f64>,
+) -> (ContactPlan, climb_sim::RunOutput) {
     let plan = contact::plan_scene(model, scene).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
     let traj = dir.join(format!("{}.trajectory.json", scene.name));
     std::fs::write(&traj, serde_json::to_string(&plan.trajectory).unwrap()).unwrap();
@@ -63,11 +68,15 @@ fn plan_and_run(model: &Model, scene: &Scene, dir: &Path) -> (ContactPlan, climb
     s.robot.base_rpy_deg = plan.start.base_rpy_deg;
     s.robot.joints_deg = plan.start.joints_deg.clone();
     s.simulation.trajectory = Some(traj);
-    let out = run_scene(model, &s, &RunOptions::default(), &mut |_, _| {}).unwrap();
+    let opts = RunOptions {
+        duration_s: sim_s,
+        ..RunOptions::default()
+    };
+    let out = run_scene(model, &s, &opts, &mut |_, _| {}).unwrap();
     (plan, out)
 }
 
-fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunOutput) {
+fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunOutput, partial: bool) {
     let name = &scene.name;
     let bad: Vec<String> = out
         .events
@@ -83,6 +92,17 @@ fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunOutput) {
         out.summary.max_torque_fraction
     );
     let top = contact::top_row_ids(scene);
+    if partial {
+        let last = plan.stances.last().unwrap();
+        assert!(
+            ["l_hand", "r_hand"]
+                .iter()
+                .any(|l| top.contains(&last.holds[*l])),
+            "{name}: the plan ends on {:?}",
+            last.holds
+        );
+        return;
+    }
     let g = &out.summary.final_grips;
     assert!(
         ["l_hand", "r_hand"]
@@ -93,15 +113,27 @@ fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunOutput) {
     );
 }
 
-fn run_wall(name: &str, height_mm: f64, holds: &[(f64, f64)]) {
+fn tmp() -> PathBuf {
     let dir = std::env::temp_dir().join(format!("contact_climb_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run_wall(name: &str, height_mm: f64, holds: &[(f64, f64)]) {
+    let dir = tmp();
     let scene = load(&wall_scene(name, height_mm, holds), &dir, name);
+    run(&scene, &dir, None);
+}
+
+/// Plan and simulate (the first `sim_s` seconds only when given: then the top is checked
+/// on the plan, the rest on the simulated part).
+fn run(scene: &Scene, dir: &Path, sim_s: Option<f64>) {
+    let name = &scene.name;
     let m = model();
-    let (plan, out) = plan_and_run(&m, &scene, &dir);
+    let (plan, out) = plan_and_run(&m, scene, dir, sim_s);
     eprintln!(
         "{name}: {} holds, {} moves, planned in {:.2} s ({} expanded, {} stance / {} move checks), {:.1} s simulated in {:.1} s, torque fraction {:.2}",
-        holds.len(),
+        scene.holds().len(),
         plan.stances.len() - 1,
         plan.planning_s,
         plan.expanded,
@@ -111,10 +143,42 @@ fn run_wall(name: &str, height_mm: f64, holds: &[(f64, f64)]) {
         out.summary.wall_time_s,
         out.summary.max_torque_fraction
     );
-    check(&scene, &plan, &out);
+    check(scene, &plan, &out, sim_s.is_some());
 }
 
 #[test]
 fn ladder_1_5_m() {
     run_wall("ladder_1500", 1500.0, &ladder(1500.0, 0.0));
+}
+
+#[test]
+fn staggered_ladder_1_5_m() {
+    run_wall("staggered_1500", 1500.0, &ladder(1500.0, 35.0));
+}
+
+/// The 3 m ladder: planned to the top; the first 60 s of the climb simulated.
+#[test]
+fn ladder_3_m() {
+    let dir = tmp();
+    let scene = load(
+        &wall_scene("ladder_3000", 3000.0, &ladder(3000.0, 0.0)),
+        &dir,
+        "ladder_3000",
+    );
+    run(&scene, &dir, Some(60.0));
+}
+
+/// The whole 3 m climb in simulation (about 6 minutes simulated): `--ignored`.
+#[test]
+#[ignore]
+fn ladder_3_m_whole() {
+    run_wall("ladder_3000_whole", 3000.0, &ladder(3000.0, 0.0));
+}
+
+#[test]
+fn shipped_pegboard() {
+    let dir = tmp();
+    let mut scene = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
+    scene.name = "pegboard_contact".into();
+    run(&scene, &dir, None);
 }
