@@ -459,6 +459,10 @@ pub const BASE_NUDGES_M: [(f64, f64); 7] = [
 /// off its ring comes within the arm's shortest reach of its shoulder.
 pub const MIN_HAND_FOOT_SPAN_M: f64 = 0.25;
 
+/// A stance is given up after this many base seeds reached the holds but failed the contact
+/// tests (the rest rarely pass when these did not).
+pub const STANCE_MAX_TESTED: usize = 8;
+
 /// A solved whole-body pose.
 #[derive(Debug, Clone)]
 pub struct Pose {
@@ -772,6 +776,20 @@ impl<'a> Checker<'a> {
         ik::solve_stance(self.model, &req).ok().map(|s| s.q)
     }
 
+    /// [`Checker::solve_fixed`] with the short iteration cap (candidate poses).
+    fn solve_quick(
+        &self,
+        base: &Isometry3<f64>,
+        pts: &[(usize, Point3<f64>)],
+        seed: &[f64],
+        pref: &[f64],
+    ) -> Option<Vec<f64>> {
+        self.ik_iterations.set(STANCE_IK_ITERATIONS);
+        let q = self.solve_fixed(base, pts, seed, pref);
+        self.ik_iterations.set(IK_ITERATIONS);
+        q
+    }
+
     /// The whole-body pose of a four-contact stance: free-base IK from a few base seeds in
     /// front of the holds, the first that passes the contact tests (all four loaded).
     pub fn stance_pose(&self, s: &Stance) -> Result<(Pose, Verdict), Check> {
@@ -788,10 +806,18 @@ impl<'a> Checker<'a> {
             detail: "no base pose puts the four limbs on their holds".into(),
         };
         let wall_y = -self.rules.standoff_m;
+        let mut tested = 0;
         for (off_y, dz) in STANCE_SEEDS_M {
             let mut seed = c;
             seed.y = wall_y - off_y;
             seed.z += dz;
+            // Out of a limb's reach from this base: no IK needed.
+            if pts
+                .iter()
+                .any(|(l, p)| (p.coords - seed - self.joint_offsets[*l]).norm() > self.reach_m[*l])
+            {
+                continue;
+            }
             let base = Isometry3::from_parts(Translation3::from(seed), ik::facing_wall());
             self.ik_iterations.set(STANCE_IK_ITERATIONS);
             let q = self.solve_fixed(&base, &pts, &self.posture, &self.posture);
@@ -803,8 +829,12 @@ impl<'a> Checker<'a> {
             match self.test(&pose, &[(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)]) {
                 Ok(v) => return Ok((pose, v)),
                 Err(e) => {
+                    tested += 1;
                     if last.test == FailedTest::Reach {
                         last = e
+                    }
+                    if tested >= STANCE_MAX_TESTED {
+                        break;
                     }
                 }
             }
@@ -1033,7 +1063,7 @@ impl Checker<'_> {
             let d = Vector3::new(0.0, -out, up);
             let mut pts = stay.to_vec();
             pts.push((limb, at + d));
-            let Some(q2) = self.solve_fixed(base, &pts, q, q) else {
+            let Some(q2) = self.solve_quick(base, &pts, q, q) else {
                 continue;
             };
             match self.test(
@@ -1125,7 +1155,7 @@ impl Checker<'_> {
         let mut shift = None;
         for cand in cands {
             let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
-            let Some(q) = self.solve_fixed(&base, &with(old), &pa.q, &pa.q) else {
+            let Some(q) = self.solve_quick(&base, &with(old), &pa.q, &pa.q) else {
                 last = Check {
                     test: FailedTest::Reach,
                     detail: "the four limbs cannot stay on their holds".into(),
@@ -1167,7 +1197,7 @@ impl Checker<'_> {
                 pa.base.rotation.slerp(&pb.base.rotation, f),
             );
             let seed = lerp_q(&shift.q, &pb.q, 0.5 + 0.5 * f);
-            let Some(q) = self.solve_fixed(&base, &with(new), &seed, &seed) else {
+            let Some(q) = self.solve_quick(&base, &with(new), &seed, &seed) else {
                 continue;
             };
             let pose = Pose { base, q };
@@ -1377,12 +1407,19 @@ pub fn plan(
     let mut stances: HashMap<Stance, Result<(Pose, Verdict), Check>> = HashMap::new();
     let mut moves: HashMap<(Stance, Stance), Result<Move, Blocked>> = HashMap::new();
     let mut move_checks = 0;
+    let stance_time = std::cell::Cell::new(0.0);
     let stance_of = |s: &Stance, stances: &mut HashMap<Stance, Result<(Pose, Verdict), Check>>| {
         stances
             .entry(*s)
-            .or_insert_with(|| c.stance_pose(s))
+            .or_insert_with(|| {
+                let t = std::time::Instant::now();
+                let r = c.stance_pose(s);
+                stance_time.set(stance_time.get() + t.elapsed().as_secs_f64());
+                r
+            })
             .clone()
     };
+    let mut move_time = 0.0;
 
     // Start stances: feet on the lowest holds, hands on the lowest holds they reach.
     let mut order: Vec<usize> = (0..holds.len()).collect();
@@ -1478,7 +1515,10 @@ pub fn plan(
                     let pa = stances[&par].as_ref().expect("parent feasible").0.clone();
                     let m = moves.entry((par, o.node)).or_insert_with(|| {
                         move_checks += 1;
-                        c.plan_move(&par, &pa, &o.node, &pb)
+                        let t = std::time::Instant::now();
+                        let r = c.plan_move(&par, &pa, &o.node, &pb);
+                        move_time += t.elapsed().as_secs_f64();
+                        r
                     });
                     m.as_ref().err().cloned()
                 }
@@ -1543,6 +1583,13 @@ pub fn plan(
         }
     }
     let stance_checks = *c.stance_checks.borrow();
+    if std::env::var_os("CLIMB_CONTACT_DEBUG").is_some() {
+        eprintln!(
+            "contact planner: {:.3} s in stance checks, {move_time:.3} s in move checks, {:.3} s in all",
+            stance_time.get(),
+            started.elapsed().as_secs_f64()
+        );
+    }
     let Some(goal) = goal else {
         let ids = |s: &Stance| -> BTreeMap<String, String> {
             (0..4)
