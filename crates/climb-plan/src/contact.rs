@@ -103,7 +103,7 @@ impl Default for ContactRules {
 }
 
 /// The planner keeps hooks this far inside the scene's hook cone, rad (30°).
-pub const HOOK_CONE_MARGIN_RAD: f64 = 0.523_598_775_598_298_9;
+pub const HOOK_CONE_MARGIN_RAD: f64 = std::f64::consts::FRAC_PI_6;
 /// Load a hook may carry outside the planner's cone, N: a fifth of the simulator's 0.5 N
 /// (`HOOK_SLIP_N`), so that an unloaded hook's residual force does not count.
 pub const HOOK_SLIP_N: f64 = 0.1;
@@ -1557,11 +1557,11 @@ pub fn plan(
         // Neighbours: one limb to another hold nearby, geometric prefilter only.
         for l in 0..4 {
             let cur = holds[o.node[l]].p;
-            for h in 0..holds.len() {
+            for (h, hold) in holds.iter().enumerate() {
                 if h == o.node[l] {
                     continue;
                 }
-                let d = (holds[h].p - cur).norm();
+                let d = (hold.p - cur).norm();
                 if d > sp.max_move_m {
                     continue;
                 }
@@ -1571,7 +1571,7 @@ pub fn plan(
                     continue;
                 }
                 // Cost: one move, plus a little for its length and for going down.
-                let down = (cur.z - holds[h].p.z).max(0.0);
+                let down = (cur.z - hold.p.z).max(0.0);
                 let g = o.g + 1.0 + d + 2.0 * down;
                 open.push(Open {
                     f: g + sp.heuristic_weight * heur(&n),
