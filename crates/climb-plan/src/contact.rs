@@ -1021,10 +1021,14 @@ impl MoveBuilder<'_, '_> {
             self.c.test(&pose, held).map_err(|e| self.fail(phase, e))?;
             let dt = (MIN_PHASE_S / n as f64).max(max_dq(&self.q, &pose.q) / speed);
             self.t += dt;
-            self.samples.push(Sample {
-                dt,
-                q: pose.q.clone(),
-            });
+            // Waypoints at most MAX_WAYPOINT_DT_S apart (on the linear segment replayed).
+            let parts = (dt / MAX_WAYPOINT_DT_S - 1e-9).ceil().max(1.0) as usize;
+            for j in 1..=parts {
+                self.samples.push(Sample {
+                    dt: dt / parts as f64,
+                    q: lerp_q(&self.q, &pose.q, j as f64 / parts as f64),
+                });
+            }
             self.base = base;
             self.q = pose.q;
         }
@@ -1661,8 +1665,10 @@ fn assemble(
             q_rad: q.to_vec(),
         })
     };
-    t += 0.5;
-    push(t, &p0.q, &mut waypoints);
+    for _ in 0..5 {
+        t += MAX_WAYPOINT_DT_S;
+        push(t, &p0.q, &mut waypoints);
+    }
     let mut events = Vec::new();
     let record = |s: &Stance, t: f64, pose: &Pose, v: &Verdict| PlannedStance {
         holds: ids(s),
@@ -1700,9 +1706,11 @@ fn assemble(
         let (pb, vb) = get(&w[1]);
         out.push(record(&w[1], t, pb, vb));
     }
-    t += 1.0;
     let last_q = waypoints.last().unwrap().q_rad.clone();
-    push(t, &last_q, &mut waypoints);
+    for _ in 0..10 {
+        t += MAX_WAYPOINT_DT_S;
+        push(t, &last_q, &mut waypoints);
+    }
     let names = model.dof_names();
     let (roll, pitch, yaw) = p0.base.rotation.euler_angles();
     let start = StartPose {
@@ -1736,6 +1744,125 @@ fn assemble(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn ladder_holds() -> Vec<Hold> {
+        let mut v = Vec::new();
+        for k in 0..10 {
+            for x in [0.42, 0.49] {
+                v.push(Hold {
+                    id: format!("H{}", v.len() + 1),
+                    p: Point3::new(x, -0.02, 0.075 + 0.07 * k as f64),
+                });
+            }
+        }
+        v
+    }
+
+    fn model() -> Model {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        Model::from_urdf_file(
+            root.join("urdf/khr3hv.urdf"),
+            &climb_model::LoadOptions::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn stance_tests_follow_the_physics() {
+        let m = model();
+        let holds = ladder_holds();
+        let c = Checker::new(&m, &holds, ContactRules::default()).unwrap();
+        // Hands 350 mm over the feet: reachable, the weight on the hooks pointing up.
+        let (pose, v) = c.stance_pose(&[10, 11, 0, 1]).unwrap();
+        let total: f64 = v.forces_n.iter().map(|f| f[2]).sum();
+        assert!((total - m.total_mass() * 9.80665).abs() < 1e-6, "{total}");
+        for f in &v.forces_n[..2] {
+            assert!(f[2] > 0.0 && f[1].hypot(f[0]) < f[2], "hook force {f:?}");
+        }
+        assert!(v.torque_ratio < 1.0);
+        // Hanging from one hand in the same pose loads its shoulder more than both do.
+        let one = c.test(&pose, &[(0, 1.0), (1, 0.0), (2, 1.0), (3, 1.0)]);
+        assert!(
+            one.as_ref()
+                .map_or(true, |w| w.torque_ratio > v.torque_ratio)
+        );
+        // Servos ten times weaker cannot hold it.
+        let weak = ContactRules {
+            stall_torque_nm: 0.1373,
+            ..ContactRules::default()
+        };
+        let cw = Checker::new(&m, &holds, weak).unwrap();
+        assert_eq!(
+            cw.test(&pose, &[(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)])
+                .unwrap_err()
+                .test,
+            FailedTest::Torque
+        );
+        // Hands out of reach, and crossed hands, fail the prefilter.
+        assert!(!c.prefilter(&[18, 19, 0, 1]));
+        assert!(!c.prefilter(&[11, 10, 0, 1]));
+        assert!(c.prefilter(&[10, 11, 0, 1]));
+    }
+
+    #[test]
+    fn plans_a_short_ladder_to_its_top_row() {
+        let m = model();
+        let holds = ladder_holds();
+        let plan = plan(
+            &m,
+            &holds,
+            &ContactRules::default(),
+            &SearchParams::default(),
+        )
+        .unwrap();
+        let last = plan.stances.last().unwrap();
+        let top: Vec<&str> = ["H19", "H20"].to_vec();
+        assert!(
+            top.contains(&last.holds["l_hand"].as_str())
+                || top.contains(&last.holds["r_hand"].as_str())
+        );
+        // One limb per move; waypoints at most 0.1 s apart and joint speeds at most a quarter
+        // of the no-load speed.
+        for w in plan.stances.windows(2) {
+            let d = LIMBS
+                .iter()
+                .filter(|l| w[0].holds[**l] != w[1].holds[**l])
+                .count();
+            assert_eq!(d, 1);
+        }
+        let speed = ContactRules::default().speed_rad_s();
+        for w in plan.trajectory.waypoints.windows(2) {
+            let dt = w[1].t_s - w[0].t_s;
+            assert!(dt > 0.0 && dt <= MAX_WAYPOINT_DT_S + 1e-6, "dt {dt}");
+            let dq = max_dq(&w[0].q_rad, &w[1].q_rad);
+            assert!(dq <= speed * (dt + 2e-6), "{dq} rad in {dt} s at t = {}", w[0].t_s);
+        }
+        assert_eq!(plan.trajectory.events.len(), 2 * (plan.stances.len() - 1));
+    }
+
+    #[test]
+    fn failure_names_the_highest_stance_and_the_test() {
+        let m = model();
+        // Rows 210 mm apart: no hand reaches the next row from a stance that holds.
+        let holds: Vec<Hold> = ladder_holds()
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| (i / 2) % 3 == 0)
+            .map(|(_, h)| h)
+            .collect();
+        let err = plan(
+            &m,
+            &holds,
+            &ContactRules::default(),
+            &SearchParams::default(),
+        )
+        .unwrap_err();
+        let ContactError::NoPlan(f) = err else {
+            panic!("expected no plan")
+        };
+        let text = f.to_string();
+        assert!(text.contains("no climb to the top row"), "{text}");
+    }
 
     #[test]
     fn top_row_is_within_half_a_pitch_of_the_highest_hold() {
