@@ -901,8 +901,6 @@ pub struct Move {
     release_t: f64,
     grip_t: f64,
     duration: f64,
-    /// The base where the move ends (the target stance's).
-    end_base: Isometry3<f64>,
 }
 
 fn ease(s: f64) -> f64 {
@@ -1339,7 +1337,6 @@ impl Checker<'_> {
             samples: mb.samples,
             release_t,
             grip_t,
-            end_base: pb.base,
         })
     }
 }
@@ -1622,7 +1619,6 @@ pub fn plan(
     path.reverse();
     assemble(
         model,
-        &c,
         holds,
         &path,
         &stances,
@@ -1637,7 +1633,6 @@ pub fn plan(
 #[allow(clippy::too_many_arguments)]
 fn assemble(
     model: &Model,
-    c: &Checker,
     holds: &[Hold],
     path: &[Stance],
     stances: &HashMap<Stance, Result<(Pose, Verdict), Check>>,
@@ -1702,7 +1697,6 @@ fn assemble(
             push(tt, &s.q, &mut waypoints);
         }
         t += m.duration;
-        let _ = m.end_base;
         let (pb, vb) = get(&w[1]);
         out.push(record(&w[1], t, pb, vb));
     }
@@ -1724,7 +1718,6 @@ fn assemble(
             .map(|(n, q)| (n.to_string(), q.to_degrees()))
             .collect(),
     };
-    let _ = c;
     Ok(ContactPlan {
         start,
         stances: out,
@@ -1835,7 +1828,11 @@ mod tests {
             let dt = w[1].t_s - w[0].t_s;
             assert!(dt > 0.0 && dt <= MAX_WAYPOINT_DT_S + 1e-6, "dt {dt}");
             let dq = max_dq(&w[0].q_rad, &w[1].q_rad);
-            assert!(dq <= speed * (dt + 2e-6), "{dq} rad in {dt} s at t = {}", w[0].t_s);
+            assert!(
+                dq <= speed * (dt + 2e-6),
+                "{dq} rad in {dt} s at t = {}",
+                w[0].t_s
+            );
         }
         assert_eq!(plan.trajectory.events.len(), 2 * (plan.stances.len() - 1));
     }
