@@ -182,3 +182,58 @@ fn shipped_pegboard() {
     scene.name = "pegboard_contact".into();
     run(&scene, &dir, None);
 }
+
+/// The shipped pegboard with each hold moved by one or two grid holes (probability 0.3 per
+/// hold, a fixed seed per wall; holds that would land on another are left in place).
+fn perturbed_pegboard(seed: u64) -> (f64, Vec<(f64, f64)>) {
+    let scene = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
+    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) as f64 / (1u64 << 31) as f64
+    };
+    let mut holds: Vec<(f64, f64)> = scene.holds().iter().map(|h| (h.x_mm, h.y_mm)).collect();
+    for i in 0..holds.len() {
+        if next() >= 0.3 {
+            continue;
+        }
+        let step = |u: f64| [-70.0, -35.0, 35.0, 70.0][(u * 4.0).min(3.0) as usize];
+        let (dx, dy) = (step(next()), step(next()));
+        let (x, y) = (holds[i].0 + dx, holds[i].1 + dy);
+        let inside = (35.0..=875.0).contains(&x) && (35.0..=875.0).contains(&y);
+        let free = holds
+            .iter()
+            .enumerate()
+            .all(|(j, h)| j == i || (h.0 - x).hypot(h.1 - y) >= 35.0);
+        if inside && free {
+            holds[i] = (x, y);
+        }
+    }
+    (910.0, holds)
+}
+
+/// Survey on perturbed pegboards (`--ignored`): every wall the planner returns a plan for
+/// must climb in simulation; walls without a plan are named with the reason.
+#[test]
+#[ignore]
+fn perturbed_pegboards_survey() {
+    let dir = tmp();
+    let m = model();
+    let mut planned = 0;
+    let mut no_plan = Vec::new();
+    for seed in 1..=10u64 {
+        let (h, holds) = perturbed_pegboard(seed);
+        let name = format!("perturbed_{seed}");
+        let scene = load(&wall_scene(&name, h, &holds), &dir, &name);
+        match contact::plan_scene(&m, &scene) {
+            Ok(_) => {
+                planned += 1;
+                run(&scene, &dir, None);
+            }
+            Err(e) => no_plan.push(format!("{name}: {e}")),
+        }
+    }
+    eprintln!("{planned}/10 planned and climbed; no plan: {no_plan:#?}");
+}
