@@ -459,6 +459,10 @@ pub const BASE_NUDGES_M: [(f64, f64); 7] = [
 /// off its ring comes within the arm's shortest reach of its shoulder.
 pub const MIN_HAND_FOOT_SPAN_M: f64 = 0.25;
 
+/// Sideways offsets of a stance's base seeds from the holds' centroid, m, tried in order
+/// (a wall's holds need not sit symmetric about the body).
+pub const STANCE_SIDE_M: [f64; 3] = [0.0, -0.025, 0.025];
+
 /// A stance is given up after this many base seeds reached the holds but failed the contact
 /// tests (the rest rarely pass when these did not).
 pub const STANCE_MAX_TESTED: usize = 8;
@@ -807,8 +811,12 @@ impl<'a> Checker<'a> {
         };
         let wall_y = -self.rules.standoff_m;
         let mut tested = 0;
-        for (off_y, dz) in STANCE_SEEDS_M {
+        let seeds = STANCE_SIDE_M
+            .iter()
+            .flat_map(|&dx| STANCE_SEEDS_M.iter().map(move |&(y, z)| (dx, y, z)));
+        for (dx, off_y, dz) in seeds {
             let mut seed = c;
+            seed.x += dx;
             seed.y = wall_y - off_y;
             seed.z += dz;
             // Out of a limb's reach from this base: no IK needed.

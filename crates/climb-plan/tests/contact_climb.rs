@@ -187,7 +187,9 @@ fn shipped_pegboard() {
 /// hold, a fixed seed per wall; holds that would land on another are left in place).
 fn perturbed_pegboard(seed: u64) -> (f64, Vec<(f64, f64)>) {
     let scene = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
-    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     let mut next = move || {
         state = state
             .wrapping_mul(6364136223846793005)
