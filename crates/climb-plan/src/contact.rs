@@ -305,7 +305,7 @@ impl Default for SearchParams {
             heuristic_weight: 2.0,
             max_expansions: 4000,
             hole_pitch_m: 0.035,
-            max_move_m: 0.16,
+            max_move_m: 0.2,
             climb_per_move_m: 0.035,
         }
     }
