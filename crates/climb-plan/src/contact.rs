@@ -9,9 +9,12 @@
 //!   geometric prefilters only (reach discs from the shoulders and hips, hands above feet, left
 //!   and right not crossed); the whole-body stance and the move to it are checked lazily, when
 //!   the search pops the neighbour, and cached by stance and by move.
-//! - **Stance feasibility** ([`Checker`]): whole-body IK with a free-floating base
-//!   (`climb_model::ik::solve_stance`) pulled toward the posture the simulator holds with
-//!   little torque, then the simulator's own contact model: the gravity compensation's weight
+//! - **Stance feasibility** ([`Checker`]): whole-body IK over the floating base — the base
+//!   placed at seeds in front of the holds (nearest the wall first, [`STANCE_SEEDS_M`],
+//!   [`STANCE_SIDE_M`]) and all four limbs solved there by `climb_model::ik::solve_stance`,
+//!   pulled toward the posture the simulator holds with little torque. (The solver's own free
+//!   base drifts to 0.11 m off the rings, where the shoulders need 0.74–0.94 of their limit;
+//!   the seeds near the wall give 0.16–0.55.) Then the simulator's own contact model: the gravity compensation's weight
 //!   split (weighted least-norm forces, hands weight 1, feet 0.25, the moving limb's share
 //!   ramped to zero) must keep every hook's force inside a cone about +z narrower than the
 //!   simulator's, every grip force below the break limit with a margin, every servo torque
@@ -794,8 +797,9 @@ impl<'a> Checker<'a> {
         q
     }
 
-    /// The whole-body pose of a four-contact stance: free-base IK from a few base seeds in
-    /// front of the holds, the first that passes the contact tests (all four loaded).
+    /// The whole-body pose of a four-contact stance: the base at seeds in front of the holds
+    /// (skipping seeds out of a limb's reach), the limbs solved there, the first pose that
+    /// passes the contact tests (all four loaded).
     pub fn stance_pose(&self, s: &Stance) -> Result<(Pose, Verdict), Check> {
         *self.stance_checks.borrow_mut() += 1;
         let pts: Vec<(usize, Point3<f64>)> = (0..4).map(|l| (l, self.hold(s[l]))).collect();
