@@ -1,0 +1,292 @@
+//! The contact planner's plans executed in the simulator: walls built in code (ladders of
+//! 70 mm rows at 1.5 m and 3 m, staggered rows) and the shipped pegboard. Each plan must climb
+//! from the lowest holds to a top-row hold with no fall, no missed grip, no broken grip and no
+//! servo past its torque–speed line.
+
+use climb_model::{LoadOptions, Model};
+use climb_plan::contact::{self, ContactPlan};
+use climb_scene::Scene;
+use climb_sim::{RunOptions, run_scene};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A scene text for a wall of `height_mm` with holds at wall mm positions.
+fn wall_scene(name: &str, height_mm: f64, holds: &[(f64, f64)]) -> String {
+    let mut s = format!(
+        "name = \"{name}\"\n[robot]\nurdf = \"{}\"\n[wall]\nwidth_mm = 910\nheight_mm = {height_mm}\nhole_pitch_mm = 35\n[simulation]\nduration_s = 1.0\ndt_s = 0.005\nsubsteps = 1\n",
+        root().join("urdf/khr3hv.urdf").display()
+    );
+    for (x, y) in holds {
+        write!(s, "[[wall.holds]]\nx_mm = {x}\ny_mm = {y}\n").unwrap();
+    }
+    s
+}
+
+/// Rows 70 mm apart from 105 mm below the top to 70 mm above the bottom; each row a pair of
+/// holds 70 mm apart, shifted sideways by `stagger_mm` on every other row.
+pub fn ladder(height_mm: f64, stagger_mm: f64) -> Vec<(f64, f64)> {
+    let mut v = Vec::new();
+    let mut y = 105.0;
+    let mut k = 0;
+    while y <= height_mm - 70.0 {
+        let dx = if k % 2 == 1 { stagger_mm } else { 0.0 };
+        v.push((420.0 + dx, y));
+        v.push((490.0 + dx, y));
+        y += 70.0;
+        k += 1;
+    }
+    v
+}
+
+fn load(text: &str, dir: &Path, name: &str) -> Scene {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    Scene::from_file(&p).unwrap()
+}
+
+fn model() -> Model {
+    Model::from_urdf_file(root().join("urdf/khr3hv.urdf"), &LoadOptions::default()).unwrap()
+}
+
+/// Plan, then simulate the plan on a copy of the scene that starts at its start pose.
+fn plan_and_run(
+    model: &Model,
+    scene: &Scene,
+    dir: &Path,
+    sim_s: Option<f64>,
+) -> (ContactPlan, climb_sim::RunOutput) {
+    let plan = contact::plan_scene(model, scene).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
+    let traj = dir.join(format!("{}.trajectory.json", scene.name));
+    std::fs::write(&traj, serde_json::to_string(&plan.trajectory).unwrap()).unwrap();
+    let mut s = scene.clone();
+    s.robot.start_holds = plan.start.start_holds.clone();
+    s.robot.base_position_m = Some(plan.start.base_position_m);
+    s.robot.base_rpy_deg = plan.start.base_rpy_deg;
+    s.robot.joints_deg = plan.start.joints_deg.clone();
+    s.simulation.trajectory = Some(traj);
+    let opts = RunOptions {
+        duration_s: sim_s,
+        ..RunOptions::default()
+    };
+    let out = run_scene(model, &s, &opts, &mut |_, _| {}).unwrap();
+    (plan, out)
+}
+
+fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunOutput, partial: bool) {
+    let name = &scene.name;
+    let bad: Vec<String> = out
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind.as_str(), "grip_missed" | "break" | "fall"))
+        .map(|e| format!("{:.2} s {} {} {:?}", e.t_s, e.kind, e.limb, e.detail))
+        .collect();
+    assert!(bad.is_empty(), "{name}: {bad:?}");
+    assert!(!out.summary.fell, "{name}: fell");
+    assert!(
+        out.summary.max_torque_fraction <= 1.0,
+        "{name}: torque fraction {}",
+        out.summary.max_torque_fraction
+    );
+    let top = contact::top_row_ids(scene);
+    if partial {
+        let last = plan.stances.last().unwrap();
+        assert!(
+            ["l_hand", "r_hand"]
+                .iter()
+                .any(|l| top.contains(&last.holds[*l])),
+            "{name}: the plan ends on {:?}",
+            last.holds
+        );
+        return;
+    }
+    let g = &out.summary.final_grips;
+    assert!(
+        ["l_hand", "r_hand"]
+            .iter()
+            .any(|l| g.get(*l).is_some_and(|h| top.contains(h))),
+        "{name}: final grips {g:?}, top row {top:?}, {} stances planned",
+        plan.stances.len()
+    );
+}
+
+fn tmp() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("contact_climb_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run_wall(name: &str, height_mm: f64, holds: &[(f64, f64)]) {
+    let dir = tmp();
+    let scene = load(&wall_scene(name, height_mm, holds), &dir, name);
+    run(&scene, &dir, None);
+}
+
+/// Plan and simulate (the first `sim_s` seconds only when given: then the top is checked
+/// on the plan, the rest on the simulated part).
+fn run(scene: &Scene, dir: &Path, sim_s: Option<f64>) {
+    let name = &scene.name;
+    let m = model();
+    let (plan, out) = plan_and_run(&m, scene, dir, sim_s);
+    eprintln!(
+        "{name}: {} holds, {} moves, planned in {:.2} s ({} expanded, {} stance / {} move checks), {:.1} s simulated in {:.1} s, torque fraction {:.2}",
+        scene.holds().len(),
+        plan.stances.len() - 1,
+        plan.planning_s,
+        plan.expanded,
+        plan.stance_checks,
+        plan.move_checks,
+        out.summary.sim_time_s,
+        out.summary.wall_time_s,
+        out.summary.max_torque_fraction
+    );
+    check(scene, &plan, &out, sim_s.is_some());
+}
+
+#[test]
+fn ladder_1_5_m() {
+    run_wall("ladder_1500", 1500.0, &ladder(1500.0, 0.0));
+}
+
+#[test]
+fn staggered_ladder_1_5_m() {
+    run_wall("staggered_1500", 1500.0, &ladder(1500.0, 35.0));
+}
+
+/// The 3 m ladder: planned to the top; the first 60 s of the climb simulated.
+#[test]
+fn ladder_3_m() {
+    let dir = tmp();
+    let scene = load(
+        &wall_scene("ladder_3000", 3000.0, &ladder(3000.0, 0.0)),
+        &dir,
+        "ladder_3000",
+    );
+    run(&scene, &dir, Some(60.0));
+}
+
+/// The whole 3 m climb in simulation (about 6 minutes simulated): `--ignored`.
+#[test]
+#[ignore]
+fn ladder_3_m_whole() {
+    run_wall("ladder_3000_whole", 3000.0, &ladder(3000.0, 0.0));
+}
+
+#[test]
+fn shipped_pegboard() {
+    let dir = tmp();
+    let mut scene = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
+    scene.name = "pegboard_contact".into();
+    run(&scene, &dir, None);
+}
+
+/// The shipped pegboard with each hold moved by one or two grid holes (probability 0.3 per
+/// hold, a fixed seed per wall; holds that would land on another are left in place).
+fn perturbed_pegboard(seed: u64) -> (f64, Vec<(f64, f64)>) {
+    let scene = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) as f64 / (1u64 << 31) as f64
+    };
+    let mut holds: Vec<(f64, f64)> = scene.holds().iter().map(|h| (h.x_mm, h.y_mm)).collect();
+    for i in 0..holds.len() {
+        if next() >= 0.3 {
+            continue;
+        }
+        let step = |u: f64| [-70.0, -35.0, 35.0, 70.0][(u * 4.0).min(3.0) as usize];
+        let (dx, dy) = (step(next()), step(next()));
+        let (x, y) = (holds[i].0 + dx, holds[i].1 + dy);
+        let inside = (35.0..=875.0).contains(&x) && (35.0..=875.0).contains(&y);
+        let free = holds
+            .iter()
+            .enumerate()
+            .all(|(j, h)| j == i || (h.0 - x).hypot(h.1 - y) >= 35.0);
+        if inside && free {
+            holds[i] = (x, y);
+        }
+    }
+    (910.0, holds)
+}
+
+/// Survey on perturbed pegboards (`--ignored`): every wall the planner returns a plan for
+/// must climb in simulation; walls without a plan are named with the reason.
+#[test]
+#[ignore]
+fn perturbed_pegboards_survey() {
+    let dir = tmp();
+    let m = model();
+    let mut planned = 0;
+    let mut no_plan = Vec::new();
+    for seed in 1..=10u64 {
+        let (h, holds) = perturbed_pegboard(seed);
+        let name = format!("perturbed_{seed}");
+        let scene = load(&wall_scene(&name, h, &holds), &dir, &name);
+        match contact::plan_scene(&m, &scene) {
+            Ok(_) => {
+                planned += 1;
+                run(&scene, &dir, None);
+            }
+            Err(e) => no_plan.push(format!("{name}: {e}")),
+        }
+    }
+    eprintln!("{planned}/10 planned and climbed; no plan: {no_plan:#?}");
+}
+
+/// A random wall of the pegboard's density: 30–45 holds on the 35 mm grid of a 910 mm board,
+/// at least 70 mm apart, inside a central band 300–650 mm wide (a fixed seed per wall).
+fn random_wall(seed: u64) -> (f64, Vec<(f64, f64)>) {
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(7);
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) as f64 / (1u64 << 31) as f64
+    };
+    let band = 300.0 + 350.0 * next();
+    let n = 30 + (next() * 16.0) as usize;
+    let lo = ((455.0 - band / 2.0) / 35.0).ceil() as i64;
+    let hi = ((455.0 + band / 2.0) / 35.0).floor() as i64;
+    let mut holds: Vec<(f64, f64)> = Vec::new();
+    let mut tries = 0;
+    while holds.len() < n && tries < 20_000 {
+        tries += 1;
+        let cx = lo + (next() * (hi - lo + 1) as f64) as i64;
+        let cy = 2 + (next() * 23.0) as i64;
+        let (x, y) = (cx as f64 * 35.0, cy as f64 * 35.0);
+        if holds.iter().all(|h| (h.0 - x).hypot(h.1 - y) >= 70.0) {
+            holds.push((x, y));
+        }
+    }
+    (910.0, holds)
+}
+
+/// Survey on random walls (`--ignored`), as [`perturbed_pegboards_survey`].
+#[test]
+#[ignore]
+fn random_walls_survey() {
+    let dir = tmp();
+    let m = model();
+    let mut planned = 0;
+    let mut no_plan = Vec::new();
+    for seed in 1..=10u64 {
+        let (h, holds) = random_wall(seed);
+        let name = format!("random_{seed}");
+        let scene = load(&wall_scene(&name, h, &holds), &dir, &name);
+        match contact::plan_scene(&m, &scene) {
+            Ok(_) => {
+                planned += 1;
+                run(&scene, &dir, None);
+            }
+            Err(e) => no_plan.push(format!("{name}: {e}")),
+        }
+    }
+    eprintln!("{planned}/10 planned and climbed; no plan: {no_plan:#?}");
+}
