@@ -175,8 +175,8 @@ pub fn write_video(
         report.skipped = Some("no video: the run has no samples".into());
         return Ok(report);
     }
-    let camera = climb_render::scene_camera(&scene.camera)
-        .map_err(|source| PipelineError::Camera {
+    let camera =
+        climb_render::scene_camera(&scene.camera).map_err(|source| PipelineError::Camera {
             path: scene.scene_path.clone(),
             source,
         })?;

@@ -556,13 +556,8 @@ impl<'a> Checker<'a> {
         rules: ContactRules,
     ) -> Result<Checker<'a>, ContactError> {
         let mut frames = [LinkId(0); 4];
-        for (i, l) in LIMBS.iter().enumerate() {
-            let f = climb_model::khr3hv::LIMB_FRAMES
-                .iter()
-                .find(|(n, _)| n == l)
-                .map(|(_, f)| *f)
-                .unwrap_or(l);
-            frames[i] = model.link_id(f)?;
+        for (i, l) in climb_robot::Limb::ALL.iter().enumerate() {
+            frames[i] = model.link_id(l.frame_link())?;
         }
         let engaging = frames
             .iter()
@@ -578,7 +573,8 @@ impl<'a> Checker<'a> {
                 posture[d] = v;
             }
         }
-        let root = Isometry3::from_parts(Translation3::identity(), ik::facing_wall());
+        let root =
+            Isometry3::from_parts(Translation3::identity(), climb_robot::stance::facing_wall());
         let poses = model.link_poses(&root, &posture)?;
         let frame_offsets = frames.map(|f| poses[f.0].translation.vector);
         let zero = model.link_poses(&root, &model.zero_q())?;
@@ -830,7 +826,8 @@ impl<'a> Checker<'a> {
             {
                 continue;
             }
-            let base = Isometry3::from_parts(Translation3::from(seed), ik::facing_wall());
+            let base =
+                Isometry3::from_parts(Translation3::from(seed), climb_robot::stance::facing_wall());
             self.ik_iterations.set(STANCE_IK_ITERATIONS);
             let q = self.solve_fixed(&base, &pts, &self.posture, &self.posture);
             self.ik_iterations.set(IK_ITERATIONS);
@@ -1385,6 +1382,38 @@ pub fn scene_holds(scene: &Scene) -> Vec<Hold> {
         .collect()
 }
 
+/// The rules of a validated world (as [`ContactRules::from_scene`]).
+pub fn rules_of_world(world: &climb_scene::World) -> ContactRules {
+    let d = ContactRules::default();
+    ContactRules {
+        hook_cone_rad: (world.contact.hook_cone_rad - HOOK_CONE_MARGIN_RAD).max(0.1),
+        grip_force_max_n: world.contact.break_force_n * GRIP_FORCE_FRACTION,
+        stall_torque_nm: world.servos.stall_torque_nm,
+        no_load_speed_rad_s: world.servos.no_load_speed_rad_s,
+        standoff_m: world.wall.standoff_m,
+        gravity_m_s2: world.sim.gravity_m_s2,
+        ..d
+    }
+}
+
+/// Plan a climb on a world's holds with the world's rules.
+pub fn plan_world(model: &Model, world: &climb_scene::World) -> Result<ContactPlan, ContactError> {
+    let holds: Vec<Hold> = world
+        .holds
+        .all()
+        .iter()
+        .map(|h| Hold {
+            id: h.id.clone(),
+            p: h.world_m,
+        })
+        .collect();
+    let sp = SearchParams {
+        hole_pitch_m: world.wall.hole_pitch_m,
+        ..SearchParams::default()
+    };
+    plan(model, &holds, &rules_of_world(world), &sp)
+}
+
 /// Plan a climb on a scene's holds with the scene's rules.
 pub fn plan_scene(model: &Model, scene: &Scene) -> Result<ContactPlan, ContactError> {
     let holds = scene_holds(scene);
@@ -1738,6 +1767,7 @@ fn assemble(
             interpolation: Interpolation::Linear,
             waypoints,
             events,
+            source: None,
         },
         expanded,
         stance_checks,

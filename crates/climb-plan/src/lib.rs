@@ -18,7 +18,7 @@ pub use error::PlanError;
 
 use climb_robot::{ClimbingRobot, Limb, RobotState};
 use climb_scene::trajectory::Trajectory;
-use climb_scene::{Equilibrium, Motion, World};
+use climb_scene::{Equilibrium, Motion, Planner, World};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -125,12 +125,18 @@ pub fn global_plan(
 /// it alike).
 #[derive(Debug, Clone, Serialize)]
 pub struct Plan {
-    /// The equilibrium test the stances passed.
+    /// The planner that made it.
+    pub planner: Planner,
+    /// The equilibrium test the stances passed (RHSA's local planner).
     pub equilibrium: Equilibrium,
-    /// The route's right-hand hold ids, in order.
+    /// The right hand's holds, in order.
     pub route: Vec<String>,
-    /// The global planner's findings.
-    pub global: GlobalPlan,
+    /// The global planner's findings (RHSA).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub global: Option<GlobalPlan>,
+    /// The contact planner's stances, forces and search counts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<contact::ContactPlan>,
     /// Wall time of the local planner and the motion, ms.
     pub local_ms: f64,
     /// The configurations walked (holds by limb), one per limb move plus the start.
@@ -166,6 +172,93 @@ pub fn plan(
     robot: &ClimbingRobot,
     test: Equilibrium,
 ) -> Result<Result<Plan, NoPlan>, PlanError> {
+    match world.planning.planner {
+        Planner::Rhsa => plan_rhsa(world, robot, test),
+        Planner::Contact => plan_contact(world, robot, test),
+    }
+}
+
+/// The contact planner's plan of a world: its start (polished by the stance solver) and its
+/// trajectory, replayed as planned.
+fn plan_contact(
+    world: &World,
+    robot: &ClimbingRobot,
+    test: Equilibrium,
+) -> Result<Result<Plan, NoPlan>, PlanError> {
+    let t0 = std::time::Instant::now();
+    let cp = match contact::plan_world(robot.model(), world) {
+        Ok(p) => p,
+        Err(contact::ContactError::NoPlan(f)) => {
+            return Ok(Err(NoPlan(format!("{}: {f}", world.scene_path.display()))));
+        }
+        Err(contact::ContactError::Plan(e)) => return Err(e),
+    };
+    let start_holds: BTreeMap<Limb, String> = cp
+        .start
+        .start_holds
+        .iter()
+        .filter_map(|(l, h)| Limb::from_name(l).map(|l| (l, h.clone())))
+        .collect();
+    let mut hang = climb_robot::HangRequest::new(
+        start_holds
+            .iter()
+            .filter_map(|(l, h)| world.holds.get(h).map(|w| (*l, w.world_m)))
+            .collect(),
+        cp.start.q_rad.clone(),
+    );
+    let [r, p, y] = cp.start.base_rpy_deg;
+    hang.base_rotation = climb_model::nalgebra::UnitQuaternion::from_euler_angles(
+        r.to_radians(),
+        p.to_radians(),
+        y.to_radians(),
+    );
+    hang.base_seed = Some(cp.start.base_position_m.into());
+    let s = climb_robot::hang(robot, &hang)?;
+    let start = RobotState {
+        world_from_root: s.world_from_root,
+        q: s.q,
+        grips: Limb::ALL.map(|l| start_holds.get(&l).cloned()),
+    };
+    let family_groups: Vec<BTreeMap<Limb, String>> = cp
+        .stances
+        .iter()
+        .map(|st| {
+            st.holds
+                .iter()
+                .filter_map(|(l, h)| Limb::from_name(l).map(|l| (l, h.clone())))
+                .collect()
+        })
+        .collect();
+    let mut route: Vec<String> = Vec::new();
+    for g in &family_groups {
+        if let Some(h) = g.get(&Limb::RHand)
+            && route.last() != Some(h)
+        {
+            route.push(h.clone());
+        }
+    }
+    Ok(Ok(Plan {
+        planner: Planner::Contact,
+        equilibrium: test,
+        route,
+        global: None,
+        local_ms: t0.elapsed().as_secs_f64() * 1e3,
+        family_groups,
+        start_holds,
+        stances: Vec::new(),
+        trajectory: cp.trajectory.clone(),
+        stance_trajectory: cp.trajectory.clone(),
+        contact: Some(cp),
+        start,
+    }))
+}
+
+/// RHSA and the local planner (the dissertation's method).
+fn plan_rhsa(
+    world: &World,
+    robot: &ClimbingRobot,
+    test: Equilibrium,
+) -> Result<Result<Plan, NoPlan>, PlanError> {
     let holds = wall_holds(world);
     let params = rhsa_params(robot, world)?;
     let (global, map, route) = global_plan(world, robot)?;
@@ -192,9 +285,11 @@ pub fn plan(
         Err(no) => return Ok(Err(no)),
     };
     Ok(Ok(Plan {
+        planner: Planner::Rhsa,
         equilibrium: test,
         route: global.route.clone(),
-        global,
+        global: Some(global),
+        contact: None,
         local_ms: t1.elapsed().as_secs_f64() * 1e3,
         start_holds: local.configs.first().cloned().unwrap_or_default(),
         family_groups: local.configs.clone(),

@@ -6,7 +6,7 @@
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact::{self, ContactPlan};
 use climb_scene::Scene;
-use climb_sim::{RunOptions, run_scene};
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -58,7 +58,7 @@ fn plan_and_run(
     scene: &Scene,
     dir: &Path,
     sim_s: Option<f64>,
-) -> (ContactPlan, climb_sim::RunOutput) {
+) -> (ContactPlan, climb_sim::RunRecord) {
     let plan = contact::plan_scene(model, scene).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
     let traj = dir.join(format!("{}.trajectory.json", scene.name));
     std::fs::write(&traj, serde_json::to_string(&plan.trajectory).unwrap()).unwrap();
@@ -68,21 +68,33 @@ fn plan_and_run(
     s.robot.base_rpy_deg = plan.start.base_rpy_deg;
     s.robot.joints_deg = plan.start.joints_deg.clone();
     s.simulation.trajectory = Some(traj);
-    let opts = RunOptions {
-        duration_s: sim_s,
-        ..RunOptions::default()
-    };
-    let out = run_scene(model, &s, &opts, &mut |_, _| {}).unwrap();
+    let world = climb_scene::World::from_scene(&s);
+    let robot = climb_robot::ClimbingRobot::new(model.clone()).unwrap();
+    let out = climb_sim::run_world(
+        &world,
+        &robot,
+        Some(&plan.trajectory),
+        climb_sim::SimOptions::default(),
+        sim_s,
+    )
+    .unwrap();
     (plan, out)
 }
 
-fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunOutput, partial: bool) {
+fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunRecord, partial: bool) {
     let name = &scene.name;
     let bad: Vec<String> = out
         .events
         .iter()
-        .filter(|e| matches!(e.kind.as_str(), "grip_missed" | "break" | "fall"))
-        .map(|e| format!("{:.2} s {} {} {:?}", e.t_s, e.kind, e.limb, e.detail))
+        .filter(|e| {
+            matches!(
+                e.kind,
+                climb_sim::SimEventKind::GripMissed
+                    | climb_sim::SimEventKind::Break
+                    | climb_sim::SimEventKind::Fall
+            )
+        })
+        .map(|e| format!("{:.2} s {:?} {:?} {:?}", e.t_s, e.kind, e.limb, e.detail))
         .collect();
     assert!(bad.is_empty(), "{name}: {bad:?}");
     assert!(!out.summary.fell, "{name}: fell");

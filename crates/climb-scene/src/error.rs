@@ -185,7 +185,7 @@ const ENUM_VALUES: [(&str, &str); 7] = [
     ("numbering", "\"distance\" or \"file\""),
     ("self_collision", "\"none\" or \"non_adjacent\""),
     ("interpolation", "\"linear\" or \"cubic\""),
-    ("planner", "\"rhsa\""),
+    ("planner", "\"contact\" or \"rhsa\""),
     ("equilibrium", "\"paper\" or \"spatial\""),
 ];
 

@@ -282,7 +282,8 @@ pub enum SelfCollision {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Planning {
-    /// Planner: `rhsa` (the dissertation's Right Hand Search Algorithm).
+    /// Planner: `contact` (the stance-graph planner, default) or `rhsa` (the dissertation's
+    /// Right Hand Search Algorithm with its 4-3-4 local planner).
     pub planner: Planner,
     /// Spacing of the scan grid O, mm.
     pub scan_step_mm: f64,
@@ -311,8 +312,12 @@ pub struct Planning {
 #[serde(rename_all = "snake_case")]
 pub enum Planner {
     /// The dissertation's Right Hand Search Algorithm (§6.4) and 4-3-4 local planner (§6.5).
-    #[default]
     Rhsa,
+    /// The multi-step contact planner over stances (A* with whole-body feasibility of every
+    /// stance and of the motion between them; `climb_plan::contact`): it climbs walls the
+    /// dissertation's planner does not.
+    #[default]
+    Contact,
 }
 
 /// The equilibrium test every planned stance must pass.
@@ -347,7 +352,7 @@ pub enum HoldsSource {
 impl Default for Planning {
     fn default() -> Self {
         Planning {
-            planner: Planner::Rhsa,
+            planner: Planner::Contact,
             scan_step_mm: 10.0,
             arm_reach_mm: 0.0,
             leg_reach_mm: 0.0,
