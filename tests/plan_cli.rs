@@ -195,7 +195,9 @@ fn wall_without_a_route_exits_1_and_writes_nothing() {
         "stderr: {}",
         String::from_utf8_lossy(&r.stderr)
     );
-    assert!(String::from_utf8_lossy(&r.stderr).contains("no route"));
+    // The default (contact) planner says why no climb exists.
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("no climb to the top row"), "{e}");
     assert!(!out.exists());
 }
 

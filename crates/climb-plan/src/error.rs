@@ -42,10 +42,22 @@ pub enum PlanError {
     Model(#[from] climb_model::ModelError),
     /// The robot cannot be used as a climber (missing frames), or a stance cannot be solved.
     #[error(transparent)]
-    Robot(#[from] climb_robot::RobotError),
+    Robot(Box<climb_robot::RobotError>),
     /// The scene's values cannot be used.
     #[error(transparent)]
-    Scene(#[from] climb_scene::SceneError),
+    Scene(Box<climb_scene::SceneError>),
+}
+
+impl From<climb_robot::RobotError> for PlanError {
+    fn from(e: climb_robot::RobotError) -> PlanError {
+        PlanError::Robot(Box::new(e))
+    }
+}
+
+impl From<climb_scene::SceneError> for PlanError {
+    fn from(e: climb_scene::SceneError) -> PlanError {
+        PlanError::Scene(Box::new(e))
+    }
 }
 
 impl PlanError {

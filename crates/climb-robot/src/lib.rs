@@ -140,17 +140,23 @@ pub enum RobotError {
     Chain {
         limb: Limb,
         #[source]
-        source: ModelError,
+        source: Box<ModelError>,
     },
     /// No stance puts the limb frames on the given holds.
     #[error("cannot hang the robot on {holds}")]
     Stance {
         holds: String,
         #[source]
-        source: ModelError,
+        source: Box<ModelError>,
     },
     #[error(transparent)]
-    Model(#[from] ModelError),
+    Model(Box<ModelError>),
+}
+
+impl From<ModelError> for RobotError {
+    fn from(e: ModelError) -> RobotError {
+        RobotError::Model(Box::new(e))
+    }
 }
 
 /// A URDF model with the four engagement frames of a climbing robot resolved. Cheap to clone
@@ -218,7 +224,10 @@ impl ClimbingRobot {
             limb.chain_root(),
             limb.frame_link(),
         )
-        .map_err(|source| RobotError::Chain { limb, source })
+        .map_err(|source| RobotError::Chain {
+            limb,
+            source: Box::new(source),
+        })
     }
 
     /// The movable joints the stance solver keeps still: the neck and the waist (a climbing

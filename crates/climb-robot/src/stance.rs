@@ -67,9 +67,9 @@ pub fn hang(robot: &ClimbingRobot, req: &HangRequest) -> Result<ik::Stance, Robo
     if req.holds.is_empty() {
         return Err(RobotError::Stance {
             holds: "no holds".into(),
-            source: climb_model::ModelError::Kinematics(
+            source: Box::new(climb_model::ModelError::Kinematics(
                 "a stance needs at least one limb target".into(),
-            ),
+            )),
         });
     }
     let targets: Vec<StanceTarget> = req
@@ -115,6 +115,6 @@ pub fn hang(robot: &ClimbingRobot, req: &HangRequest) -> Result<ik::Stance, Robo
     };
     ik::solve_stance(robot.model(), &stance_req).map_err(|source| RobotError::Stance {
         holds: describe(),
-        source,
+        source: Box::new(source),
     })
 }

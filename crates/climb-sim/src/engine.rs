@@ -506,14 +506,14 @@ impl Engine {
                 .all(|x| x.is_finite()))
             {
                 return Err(SimError::BlowUp {
-                    t_s: t_s,
+                    t_s,
                     link: name.clone(),
                     what: "has a non-finite position or velocity".into(),
                 });
             }
             if v.norm() > MAX_LINEAR_SPEED_M_S {
                 return Err(SimError::BlowUp {
-                    t_s: t_s,
+                    t_s,
                     link: name.clone(),
                     what: format!(
                         "moves at {:.1} m/s (limit {MAX_LINEAR_SPEED_M_S} m/s)",
@@ -523,7 +523,7 @@ impl Engine {
             }
             if w.norm() > MAX_ANGULAR_SPEED_RAD_S {
                 return Err(SimError::BlowUp {
-                    t_s: t_s,
+                    t_s,
                     link: name.clone(),
                     what: format!(
                         "spins at {:.1} rad/s (limit {MAX_ANGULAR_SPEED_RAD_S} rad/s)",

@@ -10,7 +10,7 @@ pub enum SimError {
     Model(#[from] climb_model::ModelError),
     /// The scene or trajectory file is unusable, or its start cannot be solved.
     #[error(transparent)]
-    Scene(#[from] climb_scene::SceneError),
+    Scene(Box<climb_scene::SceneError>),
     /// A value fed to the simulator is not finite.
     #[error("non-finite input at t = {t_s:.4} s: {what}")]
     NonFinite { t_s: f64, what: String },
@@ -43,4 +43,10 @@ pub enum SimError {
         #[source]
         source: std::io::Error,
     },
+}
+
+impl From<climb_scene::SceneError> for SimError {
+    fn from(e: climb_scene::SceneError) -> SimError {
+        SimError::Scene(Box::new(e))
+    }
 }

@@ -71,7 +71,23 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .join(", "),
         map.max_cost
     );
-    let Some(route) = route else {
+    let rhsa_only = world.planning.planner == climb_scene::Planner::Rhsa || args.global_only;
+    match &route {
+        Some(route) => println!(
+            "route      {}  (total cost {}, complemented cost {})",
+            route
+                .nodes
+                .iter()
+                .map(|&i| v_name(i))
+                .collect::<Vec<_>>()
+                .join(" → "),
+            route.total_cost,
+            route.complement_cost
+        ),
+        None if !rhsa_only => println!("route      RHSA finds none; the contact planner plans"),
+        None => {}
+    }
+    if route.is_none() && rhsa_only {
         println!("global     {:.2} ms", global.global_ms);
         return Err(anyhow::Error::new(Failure(format!(
             "no route: no right-hand reachable hold within {:.0} mm of the top of `{}` can be reached from the start set ({} RHRHs, {} in St, {} in Fi)",
@@ -81,18 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             map.start.len(),
             map.finals.len()
         ))));
-    };
-    println!(
-        "route      {}  (total cost {}, complemented cost {})",
-        route
-            .nodes
-            .iter()
-            .map(|&i| v_name(i))
-            .collect::<Vec<_>>()
-            .join(" → "),
-        route.total_cost,
-        route.complement_cost
-    );
+    }
     println!("global     {:.2} ms", global.global_ms);
     if args.global_only {
         if let Some(p) = &args.out {
