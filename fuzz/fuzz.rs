@@ -40,30 +40,7 @@ const CLEAR_MESSAGE_MAX_CHARS: usize = 1000;
 const TARGETS: [&str; 5] = ["scene", "urdf", "traj_json", "traj_csv", "depth"];
 
 /// The KHR-3HV's movable joints (REFERENCE.md order), for the model checks.
-const KHR_JOINTS: [&str; 22] = [
-    "neck_yaw",
-    "waist_yaw",
-    "r_shoulder_pitch",
-    "r_shoulder_roll",
-    "r_upper_arm_yaw",
-    "r_elbow_pitch",
-    "l_shoulder_pitch",
-    "l_shoulder_roll",
-    "l_upper_arm_yaw",
-    "l_elbow_pitch",
-    "r_hip_yaw",
-    "r_hip_roll",
-    "r_hip_pitch",
-    "r_knee_pitch",
-    "r_ankle_pitch",
-    "r_ankle_roll",
-    "l_hip_yaw",
-    "l_hip_roll",
-    "l_hip_pitch",
-    "l_knee_pitch",
-    "l_ankle_pitch",
-    "l_ankle_roll",
-];
+const KHR_JOINTS: [&str; 22] = climb_robot::khr3hv::JOINT_NAMES;
 
 fn fuzz_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fuzz")

@@ -503,9 +503,7 @@ pub struct Stance {
     pub iterations: usize,
 }
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
+use crate::kinematics::skew;
 
 /// Target distance below which [`solve_stance`] stops pulling toward the preferred posture, m.
 const POSTURE_TASK_UNTIL_M: f64 = 1e-4;

@@ -284,3 +284,51 @@ impl Model {
         Ok(total)
     }
 }
+
+/// The cross-product matrix of `v`: `skew(v) * u = v × u`.
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Grip forces on the robot that balance its weight, distributed over the gripping limbs as in
+/// §5.2 (F = A⁺B): the weighted minimum-norm solution of Σ fᵢ = −m g, Σ (pᵢ − c) × fᵢ = 0,
+/// minimising Σ |fᵢ|² / wᵢ. A share wᵢ → 0 unloads limb i (used before a release).
+/// `points` are the grip points in the world, `weights` their shares; returns one force each.
+/// With two grips the moment about the line through them cannot be balanced and the
+/// pseudo-inverse returns the least-squares solution.
+pub fn distribute_weight(
+    points: &[Point3<f64>],
+    weights: &[f64],
+    cog: &Point3<f64>,
+    weight_force: &Vector3<f64>,
+) -> Vec<Vector3<f64>> {
+    let n = points.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let mut a = DMatrix::zeros(6, 3 * n);
+    for (i, p) in points.iter().enumerate() {
+        a.fixed_view_mut::<3, 3>(0, 3 * i)
+            .copy_from(&Matrix3::identity());
+        a.fixed_view_mut::<3, 3>(3, 3 * i)
+            .copy_from(&skew(&(p - cog)));
+    }
+    let mut b = DVector::zeros(6);
+    b.fixed_rows_mut::<3>(0).copy_from(&(-weight_force));
+    let w = DMatrix::from_diagonal(&DVector::from_iterator(
+        3 * n,
+        weights.iter().flat_map(|&w| [w; 3]),
+    ));
+    let awa = &a * &w * a.transpose();
+    // Relative singular-value cut-off of the pseudo-inverse: far above rounding (1e-16), far
+    // below the smallest genuine singular value of a hang (≈ 1e-4 relative for grips 7 cm apart).
+    const PINV_RCOND: f64 = 1e-9;
+    let scale = awa.abs().max().max(f64::MIN_POSITIVE);
+    let pinv = awa
+        .pseudo_inverse(PINV_RCOND * scale)
+        .unwrap_or_else(|_| DMatrix::zeros(6, 6));
+    let f = &w * a.transpose() * pinv * b;
+    (0..n)
+        .map(|i| Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]))
+        .collect()
+}

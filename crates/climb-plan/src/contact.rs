@@ -28,7 +28,7 @@
 //!   grip and release events) and the start pose; or a [`ContactFailure`] naming the highest
 //!   stance reached and, for the limb and hold that blocked it, the test that failed.
 
-use climb_model::nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, Vector3};
+use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use climb_model::{LinkId, Model, Shape, ik};
 use climb_scene::Scene;
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
@@ -503,48 +503,10 @@ pub struct Checker<'a> {
     ik_iterations: std::cell::Cell<usize>,
 }
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
-
-/// The simulator's gravity-compensation force split (`climb_sim::servo::distribute_weight`,
-/// copied): weighted least-norm contact forces that carry the weight with no moment about the
-/// centre of mass.
-pub fn distribute_weight(
-    points: &[Point3<f64>],
-    weights: &[f64],
-    cog: &Point3<f64>,
-    weight_force: &Vector3<f64>,
-) -> Vec<Vector3<f64>> {
-    let n = points.len();
-    if n == 0 {
-        return Vec::new();
-    }
-    let mut a = DMatrix::zeros(6, 3 * n);
-    for (i, p) in points.iter().enumerate() {
-        a.fixed_view_mut::<3, 3>(0, 3 * i)
-            .copy_from(&Matrix3::identity());
-        a.fixed_view_mut::<3, 3>(3, 3 * i)
-            .copy_from(&skew(&(p - cog)));
-    }
-    let mut b = DVector::zeros(6);
-    b.fixed_rows_mut::<3>(0).copy_from(&(-weight_force));
-    let w = DMatrix::from_diagonal(&DVector::from_iterator(
-        3 * n,
-        weights.iter().flat_map(|&w| [w; 3]),
-    ));
-    let awa = &a * &w * a.transpose();
-    // The simulator's cut-off (relative singular value of the pseudo-inverse).
-    const PINV_RCOND: f64 = 1e-9;
-    let scale = awa.abs().max().max(f64::MIN_POSITIVE);
-    let pinv = awa
-        .pseudo_inverse(PINV_RCOND * scale)
-        .unwrap_or_else(|_| DMatrix::zeros(6, 6));
-    let f = &w * a.transpose() * pinv * b;
-    (0..n)
-        .map(|i| Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]))
-        .collect()
-}
+/// The simulator's gravity-compensation force split: weighted least-norm contact forces that
+/// carry the weight with no moment about the centre of mass (one implementation, shared with
+/// `climb_sim`'s controller).
+pub use climb_model::kinematics::distribute_weight;
 
 /// A contact held during a check: limb index and its load share (0 = being unloaded).
 pub type Held = (usize, f64);

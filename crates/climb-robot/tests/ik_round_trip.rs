@@ -1,6 +1,8 @@
 //! FK∘IK round trips of the analytic limb solvers (§4.3.2) over random reachable targets, and
 //! agreement of the analytic and damped-least-squares solvers.
 
+// The model tests' helpers (the committed KHR-3HV, a SplitMix64 generator).
+#[path = "../../climb-model/tests/common.rs"]
 mod common;
 
 use climb_model::ik::{self, Chain, DlsOptions, Target};

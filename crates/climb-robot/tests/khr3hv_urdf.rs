@@ -1,5 +1,7 @@
 //! The committed KHR-3HV URDF: the generator's output, and the dissertation's numbers.
 
+// The model tests' helpers (the committed KHR-3HV, a SplitMix64 generator).
+#[path = "../../climb-model/tests/common.rs"]
 mod common;
 
 use climb_model::bounds::GeometrySet;

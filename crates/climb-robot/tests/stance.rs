@@ -1,5 +1,7 @@
 //! The whole-body stance solver hangs the robot on ring holds.
 
+// The model tests' helpers (the committed KHR-3HV, a SplitMix64 generator).
+#[path = "../../climb-model/tests/common.rs"]
 mod common;
 
 /// A tighter tolerance than the simulator's, m: the solver converges to rounding when asked.
