@@ -80,6 +80,9 @@ pub struct ClimbOptions {
     pub test: Option<Equilibrium>,
     /// Skip the video (`climb.mp4`) even when the scene's `outputs.video` asks for it.
     pub no_video: bool,
+    /// Set by another thread (a SIGINT handler, Python's Ctrl-C) to stop the run early with
+    /// `SimError::Interrupted`.
+    pub cancel: Option<climb_sim::CancelFlag>,
 }
 
 /// Wall time of each stage, s.
@@ -383,6 +386,7 @@ pub fn run_world(
         duration_s: options.duration_s,
         default_duration_s: world.sim.duration_s,
         trace_rate_hz: world.outputs.trace_rate_hz,
+        cancel: options.cancel.clone(),
     };
     let out = climb_sim::run(
         &sim_model,

@@ -36,6 +36,9 @@ pub enum SimError {
         link: String,
         what: String,
     },
+    /// The caller's cancel flag stopped the run.
+    #[error("interrupted at t = {t_s:.3} s")]
+    Interrupted { t_s: f64 },
     /// Writing an output failed.
     #[error("cannot read or write `{}`", path.display())]
     Io {

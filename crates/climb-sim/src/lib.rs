@@ -20,7 +20,7 @@ pub use error::SimError;
 
 pub use controller::{MotorCommand, ServoController};
 pub use model::{LimbFrame, SimModel, SimOptions};
-pub use replay::{RunOptions, RunRecord, RunSummary, run};
+pub use replay::{CancelFlag, RunOptions, RunRecord, RunSummary, cancelled, run};
 pub use servo::ServoParams;
 pub use sim::{GripState, Sim, SimEvent, SimEventKind, SimState, StepProfile, hook_excess};
 
@@ -44,6 +44,7 @@ pub fn run_world(
         duration_s,
         default_duration_s: world.sim.duration_s,
         trace_rate_hz: world.outputs.trace_rate_hz,
+        cancel: None,
     };
     run(
         &model,

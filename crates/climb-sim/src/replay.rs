@@ -5,6 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use climb_robot::{Limb, RobotState};
 use climb_scene::trajectory::{EventKind, Trajectory};
@@ -26,7 +27,7 @@ pub const MIN_GRIPS: usize = 2;
 pub const SETTLE_AFTER_S: f64 = 1.0;
 
 /// Options of a run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct RunOptions {
     /// Simulated duration; `None`: `default_duration_s`, extended to the trajectory's end plus
     /// [`SETTLE_AFTER_S`].
@@ -35,6 +36,17 @@ pub struct RunOptions {
     pub default_duration_s: f64,
     /// Trace sampling rate, Hz.
     pub trace_rate_hz: f64,
+    /// When set (by a signal handler, another thread or a Python `KeyboardInterrupt`), the run
+    /// stops at the next trace sample with [`SimError::Interrupted`].
+    pub cancel: Option<CancelFlag>,
+}
+
+/// A flag another thread sets to stop a long call ([`run`], the pipeline's stages).
+pub type CancelFlag = Arc<AtomicBool>;
+
+/// Whether `flag` asks the caller to stop.
+pub fn cancelled(flag: Option<&CancelFlag>) -> bool {
+    flag.is_some_and(|f| f.load(Ordering::Relaxed))
 }
 
 impl Default for RunOptions {
@@ -43,6 +55,7 @@ impl Default for RunOptions {
             duration_s: None,
             default_duration_s: 10.0,
             trace_rate_hz: 100.0,
+            cancel: None,
         }
     }
 }
@@ -252,6 +265,9 @@ pub fn run(
         }
         if due || last || fall_reason.is_some() {
             samples.push(s);
+            if cancelled(options.cancel.as_ref()) {
+                return Err(SimError::Interrupted { t_s: sim.time() });
+            }
         }
         if let Some(reason) = &fall_reason {
             fell = true;

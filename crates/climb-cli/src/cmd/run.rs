@@ -69,6 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 Equilibrium::Paper
             }
         }),
+        cancel: None,
     };
 
     // A progress bar appears only once the run has taken more than a second.
