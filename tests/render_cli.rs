@@ -3,7 +3,7 @@
 //!
 //! Reference images live in `tests/golden/render/`; a failing comparison writes
 //! `<name>-actual.png` and `<name>-difference.png` beside the reference. Bless new references
-//! with `UPDATE_SNAPSHOTS=1 cargo test --release -p climb-cli --test render_cli`.
+//! with `UPDATE_GOLDEN=1 cargo test --release -p climb-cli --test render_cli`.
 
 use climb_render::image::{self, GenericImageView};
 use climb_render::snapshot::{self, Tolerance};

@@ -270,6 +270,24 @@ impl Model {
         tau
     }
 
+    /// Static joint torques of a robot held at points by known forces: τ = G(q) − Σᵢ Jᵢ(q)ᵀ fᵢ,
+    /// with G the fixed-root [`Model::gravity_torques_from_poses`], Jᵢ the linear Jacobian of
+    /// point i (given in its link's frame) and fᵢ the force the environment applies there.
+    /// The servo's gravity compensation and the planners' torque checks both use this one.
+    pub fn holding_torques_from_poses(
+        &self,
+        poses: &[Isometry3<f64>],
+        g: &Vector3<f64>,
+        contacts: &[(LinkId, Point3<f64>, Vector3<f64>)],
+    ) -> DVector<f64> {
+        let mut tau = self.gravity_torques_from_poses(poses, g);
+        for (link, point_in_link, f) in contacts {
+            let jac = self.jacobian_from_poses(poses, *link, point_in_link);
+            tau -= jac.rows(0, 3).transpose() * f;
+        }
+        tau
+    }
+
     /// Rotational inertia of the whole body about its centre of mass, world axes.
     pub fn composite_inertia(&self, poses: &[Isometry3<f64>]) -> Result<Matrix3<f64>, ModelError> {
         let c = self.center_of_mass_from_poses(poses)?;

@@ -189,22 +189,10 @@ pub fn kinect_holds(world: &World) -> Result<Vec<WorldHold>, PipelineError> {
     };
     let mut renderer = climb_render::Renderer::new(&climb_render::RendererOptions::default())?;
     let img = renderer.depth_image(&frame, &kinect)?;
-    let depth = climb_plan::detect::DepthImage {
-        width: img.width,
-        height: img.height,
-        depth_mm: img.mm.clone(),
-    };
-    let c = &info.corners_px;
-    let corners = climb_plan::detect::Corners {
-        a: c.a,
-        b: c.b,
-        c: c.c,
-        d: c.d,
-    };
     let mut opt = climb_plan::detect::DetectOptions::new(world.wall.width_m * 1000.0);
     opt.height_mm = world.wall.height_m * 1000.0;
     opt.snap_pitch_mm = Some(world.wall.hole_pitch_m * 1000.0);
-    let found = climb_plan::detect::detect(&depth, &corners, &opt)?;
+    let found = climb_plan::detect::detect(&img, &info.corners_px, &opt)?;
     let half_pitch_mm = world.wall.hole_pitch_m * 500.0;
     let mut out = Vec::new();
     for d in &found.holds {

@@ -36,160 +36,63 @@ use std::path::Path;
 
 use crate::PlanError;
 
-/// Largest depth image side read from memory, px (a Kinect v1 image is 640 × 480).
-pub const DEPTH_IMAGE_MAX_SIDE_PX: u32 = 8192;
-/// Most memory the PNG decoder may allocate for one depth image, bytes (8192² × 2 bytes).
-pub const DEPTH_IMAGE_MAX_ALLOC_BYTES: u64 = 8192 * 8192 * 2;
+pub use climb_scene::depth::{
+    Corners, DEPTH_IMAGE_MAX_ALLOC_BYTES, DEPTH_IMAGE_MAX_SIDE_PX, DepthImage,
+};
 
-/// A depth image, mm, row-major; 0 = no reading.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DepthImage {
-    pub width: u32,
-    pub height: u32,
-    pub depth_mm: Vec<u16>,
+/// Parse `"xA,yA;xB,yB;xC,yC;xD,yD"`.
+pub fn parse_corners(s: &str) -> Result<Corners, PlanError> {
+    let bad = |m: &str| PlanError::arg("--corners", format!("{s:?}"), m);
+    let pts: Vec<[f64; 2]> = s
+        .split(';')
+        .map(|p| {
+            let v: Vec<f64> = p
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| bad("each corner is two numbers `x,y`"))?;
+            if v.len() != 2 || !v.iter().all(|x| x.is_finite()) {
+                return Err(bad("each corner is two finite numbers `x,y`"));
+            }
+            Ok([v[0], v[1]])
+        })
+        .collect::<Result<_, _>>()?;
+    if pts.len() != 4 {
+        return Err(bad(
+            "give four corners A;B;C;D (top-left, top-right, bottom-left, bottom-right)",
+        ));
+    }
+    Ok(Corners {
+        a: pts[0],
+        b: pts[1],
+        c: pts[2],
+        d: pts[3],
+    })
 }
 
-impl DepthImage {
-    /// Read a 16-bit grayscale PNG (values in mm).
-    pub fn from_png(path: &Path) -> Result<DepthImage, PlanError> {
-        let img = image::open(path).map_err(|e| PlanError::Image {
-            path: path.into(),
-            message: format!("cannot decode the PNG: {e}"),
-        })?;
-        let image::DynamicImage::ImageLuma16(buf) = img else {
-            return Err(PlanError::Image {
-                path: path.into(),
-                message: format!(
-                    "expected a 16-bit grayscale PNG of depths in mm, found {:?}",
-                    img.color()
-                ),
-            });
-        };
-        let (width, height) = buf.dimensions();
-        Ok(DepthImage {
-            width,
-            height,
-            depth_mm: buf.into_raw(),
-        })
+/// Read the renderer's corner file: JSON with `corners_px: {A: [x, y], B, C, D}` (other
+/// keys are allowed and ignored; `side_mm`, when present, is returned too).
+pub fn corners_from_json_file(path: &Path) -> Result<(Corners, Option<f64>), PlanError> {
+    let limit = climb_scene::limits::SCENE_FILE_BYTES;
+    let text = climb_scene::read_text_file(
+        path,
+        "a corner file",
+        climb_scene::limits::value(limit) as u64,
+        limit.0,
+    )?;
+    #[derive(Deserialize)]
+    struct File {
+        corners_px: Corners,
+        #[serde(default)]
+        side_mm: Option<f64>,
     }
-
-    /// Decode a 16-bit grayscale PNG (values in mm) from memory; `path` names it in errors.
-    /// Images larger than [`DEPTH_IMAGE_MAX_SIDE_PX`] a side are refused before decoding.
-    pub fn from_png_bytes(bytes: &[u8], path: &Path) -> Result<DepthImage, PlanError> {
-        let bad = |message: String| PlanError::Image {
-            path: path.into(),
-            message,
-        };
-        let mut reader =
-            image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
-        let mut limits = image::Limits::default();
-        limits.max_image_width = Some(DEPTH_IMAGE_MAX_SIDE_PX);
-        limits.max_image_height = Some(DEPTH_IMAGE_MAX_SIDE_PX);
-        limits.max_alloc = Some(DEPTH_IMAGE_MAX_ALLOC_BYTES);
-        reader.limits(limits);
-        let img = reader
-            .decode()
-            .map_err(|e| bad(format!("cannot decode the PNG: {e}")))?;
-        let image::DynamicImage::ImageLuma16(buf) = img else {
-            return Err(bad(format!(
-                "expected a 16-bit grayscale PNG of depths in mm, found {:?}",
-                img.color()
-            )));
-        };
-        let (width, height) = buf.dimensions();
-        Ok(DepthImage {
-            width,
-            height,
-            depth_mm: buf.into_raw(),
-        })
-    }
-
-    /// Write as a 16-bit grayscale PNG.
-    pub fn to_png_bytes(&self) -> Vec<u8> {
-        let buf = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
-            self.width,
-            self.height,
-            self.depth_mm.clone(),
-        )
-        .expect("size matches");
-        let mut out = std::io::Cursor::new(Vec::new());
-        image::DynamicImage::ImageLuma16(buf)
-            .write_to(&mut out, image::ImageFormat::Png)
-            .expect("PNG encoding into memory");
-        out.into_inner()
-    }
-}
-
-/// The wall's corner pixels (x right, y down, as in the PNG).
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Corners {
-    /// Top-left as the climber sees the wall.
-    #[serde(rename = "A")]
-    pub a: [f64; 2],
-    /// Top-right.
-    #[serde(rename = "B")]
-    pub b: [f64; 2],
-    /// Bottom-left.
-    #[serde(rename = "C")]
-    pub c: [f64; 2],
-    /// Bottom-right.
-    #[serde(rename = "D")]
-    pub d: [f64; 2],
-}
-
-impl Corners {
-    /// Parse `"xA,yA;xB,yB;xC,yC;xD,yD"`.
-    pub fn parse(s: &str) -> Result<Corners, PlanError> {
-        let bad = |m: &str| PlanError::arg("--corners", format!("{s:?}"), m);
-        let pts: Vec<[f64; 2]> = s
-            .split(';')
-            .map(|p| {
-                let v: Vec<f64> = p
-                    .split(',')
-                    .map(|x| x.trim().parse::<f64>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| bad("each corner is two numbers `x,y`"))?;
-                if v.len() != 2 || !v.iter().all(|x| x.is_finite()) {
-                    return Err(bad("each corner is two finite numbers `x,y`"));
-                }
-                Ok([v[0], v[1]])
-            })
-            .collect::<Result<_, _>>()?;
-        if pts.len() != 4 {
-            return Err(bad(
-                "give four corners A;B;C;D (top-left, top-right, bottom-left, bottom-right)",
-            ));
-        }
-        Ok(Corners {
-            a: pts[0],
-            b: pts[1],
-            c: pts[2],
-            d: pts[3],
-        })
-    }
-
-    /// Read the renderer's corner file: JSON with `corners_px: {A: [x, y], B, C, D}` (other
-    /// keys are allowed and ignored; `side_mm`, when present, is returned too).
-    pub fn from_json_file(path: &Path) -> Result<(Corners, Option<f64>), PlanError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlanError::Io {
-            path: path.into(),
-            source,
-        })?;
-        #[derive(Deserialize)]
-        struct File {
-            corners_px: Corners,
-            #[serde(default)]
-            side_mm: Option<f64>,
-        }
-        let f: File = serde_json::from_str(&text).map_err(|e| PlanError::Syntax {
-            path: path.into(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
-        })?;
-        Ok((f.corners_px, f.side_mm))
-    }
+    let f: File = serde_json::from_str(&text).map_err(|e| PlanError::Syntax {
+        path: path.into(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })?;
+    Ok((f.corners_px, f.side_mm))
 }
 
 /// Which detection method (see the module docs).
@@ -878,10 +781,10 @@ mod tests {
 
     #[test]
     fn corners_parse_and_reject() {
-        let c = Corners::parse("1,2;3,4;5,6;7,8").unwrap();
+        let c = parse_corners("1,2;3,4;5,6;7,8").unwrap();
         assert_eq!(c.d, [7.0, 8.0]);
-        assert!(Corners::parse("1,2;3,4;5,6").is_err());
-        assert!(Corners::parse("1,2;3,x;5,6;7,8").is_err());
+        assert!(parse_corners("1,2;3,4;5,6").is_err());
+        assert!(parse_corners("1,2;3,x;5,6;7,8").is_err());
     }
 
     #[test]

@@ -157,13 +157,9 @@ impl BodyGeometry {
 /// right hand leads the search).
 pub const LIMB_ORDER: [Limb; 4] = [Limb::RHand, Limb::LHand, Limb::LFoot, Limb::RFoot];
 
-/// A hold on the wall, mm (top-left origin, y down).
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct WallHold {
-    pub id: String,
-    pub x_mm: f64,
-    pub y_mm: f64,
-}
+/// A hold on the wall as RHSA sees it: the scene's validated hold, id and wall mm (top-left
+/// origin, y down; the dissertation's units).
+pub use climb_scene::Hold as WallHold;
 
 /// RHSA settings.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]

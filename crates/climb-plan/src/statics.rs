@@ -350,14 +350,7 @@ impl StaticsProblem {
     }
 }
 
-/// 1-based line and column of a byte offset.
-pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    (
-        before.matches('\n').count() + 1,
-        before.chars().rev().take_while(|c| *c != '\n').count() + 1,
-    )
-}
+pub(crate) use climb_scene::line_col;
 
 #[cfg(test)]
 mod tests {

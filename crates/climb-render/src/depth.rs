@@ -32,71 +32,25 @@ pub struct KinectCamera {
     pub mirror_x: bool,
 }
 
-/// A 16-bit depth image, row-major from the top-left pixel (k = j·width + i, 0-based).
-#[derive(Debug, Clone, PartialEq)]
-pub struct DepthImage {
-    pub width: u32,
-    pub height: u32,
-    pub mm: Vec<u16>,
-}
+pub use climb_scene::depth::{Corners, DepthImage};
 
-impl DepthImage {
-    /// The reading at column `i`, row `j` (0-based, file orientation).
-    pub fn at(&self, i: u32, j: u32) -> u16 {
-        self.mm[(j * self.width + i) as usize]
-    }
-
-    /// 16-bit greyscale PNG bytes (values are millimetres).
-    pub fn to_png(&self) -> Result<Vec<u8>, image::ImageError> {
-        let img: image::ImageBuffer<image::Luma<u16>, Vec<u16>> =
-            image::ImageBuffer::from_raw(self.width, self.height, self.mm.clone())
-                .expect("buffer matches its size");
-        let mut out = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut out, image::ImageFormat::Png)?;
-        Ok(out.into_inner())
-    }
-
-    /// An 8-bit picture for people: nearer is brighter over the readings' own range (the
-    /// nearest reading white, the farthest dark grey), no reading black.
-    pub fn preview(&self) -> image::RgbaImage {
-        let seen = self.mm.iter().copied().filter(|&d| d > 0);
-        let (lo, hi) = seen
-            .clone()
-            .fold((u16::MAX, 0), |(a, b), d| (a.min(d), b.max(d)));
-        let span = (hi.saturating_sub(lo)).max(1) as f64;
-        image::RgbaImage::from_fn(self.width, self.height, |i, j| {
-            let d = self.at(i, j);
-            if d == 0 {
-                return image::Rgba([0, 0, 0, 255]);
-            }
-            // A square root spreads the few centimetres of the rings over more grey levels.
-            let v = (255.0 - 200.0 * ((d - lo) as f64 / span).sqrt()) as u8;
-            image::Rgba([v, v, v, 255])
-        })
-    }
-
-    /// Read a 16-bit greyscale PNG written by [`DepthImage::to_png`].
-    pub fn from_png(bytes: &[u8]) -> Result<DepthImage, image::ImageError> {
-        let img =
-            image::load_from_memory_with_format(bytes, image::ImageFormat::Png)?.into_luma16();
-        Ok(DepthImage {
-            width: img.width(),
-            height: img.height(),
-            mm: img.into_raw(),
-        })
-    }
-}
-
-/// The four board corners in the depth image (file pixel coordinates, continuous: see the
-/// module docs). A is the top-left corner as the climber sees it, B top-right, C bottom-left,
-/// D bottom-right (§6.3.3, Fig. 6.6).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "UPPERCASE")]
-pub struct Corners {
-    pub a: [f64; 2],
-    pub b: [f64; 2],
-    pub c: [f64; 2],
-    pub d: [f64; 2],
+/// An 8-bit picture of a depth image for people: nearer is brighter over the readings' own
+/// range (the nearest reading white, the farthest dark grey), no reading black.
+pub fn depth_preview(img: &DepthImage) -> image::RgbaImage {
+    let seen = img.depth_mm.iter().copied().filter(|&d| d > 0);
+    let (lo, hi) = seen
+        .clone()
+        .fold((u16::MAX, 0), |(a, b), d| (a.min(d), b.max(d)));
+    let span = (hi.saturating_sub(lo)).max(1) as f64;
+    image::RgbaImage::from_fn(img.width, img.height, |i, j| {
+        let d = img.at(i, j);
+        if d == 0 {
+            return image::Rgba([0, 0, 0, 255]);
+        }
+        // A square root spreads the few centimetres of the rings over more grey levels.
+        let v = (255.0 - 200.0 * ((d - lo) as f64 / span).sqrt()) as u8;
+        image::Rgba([v, v, v, 255])
+    })
 }
 
 /// What `climb depth` writes beside the image (`depth.json`).
@@ -197,7 +151,7 @@ impl KinectCamera {
         DepthImage {
             width: w,
             height: h,
-            mm,
+            depth_mm: mm,
         }
     }
 

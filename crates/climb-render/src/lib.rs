@@ -19,7 +19,7 @@ pub mod snapshot;
 pub mod text;
 
 pub use camera::{CameraError, Intrinsics, Pinhole};
-pub use depth::{DepthImage, DepthInfo, KinectCamera};
+pub use depth::{Corners, DepthImage, DepthInfo, KinectCamera, depth_preview};
 pub use frame::{Frame, GripForce, Overlays, RobotView, WallView};
 pub use gpu::{AdapterSummary, BackendPreference, Renderer, RendererOptions};
 pub use pose::{RobotPose, initial_pose};

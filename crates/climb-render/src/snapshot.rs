@@ -1,6 +1,6 @@
 //! Reference-image comparison for tests (the wgpu examples' scheme): a failing comparison
 //! writes `<name>-actual.png` and `<name>-difference.png` beside the reference; references
-//! are written only when `UPDATE_SNAPSHOTS=1` is set.
+//! are written only when `UPDATE_GOLDEN=1` is set.
 
 use image::{Rgba, RgbaImage};
 use std::path::{Path, PathBuf};
@@ -50,7 +50,7 @@ pub fn compare(a: &RgbaImage, b: &RgbaImage, channel: u8) -> Comparison {
 
 /// Check `actual` against the PNG at `reference` (see the module docs).
 pub fn check(reference: &Path, actual: &RgbaImage, tol: Tolerance) -> Result<(), String> {
-    let bless = std::env::var("UPDATE_SNAPSHOTS").is_ok_and(|v| v == "1");
+    let bless = std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1");
     check_or_bless(reference, actual, tol, bless)
 }
 
@@ -77,7 +77,7 @@ pub fn check_or_bless(
             let out = sibling(reference, "actual");
             write(&out, actual)?;
             return Err(format!(
-                "cannot read reference `{}` ({e}); the actual image is in `{}`; bless it with UPDATE_SNAPSHOTS=1",
+                "cannot read reference `{}` ({e}); the actual image is in `{}`; bless it with UPDATE_GOLDEN=1",
                 reference.display(),
                 out.display()
             ));

@@ -173,6 +173,10 @@ fn image_is_mirrored_like_the_kinect() {
         }
     }
     // The 16-bit PNG round trip keeps every millimetre.
-    let back = climb_render::DepthImage::from_png(&a.to_png().unwrap()).unwrap();
+    let back = climb_render::DepthImage::from_png_bytes(
+        &a.to_png_bytes(),
+        std::path::Path::new("mem.png"),
+    )
+    .unwrap();
     assert_eq!(back, a);
 }

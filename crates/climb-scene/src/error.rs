@@ -52,6 +52,9 @@ pub enum SceneError {
         value: String,
         message: String,
     },
+    /// A depth image that cannot be decoded or has the wrong format.
+    #[error("`{}`: {message}", path.display())]
+    Image { path: PathBuf, message: String },
     /// The scene asks the robot for something it cannot do (a start stance out of reach, an
     /// engagement frame the URDF lacks).
     #[error("{}", path.display())]
@@ -109,6 +112,18 @@ pub fn read_text_file(
     limit: u64,
     limit_name: &'static str,
 ) -> Result<String, SceneError> {
+    text_from_bytes(read_file_bytes(path, what, limit, limit_name)?, path)
+}
+
+/// Read a file's bytes: a regular file (following links) of at most `limit` bytes (checked
+/// before and while reading, so a growing file or a device cannot exhaust memory).
+/// `limit_name` names the limit in the error.
+pub fn read_file_bytes(
+    path: &Path,
+    what: &'static str,
+    limit: u64,
+    limit_name: &'static str,
+) -> Result<Vec<u8>, SceneError> {
     let io = |error| SceneError::Io {
         path: path.to_path_buf(),
         error,
@@ -139,7 +154,7 @@ pub fn read_text_file(
     if bytes.len() as u64 > limit {
         return Err(too_large(bytes.len() as u64));
     }
-    text_from_bytes(bytes, path)
+    Ok(bytes)
 }
 
 /// UTF-8 text from bytes, a leading byte-order mark dropped; the error gives the position of
@@ -336,8 +351,9 @@ fn shorten_backticks(s: &str) -> String {
     out
 }
 
-/// 1-based line and column of a byte offset.
-pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+/// 1-based line and column (in characters) of a byte offset into `text`; an offset inside a
+/// character or past the end is moved back to the nearest boundary.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let mut offset = offset.min(text.len());
     while !text.is_char_boundary(offset) {
         offset -= 1;

@@ -15,13 +15,16 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+pub mod depth;
 mod error;
 pub mod limits;
 pub mod trajectory;
 pub mod walls;
 pub mod world;
 pub use climb_robot::Limb;
-pub use error::{SceneError, num, read_text_file, shorten, text_from_bytes};
+pub use error::{
+    SceneError, line_col, num, read_file_bytes, read_text_file, shorten, text_from_bytes,
+};
 pub use world::{
     ContactRules, Hold as WorldHold, Holds, PlanSettings, SimSettings, StartSpec, WallGeometry,
     World,

@@ -9,6 +9,9 @@
 pub const SCENE_FILE_BYTES: (&str, f64) = ("scene_file_bytes", 1024.0 * 1024.0);
 /// Largest trajectory file read, bytes (the pegboard climb's JSON is ~1 MB).
 pub const TRAJECTORY_FILE_BYTES: (&str, f64) = ("trajectory_file_bytes", 64.0 * 1024.0 * 1024.0);
+/// Largest depth image file read, bytes (a Kinect v1 depth PNG is ~0.3 MB; the decoder's own
+/// cap, 8192 px a side, is the real bound on memory).
+pub const DEPTH_FILE_BYTES: (&str, f64) = ("depth_file_bytes", 256.0 * 1024.0 * 1024.0);
 /// Largest board side, mm (the experiment's board is 910 mm; 20 m is a climbing-gym wall).
 pub const WALL_SIDE_MM: (&str, f64) = ("wall_side_mm", 20_000.0);
 /// Most ring holds on a wall (the pegboard has 34; the planner bench goes to 1,000).

@@ -103,21 +103,16 @@ pub fn servo_table(
 pub use climb_model::kinematics::distribute_weight;
 
 /// Gravity compensation torques τ_ff = G(q) − Σᵢ Jᵢ(q)ᵀ fᵢ for a robot whose root is held only
-/// by its grips: G is the model's fixed-root gravity torque (climb-model), Jᵢ the linear
-/// Jacobian of grip point i and fᵢ the force the hold is expected to apply there. With no grips
-/// (or a pinned root) it is G alone.
+/// by its grips, fᵢ the force the hold is expected to apply at grip point i
+/// ([`climb_model::Model::holding_torques_from_poses`]). With no grips (or a pinned root) it
+/// is G alone.
 pub fn gravity_compensation(
     model: &Model,
     poses: &[Isometry3<f64>],
     gravity: &Vector3<f64>,
     grips: &[(LinkId, Point3<f64>, Vector3<f64>)],
 ) -> DVector<f64> {
-    let mut tau = model.gravity_torques_from_poses(poses, gravity);
-    for (link, point_in_link, f) in grips {
-        let jac = model.jacobian_from_poses(poses, *link, point_in_link);
-        tau -= jac.rows(0, 3).transpose() * f;
-    }
-    tau
+    model.holding_torques_from_poses(poses, gravity, grips)
 }
 
 #[cfg(test)]

@@ -49,11 +49,4 @@ pub enum SweepError {
     Plot { path: PathBuf, message: String },
 }
 
-/// 1-based line and column of a byte offset (the same rule as climb-scene's errors).
-pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(text.len());
-    let before = &text[..offset];
-    let line = before.matches('\n').count() + 1;
-    let col = before.chars().rev().take_while(|c| *c != '\n').count() + 1;
-    (line, col)
-}
+pub(crate) use climb_scene::line_col;

@@ -78,7 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     })?;
     eprintln!("adapter: {}", renderer.adapter());
     let img = renderer.depth_image(&frame, &kinect)?;
-    let png = img.to_png().context("encoding the depth PNG")?;
+    let png = img.to_png_bytes();
     let stem = args
         .out
         .file_stem()
@@ -91,15 +91,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(p) = &args.preview {
         super::write_atomic(
             p,
-            &climb_render::encode_png(&img.preview()).context("encoding the preview")?,
+            &climb_render::encode_png(&climb_render::depth_preview(&img))
+                .context("encoding the preview")?,
         )?;
     }
-    let seen = img.mm.iter().filter(|&&d| d > 0).count();
+    let seen = img.depth_mm.iter().filter(|&&d| d > 0).count();
     eprintln!(
         "wrote {} (640×480 mm, {} of {} pixels with a reading{}) and {}",
         args.out.display(),
         seen,
-        img.mm.len(),
+        img.depth_mm.len(),
         if kinect.mirror_x {
             ", mirrored as the Kinect delivers it"
         } else {

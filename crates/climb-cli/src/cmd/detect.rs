@@ -3,7 +3,7 @@
 //! write them as `[[wall.holds]]` entries, numbered by distance from the top-left corner.
 
 use anyhow::Context;
-use climb_plan::detect::{self, Corners, DepthImage, DetectOptions, Method};
+use climb_plan::detect::{self, DepthImage, DetectOptions, Method};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -55,9 +55,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .unwrap_or(&candidates[0])
         .clone();
     let (corners, file_side) = match (&args.corners, &args.corners_file) {
-        (Some(s), _) => (Corners::parse(s)?, None),
-        (None, Some(f)) => Corners::from_json_file(f)?,
-        (None, None) if default_file.exists() => Corners::from_json_file(&default_file)?,
+        (Some(s), _) => (detect::parse_corners(s)?, None),
+        (None, Some(f)) => detect::corners_from_json_file(f)?,
+        (None, None) if default_file.exists() => detect::corners_from_json_file(&default_file)?,
         (None, None) => anyhow::bail!(
             "no wall corners: give --corners \"xA,yA;xB,yB;xC,yC;xD,yD\" or --corners-file (looked for `{}`)",
             default_file.display()

@@ -1,0 +1,137 @@
+//! Depth images and the board's corner pixels: the values the simulated Kinect
+//! (`climb_render`) produces and the hold detection (`climb_plan::detect`) reads, defined once.
+//!
+//! Pixels are row-major from the top-left pixel of the file (k = j·width + i, 0-based, x right,
+//! y down); readings are millimetres along the optical axis, 0 = no reading.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::SceneError;
+
+/// Largest depth image side decoded, px (a Kinect v1 image is 640 × 480).
+pub const DEPTH_IMAGE_MAX_SIDE_PX: u32 = 8192;
+/// Most memory the PNG decoder may allocate for one depth image, bytes (8192² × 2 bytes).
+pub const DEPTH_IMAGE_MAX_ALLOC_BYTES: u64 = 8192 * 8192 * 2;
+
+/// A 16-bit depth image, mm, row-major from the top-left pixel; 0 = no reading.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DepthImage {
+    pub width: u32,
+    pub height: u32,
+    pub depth_mm: Vec<u16>,
+}
+
+impl DepthImage {
+    /// The reading at column `i`, row `j` (0-based, file orientation), mm.
+    pub fn at(&self, i: u32, j: u32) -> u16 {
+        self.depth_mm[(j * self.width + i) as usize]
+    }
+
+    /// Read a 16-bit greyscale PNG of depths in mm: a regular file of at most
+    /// [`crate::limits::DEPTH_FILE_BYTES`], decoded with [`DepthImage::from_png_bytes`]'s caps.
+    pub fn from_png(path: &Path) -> Result<DepthImage, SceneError> {
+        let limit = crate::limits::DEPTH_FILE_BYTES;
+        let bytes = crate::read_file_bytes(
+            path,
+            "a depth image",
+            crate::limits::value(limit) as u64,
+            limit.0,
+        )?;
+        DepthImage::from_png_bytes(&bytes, path)
+    }
+
+    /// Decode a 16-bit greyscale PNG (values in mm) from memory; `path` names it in errors.
+    /// Images larger than [`DEPTH_IMAGE_MAX_SIDE_PX`] a side are refused before decoding.
+    pub fn from_png_bytes(bytes: &[u8], path: &Path) -> Result<DepthImage, SceneError> {
+        let bad = |message: String| SceneError::Image {
+            path: path.into(),
+            message,
+        };
+        let mut reader =
+            image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(DEPTH_IMAGE_MAX_SIDE_PX);
+        limits.max_image_height = Some(DEPTH_IMAGE_MAX_SIDE_PX);
+        limits.max_alloc = Some(DEPTH_IMAGE_MAX_ALLOC_BYTES);
+        reader.limits(limits);
+        let img = reader
+            .decode()
+            .map_err(|e| bad(format!("cannot decode the PNG: {e}")))?;
+        let image::DynamicImage::ImageLuma16(buf) = img else {
+            return Err(bad(format!(
+                "expected a 16-bit greyscale PNG of depths in mm, found {:?}",
+                img.color()
+            )));
+        };
+        let (width, height) = buf.dimensions();
+        Ok(DepthImage {
+            width,
+            height,
+            depth_mm: buf.into_raw(),
+        })
+    }
+
+    /// The image as 16-bit greyscale PNG bytes (values in mm).
+    pub fn to_png_bytes(&self) -> Vec<u8> {
+        let buf = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
+            self.width,
+            self.height,
+            self.depth_mm.clone(),
+        )
+        .expect("the buffer holds width × height readings");
+        let mut out = std::io::Cursor::new(Vec::new());
+        image::DynamicImage::ImageLuma16(buf)
+            .write_to(&mut out, image::ImageFormat::Png)
+            .expect("PNG encoding into memory cannot fail");
+        out.into_inner()
+    }
+}
+
+/// The four board corners in a depth image (file pixel coordinates, continuous, x right, y
+/// down). A is the top-left corner as the climber sees it, B top-right, C bottom-left, D
+/// bottom-right (§6.3.3, Fig. 6.6). Serialised as `{"A": [x, y], "B": …}`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Corners {
+    /// Top-left as the climber sees the wall.
+    #[serde(rename = "A")]
+    pub a: [f64; 2],
+    /// Top-right.
+    #[serde(rename = "B")]
+    pub b: [f64; 2],
+    /// Bottom-left.
+    #[serde(rename = "C")]
+    pub c: [f64; 2],
+    /// Bottom-right.
+    #[serde(rename = "D")]
+    pub d: [f64; 2],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn png_round_trip_keeps_every_reading() {
+        let img = DepthImage {
+            width: 3,
+            height: 2,
+            depth_mm: vec![0, 1, 500, 65535, 1200, 7],
+        };
+        let back = DepthImage::from_png_bytes(&img.to_png_bytes(), Path::new("mem.png")).unwrap();
+        assert_eq!(back, img);
+        assert_eq!(back.at(2, 1), 7);
+    }
+
+    #[test]
+    fn an_rgb_png_is_refused_with_its_colour_type() {
+        let rgb = image::RgbImage::new(2, 2);
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        rgb.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+        let err = DepthImage::from_png_bytes(bytes.get_ref(), Path::new("x.png")).unwrap_err();
+        assert!(err.to_string().contains("16-bit greyscale"), "{err}");
+        assert!(err.to_string().contains("x.png"), "{err}");
+    }
+}
