@@ -2,12 +2,14 @@
 //! thin layer over library calls: parse arguments, call, print.
 //!
 //! Exit codes: 0 success, 1 the job ran but failed its goal (for example the robot fell),
-//! 2 bad input (the error names the file, place and value).
+//! 2 bad input (the error names the file, place and value), 130 stopped by Ctrl-C
+//! (`climb run`, `climb render`; see [`interrupt`]).
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod cmd;
+mod interrupt;
 
 #[derive(Parser)]
 #[command(
@@ -66,6 +68,10 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
+            if interrupt::is_interrupt(&e) {
+                eprintln!("interrupted: {e:#}");
+                return ExitCode::from(interrupt::EXIT_INTERRUPTED);
+            }
             eprintln!("error: {e:#}");
             match e.downcast_ref::<cmd::Failure>() {
                 Some(_) => ExitCode::from(1),

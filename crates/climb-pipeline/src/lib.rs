@@ -57,6 +57,10 @@ pub enum PipelineError {
     /// The video encoder failed.
     #[error("video: {0}")]
     Video(String),
+    /// `--out` names a folder that cannot hold a run without losing files that are not a
+    /// climb run's (see [`output::RunDir`]).
+    #[error("`{}` {why}", path.display())]
+    NotARunFolder { path: PathBuf, why: String },
 }
 
 impl From<climb_sim::SimError> for PipelineError {
@@ -335,6 +339,28 @@ pub fn run_world(
     options: &ClimbOptions,
     progress: &mut dyn FnMut(&str, f64, f64),
 ) -> Result<Climb, PipelineError> {
+    // Everything is written into a staging folder and moved into `out_dir` only when the run
+    // ends without an error or an interrupt (output::RunDir): runs never mix.
+    let run_dir = output::RunDir::begin(&options.out_dir)?;
+    let staged = ClimbOptions {
+        out_dir: run_dir.staging().to_path_buf(),
+        ..options.clone()
+    };
+    let climb = run_staged(world, &staged, progress)?;
+    output::check_cancel(
+        options.cancel.as_ref(),
+        climb.run.as_ref().map_or(0.0, |r| r.summary.sim_time_s),
+    )?;
+    run_dir.commit()?;
+    Ok(climb)
+}
+
+/// [`run_world`] into `options.out_dir` as it is (the staging folder).
+fn run_staged(
+    world: &World,
+    options: &ClimbOptions,
+    progress: &mut dyn FnMut(&str, f64, f64),
+) -> Result<Climb, PipelineError> {
     let started = Instant::now();
     let mut timings = Timings::default();
     let robot = load_robot(world)?;
@@ -343,7 +369,6 @@ pub fn run_world(
         path: dir.clone(),
         source,
     })?;
-    let _ = std::fs::remove_file(dir.join("summary.json"));
 
     progress("planning", 0.0, 1.0);
     let prepared = match prepare(world, &robot, options, &mut timings)? {
@@ -415,6 +440,7 @@ pub fn run_world(
         let mut renderer = climb_render::Renderer::new(&climb_render::RendererOptions::default())?;
         for (k, ts) in times.iter().enumerate() {
             progress("rendering", k as f64, times.len() as f64);
+            output::check_cancel(options.cancel.as_ref(), *ts)?;
             let i = out
                 .samples
                 .partition_point(|s| s.t_s < ts - 1e-9)
@@ -456,6 +482,7 @@ pub fn run_world(
                 robot.model(),
                 &out.samples,
                 &dir.join(video::VIDEO_FILE),
+                options.cancel.as_ref(),
                 progress,
             )
         })

@@ -130,12 +130,14 @@ pub fn video_renderer_options() -> RendererOptions {
 
 /// Render the video of `samples` (the run's sampled states) into `path` (`DIR/climb.mp4`).
 /// Without `ffmpeg` on the PATH nothing is written and the report says so (not an error).
-/// `progress(stage, done, total)` is called once a frame with stage `video`.
+/// `progress(stage, done, total)` is called once a frame with stage `video`; once `cancel` is
+/// set the video stops with `SimError::Interrupted` and nothing is written.
 pub fn write_video(
     scene: &World,
     model: &Model,
     samples: &[SimState],
     path: &Path,
+    cancel: Option<&climb_sim::CancelFlag>,
     progress: &mut dyn FnMut(&str, f64, f64),
 ) -> Result<VideoReport, PipelineError> {
     let started = Instant::now();
@@ -226,6 +228,10 @@ pub fn write_video(
     let mut rendered: Result<(), PipelineError> = Ok(());
     for (k, t) in times.iter().enumerate() {
         progress("video", k as f64, times.len() as f64);
+        if let Err(e) = crate::output::check_cancel(cancel, *t) {
+            rendered = Err(e);
+            break;
+        }
         let i = sample_index(samples, *t);
         let state = &samples[i];
         let frame = climb_render::Frame {

@@ -23,7 +23,16 @@ impl std::fmt::Display for Failure {
 
 impl std::error::Error for Failure {}
 
-/// Write `bytes` to `path` atomically: a temporary file beside it, then a rename.
+/// Write `bytes` to `path` atomically: a temporary file beside it, then a rename. Stale
+/// temporaries of killed commands in that folder are removed first.
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent() {
+        let dir = if dir.as_os_str().is_empty() {
+            std::path::Path::new(".")
+        } else {
+            dir
+        };
+        climb_pipeline::output::remove_stale(dir);
+    }
     Ok(climb_pipeline::write_atomic(path, bytes)?)
 }

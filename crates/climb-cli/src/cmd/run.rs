@@ -5,8 +5,10 @@
 //! summary are written into DIR.
 //!
 //! Exit codes: 0 the run finished on the wall (and, for a planned climb, with the right hand
-//! on a top-row hold); 1 the robot fell, did not reach the top, or no plan exists (outputs
-//! written as far as they got); 2 bad input or a numerical blow-up.
+//! on a top-row hold); 1 the robot fell, did not reach the top, or no plan exists (the
+//! outputs of the run replace the folder's earlier run); 2 bad input or a numerical blow-up;
+//! 130 Ctrl-C. On 2 and 130 nothing is written: the outputs are staged beside DIR and moved
+//! in only at the end (`climb_pipeline::output::RunDir`).
 
 use anyhow::Context;
 use climb_pipeline::{ClimbOptions, Outcome};
@@ -69,7 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 Equilibrium::Paper
             }
         }),
-        cancel: None,
+        cancel: Some(crate::interrupt::install()),
     };
 
     // A progress bar appears only once the run has taken more than a second.
@@ -98,7 +100,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if let Some(b) = bar.take() {
         b.finish_and_clear();
     }
-    let climb = result.with_context(|| format!("climb run `{}`", args.scene.display()))?;
+    let climb = result.with_context(|| {
+        format!(
+            "climb run `{}`: nothing written to `{}` (an earlier run there is unchanged)",
+            args.scene.display(),
+            args.out.display()
+        )
+    })?;
     let dir = args.out.display();
     let Some(out) = &climb.run else {
         let why = match &climb.outcome {
