@@ -147,6 +147,40 @@ pub struct Sim {
     /// Events since the last [`Sim::take_events`].
     events: Vec<SimEvent>,
     profile: Option<StepProfile>,
+    /// A value to read back for one joint after the next physics step ([`Sim::inject_joint_value`]).
+    inject: Option<(usize, f64)>,
+}
+
+/// Refuse a non-finite joint position or velocity after a step: [`SimError::BlowUp`] at `t_s`
+/// naming the joint's child link (one pass over 2 × DOF numbers: nothing next to a step).
+fn check_joints_finite(
+    model: &climb_model::Model,
+    q: &[f64],
+    qd: &[f64],
+    t_s: f64,
+) -> Result<(), SimError> {
+    if q.iter().chain(qd).all(|v| v.is_finite()) {
+        return Ok(());
+    }
+    let d = (0..q.len())
+        .find(|&d| !(q[d].is_finite() && qd[d].is_finite()))
+        .unwrap_or(0);
+    let (link, joint) = match model.dof_joints.get(d) {
+        Some(j) => {
+            let joint = model.joint(*j);
+            (model.links[joint.child.0].name.clone(), joint.name.clone())
+        }
+        None => (String::from("?"), String::from("?")),
+    };
+    Err(SimError::BlowUp {
+        t_s,
+        link,
+        what: format!(
+            "is driven by joint `{joint}` with a non-finite position ({} rad) or velocity ({} rad/s)",
+            q.get(d).copied().unwrap_or(f64::NAN),
+            qd.get(d).copied().unwrap_or(f64::NAN)
+        ),
+    })
 }
 
 impl Sim {
@@ -165,6 +199,7 @@ impl Sim {
             steps: 0,
             events: Vec::new(),
             profile: None,
+            inject: None,
             model,
         };
         if sim.model.options.grip_start_holds {
@@ -355,7 +390,12 @@ impl Sim {
         self.steps += 1;
 
         // The torque the implicit motor applied: its law at the end-of-step state, clamped.
-        let (q1, qd1) = self.engine.joint_state();
+        let (mut q1, mut qd1) = self.engine.joint_state();
+        if let Some((d, value)) = self.inject.take() {
+            q1[d] = value;
+            qd1[d] = value;
+        }
+        check_joints_finite(m.model(), &q1, &qd1, self.t)?;
         for (d, c) in commands.iter().enumerate() {
             let s = &m.servos[d];
             let law = s.kp_nm_per_rad * (c.position_rad - q1[d])
@@ -448,6 +488,16 @@ impl Sim {
             cog,
             grips,
         })
+    }
+
+    /// Test hook (fault injection): after the next physics step, read `value` back as joint
+    /// `dof`'s position and velocity, as if the solver had produced it. With a non-finite value
+    /// the step fails with [`SimError::BlowUp`] naming the joint's link. Not for simulation.
+    #[doc(hidden)]
+    pub fn inject_joint_value(&mut self, dof: usize, value: f64) {
+        if dof < self.model.dof() {
+            self.inject = Some((dof, value));
+        }
     }
 
     /// Start accumulating a [`StepProfile`].
