@@ -76,13 +76,25 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .as_deref()
         .map(climb_scene::trajectory::Trajectory::from_file)
         .transpose()?;
-    let out = climb_sim::run_world(
-        &world,
-        &robot,
-        trajectory.as_ref(),
-        Default::default(),
-        Some(args.time),
-    )
+    // As climb_sim::run_world, with Ctrl-C stopping the simulation (exit 130).
+    let out = (|| {
+        let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())?.shared();
+        let start = world.start_state(&robot)?;
+        let options = climb_sim::RunOptions {
+            duration_s: Some(args.time),
+            default_duration_s: world.sim.duration_s,
+            trace_rate_hz: world.outputs.trace_rate_hz,
+            cancel: Some(crate::interrupt::install()),
+        };
+        climb_sim::run(
+            &sim_model,
+            &start,
+            trajectory.as_ref(),
+            &options,
+            &world.name,
+            &mut |_, _| {},
+        )
+    })()
     .with_context(|| {
         format!(
             "simulating `{}` to t = {} s",
