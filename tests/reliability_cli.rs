@@ -348,3 +348,203 @@ fn hostile_urdfs_exit_2_and_missing_meshes_warn() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("gone.stl"), "{err}");
 }
+
+/// Every file under `dir`, relative.
+fn tree(dir: &Path) -> Vec<String> {
+    fn walk(d: &Path, rel: &str, out: &mut Vec<String>) {
+        let Ok(rd) = std::fs::read_dir(d) else { return };
+        for e in rd.flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            let r = if rel.is_empty() {
+                n
+            } else {
+                format!("{rel}/{n}")
+            };
+            if e.path().is_dir() {
+                walk(&e.path(), &r, out);
+            } else {
+                out.push(r);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, "", &mut out);
+    out.sort();
+    out
+}
+
+/// A pid that cannot be alive (above Linux's largest `pid_max`, 2^22).
+const DEAD_PID: u32 = 4_194_399;
+
+#[test]
+fn a_rerun_replaces_the_earlier_run_whole() {
+    // The case: a hang into a pegboard climb's folder left its plan and frames behind.
+    let d = scratch("rerun");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let (code, err) = climb(&["run", "scenes/pegboard.toml", "--out", o, "--no-video"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(tree(&out).iter().any(|f| f.starts_with("frames/")));
+    // A file of the user's beside the run (no output name) is kept.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        o,
+        "--duration",
+        "1",
+        "--no-video",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        tree(&out),
+        [
+            ".climb-run",
+            "cog.png",
+            "events.jsonl",
+            "notes.txt",
+            "summary.json",
+            "trace.csv"
+        ],
+        "the pegboard's plan, trajectory and frames must be gone"
+    );
+    assert!(!out.join("frames").exists());
+    // Nothing hidden is left beside the folder.
+    assert_eq!(
+        tree(&d)
+            .iter()
+            .filter(|f| f.contains("climb-staging"))
+            .count(),
+        0
+    );
+}
+
+#[test]
+fn a_folder_that_is_not_a_run_is_refused_and_kept() {
+    let d = scratch("foreign");
+    let out = d.join("data");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("trace.csv"), "someone else's\n").unwrap();
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.5",
+        "--no-video",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("trace.csv") && err.contains("not a climb run"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("trace.csv")).unwrap(),
+        "someone else's\n"
+    );
+    assert_eq!(tree(&out), ["trace.csv"]);
+    assert_eq!(tree(&d), ["data/trace.csv"], "no staging folder left");
+    // A summary.json that is not a run's is refused too.
+    let other = d.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("summary.json"), "{\"total\": 3}").unwrap();
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        other.to_str().unwrap(),
+        "--no-video",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(other.join("summary.json")).unwrap(),
+        "{\"total\": 3}"
+    );
+}
+
+#[test]
+fn a_failed_run_leaves_the_earlier_run_untouched() {
+    let d = scratch("failed");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        o,
+        "--duration",
+        "0.5",
+        "--no-video",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    let bad = d.join("bad.json");
+    std::fs::write(&bad, "{\"joints\": [\"nope\"], \"waypoints\": []}").unwrap();
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        o,
+        "--trajectory",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+    assert!(!tree(&d).iter().any(|f| f.contains("climb-staging")));
+}
+
+#[test]
+fn stale_temporaries_of_dead_processes_are_removed_and_others_kept() {
+    let d = scratch("stale");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        o,
+        "--duration",
+        "0.5",
+        "--no-video",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || *c == '.')
+        .collect::<String>();
+    // What killed runs leave: a staging folder with its marker, partial files inside it and
+    // inside the run folder; and things that only look alike, which must stay.
+    let staging = d.join(format!(".run.climb-staging-{host}-{DEAD_PID}"));
+    std::fs::create_dir_all(staging.join("frames")).unwrap();
+    std::fs::write(staging.join(".climb-staging"), "run").unwrap();
+    std::fs::write(staging.join("trace.csv"), "t_s\n0").unwrap();
+    std::fs::write(out.join(format!(".trace.csv.tmp{DEAD_PID}")), "partial").unwrap();
+    std::fs::write(d.join(format!(".plan.json.tmp{DEAD_PID}")), "partial").unwrap();
+    let unmarked = d.join(format!(".x.climb-staging-{host}-{DEAD_PID}"));
+    std::fs::create_dir_all(&unmarked).unwrap();
+    std::fs::write(unmarked.join("keep.txt"), "not ours").unwrap();
+    let live = d.join(format!(".y.tmp{}", std::process::id()));
+    std::fs::write(&live, "a live process's").unwrap();
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        o,
+        "--duration",
+        "0.5",
+        "--no-video",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!staging.exists());
+    assert!(!out.join(format!(".trace.csv.tmp{DEAD_PID}")).exists());
+    assert!(!d.join(format!(".plan.json.tmp{DEAD_PID}")).exists());
+    assert!(
+        unmarked.join("keep.txt").exists(),
+        "a folder without the staging marker stays"
+    );
+    assert!(live.exists(), "a live process's temporary stays");
+}
