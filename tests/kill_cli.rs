@@ -261,13 +261,13 @@ fn killed_runs_leave_one_complete_run_or_nothing_complete() {
     for i in 0..KILLS {
         let k = (rng.next() % 2) as usize;
         let scene = [Scene::Hang, Scene::Pegboard][k];
-        let fresh = rng.next() % 3 == 0;
+        let fresh = rng.next().is_multiple_of(3);
         let dir = if fresh {
             root.join(format!("fresh_{i}"))
         } else {
             reused[(rng.next() % 2) as usize].clone()
         };
-        let int = rng.next() % 2 == 0;
+        let int = rng.next().is_multiple_of(2);
         let delay = rng.unit() * 1.1 * length_s[k];
         let why = format!(
             "seed {SEED:#x} kill {i}: {} {scene:?} into {} after {delay:.3} s",
