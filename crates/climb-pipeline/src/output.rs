@@ -548,4 +548,82 @@ mod tests {
         assert_eq!(parse_temporary(".trace.csv.tmpx"), None);
         assert_eq!(parse_temporary(".hidden"), None);
     }
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("climb_output_{name}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn stage(dir: &RunDir, files: &[&str]) {
+        for f in files {
+            write_atomic(&dir.staging().join(f), f.as_bytes()).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_commit_replaces_the_earlier_run_and_keeps_other_files() {
+        let d = scratch("commit");
+        let out = d.join("run");
+        let first = RunDir::begin(&out).unwrap();
+        stage(
+            &first,
+            &[
+                "summary.json",
+                "trace.csv",
+                "frames/frame_0000.png",
+                "plan.json",
+            ],
+        );
+        first.commit().unwrap();
+        std::fs::write(out.join("frames/mine.txt"), "mine").unwrap();
+        let second = RunDir::begin(&out).unwrap();
+        // Until the commit the earlier run is whole.
+        stage(&second, &["summary.json", "trace.csv"]);
+        assert!(out.join("plan.json").exists());
+        let moved = second.commit().unwrap();
+        assert_eq!(moved, ["summary.json", "trace.csv"]);
+        assert_eq!(
+            std::fs::read_to_string(out.join("trace.csv")).unwrap(),
+            "trace.csv"
+        );
+        assert!(!out.join("plan.json").exists());
+        assert!(!out.join("frames/frame_0000.png").exists());
+        assert!(out.join("frames/mine.txt").exists(), "not the run's: kept");
+        let hidden: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+            .collect();
+        assert!(hidden.is_empty(), "the staging folder is gone");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn an_uncommitted_run_leaves_nothing_and_a_foreign_file_is_never_overwritten() {
+        let d = scratch("drop");
+        let out = d.join("run");
+        {
+            let r = RunDir::begin(&out).unwrap();
+            stage(&r, &["summary.json"]);
+        }
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+        // A folder of someone else's (no output names) may take a run, but a file of theirs
+        // under a name the run writes is not replaced.
+        std::fs::create_dir_all(out.join("frames")).unwrap();
+        std::fs::write(out.join("frames/frame_0000.png"), "theirs").unwrap();
+        let r = RunDir::begin(&out).unwrap();
+        stage(&r, &["summary.json", "frames/frame_0000.png"]);
+        assert!(matches!(
+            r.commit(),
+            Err(PipelineError::NotARunFolder { .. })
+        ));
+        assert_eq!(
+            std::fs::read_to_string(out.join("frames/frame_0000.png")).unwrap(),
+            "theirs"
+        );
+        assert!(!out.join("summary.json").exists());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 }
