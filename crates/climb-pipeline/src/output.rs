@@ -178,6 +178,14 @@ impl RunDir {
             let path = path.to_path_buf();
             move |source| PipelineError::Io { path, source }
         };
+        // `.` or `..`: the folder it names, so its staging folder can sit beside it.
+        let named;
+        let target = if target.file_name().is_none() {
+            named = std::fs::canonicalize(target).unwrap_or_else(|_| target.to_path_buf());
+            named.as_path()
+        } else {
+            target
+        };
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
