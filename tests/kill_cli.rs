@@ -5,6 +5,7 @@
 //! the marker's files and nothing else, all consistent with one scene) or nothing that looks
 //! complete (no summary.json); the next uninterrupted run must leave no stale temporaries.
 //! SIGINT must end with exit 130 and a message (or exit 0 when the run had already finished).
+//! Signals go to the run's process group, as a terminal sends Ctrl-C (ffmpeg gets it too).
 
 use std::collections::BTreeSet;
 use std::os::unix::process::ExitStatusExt;
@@ -65,7 +66,10 @@ fn args(scene: Scene, out: &Path, video: bool) -> Vec<String> {
 }
 
 fn spawn(scene: Scene, out: &Path, video: bool) -> std::process::Child {
+    use std::os::unix::process::CommandExt;
     Command::new(env!("CARGO_BIN_EXE_climb"))
+        // Its own process group, signalled whole as a terminal's Ctrl-C is (ffmpeg included).
+        .process_group(0)
         .args(args(scene, out, video))
         .current_dir(repo())
         .stdout(Stdio::null())
@@ -278,9 +282,10 @@ fn killed_runs_leave_one_complete_run_or_nothing_complete() {
         let child = spawn(scene, &dir, video);
         let pid = child.id() as i32;
         std::thread::sleep(Duration::from_secs_f64(delay));
-        // SAFETY: kill(2) on our own child, not yet waited for (the pid is still ours).
+        // SAFETY: kill(2) on our own child's process group; the child is not yet waited for,
+        // so its pid (and group id) is still ours.
         unsafe {
-            libc::kill(pid, if int { libc::SIGINT } else { libc::SIGKILL });
+            libc::kill(-pid, if int { libc::SIGINT } else { libc::SIGKILL });
         }
         let (status, err) = finish(child);
         if int {

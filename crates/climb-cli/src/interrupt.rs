@@ -32,8 +32,11 @@ extern "C" fn on_sigint(_: libc::c_int) {
             libc::_exit(EXIT_INTERRUPTED as libc::c_int);
         }
     }
-    // SAFETY: as above.
+    // SAFETY: as above; signal(2) is async-signal-safe. The Ctrl-C of a terminal also reaches
+    // ffmpeg (same process group): writing to it after it ended must be an error the video
+    // handles (EPIPE), not SIGPIPE ending this process before it cleans up.
     unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
         libc::write(2, FIRST.as_ptr().cast(), FIRST.len());
     }
 }

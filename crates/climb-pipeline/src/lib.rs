@@ -346,13 +346,29 @@ pub fn run_world(
         out_dir: run_dir.staging().to_path_buf(),
         ..options.clone()
     };
-    let climb = run_staged(world, &staged, progress)?;
-    output::check_cancel(
-        options.cancel.as_ref(),
-        climb.run.as_ref().map_or(0.0, |r| r.summary.sim_time_s),
-    )?;
-    run_dir.commit()?;
-    Ok(climb)
+    // The simulated time reached, for the message of an interrupt.
+    let mut reached_s = 0.0;
+    let result = run_staged(world, &staged, &mut |stage, done, total| {
+        if stage == "simulating" {
+            reached_s = done;
+        }
+        progress(stage, done, total)
+    });
+    // Once interrupted, any error (ffmpeg, in the same process group, also got the Ctrl-C) and
+    // a finished run alike end as the interrupt: nothing is committed.
+    match result {
+        Err(PipelineError::Sim(e)) if matches!(*e, climb_sim::SimError::Interrupted { .. }) => {
+            Err(PipelineError::Sim(e))
+        }
+        _ if climb_sim::cancelled(options.cancel.as_ref()) => {
+            Err(climb_sim::SimError::Interrupted { t_s: reached_s }.into())
+        }
+        Err(e) => Err(e),
+        Ok(climb) => {
+            run_dir.commit()?;
+            Ok(climb)
+        }
+    }
 }
 
 /// [`run_world`] into `options.out_dir` as it is (the staging folder).
