@@ -260,6 +260,8 @@ fn killed_runs_leave_one_complete_run_or_nothing_complete() {
         assert!(matches!(check(&reused[k], "calibration"), Held::Run(_)));
     }
 
+    // Kill times uniform over 1.3 run lengths: most land inside the run (planning, simulation,
+    // frames, video, the final moves), some after it ended.
     let mut rng = Rng(SEED);
     let (mut sigint, mut sigkill, mut complete, mut unchanged, mut nothing) = (0, 0, 0, 0, 0);
     for i in 0..KILLS {
@@ -272,7 +274,7 @@ fn killed_runs_leave_one_complete_run_or_nothing_complete() {
             reused[(rng.next() % 2) as usize].clone()
         };
         let int = rng.next().is_multiple_of(2);
-        let delay = rng.unit() * 1.1 * length_s[k];
+        let delay = rng.unit() * 1.3 * length_s[k];
         let why = format!(
             "seed {SEED:#x} kill {i}: {} {scene:?} into {} after {delay:.3} s",
             if int { "SIGINT" } else { "SIGKILL" },
