@@ -57,6 +57,10 @@ pub enum PipelineError {
     /// The video encoder failed.
     #[error("video: {0}")]
     Video(String),
+    /// `--out` names a folder that cannot hold a run without losing files that are not a
+    /// climb run's (see [`output::RunDir`]).
+    #[error("`{}` {why}", path.display())]
+    NotARunFolder { path: PathBuf, why: String },
 }
 
 impl From<climb_sim::SimError> for PipelineError {
@@ -323,6 +327,44 @@ pub fn run_world(
     options: &ClimbOptions,
     progress: &mut dyn FnMut(&str, f64, f64),
 ) -> Result<Climb, PipelineError> {
+    // Everything is written into a staging folder and moved into `out_dir` only when the run
+    // ends without an error or an interrupt (output::RunDir): runs never mix.
+    let run_dir = output::RunDir::begin(&options.out_dir)?;
+    let staged = ClimbOptions {
+        out_dir: run_dir.staging().to_path_buf(),
+        ..options.clone()
+    };
+    // The simulated time reached, for the message of an interrupt.
+    let mut reached_s = 0.0;
+    let result = run_staged(world, &staged, &mut |stage, done, total| {
+        if stage == "simulating" {
+            reached_s = done;
+        }
+        progress(stage, done, total)
+    });
+    // Once interrupted, any error (ffmpeg, in the same process group, also got the Ctrl-C) and
+    // a finished run alike end as the interrupt: nothing is committed.
+    match result {
+        Err(PipelineError::Sim(e)) if matches!(*e, climb_sim::SimError::Interrupted { .. }) => {
+            Err(PipelineError::Sim(e))
+        }
+        _ if climb_sim::cancelled(options.cancel.as_ref()) => {
+            Err(climb_sim::SimError::Interrupted { t_s: reached_s }.into())
+        }
+        Err(e) => Err(e),
+        Ok(climb) => {
+            run_dir.commit()?;
+            Ok(climb)
+        }
+    }
+}
+
+/// [`run_world`] into `options.out_dir` as it is (the staging folder).
+fn run_staged(
+    world: &World,
+    options: &ClimbOptions,
+    progress: &mut dyn FnMut(&str, f64, f64),
+) -> Result<Climb, PipelineError> {
     let started = Instant::now();
     let mut timings = Timings::default();
     let robot = load_robot(world)?;
@@ -331,7 +373,6 @@ pub fn run_world(
         path: dir.clone(),
         source,
     })?;
-    let _ = std::fs::remove_file(dir.join("summary.json"));
 
     progress("planning", 0.0, 1.0);
     let prepared = match prepare(world, &robot, options, &mut timings)? {
@@ -403,6 +444,7 @@ pub fn run_world(
         let mut renderer = climb_render::Renderer::new(&climb_render::RendererOptions::default())?;
         for (k, ts) in times.iter().enumerate() {
             progress("rendering", k as f64, times.len() as f64);
+            output::check_cancel(options.cancel.as_ref(), *ts)?;
             let i = out
                 .samples
                 .partition_point(|s| s.t_s < ts - 1e-9)
@@ -444,6 +486,7 @@ pub fn run_world(
                 robot.model(),
                 &out.samples,
                 &dir.join(video::VIDEO_FILE),
+                options.cancel.as_ref(),
                 progress,
             )
         })
