@@ -1,0 +1,264 @@
+"""Arrays have the documented shapes and dtypes, and the values are the library's physics."""
+
+import json
+
+import numpy as np
+import pytest
+
+import climb
+from conftest import ROOT, run_cli
+
+URDF = ROOT / "urdf/khr3hv.urdf"
+HANG = ROOT / "scenes/hang.toml"
+
+
+@pytest.fixture(scope="module")
+def model():
+    return climb.Model.load(URDF)
+
+
+def test_model_tables_match_inspect(model):
+    info = json.loads(run_cli("inspect", URDF, "--json").stdout)
+    assert model.dof == info["dof"] == 22
+    assert model.total_mass_kg == pytest.approx(info["total_mass_kg"], abs=1e-12)
+    movable = [j for j in info["joints"] if j["type"] != "fixed"]
+    assert model.joint_names == [j["name"] for j in movable]
+    for arr in (model.lower_rad, model.upper_rad, model.effort_nm, model.velocity_rad_s):
+        assert arr.shape == (22,) and arr.dtype == np.float64
+    assert np.allclose(model.lower_rad, [j["lower_rad"] for j in movable])
+    assert np.allclose(model.effort_nm, 1.373)
+
+
+def test_kinematics_shapes_and_physics(model):
+    q = model.zero_q()
+    assert q.shape == (22,) and q.dtype == np.float64
+    poses = model.link_poses(q)
+    assert poses.shape == (len(model.link_names), 4, 4) and poses.dtype == np.float64
+    assert np.allclose(poses[0], np.eye(4))
+    com = model.center_of_mass(q)
+    assert com.shape == (3,)
+    # A root pose moves the centre of mass rigidly with it.
+    T = np.eye(4)
+    T[:3, 3] = [0.1, -0.2, 0.3]
+    c, s = np.cos(0.7), np.sin(0.7)
+    T[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    assert np.allclose(model.center_of_mass(q, root_pose=T), T[:3, :3] @ com + T[:3, 3])
+    # The Jacobian predicts the motion of a link point for a small joint step.
+    rng = np.random.default_rng(1)
+    q = rng.uniform(-0.3, 0.3, 22)
+    J = model.jacobian("r_hand_hook", q)
+    assert J.shape == (6, 22)
+    dq = rng.normal(size=22) * 1e-6
+    p0 = model.link_pose("r_hand_hook", q)[:3, 3]
+    p1 = model.link_pose("r_hand_hook", q + dq)[:3, 3]
+    assert np.allclose(p1 - p0, J[:3] @ dq, atol=1e-10)
+    # Gravity torques are the virtual work of the weights: tau = -J_com^T m g (numerically).
+    tau = model.gravity_torques(q)
+    assert tau.shape == (22,)
+    m = model.total_mass_kg
+    g = np.array([0, 0, -9.80665])
+    eps = 1e-6
+    for d in (model.dof_index("r_shoulder_pitch"), model.dof_index("l_knee_pitch")):
+        e = np.zeros(22)
+        e[d] = eps
+        dcom = (model.center_of_mass(q + e) - model.center_of_mass(q - e)) / (2 * eps)
+        assert tau[d] == pytest.approx(-m * g @ dcom, abs=1e-6)
+
+
+def test_limb_ik_round_trip(model):
+    for limb in ("r_hand", "l_hand"):
+        joints = model.limb_joints(limb)
+        assert len(joints) == 4
+        q = np.array([0.6, 0.2, 0.0, -0.8])
+        target = model.limb_fk(limb, q)[:3, 3]
+        branches = model.limb_ik(limb, target, yaw_rad=0.0)
+        assert branches.ndim == 2 and branches.shape[1] == 4 and len(branches) >= 1
+        for b in branches:
+            assert np.allclose(model.limb_fk(limb, b)[:3, 3], target, atol=1e-9)
+    for limb in ("r_foot", "l_foot"):
+        q = np.array([0.05, 0.1, -0.4, 0.7, -0.3, -0.1])
+        target = model.limb_fk(limb, q)
+        branches = model.limb_ik(limb, target)
+        assert branches.shape[1] == 6 and len(branches) >= 1
+        assert any(np.allclose(b, q, atol=1e-8) for b in branches)
+        for b in branches:
+            assert np.allclose(model.limb_fk(limb, b), target, atol=1e-9)
+
+
+def test_world_and_scene_values():
+    w = climb.World.load(HANG)
+    ids = w.hold_ids
+    assert w.holds_world_m.shape == (len(ids), 3)
+    assert w.holds_wall_mm.shape == (len(ids), 2)
+    # Wall coordinates (mm, top-left origin, y down) map to the world as the README says.
+    x_mm, y_mm = w.holds_wall_mm[0]
+    assert np.allclose(w.holds_world_m[0], [x_mm / 1000, -0.020, (910 - y_mm) / 1000])
+    s = w.start_state()
+    assert s.root_pose.shape == (4, 4) and s.q_rad.shape == (22,)
+    assert dict(s.grips) == {"l_hand": "H8", "r_hand": "H13", "l_foot": "H27", "r_foot": "H29"}
+
+
+def test_simulator_state_shapes_and_grip_forces_carry_the_weight():
+    sim = climb.Simulator(HANG)
+    st = sim.step(round(1.0 / sim.dt_s))
+    assert st.t_s == pytest.approx(1.0)
+    for name in ("q_rad", "qd_rad_s", "setpoints_rad", "torques_nm", "torque_fraction"):
+        a = getattr(st, name)
+        assert a.shape == (22,) and a.dtype == np.float64, name
+    assert st.root_pose.shape == (4, 4)
+    assert st.root_position_m.shape == (3,) and st.root_rpy_rad.shape == (3,)
+    assert st.cog_m.shape == (3,)
+    assert st.link_poses.shape[1:] == (4, 4)
+    assert st.grip_forces_n.shape == (4, 3) and st.grip_forces_n.dtype == np.float64
+    assert st.grips_active.shape == (4,) and st.grips_active.dtype == np.bool_
+    assert st.grips_active.all()
+    assert st.grip_holds == ["H8", "H13", "H27", "H29"]
+    # Hanging still after a second: the holds carry the weight (vertical sum = m g).
+    m = climb.Model.load(URDF).total_mass_kg
+    assert st.grip_forces_n[:, 2].sum() == pytest.approx(m * 9.80665, rel=0.02)
+    # The CoG the simulator reports is the model's at the simulated q and root pose.
+    model = climb.Model.load(URDF)
+    assert np.allclose(model.center_of_mass(st.q_rad, root_pose=st.root_pose), st.cog_m, atol=1e-9)
+
+
+def test_release_grip_events():
+    sim = climb.Simulator(HANG)
+    sim.step(10)
+    sim.take_events()
+    sim.release("l_foot")
+    assert sim.gripping("l_foot") is None
+    st = sim.step(1)
+    assert not st.grips_active[2] and np.all(st.grip_forces_n[2] == 0)
+    assert sim.grip("l_foot", "H27") is True  # the foot is still at its ring
+    assert sim.grip("l_hand", "H1") is False  # far away: grip_missed
+    kinds = [(e.kind, e.limb, e.hold) for e in sim.take_events()]
+    assert kinds == [
+        ("release", "l_foot", "H27"),
+        ("grip", "l_foot", "H27"),
+        ("grip_missed", "l_hand", "H1"),
+    ]
+    assert sim.take_events() == []
+
+
+def test_set_targets_moves_the_servo():
+    sim = climb.Simulator(HANG)
+    d = sim.joint_names.index("neck_yaw")
+    q = sim.targets_rad.copy()
+    q[d] += 0.3
+    sim.set_targets(q)
+    st = sim.step(round(1.0 / sim.dt_s))
+    assert st.setpoints_rad[d] == pytest.approx(q[d])
+    assert st.q_rad[d] == pytest.approx(q[d], abs=0.02)
+    sim.set_target("neck_yaw", 0.0)
+    assert sim.targets_rad[d] == 0.0
+
+
+def test_run_trace_columns():
+    r = climb.simulate(HANG, duration_s=0.5)
+    t = r.trace
+    n = len(r)
+    assert n == 51  # 100 Hz for 0.5 s plus the start
+    assert all(v.shape == (n,) for v in t.values())
+    assert t["t_s"][0] == 0.0 and t["t_s"][-1] == pytest.approx(0.5)
+    assert "r_elbow_pitch_tau_nm" in t and "l_foot_fz_n" in t
+    assert t["r_hand_active"].dtype == np.bool_
+    assert r.summary["fell"] is False
+
+
+def test_statics_equals_cli():
+    cli = json.loads(run_cli("statics", ROOT / "scenes/statics_paper.toml", "--json").stdout)
+    py = climb.statics_file(ROOT / "scenes/statics_paper.toml")
+    assert py["forces_n"] == cli["forces_n"]
+    assert py["equilibrium_x_m"] == cli["equilibrium_x_m"]
+    # The array form: two hands pulling straight up share the weight equally.
+    sol = climb.statics(np.array([[-0.1, 0.3], [0.1, 0.3]]), np.array([np.pi / 2] * 2), 10.0, 0.4)
+    assert np.allclose(sol["forces_n"], [5.0, 5.0])
+    assert sol["equilibrium_x_m"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_scene_edit_validate_save(tmp_path):
+    s = climb.Scene.load(HANG)
+    n = len(s.holds)
+    ids_before = [h[0] for h in s.holds]
+    new = s.add_hold(455.0, 805.0)
+    assert len(s.holds) == n + 1 and new not in ids_before
+    assert [h[0] for h in s.holds if h[0] != new] == ids_before  # others keep their ids
+    s.move_hold(new, 490.0, 805.0)
+    assert (new, 490.0, 805.0) in s.holds
+    s.set("simulation.duration_s", 2.5)
+    assert s.get("simulation.duration_s") == 2.5
+    s.name = "edited"
+    w = s.validate()
+    assert w.duration_s == 2.5 and new in w.hold_ids
+    p = tmp_path / "sub" / "edited.toml"
+    p.parent.mkdir()
+    s.save(p)
+    back = climb.Scene.load(p)
+    assert back.holds == s.holds and back.get("name") == "edited"
+    # The saved scene finds its URDF from its new folder.
+    assert climb.World.load(p).start_state().q_rad.shape == (22,)
+    run_cli("check", p)
+    s.remove_hold(new)
+    assert len(s.holds) == n
+
+
+def test_wall_generators(tmp_path):
+    base = climb.Scene.load(ROOT / "scenes/pegboard.toml")
+    a = climb.Scene.perturbed_pegboard(base, 0.5, 2, seed=7)
+    b = climb.Scene.perturbed_pegboard(base, 0.5, 2, seed=7)
+    assert a.holds == b.holds and a.holds != base.holds
+    lad = climb.Scene.ladder(1500, 140, "pairs", seed=1, urdf=URDF)
+    assert len(lad.validate().hold_ids) > 10
+    cli_out = tmp_path / "ladder.toml"
+    run_cli("wall", "ladder", "--height-mm", 1500, "--row-mm", 140, "--pattern", "pairs", "--seed", 1, "--out", cli_out)
+    assert climb.Scene.load(cli_out).holds == lad.holds
+    fh = climb.Scene.from_holds([(350, 175), ("TOP", 420, 70)], urdf=URDF)
+    assert "TOP" in fh.validate().hold_ids
+
+
+def test_depth_render_and_detect():
+    w = climb.World.load(ROOT / "scenes/pegboard.toml")
+    depth, info = climb.render_depth(w)
+    assert depth.shape == (480, 640) and depth.dtype == np.uint16
+    c = info["corners_px"]
+    corners = np.array([c["a"], c["b"], c["c"], c["d"]], dtype=np.float64)
+    holds = climb.detect_holds(depth, corners, width_mm=910.0, snap_pitch_mm=35.0)
+    found = sorted((h["x_mm"], h["y_mm"]) for h in holds)
+    truth = sorted(map(tuple, w.holds_wall_mm))
+    assert len(found) == len(truth)
+    assert np.allclose(found, truth, atol=0.5)
+
+
+def test_render_frame():
+    img = climb.render_frame(HANG, width_px=160, height_px=120, msaa=1)
+    assert img.shape == (120, 160, 3) and img.dtype == np.uint8
+    assert img.std() > 5  # a picture, not a blank
+    sim = climb.Simulator(HANG)
+    st = sim.step(20)
+    img2 = climb.render_frame(HANG, st, width_px=160, height_px=120, msaa=1, cog=True, forces=True)
+    assert img2.shape == (120, 160, 3)
+
+
+def test_plan_pegboard():
+    p = climb.plan(ROOT / "scenes/pegboard.toml")
+    assert p.planner == "rhsa"
+    assert p.route[-1] == "H12"
+    assert p.trajectory.q_rad.shape == (len(p.trajectory.t_s), len(p.trajectory.joints))
+    assert p.start.q_rad.shape == (22,)
+
+
+def test_release_gil_threads_run_in_parallel():
+    """Two runs on two threads: the GIL is released, so both finish (and give equal traces)."""
+    import threading
+
+    out = [None, None]
+
+    def job(k):
+        out[k] = climb.simulate(HANG, duration_s=0.3).trace["cog_z_m"]
+
+    ts = [threading.Thread(target=job, args=(k,)) for k in range(2)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    assert np.array_equal(out[0], out[1])
