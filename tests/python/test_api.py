@@ -26,7 +26,8 @@ def test_model_tables_match_inspect(model):
     for arr in (model.lower_rad, model.upper_rad, model.effort_nm, model.velocity_rad_s):
         assert arr.shape == (22,) and arr.dtype == np.float64
     assert np.allclose(model.lower_rad, [j["lower_rad"] for j in movable])
-    assert np.allclose(model.effort_nm, 1.373)
+    assert np.allclose(model.effort_nm, [j["effort_nm"] for j in movable])
+    assert np.allclose(model.effort_nm, 1.373, atol=1e-3)  # KRS-2552HV: 14 kgf·cm
 
 
 def test_kinematics_shapes_and_physics(model):
@@ -130,11 +131,13 @@ def test_release_grip_events():
     st = sim.step(1)
     assert not st.grips_active[2] and np.all(st.grip_forces_n[2] == 0)
     assert sim.grip("l_foot", "H27") is True  # the foot is still at its ring
-    assert sim.grip("l_hand", "H1") is False  # far away: grip_missed
+    # Gripping another hold lets go of the current one first; H1 is far away: grip_missed.
+    assert sim.grip("l_hand", "H1") is False
     kinds = [(e.kind, e.limb, e.hold) for e in sim.take_events()]
     assert kinds == [
         ("release", "l_foot", "H27"),
         ("grip", "l_foot", "H27"),
+        ("release", "l_hand", "H8"),
         ("grip_missed", "l_hand", "H1"),
     ]
     assert sim.take_events() == []
@@ -180,11 +183,14 @@ def test_scene_edit_validate_save(tmp_path):
     s = climb.Scene.load(HANG)
     n = len(s.holds)
     ids_before = [h[0] for h in s.holds]
-    new = s.add_hold(455.0, 805.0)
+    taken = {(x, y) for _, x, y in s.holds}
+    free = next((35.0 * i, 35.0 * j) for j in range(2, 25) for i in range(2, 25) if (35.0 * i, 35.0 * j) not in taken)
+    new = s.add_hold(*free)
     assert len(s.holds) == n + 1 and new not in ids_before
     assert [h[0] for h in s.holds if h[0] != new] == ids_before  # others keep their ids
-    s.move_hold(new, 490.0, 805.0)
-    assert (new, 490.0, 805.0) in s.holds
+    moved = next((35.0 * i, 35.0 * j) for j in range(2, 25) for i in range(2, 25) if (35.0 * i, 35.0 * j) not in taken | {free})
+    s.move_hold(new, *moved)
+    assert (new, *moved) in s.holds
     s.set("simulation.duration_s", 2.5)
     assert s.get("simulation.duration_s") == 2.5
     s.name = "edited"
@@ -221,7 +227,7 @@ def test_depth_render_and_detect():
     depth, info = climb.render_depth(w)
     assert depth.shape == (480, 640) and depth.dtype == np.uint16
     c = info["corners_px"]
-    corners = np.array([c["a"], c["b"], c["c"], c["d"]], dtype=np.float64)
+    corners = np.array([c["A"], c["B"], c["C"], c["D"]], dtype=np.float64)
     holds = climb.detect_holds(depth, corners, width_mm=910.0, snap_pitch_mm=35.0)
     found = sorted((h["x_mm"], h["y_mm"]) for h in holds)
     truth = sorted(map(tuple, w.holds_wall_mm))

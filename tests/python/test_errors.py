@@ -160,16 +160,21 @@ def test_plan_errors(tmp_path):
     s.save(p)
     with pytest.raises(climb.NoPlan) as e:
         climb.plan(p)
-    assert str(e.value) in cli_error("plan", p, "--out", tmp_path / "plan.json")
+    # `climb run` ends with the planner's own words (exit 1).
+    assert str(e.value) == cli_error("run", p, "--out", tmp_path / "o", "--no-video", "--no-frames")
 
 
 def test_sim_error_on_bad_trajectory(tmp_path):
     t = climb.Trajectory.from_arrays(["no_such_joint"], [0.0, 1.0], [[0.0], [0.1]])
-    with pytest.raises(climb.Error) as e:
+    with pytest.raises(climb.SimError, match="no_such_joint"):
         climb.simulate(HANG, trajectory=t)
     traj_file = tmp_path / "t.json"
     traj_file.write_text(t.to_json())
-    assert str(e.value) in cli_error("run", HANG, "--out", tmp_path / "o", "--trajectory", traj_file, "--no-video", "--no-frames")
+    with pytest.raises(climb.SimError) as e:
+        climb.simulate(HANG, trajectory=climb.Trajectory.load(traj_file))
+    # The CLI's message is the same after its `climb run `SCENE`: ` context.
+    cli = cli_error("run", HANG, "--out", tmp_path / "o", "--trajectory", traj_file, "--no-video", "--no-frames")
+    assert cli == f"climb run `{HANG}`: {e.value}"
     with pytest.raises(climb.SceneError):
         climb.Trajectory.from_arrays(["neck_yaw"], [1.0, 0.0], [[0.0], [0.1]])
     with pytest.raises(ValueError, match="q_rad"):

@@ -150,7 +150,10 @@ pub fn limb(name: &str) -> PyResult<Limb> {
 
 /// A serde value as a Python object (dicts, lists, numbers, strings) through JSON: the same
 /// keys and values as the files the CLI writes.
-pub fn to_py_value<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+pub fn to_py_value<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    v: &T,
+) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(v)
         .map_err(|e| crate::errors::OutputError::new_err(format!("encoding a value: {e}")))?;
     py.import("json")?.call_method1("loads", (text,))

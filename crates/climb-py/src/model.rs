@@ -91,7 +91,11 @@ impl PyModel {
     /// Movable joints in ``q`` order.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.model.dof_names().iter().map(|s| s.to_string()).collect()
+        self.model
+            .dof_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     /// Every link, root first (the order of ``link_poses``).
@@ -109,13 +113,19 @@ impl PyModel {
     /// Lower position limits in ``q`` order, rad (shape (dof,)).
     #[getter]
     fn lower_rad<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector(py, self.model.position_limits().iter().map(|l| l.0).collect())
+        vector(
+            py,
+            self.model.position_limits().iter().map(|l| l.0).collect(),
+        )
     }
 
     /// Upper position limits in ``q`` order, rad (shape (dof,)).
     #[getter]
     fn upper_rad<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector(py, self.model.position_limits().iter().map(|l| l.1).collect())
+        vector(
+            py,
+            self.model.position_limits().iter().map(|l| l.1).collect(),
+        )
     }
 
     /// Actuator effort limits in ``q`` order, N·m (shape (dof,)).
@@ -173,7 +183,10 @@ impl PyModel {
         root_pose: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let q = self.q(q_rad)?;
-        let p = self.model.link_poses(&Self::root(root_pose)?, &q).py_err()?;
+        let p = self
+            .model
+            .link_poses(&Self::root(root_pose)?, &q)
+            .py_err()?;
         Ok(poses_array(py, &p))
     }
 

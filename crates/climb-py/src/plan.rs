@@ -206,10 +206,7 @@ pub fn detect_holds<'py>(
     let typed = depth_mm.cast::<PyArrayDyn<u16>>().map_err(|_| {
         value_error(format!(
             "`depth_mm`: expected dtype uint16, got {} with shape {shape:?}",
-            arr.dtype()
-                .str()
-                .map(|s| s.to_string())
-                .unwrap_or_default()
+            arr.dtype().str().map(|s| s.to_string()).unwrap_or_default()
         ))
     })?;
     if shape.len() != 2 || shape[0] == 0 || shape[1] == 0 {

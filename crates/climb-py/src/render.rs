@@ -68,7 +68,9 @@ pub fn render_frame<'py>(
     }
     for (name, v) in [("width_px", width_px), ("height_px", height_px)] {
         if v == Some(0) {
-            return Err(value_error(format!("`{name}` = 0: must be at least 1 pixel")));
+            return Err(value_error(format!(
+                "`{name}` = 0: must be at least 1 pixel"
+            )));
         }
     }
     let robot = py.detach(|| climb_pipeline::load_robot(&w)).py_err()?;

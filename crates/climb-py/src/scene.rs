@@ -56,7 +56,15 @@ impl PyScene {
     /// Give every hold its current id, so edits do not renumber the others.
     fn pin_ids(&mut self) {
         let numbered = self.scene.holds();
-        let mut used = vec![false; numbered.len()];
+        // Numbered entries already named by an explicit id are not candidates.
+        let explicit: std::collections::BTreeSet<String> = self
+            .scene
+            .wall
+            .holds
+            .iter()
+            .filter_map(|h| h.id.clone())
+            .collect();
+        let mut used: Vec<bool> = numbered.iter().map(|h| explicit.contains(&h.id)).collect();
         for spec in &mut self.scene.wall.holds {
             if spec.id.is_some() {
                 continue;
@@ -221,7 +229,12 @@ impl PyScene {
         }
         self.pin_ids();
         if let Some(i) = &id
-            && self.scene.wall.holds.iter().any(|h| h.id.as_ref() == Some(i))
+            && self
+                .scene
+                .wall
+                .holds
+                .iter()
+                .any(|h| h.id.as_ref() == Some(i))
         {
             return Err(value_error(format!("hold id `{i}` is already taken")));
         }
@@ -268,8 +281,8 @@ impl PyScene {
             .split('.')
             .try_fold(&t, |v, part| v.get(part))
             .ok_or_else(|| key_error(format!("the scene has no key `{key}`")))?;
-        let json = serde_json::to_value(v)
-            .map_err(|e| SceneError::new_err(format!("`{key}`: {e}")))?;
+        let json =
+            serde_json::to_value(v).map_err(|e| SceneError::new_err(format!("`{key}`: {e}")))?;
         to_py_value(py, &json)
     }
 
@@ -293,8 +306,7 @@ impl PyScene {
         cur.as_table_mut()
             .ok_or_else(|| key_error(format!("`{key}`: not inside a table")))?
             .insert(last.to_string(), v);
-        let text = toml::to_string(&t)
-            .map_err(|e| SceneError::new_err(format!("`{key}`: {e}")))?;
+        let text = toml::to_string(&t).map_err(|e| SceneError::new_err(format!("`{key}`: {e}")))?;
         let mut s: Scene = toml::from_str(&text).map_err(|e| {
             SceneError::new_err(format!(
                 "{}: `{key}`: {}",
@@ -418,8 +430,8 @@ impl PyScene {
             };
             specs.push(spec);
         }
-        let s = walls::from_holds(height_mm, width_mm, pitch_mm, &specs, &absolute(&urdf))
-            .py_err()?;
+        let s =
+            walls::from_holds(height_mm, width_mm, pitch_mm, &specs, &absolute(&urdf)).py_err()?;
         Ok(PyScene { scene: s })
     }
 
@@ -470,7 +482,12 @@ impl PyWorld {
     /// Hold ids, sorted by number (the row order of ``holds_world_m`` and ``holds_wall_mm``).
     #[getter]
     fn hold_ids(&self) -> Vec<String> {
-        self.world.holds.all().iter().map(|h| h.id.clone()).collect()
+        self.world
+            .holds
+            .all()
+            .iter()
+            .map(|h| h.id.clone())
+            .collect()
     }
 
     /// Ring centres in the world, m: shape (holds, 3).
@@ -542,7 +559,12 @@ impl PyWorld {
         let s = py.detach(|| w.start_state(&robot)).py_err()?;
         Ok(PyRobotState {
             state: s,
-            joint_names: robot.model().dof_names().iter().map(|s| s.to_string()).collect(),
+            joint_names: robot
+                .model()
+                .dof_names()
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
         })
     }
 
