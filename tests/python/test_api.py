@@ -268,3 +268,35 @@ def test_release_gil_threads_run_in_parallel():
     for t in ts:
         t.join()
     assert np.array_equal(out[0], out[1])
+
+
+def test_stub_matches_the_module():
+    """`__init__.pyi` names exactly what the module has (classes, their members, functions),
+    and everything public has a docstring."""
+    import ast
+    import os
+
+    stub = os.path.join(os.path.dirname(climb.__file__), "__init__.pyi")
+    tree = ast.parse(open(stub).read())
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef):
+            cls = getattr(climb, node.name)
+            assert cls.__doc__, node.name
+            for item in node.body:
+                if isinstance(item, (ast.FunctionDef, ast.AnnAssign)):
+                    name = item.name if isinstance(item, ast.FunctionDef) else item.target.id
+                    assert hasattr(cls, name), f"{node.name}.{name}"
+            public = {n for n in dir(cls) if not n.startswith("_")} - set(dir(Exception))
+            stubbed = {
+                (i.name if isinstance(i, ast.FunctionDef) else i.target.id)
+                for i in node.body
+                if isinstance(i, (ast.FunctionDef, ast.AnnAssign))
+            }
+            assert public <= stubbed, f"{node.name}: not in the stub: {public - stubbed}"
+            for n in public:
+                assert getattr(cls, n).__doc__, f"{node.name}.{n} has no docstring"
+        elif isinstance(node, ast.FunctionDef):
+            f = getattr(climb, node.name)
+            assert f.__doc__, node.name
+    names = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    assert set(climb.__all__) - {"__version__", "LIMBS"} == names
