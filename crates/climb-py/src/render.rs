@@ -73,7 +73,7 @@ pub fn render_frame<'py>(
             )));
         }
     }
-    let robot = py.detach(|| climb_pipeline::load_robot(&w)).py_err()?;
+    let robot = py.detach(|| climb_pipeline::load_robot(&w).py_err())?;
     let model = robot.model();
     let drawn = match state {
         Some(s) if s.cast::<PyState>().is_ok() => {
@@ -202,35 +202,43 @@ pub fn render_depth<'py>(
             w.camera.kinect_eye_m
         ))
     })?;
-    let img = py.detach(|| {
-        let robot_links = if with_robot {
-            let robot = climb_pipeline::load_robot(&w)?;
-            let start = w.start_state(&robot)?;
-            let links = robot.model().link_poses(&start.world_from_root, &start.q)?;
-            Some((robot, links))
-        } else {
-            None
-        };
-        let frame = Frame {
-            camera: kinect.pinhole.clone(),
-            wall: Some(climb_render::scene_wall(&w)),
-            robot: robot_links.as_ref().map(|(r, l)| RobotView {
-                model: r.model(),
-                world_from_link: l,
-            }),
-            floor: true,
-            overlays: Overlays::default(),
-        };
-        let mut renderer = Renderer::new(&RendererOptions {
-            backend,
-            ..Default::default()
-        })?;
-        Ok::<_, climb_pipeline::PipelineError>(renderer.depth_image(&frame, &kinect)?)
-    });
-    let img = img.py_err()?;
+    let img = py.detach(|| kinect_image(&w, &kinect, with_robot, backend).py_err())?;
     let arr = Array2::from_shape_vec((img.height as usize, img.width as usize), img.mm)
         .map_err(|e| RenderError::new_err(format!("cannot read the depth image back: {e}")))?;
     Ok((arr.into_pyarray(py), to_py_value(py, &info)?))
+}
+
+/// The simulated Kinect's image of a world (the pipeline's error type: every stage can fail).
+#[allow(clippy::result_large_err)]
+fn kinect_image(
+    w: &climb_scene::World,
+    kinect: &KinectCamera,
+    with_robot: bool,
+    backend: BackendPreference,
+) -> Result<climb_render::DepthImage, climb_pipeline::PipelineError> {
+    let robot_links = if with_robot {
+        let robot = climb_pipeline::load_robot(w)?;
+        let start = w.start_state(&robot)?;
+        let links = robot.model().link_poses(&start.world_from_root, &start.q)?;
+        Some((robot, links))
+    } else {
+        None
+    };
+    let frame = Frame {
+        camera: kinect.pinhole.clone(),
+        wall: Some(climb_render::scene_wall(w)),
+        robot: robot_links.as_ref().map(|(r, l)| RobotView {
+            model: r.model(),
+            world_from_link: l,
+        }),
+        floor: true,
+        overlays: Overlays::default(),
+    };
+    let mut renderer = Renderer::new(&RendererOptions {
+        backend,
+        ..Default::default()
+    })?;
+    Ok(renderer.depth_image(&frame, kinect)?)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -555,7 +555,7 @@ impl PyWorld {
     /// at its base pose).
     fn start_state(&self, py: Python<'_>) -> PyResult<PyRobotState> {
         let w = Arc::clone(&self.world);
-        let robot = py.detach(|| climb_pipeline::load_robot(&w)).py_err()?;
+        let robot = py.detach(|| climb_pipeline::load_robot(&w).py_err())?;
         let s = py.detach(|| w.start_state(&robot)).py_err()?;
         Ok(PyRobotState {
             state: s,
@@ -571,7 +571,7 @@ impl PyWorld {
     /// The robot model of this world (its URDF).
     fn model(&self, py: Python<'_>) -> PyResult<crate::model::PyModel> {
         let w = Arc::clone(&self.world);
-        let robot = py.detach(|| climb_pipeline::load_robot(&w)).py_err()?;
+        let robot = py.detach(|| climb_pipeline::load_robot(&w).py_err())?;
         Ok(crate::model::PyModel {
             model: Arc::clone(robot.shared_model()),
         })
