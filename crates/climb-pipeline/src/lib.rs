@@ -120,6 +120,10 @@ pub struct ClimbSummary {
     /// The video (`climb.mp4`): what was written and what it cost, or why it was skipped.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub video: Option<video::VideoReport>,
+    /// Why recovery stopped (a missed or broken grip with no re-plan from the simulated
+    /// state, or [`MAX_REPLANS`] reached); absent when it never had to stop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recovery_failed: Option<String>,
 }
 
 /// How a climb ended: the outcome a script acts on (exit 0 or 1), not an error.
@@ -303,7 +307,8 @@ pub fn prepare(
         timings.holds_s = t.elapsed().as_secs_f64();
         (world.with_holds(detected), HoldsSource::Kinect)
     } else {
-        (world.clone(), HoldsSource::Scene)
+        // The holds as the planner believes them (`[[simulation.faults]]` offsets).
+        (world.believed(), HoldsSource::Scene)
     };
     let t = Instant::now();
     let plan = climb_plan::plan(&seen, robot, test)?;
@@ -361,6 +366,7 @@ pub fn run_world(
                 frames: Vec::new(),
                 timings,
                 video: None,
+                recovery_failed: None,
             };
             return Ok(Climb {
                 outcome: Outcome::NoPlan(why),
@@ -380,7 +386,6 @@ pub fn run_world(
         )?;
     }
 
-    let t = Instant::now();
     let sim_model = SimModel::new(world, &robot, SimOptions::default())?.shared();
     let run_options = climb_sim::RunOptions {
         duration_s: options.duration_s,
@@ -388,15 +393,17 @@ pub fn run_world(
         trace_rate_hz: world.outputs.trace_rate_hz,
         cancel: options.cancel.clone(),
     };
-    let out = climb_sim::run(
+    let sim_started = Instant::now();
+    let (out, recovery_failed, replanning_s) = simulate(
+        world,
+        &robot,
         &sim_model,
-        &prepared.start,
-        prepared.trajectory.as_ref(),
+        &prepared,
         &run_options,
-        &world.name,
         &mut |t, total| progress("simulating", t, total),
     )?;
-    timings.simulation_s = t.elapsed().as_secs_f64();
+    timings.planning_s += replanning_s;
+    timings.simulation_s = sim_started.elapsed().as_secs_f64() - replanning_s;
 
     // Snapshots from the sampled states nearest each time.
     let t = Instant::now();
@@ -501,6 +508,7 @@ pub fn run_world(
         frames,
         timings,
         video,
+        recovery_failed,
     };
 
     let t = Instant::now();
@@ -555,7 +563,12 @@ pub fn run_world(
         ))
     } else if planned && !reached_top {
         Outcome::MissedTop(format!(
-            "no hand reached a top-row hold ({}); the hands end on {} and {}",
+            "{}no hand reached a top-row hold ({}); the hands end on {} and {}",
+            summary
+                .recovery_failed
+                .as_ref()
+                .map(|r| format!("{r}; "))
+                .unwrap_or_default(),
             summary.top_row.join(", "),
             out.summary
                 .final_grips
@@ -578,6 +591,199 @@ pub fn run_world(
         plan: prepared.plan,
         planned,
     })
+}
+
+/// Most re-plans of one run: each is a search of the wall (up to about a second on a 3 m
+/// wall); more than this many faults in one climb means the plan's model of the wall is wrong.
+pub const MAX_REPLANS: usize = 8;
+
+/// The simulation of a prepared run. Open loop (the dissertation's, `planning.recovery =
+/// false`, or a run that was not planned): the trajectory replayed as it is. Closed loop (a
+/// planned climb with `planning.recovery`): whenever a grip is missed or breaks, the holds
+/// still held and the current pose become the start of a new plan to the top
+/// (`climb_plan::replan`), replayed from the current time; a `replan` event records the
+/// reason, the new stance and route, or why no re-plan exists (the robot then holds still for
+/// `SETTLE_AFTER_S` and the run ends). The scene's hold faults act in both. Returns the run,
+/// why recovery stopped (if it did) and the wall time spent re-planning, s.
+fn simulate(
+    world: &World,
+    robot: &ClimbingRobot,
+    sim_model: &std::sync::Arc<SimModel>,
+    prepared: &Prepared,
+    run_options: &climb_sim::RunOptions,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<(RunRecord, Option<String>, f64), PipelineError> {
+    use climb_sim::{HoldBreak, Replayer, SimEvent, Stop};
+    let mut replayer = Replayer::new(
+        sim_model,
+        &prepared.start,
+        prepared.trajectory.as_ref(),
+        run_options,
+        &world.name,
+    )?;
+    replayer.set_breaks(
+        world
+            .sim
+            .faults
+            .iter()
+            .filter_map(|f| {
+                f.breaks_at_s.map(|at_s| HoldBreak {
+                    hold: f.hold.clone(),
+                    at_s,
+                })
+            })
+            .collect(),
+    )?;
+    let recover = prepared.plan.is_some() && world.planning.recovery;
+    // The planner's belief of the wall: the holds it planned on (belief errors included).
+    let mut belief: Vec<climb_plan::contact::Hold> = world
+        .believed()
+        .holds
+        .all()
+        .iter()
+        .map(|h| climb_plan::contact::Hold {
+            id: h.id.clone(),
+            p: h.world_m,
+        })
+        .collect();
+    let mut replans = 0;
+    let mut failed: Option<String> = None;
+    let mut replanning_s = 0.0;
+    loop {
+        let stop = replayer.advance(recover && failed.is_none(), progress)?;
+        let Stop::Trigger(trigger) = stop else {
+            break;
+        };
+        let now = replayer.time();
+        let state = replayer.state();
+        let limb = trigger.limb.map(|l| l.name()).unwrap_or("a limb");
+        let hold = trigger.hold.clone().unwrap_or_default();
+        let mut reason = match trigger.kind {
+            SimEventKind::GripMissed => format!("the {limb} missed {hold}"),
+            _ => format!("the {limb}'s grip on {hold} broke"),
+        };
+        // A missed ring has been felt: the planner now has it where it is.
+        if trigger.kind == SimEventKind::GripMissed
+            && let (Some(b), Some(p)) = (
+                belief.iter_mut().find(|b| b.id == hold),
+                sim_model.holds.get(&hold),
+            )
+        {
+            let err = (b.p - p).norm();
+            if err > 1e-9 {
+                reason.push_str(&format!(
+                    " (re-detected {:.1} mm from where it was planned)",
+                    err * 1000.0
+                ));
+            }
+            b.p = *p;
+        }
+        let broken = replayer.broken_holds().to_vec();
+        let holds: Vec<climb_plan::contact::Hold> = belief
+            .iter()
+            .filter(|h| !broken.contains(&h.id))
+            .cloned()
+            .collect();
+        let give_up = |why: String, replayer: &mut Replayer| -> Result<String, PipelineError> {
+            replayer.record(SimEvent {
+                t_s: now,
+                kind: SimEventKind::Replan,
+                limb: trigger.limb,
+                hold: trigger.hold.clone(),
+                detail: Some(format!("{reason}: no re-plan: {why}")),
+            });
+            // Hold the pose reached until the run ends.
+            replayer.replace_trajectory(&Trajectory {
+                joints: robot
+                    .model()
+                    .dof_names()
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect(),
+                interpolation: climb_scene::trajectory::Interpolation::Linear,
+                waypoints: vec![climb_scene::trajectory::Waypoint {
+                    t_s: now,
+                    q_rad: state.q.clone(),
+                }],
+                events: Vec::new(),
+                source: None,
+            })?;
+            Ok(format!(
+                "no re-plan from the simulated state at t = {now:.3} s after {reason}: {why}"
+            ))
+        };
+        if replans >= MAX_REPLANS {
+            failed = Some(give_up(
+                format!("{MAX_REPLANS} re-plans already (MAX_REPLANS)"),
+                &mut replayer,
+            )?);
+            continue;
+        }
+        let start = climb_plan::replan::ReplanStart {
+            t_s: now,
+            grips: std::array::from_fn(|k| {
+                state.grips[k]
+                    .active
+                    .then(|| state.grips[k].hold.clone())
+                    .flatten()
+            }),
+            world_from_root: state.world_from_root,
+            q: state.q.clone(),
+            target: (trigger.kind == SimEventKind::GripMissed).then(|| hold.clone()),
+        };
+        let t = Instant::now();
+        let r = climb_plan::replan::replan_world(robot.model(), world, &holds, &start)?;
+        replanning_s += t.elapsed().as_secs_f64();
+        match r {
+            Ok(r) => {
+                replans += 1;
+                let stance = r
+                    .stance
+                    .iter()
+                    .map(|(l, h)| format!("{l} {h}"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let regrip = r
+                    .regrip
+                    .as_ref()
+                    .map(|(l, h)| format!("the {l} takes {h}, then "))
+                    .unwrap_or_default();
+                replayer.record(SimEvent {
+                    t_s: now,
+                    kind: SimEventKind::Replan,
+                    limb: trigger.limb,
+                    hold: r.regrip.as_ref().map(|(_, h)| h.clone()),
+                    detail: Some(format!(
+                        "{reason}: re-planned from the simulated state ({}): {regrip}stance {stance}; route {} ({} limb moves, planned in {:.2} s)",
+                        start_grips_text(&start.grips),
+                        r.route.join(" → "),
+                        r.limb_moves,
+                        t.elapsed().as_secs_f64()
+                    )),
+                });
+                replayer.replace_trajectory(&r.trajectory)?;
+            }
+            Err(no) => {
+                failed = Some(give_up(no.0, &mut replayer)?);
+            }
+        }
+    }
+    Ok((replayer.finish(), failed, replanning_s))
+}
+
+/// "l_hand H3, r_hand free, …" for a re-plan's event.
+fn start_grips_text(grips: &[Option<String>; 4]) -> String {
+    Limb::ALL
+        .iter()
+        .map(|l| {
+            format!(
+                "{} {}",
+                l.name(),
+                grips[l.index()].as_deref().unwrap_or("free")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn holds_source_name(s: HoldsSource) -> &'static str {

@@ -874,6 +874,28 @@ pub struct Move {
     duration: f64,
 }
 
+impl Move {
+    /// The move's joint targets: (time step from the previous sample, q), s and rad, from
+    /// its start pose (not included).
+    pub fn samples(&self) -> impl Iterator<Item = (f64, &[f64])> {
+        self.samples.iter().map(|s| (s.dt, s.q.as_slice()))
+    }
+
+    /// When the moving limb is released and grips its new hold, from the move's start, s.
+    pub fn release_t_s(&self) -> f64 {
+        self.release_t
+    }
+
+    pub fn grip_t_s(&self) -> f64 {
+        self.grip_t
+    }
+
+    /// Length of the move, s.
+    pub fn duration_s(&self) -> f64 {
+        self.duration
+    }
+}
+
 fn ease(s: f64) -> f64 {
     0.5 - 0.5 * (std::f64::consts::PI * s).cos()
 }
@@ -1393,6 +1415,18 @@ pub fn plan(
     rules: &ContactRules,
     sp: &SearchParams,
 ) -> Result<ContactPlan, ContactError> {
+    plan_from(model, holds, rules, sp, None)
+}
+
+/// [`plan`] from a given start stance (a re-plan from the simulated state,
+/// `crate::replan`) instead of one on the lowest holds; `None` searches for one.
+pub fn plan_from(
+    model: &Model,
+    holds: &[Hold],
+    rules: &ContactRules,
+    sp: &SearchParams,
+    given_start: Option<Stance>,
+) -> Result<ContactPlan, ContactError> {
     let started = std::time::Instant::now();
     if holds.len() < 4 {
         return Err(
@@ -1445,6 +1479,13 @@ pub fn plan(
     }
     foot_pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut start_fail = None;
+    if let Some(s) = given_start {
+        foot_pairs.clear();
+        match stance_of(&s, &mut stances) {
+            Ok(_) => starts.push(s),
+            Err(e) => start_fail = Some(e),
+        }
+    }
     'feet: for &(_, lf, rf) in foot_pairs.iter().take(4) {
         let mut hand_pairs: Vec<(f64, usize, usize)> = Vec::new();
         for &lh in &order {

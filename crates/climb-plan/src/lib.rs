@@ -11,6 +11,7 @@ pub mod equilibrium;
 pub mod error;
 pub mod local;
 pub mod motion;
+pub mod replan;
 pub mod rhsa;
 pub mod statics;
 

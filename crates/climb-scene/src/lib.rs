@@ -23,8 +23,8 @@ pub mod world;
 pub use climb_robot::Limb;
 pub use error::{SceneError, num, read_text_file, shorten, text_from_bytes};
 pub use world::{
-    ContactRules, Hold as WorldHold, Holds, PlanSettings, SimSettings, StartSpec, WallGeometry,
-    World,
+    ContactRules, Hold as WorldHold, HoldFault, Holds, PlanSettings, SimSettings, StartSpec,
+    WallGeometry, World,
 };
 
 /// The names of the four limbs in files, in [`Limb`] order (LH, RH, LF, RF).
@@ -251,6 +251,29 @@ pub struct Simulation {
     pub trajectory: Option<PathBuf>,
     /// Whether the robot's own links collide with each other (`none`, `non_adjacent`).
     pub self_collision: SelfCollision,
+    /// Faults injected into the run (`[[simulation.faults]]`), to test recovery.
+    pub faults: Vec<Fault>,
+}
+
+/// One `[[simulation.faults]]` entry: something the plan does not know about one hold.
+///
+/// - `offset_mm = [dx, dy]`: a belief error. The planner sees the hold this far (wall mm, x
+///   right, y down) from where it is, as a mis-detection would place it; the simulator has it
+///   where it is, so a grip planned there misses when the offset exceeds the capture radius.
+///   After a miss the robot has felt the ring: a re-plan uses its true position.
+/// - `breaks_at_s = T`: the hold breaks off the wall at simulated time T: a grip on it breaks
+///   then, and it cannot be gripped afterwards (a re-plan avoids it).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fault {
+    /// The hold's id (`H7`).
+    pub hold: String,
+    /// Where the planner believes the hold is, relative to where it is, wall mm.
+    #[serde(default)]
+    pub offset_mm: [f64; 2],
+    /// When the hold breaks off the wall, s.
+    #[serde(default)]
+    pub breaks_at_s: Option<f64>,
 }
 
 impl Default for Simulation {
@@ -265,6 +288,7 @@ impl Default for Simulation {
             hook_cone_deg: 90.0,
             trajectory: None,
             self_collision: SelfCollision::None,
+            faults: Vec::new(),
         }
     }
 }
@@ -305,6 +329,10 @@ pub struct Planning {
     /// dissertation's 4-3-4 local planner, as `climb plan` writes it) or `whole_body`
     /// (whole-body stances pulled toward the simulator's climbing posture).
     pub motion: Motion,
+    /// When a grip is missed or breaks during `climb run`, re-plan from the simulated state
+    /// (the holds still held, the current pose) and go on (`true`, default); `false` replays
+    /// the plan open loop, as the dissertation does.
+    pub recovery: bool,
 }
 
 /// The climbing planner.
@@ -361,6 +389,7 @@ impl Default for Planning {
             holds_from: HoldsSource::Scene,
             equilibrium: Equilibrium::Paper,
             motion: Motion::Paper,
+            recovery: true,
         }
     }
 }

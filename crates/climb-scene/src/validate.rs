@@ -580,6 +580,51 @@ impl Scene {
             " m/s²",
         )?;
 
+        // [[simulation.faults]]
+        let hold_ids: Vec<String> = self.holds().into_iter().map(|h| h.id).collect();
+        for (i, f) in sim.faults.iter().enumerate() {
+            let key = |k: &str| format!("simulation.faults[{i}].{k}");
+            let at = loc.key_after(loc.table("[[simulation.faults]]", i), "hold");
+            if !hold_ids.contains(&f.hold) {
+                return Err(bad_at(
+                    at,
+                    &key("hold"),
+                    format!("{:?}", f.hold),
+                    "the wall has no hold of this id",
+                ));
+            }
+            if let Some(x) = f
+                .offset_mm
+                .iter()
+                .find(|x| !(x.is_finite() && x.abs() <= w.width_mm.max(w.height_mm)))
+            {
+                return Err(bad_at(
+                    loc.key_after(loc.table("[[simulation.faults]]", i), "offset_mm"),
+                    &key("offset_mm"),
+                    num(*x),
+                    "every component must be a finite distance within the wall's size, mm",
+                ));
+            }
+            if let Some(t) = f.breaks_at_s
+                && !(t.is_finite() && t >= 0.0)
+            {
+                return Err(bad_at(
+                    loc.key_after(loc.table("[[simulation.faults]]", i), "breaks_at_s"),
+                    &key("breaks_at_s"),
+                    num(t),
+                    "must be a time of zero or more, s",
+                ));
+            }
+            if f.offset_mm == [0.0, 0.0] && f.breaks_at_s.is_none() {
+                return Err(bad_at(
+                    at,
+                    &key("hold"),
+                    format!("{:?}", f.hold),
+                    "a fault needs `offset_mm` (a belief error) or `breaks_at_s` (the hold breaks off)",
+                ));
+            }
+        }
+
         // [planning]
         let p = &self.planning;
         c.positive(

@@ -175,6 +175,19 @@ pub struct SimSettings {
     /// Gravity, m/s², world frame.
     pub gravity_m_s2: Vector3<f64>,
     pub self_collision: SelfCollision,
+    /// Faults injected into the run (`[[simulation.faults]]`).
+    pub faults: Vec<HoldFault>,
+}
+
+/// A fault of one hold (`[[simulation.faults]]`, see [`crate::Fault`]), in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HoldFault {
+    pub hold: String,
+    /// Where the planner believes the ring centre is, minus where it is, world frame, m
+    /// (zero: no belief error).
+    pub belief_offset_m: Vector3<f64>,
+    /// When the hold breaks off the wall, s.
+    pub breaks_at_s: Option<f64>,
 }
 
 /// `[planning]` in SI.
@@ -194,6 +207,8 @@ pub struct PlanSettings {
     pub move_duration_s: f64,
     /// Goal margin of RHSA: the route ends on a hold at most this far below the top edge, m.
     pub top_margin_m: f64,
+    /// Re-plan from the simulated state after a missed or broken grip (`planning.recovery`).
+    pub recovery: bool,
 }
 
 /// Where the robot starts.
@@ -323,6 +338,16 @@ impl World {
                 substeps: sim.substeps,
                 gravity_m_s2: Vector3::from(sim.gravity_m_s2),
                 self_collision: sim.self_collision,
+                faults: sim
+                    .faults
+                    .iter()
+                    .map(|f| HoldFault {
+                        hold: f.hold.clone(),
+                        // Wall y runs down, world z up.
+                        belief_offset_m: Vector3::new(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1])),
+                        breaks_at_s: f.breaks_at_s,
+                    })
+                    .collect(),
             },
             planning: PlanSettings {
                 planner: pl.planner,
@@ -334,6 +359,7 @@ impl World {
                 leg_reach_m: reach(pl.leg_reach_mm),
                 move_duration_s: pl.move_duration_s,
                 top_margin_m: mm(pl.top_margin_mm),
+                recovery: pl.recovery,
             },
             camera: scene.camera.clone(),
             outputs: scene.outputs.clone(),
@@ -347,6 +373,39 @@ impl World {
             holds: Holds::new(holds),
             ..self.clone()
         }
+    }
+
+    /// The world as the planner believes it: every hold with a `[[simulation.faults]]` belief
+    /// offset moved by it (the simulator keeps the true positions).
+    pub fn believed(&self) -> World {
+        let moved = self
+            .sim
+            .faults
+            .iter()
+            .any(|f| f.belief_offset_m != Vector3::zeros());
+        if !moved {
+            return self.clone();
+        }
+        let holds = self
+            .holds
+            .all()
+            .iter()
+            .map(|h| {
+                let d: Vector3<f64> = self
+                    .sim
+                    .faults
+                    .iter()
+                    .filter(|f| f.hold == h.id)
+                    .map(|f| f.belief_offset_m)
+                    .sum();
+                Hold {
+                    id: h.id.clone(),
+                    wall_mm: [h.wall_mm[0] + d.x * 1000.0, h.wall_mm[1] - d.z * 1000.0],
+                    world_m: h.world_m + d,
+                }
+            })
+            .collect();
+        self.with_holds(holds)
     }
 
     /// World position of wall coordinates (mm from the top-left corner, y down), m.

@@ -20,7 +20,9 @@ pub use error::SimError;
 
 pub use controller::{MotorCommand, ServoController};
 pub use model::{LimbFrame, SimModel, SimOptions};
-pub use replay::{CancelFlag, RunOptions, RunRecord, RunSummary, cancelled, run};
+pub use replay::{
+    CancelFlag, HoldBreak, Replayer, RunOptions, RunRecord, RunSummary, Stop, cancelled, run,
+};
 pub use servo::ServoParams;
 pub use sim::{GripState, Sim, SimEvent, SimEventKind, SimState, StepProfile, hook_excess};
 

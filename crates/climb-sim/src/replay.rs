@@ -86,6 +86,8 @@ pub struct RunSummary {
     /// Grips holding at the end, limb → hold.
     pub final_grips: BTreeMap<String, String>,
     pub events: usize,
+    /// Re-plans from the simulated state (`replan` events; 0 in an open-loop run).
+    pub replans: usize,
 }
 
 /// Everything a run produced, as values.
@@ -98,15 +100,15 @@ pub struct RunRecord {
 }
 
 /// A trajectory mapped onto the model's `q` indices.
-struct Replay<'a> {
-    traj: &'a Trajectory,
+struct Replay {
+    traj: Trajectory,
     dofs: Vec<usize>,
     /// Events in time order (stable for equal times), limbs parsed.
     events: Vec<(f64, EventKind, Limb, Option<String>)>,
 }
 
-impl<'a> Replay<'a> {
-    fn new(m: &SimModel, traj: &'a Trajectory) -> Result<Replay<'a>, SimError> {
+impl Replay {
+    fn new(m: &SimModel, traj: &Trajectory) -> Result<Replay, SimError> {
         let model = m.model();
         let path: std::path::PathBuf = traj
             .source
@@ -130,21 +132,25 @@ impl<'a> Replay<'a> {
                 value: format!("{:?}", e.limb),
                 message: "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into(),
             })?;
-            if let Some(h) = &e.hold
-                && e.kind == EventKind::Grip
-                && !m.holds.contains_key(h)
-            {
-                return Err(SimError::BadInput {
-                    path: path.clone(),
-                    key: format!("events[{i}].hold"),
-                    value: format!("{h:?}"),
-                    message: "the wall has no hold of this id".into(),
-                });
+            if e.kind == EventKind::Grip {
+                let known = e.hold.as_ref().is_some_and(|h| m.holds.contains_key(h));
+                if !known {
+                    return Err(SimError::BadInput {
+                        path: path.clone(),
+                        key: format!("events[{i}].hold"),
+                        value: format!("{:?}", e.hold.as_deref().unwrap_or("")),
+                        message: "the wall has no hold of this id".into(),
+                    });
+                }
             }
             events.push((e.t_s, e.kind, limb, e.hold.clone()));
         }
         events.sort_by(|a, b| a.0.total_cmp(&b.0));
-        Ok(Replay { traj, dofs, events })
+        Ok(Replay {
+            traj: traj.clone(),
+            dofs,
+            events,
+        })
     }
 }
 
@@ -154,9 +160,387 @@ pub fn check_trajectory(model: &SimModel, trajectory: &Trajectory) -> Result<(),
     Replay::new(model, trajectory).map(|_| ())
 }
 
+/// A hold that breaks off the wall at a time (a fault injected by the scene's
+/// `[[simulation.faults]]`): a grip on it breaks then, and it cannot be gripped afterwards.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HoldBreak {
+    pub hold: String,
+    pub at_s: f64,
+}
+
+/// Why [`Replayer::advance`] returned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// The run reached its end time (the trajectory's end plus [`SETTLE_AFTER_S`], or the
+    /// given duration).
+    End,
+    /// The robot fell (a `fall` event was recorded; the run cannot go on).
+    Fell,
+    /// A recovery trigger: a grip commanded but not made (`grip_missed`) or a held grip that
+    /// broke (`break`). The simulation stopped right after the step that recorded it.
+    Trigger(SimEvent),
+}
+
+/// A replay that can be continued: the simulator, the trajectory being replayed and
+/// everything recorded so far. [`run`] is one [`Replayer::advance`] to the end; a closed loop
+/// (`climb run` with `planning.recovery`) advances until a [`Stop::Trigger`], gives the
+/// replayer a new trajectory that starts at the current time ([`Replayer::replace_trajectory`])
+/// and advances again, so the samples, events and summary accumulate over the segments and
+/// the trace is continuous.
+pub struct Replayer {
+    model: Arc<SimModel>,
+    sim: Sim,
+    replay: Option<Replay>,
+    /// Targets of the joints a trajectory does not name: the start pose.
+    q0: Vec<f64>,
+    next_event: usize,
+    /// When each held grip was made (`-inf`: held from the start), for the load ramps.
+    grip_time: [Option<f64>; 4],
+    fixed_duration: bool,
+    duration: f64,
+    total_steps: u64,
+    rate: f64,
+    next_sample: u64,
+    step: u64,
+    cog0: nalgebra::Point3<f64>,
+    max_err: f64,
+    max_frac: f64,
+    max_drift: f64,
+    fell: bool,
+    fall_reason: Option<String>,
+    samples: Vec<SimState>,
+    events: Vec<SimEvent>,
+    breaks: Vec<HoldBreak>,
+    broken: Vec<String>,
+    cancel: Option<CancelFlag>,
+    default_duration_s: f64,
+    scene: String,
+    started: std::time::Instant,
+}
+
+impl Replayer {
+    /// A replayer at `start`, replaying `trajectory` (or holding the start pose), for the
+    /// duration of `options`.
+    pub fn new(
+        model: &Arc<SimModel>,
+        start: &RobotState,
+        trajectory: Option<&Trajectory>,
+        options: &RunOptions,
+        scene_name: &str,
+    ) -> Result<Replayer, SimError> {
+        let started = std::time::Instant::now();
+        let replay = trajectory.map(|t| Replay::new(model, t)).transpose()?;
+        let mut sim = Sim::new(Arc::clone(model), start)?;
+        let dt = sim.dt();
+        let duration = options.duration_s.unwrap_or_else(|| {
+            let end = replay
+                .as_ref()
+                .map(|r| r.traj.end_time() + SETTLE_AFTER_S)
+                .unwrap_or(0.0);
+            options.default_duration_s.max(end)
+        });
+        let total_steps = (duration / dt).round() as u64;
+        let grip_time: [Option<f64>; 4] =
+            std::array::from_fn(|k| start.grips[k].as_ref().map(|_| f64::NEG_INFINITY));
+        let first = sim.state();
+        let cog0 = first.cog;
+        let events = sim.take_events();
+        Ok(Replayer {
+            model: Arc::clone(model),
+            sim,
+            replay,
+            q0: start.q.clone(),
+            next_event: 0,
+            grip_time,
+            fixed_duration: options.duration_s.is_some(),
+            duration,
+            total_steps,
+            // Trace rows at the first step at or after each multiple of the sampling period.
+            rate: options.trace_rate_hz,
+            next_sample: 1,
+            step: 0,
+            cog0,
+            max_err: 0.0,
+            max_frac: 0.0,
+            max_drift: 0.0,
+            fell: false,
+            fall_reason: None,
+            samples: vec![first],
+            events,
+            breaks: Vec::new(),
+            broken: Vec::new(),
+            cancel: options.cancel.clone(),
+            default_duration_s: options.default_duration_s,
+            scene: scene_name.to_string(),
+            started,
+        })
+    }
+
+    /// Holds that break off the wall at their times (see [`HoldBreak`]).
+    pub fn set_breaks(&mut self, mut breaks: Vec<HoldBreak>) -> Result<(), SimError> {
+        for b in &breaks {
+            if !self.model.holds.contains_key(&b.hold) {
+                return Err(SimError::Unknown {
+                    what: "hold of a fault".into(),
+                    value: b.hold.clone(),
+                    hint: format!("the wall has {} holds, H1…", self.model.holds.len()),
+                });
+            }
+        }
+        breaks.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+        self.breaks = breaks;
+        Ok(())
+    }
+
+    /// The holds that have broken off so far.
+    pub fn broken_holds(&self) -> &[String] {
+        &self.broken
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// The run's end time as it stands, s.
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The current simulated state (the start of a re-plan).
+    pub fn state(&self) -> SimState {
+        self.sim.state()
+    }
+
+    /// The simulation model.
+    pub fn model(&self) -> &Arc<SimModel> {
+        &self.model
+    }
+
+    /// Record an event the driver decided (a re-plan), at the current time.
+    pub fn record(&mut self, event: SimEvent) {
+        self.events.push(event);
+    }
+
+    /// Replay `trajectory` from now on instead of the current one: its times are simulated
+    /// times (it should start at [`Replayer::time`] from the current pose), its events not
+    /// yet due are executed at their times, and the run's end moves to its end plus
+    /// [`SETTLE_AFTER_S`] (unless the run's duration was given).
+    pub fn replace_trajectory(&mut self, trajectory: &Trajectory) -> Result<(), SimError> {
+        let r = Replay::new(&self.model, trajectory)?;
+        if !self.fixed_duration {
+            let end = (r.traj.end_time() + SETTLE_AFTER_S).max(self.default_duration_s);
+            self.duration = end;
+            self.total_steps = (end / self.sim.dt()).round() as u64;
+        }
+        self.next_event = 0;
+        self.replay = Some(r);
+        Ok(())
+    }
+
+    /// Break the holds due by now (faults): the grips on them break, and they are gone.
+    fn break_holds(&mut self) {
+        let dt = self.sim.dt();
+        while let Some(b) = self.breaks.first()
+            && b.at_s <= self.sim.time() + 0.5 * dt
+        {
+            let b = self.breaks.remove(0);
+            for l in Limb::ALL {
+                if self.sim.gripping(l) == Some(b.hold.as_str()) {
+                    self.sim.release(l);
+                    self.grip_time[l.index()] = None;
+                    for mut e in self.sim.take_events() {
+                        if e.kind == SimEventKind::Release && e.limb == Some(l) {
+                            e.kind = SimEventKind::Break;
+                            e.detail =
+                                Some("the hold broke off the wall (simulation.faults)".into());
+                        }
+                        self.sim.record(e);
+                    }
+                }
+            }
+            self.broken.push(b.hold);
+        }
+    }
+
+    /// Simulate until the run's end, a fall, or (with `stop_on_trigger`) a missed or broken
+    /// grip. `progress(t, duration)` is called now and then. A blow-up is an error; a set
+    /// cancel flag stops it at the next trace sample with [`SimError::Interrupted`].
+    pub fn advance(
+        &mut self,
+        stop_on_trigger: bool,
+        progress: &mut dyn FnMut(f64, f64),
+    ) -> Result<Stop, SimError> {
+        if self.fell {
+            return Ok(Stop::Fell);
+        }
+        let model = Arc::clone(&self.model);
+        let dt = self.sim.dt();
+        while self.step < self.total_steps {
+            let t_next = (self.step + 1) as f64 * dt;
+            if !self.breaks.is_empty() {
+                self.break_holds();
+            }
+            let sim = &mut self.sim;
+            if let Some(r) = &self.replay {
+                // Targets of this step.
+                let mut q = self.q0.clone();
+                for (v, &d) in r.traj.sample(t_next).iter().zip(&r.dofs) {
+                    q[d] = *v;
+                }
+                sim.set_targets(&q)?;
+                // Trajectory events due by now.
+                while self.next_event < r.events.len()
+                    && r.events[self.next_event].0 <= sim.time() + 0.5 * dt
+                {
+                    let (_, kind, limb, hold) = &r.events[self.next_event];
+                    match kind {
+                        EventKind::Grip => {
+                            let hold = hold.as_deref().unwrap_or_default();
+                            if self.broken.iter().any(|b| b == hold) {
+                                sim.record(SimEvent {
+                                    t_s: sim.time(),
+                                    kind: SimEventKind::GripMissed,
+                                    limb: Some(*limb),
+                                    hold: Some(hold.into()),
+                                    detail: Some("the hold broke off the wall".into()),
+                                });
+                            } else if sim.command_grip(*limb, hold)? {
+                                self.grip_time[limb.index()] = Some(sim.time());
+                            }
+                        }
+                        EventKind::Release => {
+                            sim.release(*limb);
+                            self.grip_time[limb.index()] = None;
+                        }
+                    }
+                    self.next_event += 1;
+                }
+                // Load shares: ramp down before a pending release, ramp up after a grip.
+                for l in Limb::ALL {
+                    let k = l.index();
+                    let mut share: f64 = 1.0;
+                    if let Some(tg) = self.grip_time[k] {
+                        share = share.min(((sim.time() - tg) / LOAD_RAMP_S).clamp(0.0, 1.0));
+                    }
+                    if let Some(e) = r.events[self.next_event..]
+                        .iter()
+                        .find(|e| e.1 == EventKind::Release && e.2 == l)
+                    {
+                        share = share.min(((e.0 - sim.time()) / LOAD_RAMP_S).clamp(0.0, 1.0));
+                    }
+                    sim.set_load_share(l, share);
+                }
+            }
+
+            let s = sim.step()?;
+            self.step += 1;
+            let evs = sim.take_events();
+            let mut trigger = None;
+            for e in &evs {
+                if let (SimEventKind::Break, Some(l)) = (e.kind, e.limb) {
+                    self.grip_time[l.index()] = None;
+                }
+                if trigger.is_none()
+                    && matches!(e.kind, SimEventKind::Break | SimEventKind::GripMissed)
+                {
+                    trigger = Some(e.clone());
+                }
+            }
+            self.events.extend(evs);
+            let trigger = trigger.filter(|_| stop_on_trigger);
+
+            for d in 0..s.q.len() {
+                self.max_err = self.max_err.max((s.setpoints[d] - s.q[d]).abs());
+                self.max_frac = self.max_frac.max(s.torque_fraction[d]);
+            }
+            self.max_drift = self.max_drift.max((s.cog - self.cog0).norm());
+            self.fall_reason = fall(&model, &s);
+            let last = self.step == self.total_steps;
+            let due = s.t_s * self.rate >= self.next_sample as f64 - 1e-9;
+            if due {
+                self.next_sample = (s.t_s * self.rate + 1e-9).floor() as u64 + 1;
+            }
+            if due || last || self.fall_reason.is_some() || trigger.is_some() {
+                self.samples.push(s);
+                if cancelled(self.cancel.as_ref()) {
+                    return Err(SimError::Interrupted { t_s: sim.time() });
+                }
+            }
+            if let Some(reason) = &self.fall_reason {
+                self.fell = true;
+                self.events.push(SimEvent {
+                    t_s: sim.time(),
+                    kind: SimEventKind::Fall,
+                    limb: None,
+                    hold: None,
+                    detail: Some(reason.clone()),
+                });
+                progress(sim.time(), self.duration);
+                return Ok(Stop::Fell);
+            }
+            if self.step.is_multiple_of(500) {
+                progress(sim.time(), self.duration);
+            }
+            if let Some(e) = trigger {
+                return Ok(Stop::Trigger(e));
+            }
+        }
+        progress(self.sim.time(), self.duration);
+        Ok(Stop::End)
+    }
+
+    /// Everything recorded, and the summary of the run.
+    pub fn finish(self) -> RunRecord {
+        // The last step is always sampled, so the last sample is the end state.
+        let end = self
+            .samples
+            .last()
+            .expect("the first state is sampled")
+            .clone();
+        let wall = self.started.elapsed().as_secs_f64();
+        let dt = self.sim.dt();
+        let summary = RunSummary {
+            scene: self.scene,
+            sim_time_s: end.t_s,
+            steps: end.steps,
+            dt_s: dt,
+            substeps: self.model.substeps,
+            wall_time_s: wall,
+            ms_per_sim_s: if end.t_s > 0.0 {
+                1000.0 * wall / end.t_s
+            } else {
+                0.0
+            },
+            fell: self.fell,
+            fall_reason: self.fall_reason,
+            max_tracking_error_rad: self.max_err,
+            max_torque_fraction: self.max_frac,
+            max_cog_drift_m: self.max_drift,
+            final_grips: Limb::ALL
+                .iter()
+                .zip(&end.grips)
+                .filter_map(|(l, g)| g.hold.clone().map(|h| (l.name().to_string(), h)))
+                .collect(),
+            events: self.events.len(),
+            replans: self
+                .events
+                .iter()
+                .filter(|e| e.kind == SimEventKind::Replan)
+                .count(),
+        };
+        RunRecord {
+            samples: self.samples,
+            events: self.events,
+            summary,
+        }
+    }
+}
+
 /// Simulate from `start`: hold the start pose, or replay `trajectory`, executing its events at
-/// their times. `progress(t, duration)` is called now and then. A fall ends the run early with
-/// `summary.fell` set; a blow-up is an error.
+/// their times (open loop: a missed or broken grip does not stop it). `progress(t, duration)`
+/// is called now and then. A fall ends the run early with `summary.fell` set; a blow-up is an
+/// error.
 pub fn run(
     model: &Arc<SimModel>,
     start: &RobotState,
@@ -165,158 +549,9 @@ pub fn run(
     scene_name: &str,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<RunRecord, SimError> {
-    let started = std::time::Instant::now();
-    let replay = trajectory.map(|t| Replay::new(model, t)).transpose()?;
-    let mut sim = Sim::new(Arc::clone(model), start)?;
-    let dt = sim.dt();
-    let duration = options.duration_s.unwrap_or_else(|| {
-        let end = replay
-            .as_ref()
-            .map(|r| r.traj.end_time() + SETTLE_AFTER_S)
-            .unwrap_or(0.0);
-        options.default_duration_s.max(end)
-    });
-    let total_steps = (duration / dt).round() as u64;
-    // Trace rows at the first step at or after each multiple of the sampling period.
-    let rate = options.trace_rate_hz;
-    let mut next_sample = 1u64;
-
-    let mut next_event = 0;
-    let mut grip_time: [Option<f64>; 4] =
-        std::array::from_fn(|k| start.grips[k].as_ref().map(|_| f64::NEG_INFINITY));
-
-    let q0 = start.q.clone();
-    let mut events_all: Vec<SimEvent> = Vec::new();
-    let mut samples = Vec::new();
-    let first = sim.state();
-    let cog0 = first.cog;
-    let mut max_err: f64 = 0.0;
-    let mut max_frac: f64 = 0.0;
-    let mut max_drift: f64 = 0.0;
-    let mut fell = false;
-    let mut fall_reason = None;
-    events_all.extend(sim.take_events());
-    samples.push(first);
-
-    let mut step = 0u64;
-    while step < total_steps {
-        let t_next = (step + 1) as f64 * dt;
-        if let Some(r) = &replay {
-            // Targets of this step.
-            let mut q = q0.clone();
-            for (v, &d) in r.traj.sample(t_next).iter().zip(&r.dofs) {
-                q[d] = *v;
-            }
-            sim.set_targets(&q)?;
-            // Trajectory events due by now.
-            while next_event < r.events.len() && r.events[next_event].0 <= sim.time() + 0.5 * dt {
-                let (_, kind, limb, hold) = &r.events[next_event];
-                match kind {
-                    EventKind::Grip => {
-                        let hold = hold.as_deref().expect("grip events name a hold");
-                        if sim.command_grip(*limb, hold)? {
-                            grip_time[limb.index()] = Some(sim.time());
-                        }
-                    }
-                    EventKind::Release => {
-                        sim.release(*limb);
-                        grip_time[limb.index()] = None;
-                    }
-                }
-                next_event += 1;
-            }
-            // Load shares: ramp down before a pending release, ramp up after a grip.
-            for l in Limb::ALL {
-                let k = l.index();
-                let mut share: f64 = 1.0;
-                if let Some(tg) = grip_time[k] {
-                    share = share.min(((sim.time() - tg) / LOAD_RAMP_S).clamp(0.0, 1.0));
-                }
-                if let Some(e) = r.events[next_event..]
-                    .iter()
-                    .find(|e| e.1 == EventKind::Release && e.2 == l)
-                {
-                    share = share.min(((e.0 - sim.time()) / LOAD_RAMP_S).clamp(0.0, 1.0));
-                }
-                sim.set_load_share(l, share);
-            }
-        }
-
-        let s = sim.step()?;
-        step += 1;
-        let evs = sim.take_events();
-        for e in &evs {
-            if let (SimEventKind::Break, Some(l)) = (e.kind, e.limb) {
-                grip_time[l.index()] = None;
-            }
-        }
-        events_all.extend(evs);
-
-        for d in 0..s.q.len() {
-            max_err = max_err.max((s.setpoints[d] - s.q[d]).abs());
-            max_frac = max_frac.max(s.torque_fraction[d]);
-        }
-        max_drift = max_drift.max((s.cog - cog0).norm());
-        fall_reason = fall(model, &s);
-        let last = step == total_steps;
-        let due = s.t_s * rate >= next_sample as f64 - 1e-9;
-        if due {
-            next_sample = (s.t_s * rate + 1e-9).floor() as u64 + 1;
-        }
-        if due || last || fall_reason.is_some() {
-            samples.push(s);
-            if cancelled(options.cancel.as_ref()) {
-                return Err(SimError::Interrupted { t_s: sim.time() });
-            }
-        }
-        if let Some(reason) = &fall_reason {
-            fell = true;
-            events_all.push(SimEvent {
-                t_s: sim.time(),
-                kind: SimEventKind::Fall,
-                limb: None,
-                hold: None,
-                detail: Some(reason.clone()),
-            });
-            break;
-        }
-        if step.is_multiple_of(500) {
-            progress(sim.time(), duration);
-        }
-    }
-    progress(sim.time(), duration);
-    // The last step is always sampled, so the last sample is the end state.
-    let end = samples.last().expect("the first state is sampled").clone();
-    let wall = started.elapsed().as_secs_f64();
-    let summary = RunSummary {
-        scene: scene_name.to_string(),
-        sim_time_s: end.t_s,
-        steps: end.steps,
-        dt_s: dt,
-        substeps: model.substeps,
-        wall_time_s: wall,
-        ms_per_sim_s: if end.t_s > 0.0 {
-            1000.0 * wall / end.t_s
-        } else {
-            0.0
-        },
-        fell,
-        fall_reason,
-        max_tracking_error_rad: max_err,
-        max_torque_fraction: max_frac,
-        max_cog_drift_m: max_drift,
-        final_grips: Limb::ALL
-            .iter()
-            .zip(&end.grips)
-            .filter_map(|(l, g)| g.hold.clone().map(|h| (l.name().to_string(), h)))
-            .collect(),
-        events: events_all.len(),
-    };
-    Ok(RunRecord {
-        samples,
-        events: events_all,
-        summary,
-    })
+    let mut r = Replayer::new(model, start, trajectory, options, scene_name)?;
+    r.advance(false, progress)?;
+    Ok(r.finish())
 }
 
 /// Why the robot in state `s` has fallen, if it has: fewer than [`MIN_GRIPS`] grips, or the
