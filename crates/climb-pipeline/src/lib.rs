@@ -730,6 +730,7 @@ fn simulate(
             world_from_root: state.world_from_root,
             q: state.q.clone(),
             target: (trigger.kind == SimEventKind::GripMissed).then(|| hold.clone()),
+            top_row: world.top_row(),
         };
         let t = Instant::now();
         let r = climb_plan::replan::replan_world(robot.model(), world, &holds, &start)?;
@@ -748,7 +749,7 @@ fn simulate(
                     .as_ref()
                     .map(|(l, h)| format!("the {l} takes {h}, then "))
                     .unwrap_or_default();
-                replayer.record(SimEvent {
+                let event = SimEvent {
                     t_s: now,
                     kind: SimEventKind::Replan,
                     limb: trigger.limb,
@@ -760,8 +761,8 @@ fn simulate(
                         r.limb_moves,
                         t.elapsed().as_secs_f64()
                     )),
-                });
-                replayer.replace_trajectory(&r.trajectory)?;
+                };
+                replayer.replan(event, &r.trajectory)?;
             }
             Err(no) => {
                 failed = Some(give_up(no.0, &mut replayer)?);

@@ -45,6 +45,9 @@ pub struct ReplanStart {
     pub q: Vec<f64>,
     /// The hold the free limb went for (a missed grip): tried first.
     pub target: Option<String>,
+    /// The goal: the wall's top-row hold ids (`World::top_row`, the one definition the
+    /// summary's `reached_top` uses), which may no longer all be among the holds.
+    pub top_row: Vec<String>,
 }
 
 /// A re-plan.
@@ -94,6 +97,12 @@ pub fn replan(
             "the state's joint angles must have the model's DOF",
         ));
     }
+    if !holds.iter().any(|h| start.top_row.contains(&h.id)) {
+        return Ok(Err(NoReplan(format!(
+            "no top-row hold is left ({} broke off)",
+            start.top_row.join(", ")
+        ))));
+    }
     let index = |id: &str| holds.iter().position(|h| h.id == id);
     let mut held: [Option<usize>; 4] = [None; 4];
     for l in 0..4 {
@@ -135,6 +144,20 @@ fn from_stance(
         Err(ContactError::NoPlan(f)) => return Ok(Err(NoReplan(f.to_string()))),
         Err(ContactError::Plan(e)) => return Err(e),
     };
+    // The planner's goal is the top row of the holds it was given: with holds gone that may
+    // be lower than the wall's.
+    let last = plan.stances.last().map(|st| &st.holds);
+    let on_top = last.is_some_and(|h| {
+        ["l_hand", "r_hand"]
+            .iter()
+            .any(|l| h.get(*l).is_some_and(|id| start.top_row.contains(id)))
+    });
+    if !on_top {
+        return Ok(Err(NoReplan(format!(
+            "the holds left lead no hand to the top row ({})",
+            start.top_row.join(", ")
+        ))));
+    }
     let t0 = start.t_s;
     let mut waypoints = vec![Waypoint {
         t_s: round_us(t0),

@@ -86,7 +86,8 @@ pub struct RunSummary {
     /// Grips holding at the end, limb → hold.
     pub final_grips: BTreeMap<String, String>,
     pub events: usize,
-    /// Re-plans from the simulated state (`replan` events; 0 in an open-loop run).
+    /// Re-plans from the simulated state that were replayed ([`Replayer::replan`]; 0 in an
+    /// open-loop run). A `replan` event that says "no re-plan" is not counted.
     pub replans: usize,
 }
 
@@ -212,6 +213,7 @@ pub struct Replayer {
     events: Vec<SimEvent>,
     breaks: Vec<HoldBreak>,
     broken: Vec<String>,
+    replans: usize,
     cancel: Option<CancelFlag>,
     default_duration_s: f64,
     scene: String,
@@ -269,6 +271,7 @@ impl Replayer {
             events,
             breaks: Vec::new(),
             broken: Vec::new(),
+            replans: 0,
             cancel: options.cancel.clone(),
             default_duration_s: options.default_duration_s,
             scene: scene_name.to_string(),
@@ -320,6 +323,15 @@ impl Replayer {
     /// Record an event the driver decided (a re-plan), at the current time.
     pub fn record(&mut self, event: SimEvent) {
         self.events.push(event);
+    }
+
+    /// A re-plan: record its `replan` event (now) and replay its `trajectory` from now on
+    /// ([`Replayer::replace_trajectory`]); the summary counts these.
+    pub fn replan(&mut self, event: SimEvent, trajectory: &Trajectory) -> Result<(), SimError> {
+        self.replace_trajectory(trajectory)?;
+        self.events.push(event);
+        self.replans += 1;
+        Ok(())
     }
 
     /// Replay `trajectory` from now on instead of the current one: its times are simulated
@@ -523,11 +535,7 @@ impl Replayer {
                 .filter_map(|(l, g)| g.hold.clone().map(|h| (l.name().to_string(), h)))
                 .collect(),
             events: self.events.len(),
-            replans: self
-                .events
-                .iter()
-                .filter(|e| e.kind == SimEventKind::Replan)
-                .count(),
+            replans: self.replans,
         };
         RunRecord {
             samples: self.samples,
