@@ -196,7 +196,8 @@ fn misplaced_top_holds_are_re_detected_after_the_missed_grip() {
         );
     }
     // The top is reached on a ring at its true place.
-    let last_grip = of_kind(&r.events, "grip").last().cloned().unwrap().clone();
+    let grips = of_kind(&r.events, "grip");
+    let last_grip = grips.last().unwrap();
     assert!(["H1", "H3"].contains(&last_grip["hold"].as_str().unwrap()));
     assert_continuous_trace(&r.dir);
 

@@ -104,10 +104,8 @@ pub fn replan(
         ))));
     }
     let index = |id: &str| holds.iter().position(|h| h.id == id);
-    let mut held: [Option<usize>; 4] = [None; 4];
-    for l in 0..4 {
-        held[l] = start.grips[l].as_deref().and_then(index);
-    }
+    let held: [Option<usize>; 4] =
+        std::array::from_fn(|l| start.grips[l].as_deref().and_then(index));
     let n_held = held.iter().flatten().count();
     let pose_now = Pose {
         base: start.world_from_root,
