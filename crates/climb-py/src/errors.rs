@@ -190,7 +190,7 @@ impl ToPyErr for climb_pipeline::PipelineError {
             P::Render(e) => e.to_py(),
             P::Robot(e) => e.to_py(),
             P::Camera { .. } | P::Kinect { .. } => RenderError::new_err(chain(self)),
-            P::Report(_) | P::Io { .. } | P::Encode(_) | P::Video(_) => {
+            P::Report(_) | P::Io { .. } | P::Encode(_) | P::Video(_) | P::NotARunFolder { .. } => {
                 OutputError::new_err(chain(self))
             }
         }

@@ -203,7 +203,7 @@ pub fn render_depth<'py>(
         ))
     })?;
     let img = py.detach(|| kinect_image(&w, &kinect, with_robot, backend).py_err())?;
-    let arr = Array2::from_shape_vec((img.height as usize, img.width as usize), img.mm)
+    let arr = Array2::from_shape_vec((img.height as usize, img.width as usize), img.depth_mm)
         .map_err(|e| RenderError::new_err(format!("cannot read the depth image back: {e}")))?;
     Ok((arr.into_pyarray(py), to_py_value(py, &info)?))
 }
