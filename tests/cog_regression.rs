@@ -35,10 +35,16 @@ type Summary = serde_json::Value;
 /// Run `climb run scenes/<name>.toml` with extra arguments, check its exit code and compare
 /// (or, with UPDATE_GOLDEN=1, rewrite) its golden CoG trace.
 fn check_run(name: &str, extra: &[&str], expect_code: Option<i32>) -> Summary {
+    check_run_scene(name, &format!("scenes/{name}.toml"), extra, expect_code)
+}
+
+/// [`check_run`] on the scene file `scene` (relative to the repository root, or absolute),
+/// compared with the golden `tests/golden/cog/<name>.csv`.
+fn check_run_scene(name: &str, scene: &str, extra: &[&str], expect_code: Option<i32>) -> Summary {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cog_regression_{name}"));
     let _ = std::fs::remove_dir_all(&out);
     let run = Command::new(env!("CARGO_BIN_EXE_climb"))
-        .args(["run", &format!("scenes/{name}.toml"), "--no-video", "--out"])
+        .args(["run", scene, "--no-video", "--out"])
         .arg(&out)
         .args(extra)
         .current_dir(repo())
@@ -84,13 +90,55 @@ fn reach_cog_trace_matches_golden() {
     check_scene("reach");
 }
 
-/// The whole planned pegboard climb: planner, local planner and simulator together; the
-/// right hand must end on a top-row hold with no fall, and the CoG trace match its golden.
+/// The whole planned pegboard climb (the contact planner, row by row, to the right hand on
+/// the top row, §6.6): the feet start on the bottom row, the right hand moves at least four
+/// times, it ends on a top-row hold with no fall, and the CoG trace matches its golden.
 #[test]
 fn pegboard_climb_cog_trace_matches_golden() {
     let summary = check_run("pegboard", &["--no-frames"], Some(0));
     assert_eq!(summary["reached_top"], true, "{summary}");
-    assert!(summary["limb_moves"].as_u64().unwrap() >= 3, "{summary}");
+    assert!(summary["limb_moves"].as_u64().unwrap() >= 12, "{summary}");
+    let route = summary["route"].as_array().expect("a route");
+    assert!(route.len() >= 5, "right-hand route {route:?}");
+    assert!(
+        summary["max_torque_fraction"].as_f64().unwrap() <= 1.0,
+        "a servo exceeded its torque-speed line"
+    );
+}
+
+/// A 3 m ladder written by `climb wall ladder` (pairs 70 mm apart, seed 1), planned by the
+/// contact planner and climbed to the top in simulation; its CoG trace matches its golden.
+#[test]
+fn ladder_3_m_climb_cog_trace_matches_golden() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_regression_walls");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("ladder_3000.toml");
+    let wall = Command::new(env!("CARGO_BIN_EXE_climb"))
+        .args([
+            "wall",
+            "ladder",
+            "--height-mm",
+            "3000",
+            "--seed",
+            "1",
+            "--out",
+        ])
+        .arg(&scene)
+        .current_dir(repo())
+        .output()
+        .expect("climb runs");
+    assert!(
+        wall.status.success(),
+        "climb wall: {}",
+        String::from_utf8_lossy(&wall.stderr)
+    );
+    let summary = check_run_scene(
+        "ladder_3000",
+        scene.to_str().unwrap(),
+        &["--no-frames"],
+        Some(0),
+    );
+    assert_eq!(summary["reached_top"], true, "{summary}");
     assert!(
         summary["max_torque_fraction"].as_f64().unwrap() <= 1.0,
         "a servo exceeded its torque-speed line"

@@ -28,7 +28,7 @@
 //!   grip and release events) and the start pose; or a [`ContactFailure`] naming the highest
 //!   stance reached and, for the limb and hold that blocked it, the test that failed.
 
-use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
+use climb_model::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use climb_model::{LinkId, Model, Shape, ik};
 use climb_scene::Scene;
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
@@ -300,6 +300,12 @@ pub struct SearchParams {
     /// Height the highest hand gains per limb move on average, m: the heuristic's unit
     /// (four moves, one per limb, climb two 70 mm rows). Smaller is greedier.
     pub climb_per_move_m: f64,
+    /// The most a limb may rise in one move, m (`None`: up to [`SearchParams::max_move_m`]);
+    /// the scene's `planning.max_rise_mm`. A wall's row spacing makes the climb go row by row.
+    pub max_rise_m: Option<f64>,
+    /// The goal needs the right hand on a top-row hold (the goal of the dissertation's Right
+    /// Hand Search, §6.4), not either hand: the scene's `planning.right_hand_goal`.
+    pub right_hand_goal: bool,
 }
 
 impl Default for SearchParams {
@@ -310,6 +316,8 @@ impl Default for SearchParams {
             hole_pitch_m: 0.035,
             max_move_m: 0.2,
             climb_per_move_m: 0.035,
+            max_rise_m: None,
+            right_hand_goal: false,
         }
     }
 }
@@ -469,6 +477,38 @@ pub const STANCE_SIDE_M: [f64; 3] = [0.0, -0.025, 0.025];
 /// A stance is given up after this many base seeds reached the holds but failed the contact
 /// tests (the rest rarely pass when these did not).
 pub const STANCE_MAX_TESTED: usize = 8;
+
+/// Smallest singular value the position Jacobian (its own joints) of a limb being unloaded
+/// for its release may have, m/rad. On a random wall (seed 3) a foot released from a nearly
+/// stretched leg (0.0097 m/rad) set the three remaining grips chattering in the simulator
+/// (a hook pulled out of its cone within 0.2 s); the released limbs of the climbs that
+/// executed stayed above 0.017 m/rad.
+pub const MIN_LIMB_SIGMA_M: f64 = 0.014;
+
+/// Base orientations of a stance's seeds, (roll, pitch, yaw) in the robot frame (x toward the
+/// wall, y left, z up), rad, tried in order; tilted ones give up sooner
+/// ([`TILT_MAX_TESTED`]). Only the upright, wall-facing base is listed: pitched (±0.15,
+/// 0.25 rad), rolled and yawed bases, and postures with the elbows or knees turned out, were
+/// tried on the generated walls and dropped. They found stances on two more random walls,
+/// but three of the climbs through them broke a hook in the simulator (the hands squeezed
+/// 8–12 N sideways during a swing, a load the planner's weight split does not see), where
+/// the same walls climbed through upright stances.
+pub const STANCE_TILTS_RAD: [[f64; 3]; 1] = [[0.0, 0.0, 0.0]];
+
+/// A stance pose failing the clearance test is moved out from the wall by its depth plus
+/// this, m, and solved again, up to [`CLEARANCE_REPAIRS`] times.
+pub const CLEARANCE_REPAIR_M: f64 = 0.002;
+pub const CLEARANCE_REPAIRS: usize = 2;
+/// How many poses that failed the clearance test are kept for repair, first found first.
+pub const CLEARANCE_REPAIR_POSES: usize = 4;
+
+/// Tilted orientations ([`STANCE_TILTS_RAD`] after the first) give up after this many of their
+/// seeds reached the holds but failed the contact tests.
+pub const TILT_MAX_TESTED: usize = 3;
+
+/// Iteration cap of the free-base whole-body IK tried when no seeded base passes: the base's
+/// six coordinates and the joints solved together, from the best seed.
+pub const FREE_BASE_IK_ITERATIONS: usize = 150;
 
 /// A solved whole-body pose.
 #[derive(Debug, Clone)]
@@ -682,11 +722,27 @@ impl<'a> Checker<'a> {
         let mut tau = self
             .model
             .gravity_torques_from_poses(&poses, &r.gravity_m_s2);
-        for (&(l, _), f) in held.iter().zip(&forces) {
+        for (&(l, share), f) in held.iter().zip(&forces) {
             let jac = self
                 .model
                 .jacobian_from_poses(&poses, self.frames[l], &Point3::origin());
-            tau -= jac.rows(0, 3).transpose() * f;
+            let j3 = jac.rows(0, 3);
+            // A limb being unloaded for its release near a singular (stretched) posture.
+            let sigma = if share < 1.0 {
+                j3.clone_owned().svd(false, false).singular_values.min()
+            } else {
+                f64::INFINITY
+            };
+            if sigma < MIN_LIMB_SIGMA_M {
+                return Err(Check {
+                    test: FailedTest::Reach,
+                    detail: format!(
+                        "{} near a singular posture (smallest singular value {:.4} m/rad, needs {:.4})",
+                        LIMBS[l], sigma, MIN_LIMB_SIGMA_M
+                    ),
+                });
+            }
+            tau -= j3.transpose() * f;
         }
         let tmax = r.torque_max_nm();
         let (j, worst) =
@@ -772,40 +828,100 @@ impl<'a> Checker<'a> {
             detail: "no base pose puts the four limbs on their holds".into(),
         };
         let wall_y = -self.rules.standoff_m;
-        let mut tested = 0;
-        let seeds = STANCE_SIDE_M
-            .iter()
-            .flat_map(|&dx| STANCE_SEEDS_M.iter().map(move |&(y, z)| (dx, y, z)));
-        for (dx, off_y, dz) in seeds {
-            let mut seed = c;
-            seed.x += dx;
-            seed.y = wall_y - off_y;
-            seed.z += dz;
-            // Out of a limb's reach from this base: no IK needed.
-            if pts
-                .iter()
-                .any(|(l, p)| (p.coords - seed - self.joint_offsets[*l]).norm() > self.reach_m[*l])
-            {
-                continue;
-            }
-            let base =
-                Isometry3::from_parts(Translation3::from(seed), climb_robot::stance::facing_wall());
-            self.ik_iterations.set(STANCE_IK_ITERATIONS);
-            let q = self.solve_fixed(&base, &pts, &self.posture, &self.posture);
-            self.ik_iterations.set(IK_ITERATIONS);
-            let Some(q) = q else {
-                continue;
+        let facing = climb_robot::stance::facing_wall();
+        let all4: [Held; 4] = [(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)];
+        // The seed nearest the wall that the reach discs allow, for the free-base fallback.
+        let mut first_seed: Option<Isometry3<f64>> = None;
+        let mut clearance_failed: Vec<Pose> = Vec::new();
+        for (k, tilt) in STANCE_TILTS_RAD.iter().enumerate() {
+            let posture = &self.posture;
+            let rot = facing * UnitQuaternion::from_euler_angles(tilt[0], tilt[1], tilt[2]);
+            let turn = rot * facing.inverse();
+            let offsets = self.joint_offsets.map(|o| turn * o);
+            let cap = if k == 0 {
+                STANCE_MAX_TESTED
+            } else {
+                TILT_MAX_TESTED
             };
-            let pose = Pose { base, q };
-            match self.test(&pose, &[(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)]) {
-                Ok(v) => return Ok((pose, v)),
-                Err(e) => {
-                    tested += 1;
-                    if last.test == FailedTest::Reach {
-                        last = e
+            let mut tested = 0;
+            let seeds = STANCE_SIDE_M
+                .iter()
+                .flat_map(|&dx| STANCE_SEEDS_M.iter().map(move |&(y, z)| (dx, y, z)));
+            for (dx, off_y, dz) in seeds {
+                let mut seed = c;
+                seed.x += dx;
+                seed.y = wall_y - off_y;
+                seed.z += dz;
+                // Out of a limb's reach from this base: no IK needed.
+                if pts
+                    .iter()
+                    .any(|(l, p)| (p.coords - seed - offsets[*l]).norm() > self.reach_m[*l])
+                {
+                    continue;
+                }
+                let base = Isometry3::from_parts(Translation3::from(seed), rot);
+                first_seed.get_or_insert(base);
+                self.ik_iterations.set(STANCE_IK_ITERATIONS);
+                let q = self.solve_fixed(&base, &pts, posture, posture);
+                self.ik_iterations.set(IK_ITERATIONS);
+                let Some(q) = q else {
+                    continue;
+                };
+                let pose = Pose { base, q };
+                match self.test(&pose, &all4) {
+                    Ok(v) => return Ok((pose, v)),
+                    Err(e) => {
+                        if e.test == FailedTest::Clearance
+                            && clearance_failed.len() < CLEARANCE_REPAIR_POSES
+                        {
+                            clearance_failed.push(pose);
+                        }
+                        tested += 1;
+                        if last.test == FailedTest::Reach {
+                            last = e
+                        }
+                        if tested >= cap {
+                            break;
+                        }
                     }
-                    if tested >= STANCE_MAX_TESTED {
-                        break;
+                }
+            }
+        }
+        // No seeded base passed: the poses that failed only by touching the wall, moved out.
+        for pose in &clearance_failed {
+            if let Some(p2) = self.repair_clearance(pose, &pts)
+                && let Ok(v) = self.test(&p2, &all4)
+            {
+                return Ok((p2, v));
+            }
+        }
+        // No seeded base passed: the base solved with the joints (six more unknowns), from
+        // the first seed in reach, then tested as any other pose.
+        if let Some(seed) = first_seed {
+            let req = ik::StanceRequest {
+                targets: self.targets(&pts),
+                world_from_root_seed: seed,
+                q_seed: self.posture.clone(),
+                q_preferred: self.posture.clone(),
+                locked_dofs: self.locked.clone(),
+                free_base: true,
+                tolerance_m: IK_TOL_M,
+                max_iterations: FREE_BASE_IK_ITERATIONS,
+            };
+            if let Ok(st) = ik::solve_stance(self.model, &req) {
+                let mut pose = Pose {
+                    base: st.world_from_root,
+                    q: st.q,
+                };
+                if let Some(p2) = self.repair_clearance(&pose, &pts) {
+                    pose = p2;
+                }
+                match self.test(&pose, &all4) {
+                    Ok(v) => return Ok((pose, v)),
+                    Err(e) => {
+                        if last.test == FailedTest::Reach {
+                            last = e
+                        }
                     }
                 }
             }
@@ -1051,6 +1167,53 @@ impl Checker<'_> {
             }
         }
         Err(last)
+    }
+
+    /// How far the deepest corner of a link that does not grip comes into the clearance
+    /// margin in front of the wall face, m (≤ 0: clear).
+    pub fn wall_depth_m(&self, pose: &Pose) -> f64 {
+        let Ok(poses) = self.model.link_poses(&pose.base, &pose.q) else {
+            return f64::INFINITY;
+        };
+        let mut deep = f64::NEG_INFINITY;
+        for (i, link) in self.model.links.iter().enumerate() {
+            if self.engaging.contains(&LinkId(i)) {
+                continue;
+            }
+            for g in &link.collisions {
+                let Shape::Box { size_m } = g.shape else {
+                    continue;
+                };
+                let t = poses[i] * g.link_from_geometry;
+                for k in 0..8 {
+                    let c = Point3::new(
+                        if k & 1 == 0 { -0.5 } else { 0.5 } * size_m.x,
+                        if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
+                        if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
+                    );
+                    deep = deep.max((t * c).y + self.rules.wall_clearance_m);
+                }
+            }
+        }
+        deep
+    }
+
+    /// A pose whose links come into the wall's clearance margin, repaired: the base moved
+    /// straight out from the wall by the depth plus [`CLEARANCE_REPAIR_M`] and the limbs
+    /// solved again there (at most [`CLEARANCE_REPAIRS`] times).
+    fn repair_clearance(&self, pose: &Pose, pts: &[(usize, Point3<f64>)]) -> Option<Pose> {
+        let mut pose = pose.clone();
+        for _ in 0..CLEARANCE_REPAIRS {
+            let d = self.wall_depth_m(&pose);
+            if d < 0.0 {
+                return Some(pose);
+            }
+            let mut base = pose.base;
+            base.translation.vector.y -= d + CLEARANCE_REPAIR_M;
+            let q = self.solve_quick(&base, pts, &pose.q, &pose.q)?;
+            pose = Pose { base, q };
+        }
+        (self.wall_depth_m(&pose) < 0.0).then_some(pose)
     }
 
     /// World position of a limb frame in a pose.
@@ -1371,6 +1534,8 @@ pub fn plan_world(model: &Model, world: &climb_scene::World) -> Result<ContactPl
         .collect();
     let sp = SearchParams {
         hole_pitch_m: world.wall.hole_pitch_m,
+        max_rise_m: world.planning.max_rise_m,
+        right_hand_goal: world.planning.right_hand_goal,
         ..SearchParams::default()
     };
     plan(model, &holds, &rules_of_world(world), &sp)
@@ -1381,6 +1546,9 @@ pub fn plan_scene(model: &Model, scene: &Scene) -> Result<ContactPlan, ContactEr
     let holds = scene_holds(scene);
     let sp = SearchParams {
         hole_pitch_m: scene.wall.hole_pitch_mm / 1000.0,
+        max_rise_m: (scene.planning.max_rise_mm > 0.0)
+            .then_some(scene.planning.max_rise_mm / 1000.0),
+        right_hand_goal: scene.planning.right_hand_goal,
         ..SearchParams::default()
     };
     plan(model, &holds, &ContactRules::from_scene(scene), &sp)
@@ -1403,8 +1571,14 @@ pub fn plan(
     let z: Vec<f64> = holds.iter().map(|h| h.p.z).collect();
     let top: Vec<usize> = top_row(&z, sp.hole_pitch_m);
     let top_z = z.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let is_goal = |s: &Stance| top.contains(&s[0]) || top.contains(&s[1]);
-    let hand_z = |s: &Stance| z[s[0]].max(z[s[1]]);
+    let is_goal = |s: &Stance| top.contains(&s[1]) || (!sp.right_hand_goal && top.contains(&s[0]));
+    let hand_z = |s: &Stance| {
+        if sp.right_hand_goal {
+            z[s[1]]
+        } else {
+            z[s[0]].max(z[s[1]])
+        }
+    };
     let gain = sp.climb_per_move_m;
     let heur = |s: &Stance| ((top_z - 0.5 * sp.hole_pitch_m - hand_z(s)).max(0.0)) / gain;
 
@@ -1566,7 +1740,7 @@ pub fn plan(
                     continue;
                 }
                 let d = (hold.p - cur).norm();
-                if d > sp.max_move_m {
+                if d > sp.max_move_m || sp.max_rise_m.is_some_and(|r| hold.p.z - cur.z > r) {
                     continue;
                 }
                 let mut n = o.node;

@@ -295,6 +295,12 @@ pub struct Planning {
     pub move_duration_s: f64,
     /// Goal: the route must end on a hold at most this far below the top edge, mm.
     pub top_margin_mm: f64,
+    /// Contact planner: the most a limb may rise in one move, mm (0: no limit beyond its
+    /// reach). A row's spacing makes the climb go row by row instead of skipping rows.
+    pub max_rise_mm: f64,
+    /// Contact planner: the goal needs the right hand on a top-row hold (the goal of the
+    /// dissertation's Right Hand Search, §6.4) instead of either hand.
+    pub right_hand_goal: bool,
     /// Where `climb run` takes the holds from when it plans: `scene` (the `[[wall.holds]]`)
     /// or `kinect` (detected in the simulated Kinect's depth image, §6.3).
     pub holds_from: HoldsSource,
@@ -358,6 +364,8 @@ impl Default for Planning {
             leg_reach_mm: 0.0,
             move_duration_s: 2.0,
             top_margin_mm: 200.0,
+            max_rise_mm: 0.0,
+            right_hand_goal: false,
             holds_from: HoldsSource::Scene,
             equilibrium: Equilibrium::Paper,
             motion: Motion::Paper,

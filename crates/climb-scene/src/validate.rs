@@ -624,6 +624,15 @@ impl Scene {
             w.height_mm,
             " mm (the wall height)",
         )?;
+        c.range(
+            "planning",
+            "max_rise_mm",
+            p.max_rise_mm,
+            0.0,
+            false,
+            w.height_mm,
+            " mm (the wall height); 0 sets no limit",
+        )?;
         let max_move = limits::value(limits::MOVE_DURATION_S);
         if p.move_duration_s.is_finite() && p.move_duration_s > max_move {
             return Err(c.bad(

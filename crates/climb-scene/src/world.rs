@@ -194,6 +194,10 @@ pub struct PlanSettings {
     pub move_duration_s: f64,
     /// Goal margin of RHSA: the route ends on a hold at most this far below the top edge, m.
     pub top_margin_m: f64,
+    /// Contact planner: the most a limb rises in one move, m (`None`: no limit).
+    pub max_rise_m: Option<f64>,
+    /// Contact planner: the goal needs the right hand on a top-row hold.
+    pub right_hand_goal: bool,
 }
 
 /// Where the robot starts.
@@ -334,6 +338,8 @@ impl World {
                 leg_reach_m: reach(pl.leg_reach_mm),
                 move_duration_s: pl.move_duration_s,
                 top_margin_m: mm(pl.top_margin_mm),
+                max_rise_m: (pl.max_rise_mm > 0.0).then(|| mm(pl.max_rise_mm)),
+                right_hand_goal: pl.right_hand_goal,
             },
             camera: scene.camera.clone(),
             outputs: scene.outputs.clone(),
