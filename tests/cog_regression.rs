@@ -90,12 +90,26 @@ fn reach_cog_trace_matches_golden() {
     check_scene("reach");
 }
 
-/// The whole planned pegboard climb (the contact planner, row by row, to the right hand on
-/// the top row, §6.6): the feet start on the bottom row, the right hand moves at least four
-/// times, it ends on a top-row hold with no fall, and the CoG trace matches its golden.
+/// The whole planned pegboard climb: planner, local planner and simulator together; the
+/// right hand must end on a top-row hold with no fall, and the CoG trace match its golden.
 #[test]
 fn pegboard_climb_cog_trace_matches_golden() {
     let summary = check_run("pegboard", &["--no-frames"], Some(0));
+    assert_eq!(summary["reached_top"], true, "{summary}");
+    assert!(summary["limb_moves"].as_u64().unwrap() >= 3, "{summary}");
+    assert!(
+        summary["max_torque_fraction"].as_f64().unwrap() <= 1.0,
+        "a servo exceeded its torque-speed line"
+    );
+}
+
+/// The pegboard climbed as in §6.6 (`scenes/pegboard_rows.toml`: the contact planner, row by
+/// row, to the right hand on the top row): the feet start on the bottom row, the right hand
+/// moves at least four times, it ends on a top-row hold with no fall, and the CoG trace
+/// matches its golden.
+#[test]
+fn pegboard_rows_climb_cog_trace_matches_golden() {
+    let summary = check_run("pegboard_rows", &["--no-frames"], Some(0));
     assert_eq!(summary["reached_top"], true, "{summary}");
     assert!(summary["limb_moves"].as_u64().unwrap() >= 12, "{summary}");
     let route = summary["route"].as_array().expect("a route");
