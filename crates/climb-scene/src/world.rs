@@ -209,6 +209,10 @@ pub struct PlanSettings {
     pub top_margin_m: f64,
     /// Re-plan from the simulated state after a missed or broken grip (`planning.recovery`).
     pub recovery: bool,
+    /// Contact planner: the most a limb rises in one move, m (`None`: no limit).
+    pub max_rise_m: Option<f64>,
+    /// Contact planner: the goal needs the right hand on a top-row hold.
+    pub right_hand_goal: bool,
 }
 
 /// Where the robot starts.
@@ -360,6 +364,8 @@ impl World {
                 move_duration_s: pl.move_duration_s,
                 top_margin_m: mm(pl.top_margin_mm),
                 recovery: pl.recovery,
+                max_rise_m: (pl.max_rise_mm > 0.0).then(|| mm(pl.max_rise_mm)),
+                right_hand_goal: pl.right_hand_goal,
             },
             camera: scene.camera.clone(),
             outputs: scene.outputs.clone(),
