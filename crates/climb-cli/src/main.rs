@@ -42,6 +42,8 @@ enum Command {
     Wall(cmd::wall::Args),
     /// Monte Carlo sweeps: run (locally or as one shard), `merge` shard folders, `report`.
     Sweep(cmd::sweep::Args),
+    /// How to open a run's Rerun recording (climb.rrd) and video (climb.mp4).
+    View(cmd::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Depth(a) => cmd::depth::run(a),
         Command::Wall(a) => cmd::wall::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
+        Command::View(a) => cmd::view::run(a),
     };
     match result {
         Ok(code) => code,

@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub mod output;
+#[cfg(feature = "rerun")]
+pub mod rerun;
 pub mod video;
 pub use output::write_atomic;
 
@@ -57,6 +59,9 @@ pub enum PipelineError {
     /// The video encoder failed.
     #[error("video: {0}")]
     Video(String),
+    /// The Rerun recording (`climb.rrd`) could not be written, or this build cannot write one.
+    #[error("rerun recording: {0}")]
+    Rerun(String),
 }
 
 impl From<climb_sim::SimError> for PipelineError {
@@ -80,6 +85,8 @@ pub struct ClimbOptions {
     pub test: Option<Equilibrium>,
     /// Skip the video (`climb.mp4`) even when the scene's `outputs.video` asks for it.
     pub no_video: bool,
+    /// Write the Rerun recording `climb.rrd` even when the scene's `outputs.rerun` is false.
+    pub rerun: bool,
     /// Set by another thread (a SIGINT handler, Python's Ctrl-C) to stop the run early with
     /// `SimError::Interrupted`.
     pub cancel: Option<climb_sim::CancelFlag>,
@@ -120,6 +127,32 @@ pub struct ClimbSummary {
     /// The video (`climb.mp4`): what was written and what it cost, or why it was skipped.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub video: Option<video::VideoReport>,
+    /// The Rerun recording (`climb.rrd`), when one was written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rerun: Option<RerunReport>,
+}
+
+/// What the Rerun recording (`climb.rrd`) holds and cost: `summary.json`'s `rerun`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RerunReport {
+    /// The file, relative to the run's folder.
+    pub file: String,
+    /// Samples on the time line `sim_time` (the rows of `trace.csv`).
+    pub samples: usize,
+    /// First and last simulated time on the time line, s.
+    pub t_start_s: f64,
+    pub t_end_s: f64,
+    pub bytes: u64,
+    /// Wall time of logging and writing, s.
+    pub wall_time_s: f64,
+}
+
+/// Name of the cargo feature that writes `climb.rrd`.
+pub const RERUN_FEATURE: &str = "rerun";
+
+/// Whether this build can write the Rerun recording (the `rerun` cargo feature).
+pub const fn rerun_available() -> bool {
+    cfg!(feature = "rerun")
 }
 
 /// How a climb ended: the outcome a script acts on (exit 0 or 1), not an error.
@@ -336,6 +369,13 @@ pub fn run_world(
     progress: &mut dyn FnMut(&str, f64, f64),
 ) -> Result<Climb, PipelineError> {
     let started = Instant::now();
+    let want_rerun = options.rerun || world.outputs.rerun;
+    if want_rerun && !rerun_available() {
+        return Err(PipelineError::Rerun(format!(
+            "{}: this `climb` was built without the `{RERUN_FEATURE}` feature (cargo build --release -p climb-cli --features {RERUN_FEATURE})",
+            world.scene_path.display()
+        )));
+    }
     let mut timings = Timings::default();
     let robot = load_robot(world)?;
     let dir = &options.out_dir;
@@ -361,6 +401,7 @@ pub fn run_world(
                 frames: Vec::new(),
                 timings,
                 video: None,
+                rerun: None,
             };
             return Ok(Climb {
                 outcome: Outcome::NoPlan(why),
@@ -460,6 +501,12 @@ pub fn run_world(
             )
         })
         .transpose()?;
+    let rerun = if want_rerun {
+        progress("rerun", 0.0, 1.0);
+        write_rerun(world, &robot, &out, prepared.plan.as_ref(), dir)?
+    } else {
+        None
+    };
 
     // The climb's own summary.
     let top = world.top_row();
@@ -501,6 +548,7 @@ pub fn run_world(
         frames,
         timings,
         video,
+        rerun,
     };
 
     let t = Instant::now();
@@ -578,6 +626,37 @@ pub fn run_world(
         plan: prepared.plan,
         planned,
     })
+}
+
+/// Write `DIR/climb.rrd` from the run's values.
+#[cfg(feature = "rerun")]
+fn write_rerun(
+    world: &World,
+    robot: &ClimbingRobot,
+    out: &RunRecord,
+    plan: Option<&Plan>,
+    dir: &Path,
+) -> Result<Option<RerunReport>, PipelineError> {
+    let input = rerun::RecordingInput {
+        world,
+        model: robot.model(),
+        samples: &out.samples,
+        events: &out.events,
+        plan,
+    };
+    rerun::write_recording(&input, &dir.join(rerun::RERUN_FILE)).map(Some)
+}
+
+/// Without the `rerun` feature no recording is asked for ([`run_world`] refuses first).
+#[cfg(not(feature = "rerun"))]
+fn write_rerun(
+    _: &World,
+    _: &ClimbingRobot,
+    _: &RunRecord,
+    _: Option<&Plan>,
+    _: &Path,
+) -> Result<Option<RerunReport>, PipelineError> {
+    Ok(None)
 }
 
 fn holds_source_name(s: HoldsSource) -> &'static str {

@@ -417,6 +417,9 @@ pub struct Outputs {
     pub video: bool,
     /// Frame rate of the video, frames per simulated second.
     pub video_fps: f64,
+    /// Whether `climb run` writes the Rerun recording `climb.rrd` (as `--rerun` does; needs a
+    /// `climb` built with the `rerun` feature).
+    pub rerun: bool,
 }
 
 impl Default for Outputs {
@@ -428,6 +431,7 @@ impl Default for Outputs {
             cog_plot: true,
             video: true,
             video_fps: 30.0,
+            rerun: false,
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod render;
 pub mod run;
 pub mod statics;
 pub mod sweep;
+pub mod view;
 pub mod wall;
 
 /// An error meaning "the job ran but did not reach its goal": exit code 1, not 2.

@@ -37,6 +37,9 @@ pub struct Args {
     /// is true and `ffmpeg` is on the PATH).
     #[arg(long)]
     no_video: bool,
+    /// Also write the Rerun recording `climb.rrd` (open it with `rerun DIR/climb.rrd`).
+    #[arg(long)]
+    rerun: bool,
     /// Equilibrium test of the local planner: `paper` (chapter 5) or `spatial` (3-D);
     /// default: the scene's `planning.equilibrium`.
     #[arg(long, value_parser = ["paper", "spatial"])]
@@ -62,6 +65,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         duration_s: args.duration,
         no_frames: args.no_frames,
         no_video: args.no_video,
+        rerun: args.rerun,
         test: args.equilibrium.as_deref().map(|e| {
             if e == "spatial" {
                 Equilibrium::Spatial
