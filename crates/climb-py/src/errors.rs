@@ -190,9 +190,12 @@ impl ToPyErr for climb_pipeline::PipelineError {
             P::Render(e) => e.to_py(),
             P::Robot(e) => e.to_py(),
             P::Camera { .. } | P::Kinect { .. } => RenderError::new_err(chain(self)),
-            P::Report(_) | P::Io { .. } | P::Encode(_) | P::Video(_) | P::NotARunFolder { .. } => {
-                OutputError::new_err(chain(self))
-            }
+            P::Report(_)
+            | P::Io { .. }
+            | P::Encode(_)
+            | P::Video(_)
+            | P::NotARunFolder { .. }
+            | P::Rerun(_) => OutputError::new_err(chain(self)),
         }
     }
 }

@@ -123,6 +123,7 @@ pub fn run_climb(
             test,
             no_video,
             cancel: Some(cancel),
+            rerun: false,
         };
         let climb = climb_pipeline::run_world(&w, &options, &mut |_, _, _| {}).py_err()?;
         let model = climb_pipeline::load_robot(&w).py_err()?;
