@@ -4,16 +4,11 @@
 
 mod common;
 
-use climb_sim::{Sim, SimError, SimModel};
+use climb_sim::{Sim, SimError};
 
 #[test]
 fn a_non_finite_joint_after_a_step_is_a_blow_up_naming_the_link() {
-    let (model, scene) = common::scene("scenes/hang.toml");
-    let (world, robot) = common::world(&model, &scene);
-    let sim_model = SimModel::new(&world, &robot, Default::default())
-        .unwrap()
-        .shared();
-    let start = world.start_state(&robot).unwrap();
+    let (_world, robot, sim_model, start) = common::setup("scenes/hang.toml");
     let names = robot.model().dof_names();
     let elbow = names.iter().position(|n| *n == "r_elbow_pitch").unwrap();
     for value in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -45,12 +40,7 @@ fn a_non_finite_joint_after_a_step_is_a_blow_up_naming_the_link() {
 
 #[test]
 fn a_finite_injected_value_is_not_a_blow_up() {
-    let (model, scene) = common::scene("scenes/hang.toml");
-    let (world, robot) = common::world(&model, &scene);
-    let sim_model = SimModel::new(&world, &robot, Default::default())
-        .unwrap()
-        .shared();
-    let start = world.start_state(&robot).unwrap();
+    let (_world, _robot, sim_model, start) = common::setup("scenes/hang.toml");
     let mut sim = Sim::new(sim_model, &start).unwrap();
     sim.step().unwrap();
     sim.inject_joint_value(0, 0.1);

@@ -6,16 +6,11 @@ mod common;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use climb_sim::{SimError, SimModel};
+use climb_sim::SimError;
 
 #[test]
 fn a_set_cancel_flag_stops_the_run_with_interrupted() {
-    let (model, scene) = common::scene("scenes/hang.toml");
-    let (world, robot) = common::world(&model, &scene);
-    let sim_model = SimModel::new(&world, &robot, Default::default())
-        .unwrap()
-        .shared();
-    let start = world.start_state(&robot).unwrap();
+    let (_world, _robot, sim_model, start) = common::setup("scenes/hang.toml");
     let flag = Arc::new(AtomicBool::new(false));
     let options = climb_sim::RunOptions {
         duration_s: Some(5.0),

@@ -5,16 +5,11 @@
 mod common;
 
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
-use climb_sim::{HoldBreak, Replayer, SimEventKind, SimModel, Stop};
+use climb_sim::{HoldBreak, Replayer, SimEventKind, Stop};
 
 #[test]
 fn an_advance_to_the_end_is_run_bit_for_bit() {
-    let (model, scene) = common::scene("scenes/reach.toml");
-    let (world, robot) = common::world(&model, &scene);
-    let sim_model = SimModel::new(&world, &robot, Default::default())
-        .unwrap()
-        .shared();
-    let start = world.start_state(&robot).unwrap();
+    let (world, _robot, sim_model, start) = common::setup("scenes/reach.toml");
     let traj = Trajectory::from_file(&world.trajectory_path.clone().unwrap()).unwrap();
     let options = climb_sim::RunOptions {
         duration_s: Some(4.0),
@@ -40,12 +35,7 @@ fn an_advance_to_the_end_is_run_bit_for_bit() {
 
 #[test]
 fn a_hold_breaking_off_stops_the_advance_and_the_run_goes_on() {
-    let (model, scene) = common::scene("scenes/hang.toml");
-    let (world, robot) = common::world(&model, &scene);
-    let sim_model = SimModel::new(&world, &robot, Default::default())
-        .unwrap()
-        .shared();
-    let start = world.start_state(&robot).unwrap();
+    let (world, robot, sim_model, start) = common::setup("scenes/hang.toml");
     let options = climb_sim::RunOptions {
         duration_s: Some(4.0),
         ..Default::default()
@@ -69,7 +59,12 @@ fn a_hold_breaking_off_stops_the_advance_and_the_run_goes_on() {
     assert_eq!(s.grips.iter().filter(|g| g.active).count(), 3);
     assert_eq!(r.broken_holds(), ["H27".to_string()]);
     // Go on holding the pose; a grip commanded on the broken hold is missed.
-    let names: Vec<String> = model.dof_names().iter().map(|n| n.to_string()).collect();
+    let names: Vec<String> = robot
+        .model()
+        .dof_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
     let hold = Trajectory {
         joints: names,
         interpolation: Interpolation::Linear,

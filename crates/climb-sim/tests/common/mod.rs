@@ -85,3 +85,22 @@ pub fn start(model: &Model, scene: &Scene) -> climb_robot::RobotState {
     let (world, robot) = world(model, scene);
     world.start_state(&robot).expect("start state")
 }
+
+/// A shipped scene ready to simulate: its world, robot, shared simulation model (default
+/// options) and start state.
+pub fn setup(
+    name: &str,
+) -> (
+    climb_scene::World,
+    climb_robot::ClimbingRobot,
+    std::sync::Arc<climb_sim::SimModel>,
+    climb_robot::RobotState,
+) {
+    let (model, scene) = scene(name);
+    let (world, robot) = world(&model, &scene);
+    let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())
+        .expect("a simulation model")
+        .shared();
+    let start = world.start_state(&robot).expect("a start stance");
+    (world, robot, sim_model, start)
+}
