@@ -172,9 +172,11 @@ def test_sim_error_on_bad_trajectory(tmp_path):
     traj_file.write_text(t.to_json())
     with pytest.raises(climb.SimError) as e:
         climb.simulate(HANG, trajectory=climb.Trajectory.load(traj_file))
-    # The CLI's message is the same after its `climb run `SCENE`: ` context.
+    # The CLI's message ends with the same text, after its context: `climb run `SCENE`: ` and
+    # what happened to the output folder (simulate writes no folder).
     cli = cli_error("run", HANG, "--out", tmp_path / "o", "--trajectory", traj_file, "--no-video", "--no-frames")
-    assert cli == f"climb run `{HANG}`: {e.value}"
+    assert cli.startswith(f"climb run `{HANG}`: "), cli
+    assert cli.endswith(f": {e.value}"), cli
     with pytest.raises(climb.SceneError):
         climb.Trajectory.from_arrays(["neck_yaw"], [1.0, 0.0], [[0.0], [0.1]])
     with pytest.raises(ValueError, match="q_rad"):
