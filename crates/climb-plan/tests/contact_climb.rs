@@ -3,6 +3,8 @@
 //! from the lowest holds to a top-row hold with no fall, no missed grip, no broken grip and no
 //! servo past its torque–speed line.
 
+mod common;
+
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact::{self, ContactPlan};
 use climb_scene::Scene;
@@ -56,46 +58,17 @@ fn model() -> Model {
 fn plan_and_run(
     model: &Model,
     scene: &Scene,
-    dir: &Path,
+    _dir: &Path,
     sim_s: Option<f64>,
 ) -> (ContactPlan, climb_sim::RunRecord) {
     let plan = contact::plan_scene(model, scene).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
-    let traj = dir.join(format!("{}.trajectory.json", scene.name));
-    std::fs::write(&traj, serde_json::to_string(&plan.trajectory).unwrap()).unwrap();
-    let mut s = scene.clone();
-    s.robot.start_holds = plan.start.start_holds.clone();
-    s.robot.base_position_m = Some(plan.start.base_position_m);
-    s.robot.base_rpy_deg = plan.start.base_rpy_deg;
-    s.robot.joints_deg = plan.start.joints_deg.clone();
-    s.simulation.trajectory = Some(traj);
-    let world = climb_scene::World::from_scene(&s);
-    let robot = climb_robot::ClimbingRobot::new(model.clone()).unwrap();
-    let out = climb_sim::run_world(
-        &world,
-        &robot,
-        Some(&plan.trajectory),
-        climb_sim::SimOptions::default(),
-        sim_s,
-    )
-    .unwrap();
+    let out = common::simulate_plan(model, scene, &plan, sim_s).unwrap();
     (plan, out)
 }
 
 fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunRecord, partial: bool) {
     let name = &scene.name;
-    let bad: Vec<String> = out
-        .events
-        .iter()
-        .filter(|e| {
-            matches!(
-                e.kind,
-                climb_sim::SimEventKind::GripMissed
-                    | climb_sim::SimEventKind::Break
-                    | climb_sim::SimEventKind::Fall
-            )
-        })
-        .map(|e| format!("{:.2} s {:?} {:?} {:?}", e.t_s, e.kind, e.limb, e.detail))
-        .collect();
+    let bad = common::fault_events(out);
     assert!(bad.is_empty(), "{name}: {bad:?}");
     assert!(!out.summary.fell, "{name}: fell");
     assert!(

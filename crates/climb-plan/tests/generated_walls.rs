@@ -9,6 +9,8 @@
 //! The walls are planned and simulated on [`THREADS`] threads (`CLIMB_TEST_THREADS` overrides;
 //! `CLIMB_TEST_SEEDS=3,9` runs only those seeds).
 
+mod common;
+
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact::{self, ContactPlan};
 use climb_scene::Scene;
@@ -66,44 +68,16 @@ enum Outcome {
 }
 
 /// Plan, then simulate the plan from its start pose; judge the run.
-fn climb(model: &Model, scene: &Scene, dir: &Path) -> Outcome {
+fn climb(model: &Model, scene: &Scene, _dir: &Path) -> Outcome {
     let plan: ContactPlan = match contact::plan_scene(model, scene) {
         Ok(p) => p,
         Err(e) => return Outcome::NoPlan(e.to_string()),
     };
-    let traj = dir.join(format!("{}.trajectory.json", file_name(&scene.name)));
-    std::fs::write(&traj, serde_json::to_string(&plan.trajectory).unwrap()).unwrap();
-    let mut s = scene.clone();
-    s.robot.start_holds = plan.start.start_holds.clone();
-    s.robot.base_position_m = Some(plan.start.base_position_m);
-    s.robot.base_rpy_deg = plan.start.base_rpy_deg;
-    s.robot.joints_deg = plan.start.joints_deg.clone();
-    s.simulation.trajectory = Some(traj);
-    let world = climb_scene::World::from_scene(&s);
-    let robot = climb_robot::ClimbingRobot::new(model.clone()).unwrap();
-    let out = match climb_sim::run_world(
-        &world,
-        &robot,
-        Some(&plan.trajectory),
-        climb_sim::SimOptions::default(),
-        None,
-    ) {
+    let out = match common::simulate_plan(model, scene, &plan, None) {
         Ok(o) => o,
         Err(e) => return Outcome::Failed(format!("simulation error: {e}")),
     };
-    let bad: Vec<String> = out
-        .events
-        .iter()
-        .filter(|e| {
-            matches!(
-                e.kind,
-                climb_sim::SimEventKind::GripMissed
-                    | climb_sim::SimEventKind::Break
-                    | climb_sim::SimEventKind::Fall
-            )
-        })
-        .map(|e| format!("{:.2} s {:?} {:?} {:?}", e.t_s, e.kind, e.limb, e.detail))
-        .collect();
+    let bad = common::fault_events(&out);
     if !bad.is_empty() || out.summary.fell {
         return Outcome::Failed(format!("{bad:?}"));
     }
@@ -128,12 +102,6 @@ fn climb(model: &Model, scene: &Scene, dir: &Path) -> Outcome {
         wall_s: out.summary.wall_time_s,
         torque: out.summary.max_torque_fraction,
     }
-}
-
-fn file_name(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
 }
 
 fn tmp(tag: &str) -> PathBuf {
