@@ -365,25 +365,10 @@ pub struct ContactPlan {
 // ---------------------------------------------------------------------------------------
 // The robot and its checks.
 
-/// The posture the simulator's stance solver is pulled toward (arms raised forward, elbows
-/// and knees slightly bent; `climb_sim::stance::PREFERRED_POSTURE`, copied: climb-plan does
-/// not depend on the simulator). The servos hold it with little torque.
-pub const PREFERRED_POSTURE: [(&str, f64); 14] = [
-    ("r_shoulder_pitch", 2.6),
-    ("l_shoulder_pitch", 2.6),
-    ("r_shoulder_roll", 0.15),
-    ("l_shoulder_roll", 0.15),
-    ("r_elbow_pitch", -0.4),
-    ("l_elbow_pitch", -0.4),
-    ("r_hip_pitch", 0.35),
-    ("l_hip_pitch", 0.35),
-    ("r_knee_pitch", 0.7),
-    ("l_knee_pitch", 0.7),
-    ("r_ankle_pitch", 0.35),
-    ("l_ankle_pitch", 0.35),
-    ("r_hip_roll", 0.05),
-    ("l_hip_roll", 0.05),
-];
+/// The posture the stance search is pulled toward: the robot's hang posture
+/// ([`climb_robot::khr3hv::HANG_POSTURE`], the one the simulator's start and the motion
+/// generation use). The servos hold it with little torque.
+pub use climb_robot::khr3hv::HANG_POSTURE as PREFERRED_POSTURE;
 
 /// Limb frames reach their targets within this distance, m: the simulator's own stance
 /// tolerance (`climb_sim::stance::STANCE_TOLERANCE_M`), so the start pose is used as is.
