@@ -609,34 +609,17 @@ impl<'a> Checker<'a> {
                 detail: e.to_string(),
             })?;
         // Clearance of the links that do not grip.
-        for (i, link) in self.model.links.iter().enumerate() {
-            if self.engaging.contains(&LinkId(i)) {
-                continue;
-            }
-            for g in &link.collisions {
-                let Shape::Box { size_m } = g.shape else {
-                    continue;
-                };
-                let t = poses[i] * g.link_from_geometry;
-                for k in 0..8 {
-                    let c = Point3::new(
-                        if k & 1 == 0 { -0.5 } else { 0.5 } * size_m.x,
-                        if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
-                        if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
-                    );
-                    let y = (t * c).y;
-                    if y >= -r.wall_clearance_m {
-                        return Err(Check {
-                            test: FailedTest::Clearance,
-                            detail: format!(
-                                "link `{}` {:.1} mm into the wall face",
-                                link.name,
-                                (y + r.wall_clearance_m) * 1000.0
-                            ),
-                        });
-                    }
-                }
-            }
+        if let Some((depth, i)) = self.deepest_link(&poses)
+            && depth >= 0.0
+        {
+            return Err(Check {
+                test: FailedTest::Clearance,
+                detail: format!(
+                    "link `{}` {:.1} mm into the wall face",
+                    self.model.links[i].name,
+                    depth * 1000.0
+                ),
+            });
         }
         let com = self
             .model
@@ -1182,7 +1165,14 @@ impl Checker<'_> {
         let Ok(poses) = self.model.link_poses(&pose.base, &pose.q) else {
             return f64::INFINITY;
         };
-        let mut deep = f64::NEG_INFINITY;
+        self.deepest_link(&poses)
+            .map_or(f64::NEG_INFINITY, |(depth, _)| depth)
+    }
+
+    /// The deepest box corner of a link that does not grip, measured into the clearance
+    /// margin in front of the wall face (m, ≤ 0: clear), and that link's index.
+    fn deepest_link(&self, poses: &[Isometry3<f64>]) -> Option<(f64, usize)> {
+        let mut deepest: Option<(f64, usize)> = None;
         for (i, link) in self.model.links.iter().enumerate() {
             if self.engaging.contains(&LinkId(i)) {
                 continue;
@@ -1198,11 +1188,14 @@ impl Checker<'_> {
                         if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
                         if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
                     );
-                    deep = deep.max((t * c).y + self.rules.wall_clearance_m);
+                    let depth = (t * c).y + self.rules.wall_clearance_m;
+                    if deepest.is_none_or(|(d, _)| depth > d) {
+                        deepest = Some((depth, i));
+                    }
                 }
             }
         }
-        deep
+        deepest
     }
 
     /// A pose whose links come into the wall's clearance margin, repaired: the base moved
