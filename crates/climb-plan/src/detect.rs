@@ -86,11 +86,13 @@ pub fn corners_from_json_file(path: &Path) -> Result<(Corners, Option<f64>), Pla
         #[serde(default)]
         side_mm: Option<f64>,
     }
-    let f: File = serde_json::from_str(&text).map_err(|e| PlanError::Syntax {
-        path: path.into(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
+    let f: File = serde_json::from_str(&text).map_err(|e| {
+        PlanError::from(climb_scene::SceneError::Syntax {
+            path: path.into(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })
     })?;
     Ok((f.corners_px, f.side_mm))
 }

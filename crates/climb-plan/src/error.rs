@@ -5,28 +5,6 @@ use std::path::PathBuf;
 /// Why a planner input cannot be used or a planning step cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
-    #[error("cannot read `{}`: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// A syntax error, unknown key, or value of the wrong type in an input file.
-    #[error("{}:{line}:{column}: {message}", path.display())]
-    Syntax {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
-    /// A well-formed input with a value that makes no sense; `key` names it.
-    #[error("{}: `{key}` = {value}: {message}", path.display())]
-    Invalid {
-        path: PathBuf,
-        key: String,
-        value: String,
-        message: String,
-    },
     /// A bad argument to a library call (no file behind it).
     #[error("`{key}` = {value}: {message}")]
     Argument {
@@ -43,7 +21,8 @@ pub enum PlanError {
     /// The robot cannot be used as a climber (missing frames), or a stance cannot be solved.
     #[error(transparent)]
     Robot(Box<climb_robot::RobotError>),
-    /// The scene's values cannot be used.
+    /// An input file (scene, statics file, corner file) that cannot be read or used: the
+    /// scene crate's error, naming the file, the place and the value.
     #[error(transparent)]
     Scene(Box<climb_scene::SceneError>),
 }

@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 use crate::PlanError;
+use climb_scene::SceneError;
 
 /// Singular values below this are treated as zero in the pseudo-inverse (A's entries are
 /// cosines and sines, so its singular values are O(1); 1e-12 only drops true rank loss).
@@ -241,10 +242,13 @@ impl StaticsProblem {
     /// holds, and `[[holds]]` with `x_m`, `y_m`, one of `phi_deg`/`phi_rad`, optional `reach_m`
     /// and `name`.
     pub fn from_file(path: &Path) -> Result<StaticsProblem, PlanError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlanError::Io {
-            path: path.into(),
-            source,
-        })?;
+        let limit = climb_scene::limits::SCENE_FILE_BYTES;
+        let text = climb_scene::read_text_file(
+            path,
+            "a statics file",
+            climb_scene::limits::value(limit) as u64,
+            limit.0,
+        )?;
         Self::from_str_at(&text, path)
     }
 
@@ -252,18 +256,21 @@ impl StaticsProblem {
     pub fn from_str_at(text: &str, path: &Path) -> Result<StaticsProblem, PlanError> {
         let raw: StaticsFileRaw = toml::from_str(text).map_err(|e| {
             let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-            PlanError::Syntax {
+            PlanError::from(SceneError::Syntax {
                 path: path.into(),
                 line,
                 column,
                 message: e.message().trim().to_string(),
-            }
+            })
         })?;
-        let bad = |key: String, value: String, message: &str| PlanError::Invalid {
-            path: path.into(),
-            key,
-            value,
-            message: message.into(),
+        let bad = |key: String, value: String, message: &str| {
+            PlanError::from(SceneError::Invalid {
+                path: path.into(),
+                at: None,
+                key,
+                value,
+                message: message.into(),
+            })
         };
         if !(raw.mg_n.is_finite() && raw.mg_n > 0.0) {
             return Err(bad(
