@@ -66,7 +66,7 @@ fn inspect_table_and_bad_input_exit_codes() {
 
 #[test]
 fn check_accepts_the_pegboard_and_refuses_a_broken_scene() {
-    let out = climb(&["check", "scenes/pegboard.toml"]);
+    let out = climb(&["check", "scenes/pegboard_rhsa.toml"]);
     assert!(
         out.status.success(),
         "{}",
@@ -75,7 +75,7 @@ fn check_accepts_the_pegboard_and_refuses_a_broken_scene() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("34 ring holds"));
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     let bad = dir.join("broken_scene.toml");
-    let text = std::fs::read_to_string(repo().join("scenes/pegboard.toml"))
+    let text = std::fs::read_to_string(repo().join("scenes/pegboard_rhsa.toml"))
         .unwrap()
         .replace("hole_pitch_mm = 35", "hole_pitch_mm = 35\nwheels = 4");
     std::fs::write(

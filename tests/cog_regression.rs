@@ -90,33 +90,34 @@ fn reach_cog_trace_matches_golden() {
     check_scene("reach");
 }
 
-/// The whole planned pegboard climb: planner, local planner and simulator together; the
-/// right hand must end on a top-row hold with no fall, and the CoG trace match its golden.
-#[test]
-fn pegboard_climb_cog_trace_matches_golden() {
-    let summary = check_run("pegboard", &["--no-frames"], Some(0));
-    assert_eq!(summary["reached_top"], true, "{summary}");
-    assert!(summary["limb_moves"].as_u64().unwrap() >= 3, "{summary}");
-    assert!(
-        summary["max_torque_fraction"].as_f64().unwrap() <= 1.0,
-        "a servo exceeded its torque-speed line"
-    );
-}
-
-/// The pegboard climbed as in §6.6 (`scenes/pegboard_rows.toml`: the contact planner, row by
+/// The shipped pegboard climb, as in §6.6 (`scenes/pegboard.toml`: the contact planner, row by
 /// row, to the right hand on the top row): the feet start on the bottom row, the right hand
 /// moves at least four times, it ends on a top-row hold with no fall, and the CoG trace
 /// matches its golden.
 #[test]
-fn pegboard_rows_climb_cog_trace_matches_golden() {
-    let summary = check_run("pegboard_rows", &["--no-frames"], Some(0));
+fn pegboard_climb_cog_trace_matches_golden() {
+    let summary = check_run("pegboard", &["--no-frames"], Some(0));
     assert_eq!(summary["reached_top"], true, "{summary}");
     assert!(summary["limb_moves"].as_u64().unwrap() >= 12, "{summary}");
     let route = summary["route"].as_array().expect("a route");
     assert!(route.len() >= 5, "right-hand route {route:?}");
     assert!(
-        summary["max_torque_fraction"].as_f64().unwrap() <= 1.0,
-        "a servo exceeded its torque-speed line"
+        summary["max_demand_fraction"].as_f64().unwrap() <= 1.0,
+        "a servo was asked past its torque-speed line: {summary}"
+    );
+}
+
+/// The dissertation's planner on the same board (`scenes/pegboard_rhsa.toml`: RHSA, the 4-3-4
+/// local planner and the paper motion) — planner, local planner and simulator together; the
+/// right hand must end on a top-row hold with no fall, and the CoG trace match its golden.
+#[test]
+fn pegboard_rhsa_climb_cog_trace_matches_golden() {
+    let summary = check_run("pegboard_rhsa", &["--no-frames"], Some(0));
+    assert_eq!(summary["reached_top"], true, "{summary}");
+    assert!(summary["limb_moves"].as_u64().unwrap() >= 3, "{summary}");
+    assert!(
+        summary["max_demand_fraction"].as_f64().unwrap() <= 1.0,
+        "a servo was asked past its torque-speed line: {summary}"
     );
 }
 
@@ -154,7 +155,7 @@ fn ladder_3_m_climb_cog_trace_matches_golden() {
     );
     assert_eq!(summary["reached_top"], true, "{summary}");
     assert!(
-        summary["max_torque_fraction"].as_f64().unwrap() <= 1.0,
-        "a servo exceeded its torque-speed line"
+        summary["max_demand_fraction"].as_f64().unwrap() <= 1.0,
+        "a servo was asked past its torque-speed line: {summary}"
     );
 }

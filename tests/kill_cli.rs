@@ -54,7 +54,7 @@ fn args(scene: Scene, out: &Path, video: bool) -> Vec<String> {
             "--duration".into(),
             "3".into(),
         ],
-        Scene::Pegboard => vec!["run".into(), "scenes/pegboard.toml".into()],
+        Scene::Pegboard => vec!["run".into(), "scenes/pegboard_rhsa.toml".into()],
     };
     a.push("--out".into());
     a.push(out.display().to_string());

@@ -37,7 +37,7 @@ fn pegboard_plan_climbs_bottom_to_top_with_a_replayable_trajectory() {
     let r = climb()
         .args([
             "plan",
-            "scenes/pegboard.toml",
+            "scenes/pegboard_rhsa.toml",
             "--out",
             out.to_str().unwrap(),
             "--trajectory",
@@ -59,7 +59,7 @@ fn pegboard_plan_climbs_bottom_to_top_with_a_replayable_trajectory() {
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
 
     // The route runs from the start set to a hold near the top, by the scene's hold ids.
-    let scene = climb_scene::Scene::from_file(repo().join("scenes/pegboard.toml")).unwrap();
+    let scene = climb_scene::Scene::from_file(repo().join("scenes/pegboard_rhsa.toml")).unwrap();
     let route: Vec<String> = plan["route"]
         .as_array()
         .unwrap()
@@ -150,7 +150,7 @@ fn pegboard_plan_climbs_bottom_to_top_with_a_replayable_trajectory() {
         climb()
             .args([
                 "plan",
-                "scenes/pegboard.toml",
+                "scenes/pegboard_rhsa.toml",
                 "--out",
                 out2.to_str().unwrap()
             ])
@@ -230,7 +230,7 @@ fn pegboard_plan_with_the_3d_test_reports_torque_margins() {
     let r = climb()
         .args([
             "plan",
-            "scenes/pegboard.toml",
+            "scenes/pegboard_rhsa.toml",
             "--equilibrium",
             "spatial",
             "--out",

@@ -382,7 +382,7 @@ fn a_rerun_replaces_the_earlier_run_whole() {
     let d = scratch("rerun");
     let out = d.join("run");
     let o = out.to_str().unwrap();
-    let (code, err) = climb(&["run", "scenes/pegboard.toml", "--out", o, "--no-video"]);
+    let (code, err) = climb(&["run", "scenes/pegboard_rhsa.toml", "--out", o, "--no-video"]);
     assert_eq!(code, 0, "{err}");
     assert!(tree(&out).iter().any(|f| f.starts_with("frames/")));
     // A file of the user's beside the run (no output name) is kept.

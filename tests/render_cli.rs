@@ -56,7 +56,7 @@ fn render_and_compare(backend: &str) {
     let out_png = scratch(&format!("pegboard-{backend}.png"));
     let out = climb(&[
         "render",
-        "scenes/pegboard.toml",
+        "scenes/pegboard_rhsa.toml",
         "--time",
         "0",
         "--backend",
@@ -141,7 +141,7 @@ fn render_at_a_time_draws_the_simulated_grip_forces() {
 /// The tolerance is tight enough to see one ring fewer on the board.
 #[test]
 fn reference_tolerance_sees_one_missing_ring() {
-    let text = std::fs::read_to_string(repo().join("scenes/pegboard.toml")).unwrap();
+    let text = std::fs::read_to_string(repo().join("scenes/pegboard_rhsa.toml")).unwrap();
     let urdf = repo().join("urdf/khr3hv.urdf");
     let text = text.replace(
         "\"../urdf/khr3hv.urdf\"",
@@ -196,7 +196,7 @@ fn depth_writes_kinect_png_and_corner_file() {
     let png = scratch("depth.png");
     let out = climb(&[
         "depth",
-        "scenes/pegboard.toml",
+        "scenes/pegboard_rhsa.toml",
         "--out",
         png.to_str().unwrap(),
     ]);
@@ -261,7 +261,7 @@ fn detect_finds_the_scene_holds_in_the_rendered_depth_image() {
     let png = scratch("round-trip.png");
     let out = climb(&[
         "depth",
-        "scenes/pegboard.toml",
+        "scenes/pegboard_rhsa.toml",
         "--out",
         png.to_str().unwrap(),
     ]);
@@ -293,7 +293,7 @@ fn detect_finds_the_scene_holds_in_the_rendered_depth_image() {
         .iter()
         .map(|h| [h["x_mm"].as_f64().unwrap(), h["y_mm"].as_f64().unwrap()])
         .collect();
-    let scene = climb_scene::Scene::from_file(repo().join("scenes/pegboard.toml")).unwrap();
+    let scene = climb_scene::Scene::from_file(repo().join("scenes/pegboard_rhsa.toml")).unwrap();
     let truth = scene.holds();
     assert_eq!(found.len(), truth.len(), "found {found:?}");
     let mut worst: f64 = 0.0;
@@ -321,7 +321,7 @@ fn detect_finds_the_scene_holds_in_the_rendered_depth_image() {
 fn bad_input_exits_2_and_writes_nothing() {
     let png = scratch("never.png");
     // A camera whose up direction is its view direction names the key and its place.
-    let text = std::fs::read_to_string(repo().join("scenes/pegboard.toml")).unwrap();
+    let text = std::fs::read_to_string(repo().join("scenes/pegboard_rhsa.toml")).unwrap();
     let urdf = repo().join("urdf/khr3hv.urdf");
     let text = text.replace(
         "\"../urdf/khr3hv.urdf\"",
@@ -344,12 +344,18 @@ fn bad_input_exits_2_and_writes_nothing() {
     assert!(!png.exists());
     for args in [
         vec!["render", "scenes/missing.toml", "--out"],
-        vec!["render", "scenes/pegboard.toml", "--time=-1", "--out"],
-        vec!["render", "scenes/pegboard.toml", "--time", "nan", "--out"],
+        vec!["render", "scenes/pegboard_rhsa.toml", "--time=-1", "--out"],
+        vec![
+            "render",
+            "scenes/pegboard_rhsa.toml",
+            "--time",
+            "nan",
+            "--out",
+        ],
         vec!["depth", "scenes/missing.toml", "--out"],
         vec![
             "render",
-            "scenes/pegboard.toml",
+            "scenes/pegboard_rhsa.toml",
             "--width",
             "40000",
             "--out",

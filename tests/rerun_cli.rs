@@ -86,7 +86,7 @@ fn pegboard_recording_matches_its_trace() {
     let d = dir.to_str().unwrap();
     let out = climb(&[
         "run",
-        "scenes/pegboard.toml",
+        "scenes/pegboard_rhsa.toml",
         "--out",
         d,
         "--rerun",

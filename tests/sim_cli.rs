@@ -76,6 +76,8 @@ fn hang_writes_trace_events_summary_and_is_deterministic() {
         "wall_time_s",
         "max_tracking_error_rad",
         "max_torque_fraction",
+        "max_demand_fraction",
+        "saturated_s",
     ] {
         assert!(s[k].is_number(), "summary lacks {k}");
     }

@@ -35,7 +35,7 @@ fn climb(args: &[&str]) -> std::process::Output {
 }
 
 fn pegboard() -> Scene {
-    Scene::from_file(repo().join("scenes/pegboard.toml")).unwrap()
+    Scene::from_file(repo().join("scenes/pegboard_rhsa.toml")).unwrap()
 }
 
 const SEEDS: std::ops::Range<u64> = 0..8;
@@ -418,7 +418,8 @@ fn cli_writes_checkable_walls_with_a_relative_urdf_deterministically() {
 
 /// A pegboard "perturbed" with p = 0 is the shipped board in the generators' file form (fitted
 /// camera, defaults left out, no start holds): `climb run` must plan and climb it exactly as
-/// it climbs `scenes/pegboard.toml` — the generated settings change nothing in the physics.
+/// it climbs `scenes/pegboard.toml` (the default `--base`) — the generated settings change
+/// nothing in the planning or the physics.
 #[test]
 fn an_unperturbed_generated_pegboard_climbs_like_the_shipped_one() {
     let dir = tmp("climb");
@@ -441,8 +442,12 @@ fn an_unperturbed_generated_pegboard_climbs_like_the_shipped_one() {
         serde_json::from_slice(&std::fs::read(dir.join("run/summary.json")).unwrap()).unwrap();
     assert_eq!(v["reached_top"], true, "{v}");
     assert_eq!(v["fell"], false, "{v}");
-    assert_eq!(v["route"], serde_json::json!(["H23", "H17", "H12"]), "{v}");
-    assert_eq!(v["limb_moves"], 8, "{v}");
+    assert_eq!(
+        v["route"],
+        serde_json::json!(["H19", "H14", "H17", "H11", "H5", "H12"]),
+        "{v}"
+    );
+    assert_eq!(v["limb_moves"], 16, "{v}");
 }
 
 /// Image-plane position of a world point seen by a camera, as tangents (right, up) of the angle

@@ -28,7 +28,7 @@ def main():
     ap.add_argument("--runs", type=int, default=8, help="number of seeds (walls)")
     ap.add_argument("--p-move", type=float, default=0.3, help="probability a hold moves")
     ap.add_argument("--max-holes", type=int, default=1, help="largest move, grid holes")
-    ap.add_argument("--base", default=str(ROOT / "scenes/pegboard.toml"))
+    ap.add_argument("--base", default=str(ROOT / "scenes/pegboard_rhsa.toml"))
     ap.add_argument("--out", default="out/perturbed")
     a = ap.parse_args()
     out = pathlib.Path(a.out)

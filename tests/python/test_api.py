@@ -103,7 +103,7 @@ def test_simulator_state_shapes_and_grip_forces_carry_the_weight():
     sim = climb.Simulator(HANG)
     st = sim.step(round(1.0 / sim.dt_s))
     assert st.t_s == pytest.approx(1.0)
-    for name in ("q_rad", "qd_rad_s", "setpoints_rad", "torques_nm", "torque_fraction"):
+    for name in ("q_rad", "qd_rad_s", "setpoints_rad", "torques_nm", "torque_fraction", "demand_fraction"):
         a = getattr(st, name)
         assert a.shape == (22,) and a.dtype == np.float64, name
     assert st.root_pose.shape == (4, 4)
@@ -209,7 +209,7 @@ def test_scene_edit_validate_save(tmp_path):
 
 
 def test_wall_generators(tmp_path):
-    base = climb.Scene.load(ROOT / "scenes/pegboard.toml")
+    base = climb.Scene.load(ROOT / "scenes/pegboard_rhsa.toml")
     a = climb.Scene.perturbed_pegboard(base, 0.5, 2, seed=7)
     b = climb.Scene.perturbed_pegboard(base, 0.5, 2, seed=7)
     assert a.holds == b.holds and a.holds != base.holds
@@ -223,7 +223,7 @@ def test_wall_generators(tmp_path):
 
 
 def test_depth_render_and_detect():
-    w = climb.World.load(ROOT / "scenes/pegboard.toml")
+    w = climb.World.load(ROOT / "scenes/pegboard_rhsa.toml")
     depth, info = climb.render_depth(w)
     assert depth.shape == (480, 640) and depth.dtype == np.uint16
     c = info["corners_px"]
@@ -246,7 +246,7 @@ def test_render_frame():
 
 
 def test_plan_pegboard():
-    p = climb.plan(ROOT / "scenes/pegboard.toml")
+    p = climb.plan(ROOT / "scenes/pegboard_rhsa.toml")
     assert p.planner == "rhsa"
     assert p.route[-1] == "H12"
     assert p.trajectory.q_rad.shape == (len(p.trajectory.t_s), len(p.trajectory.joints))

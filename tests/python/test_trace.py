@@ -41,7 +41,7 @@ def test_simulate_hang_equals_cli_trace(tmp_path):
     assert len(r) == len(cols["t_s"])
     assert_bitwise_equal(r.trace, header, cols)
     cli_summary = json.load(open(out / "summary.json"))
-    for k in ("sim_time_s", "steps", "fell", "max_tracking_error_rad", "max_torque_fraction", "final_grips"):
+    for k in ("sim_time_s", "steps", "fell", "max_tracking_error_rad", "max_torque_fraction", "max_demand_fraction", "saturated_s", "final_grips"):
         assert r.summary[k] == cli_summary[k], k
 
 
@@ -49,8 +49,8 @@ def test_run_climb_pegboard_equals_cli(tmp_path):
     """The whole planned climb (`climb run`): the same trace, events and plan as the CLI."""
     cli_out = tmp_path / "cli"
     py_out = tmp_path / "py"
-    run_cli("run", ROOT / "scenes/pegboard.toml", "--out", cli_out, "--no-frames", "--no-video")
-    res = climb.run_climb(ROOT / "scenes/pegboard.toml", py_out, no_frames=True, no_video=True)
+    run_cli("run", ROOT / "scenes/pegboard_rhsa.toml", "--out", cli_out, "--no-frames", "--no-video")
+    res = climb.run_climb(ROOT / "scenes/pegboard_rhsa.toml", py_out, no_frames=True, no_video=True)
     assert res.ok and res.outcome == "done", res.message
     for name in ("trace.csv", "events.jsonl", "trajectory.json"):
         assert (py_out / name).read_bytes() == (cli_out / name).read_bytes(), name

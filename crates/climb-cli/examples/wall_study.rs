@@ -129,7 +129,10 @@ fn wall_args(family: &str, ladder_height_mm: f64, o: &Options) -> Vec<String> {
         "perturbed" => vec![
             "pegboard-perturbed".into(),
             "--base".into(),
-            repo().join("scenes/pegboard.toml").display().to_string(),
+            repo()
+                .join("scenes/pegboard_rhsa.toml")
+                .display()
+                .to_string(),
             "--p".into(),
             "0.3".into(),
             "--max-holes".into(),

@@ -7,8 +7,10 @@ use std::path::PathBuf;
 const DETECTION_TOL_MM: f64 = 5.0;
 
 fn pegboard() -> World {
-    World::from_file(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard.toml"))
-        .unwrap()
+    World::from_file(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard_rhsa.toml"),
+    )
+    .unwrap()
 }
 
 /// The Kinect round trip inside `climb run`: render the depth image, detect, keep the ids.

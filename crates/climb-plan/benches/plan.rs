@@ -1,5 +1,5 @@
 //! Planning benchmarks (harness = false): prints the median wall-clock time of the global
-//! planner (RHSA scan + Dijkstra) on `scenes/pegboard.toml` and on synthetic walls of 34,
+//! planner (RHSA scan + Dijkstra) on `scenes/pegboard_rhsa.toml` and on synthetic walls of 34,
 //! 100, 300 and 1,000 holds, and of the local planner on the pegboard.
 //!
 //! Synthetic walls keep the pegboard's hold density (34 holds on a 910 mm board): the board's
@@ -62,7 +62,7 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let budget = Duration::from_millis(if quick { 200 } else { 2000 });
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let scene = Scene::from_file(root.join("scenes/pegboard.toml")).expect("pegboard scene");
+    let scene = Scene::from_file(root.join("scenes/pegboard_rhsa.toml")).expect("pegboard scene");
     let model =
         Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).expect("robot model");
     let pl = &scene.planning;
@@ -96,7 +96,7 @@ fn main() {
     });
     println!(
         "{:<28} {:>7} {:>10} {:>8} {:>6} {:>9.3} ms  ({runs} runs)",
-        "scenes/pegboard.toml",
+        "scenes/pegboard_rhsa.toml",
         holds.len(),
         map.scan_points,
         map.v.len(),

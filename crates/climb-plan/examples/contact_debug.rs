@@ -16,10 +16,10 @@ fn main() {
     let seed: u64 = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
     let scene = match a.get(1).map(String::as_str).unwrap_or("random") {
         "perturbed" => {
-            let base = Scene::from_file(root.join("scenes/pegboard.toml")).unwrap();
+            let base = Scene::from_file(root.join("scenes/pegboard_rhsa.toml")).unwrap();
             walls::perturbed_pegboard(&base, 0.3, 2, seed, &urdf).unwrap()
         }
-        "pegboard" => Scene::from_file(root.join("scenes/pegboard.toml")).unwrap(),
+        "pegboard" => Scene::from_file(root.join("scenes/pegboard_rhsa.toml")).unwrap(),
         "ladder-pairs" => walls::ladder(1500.0, 70.0, LadderPattern::Pairs, seed, &urdf).unwrap(),
         "ladder-staggered" => {
             walls::ladder(1500.0, 70.0, LadderPattern::Staggered, seed, &urdf).unwrap()

@@ -790,7 +790,7 @@ mod tests {
 
     fn pegboard() -> (ClimbingRobot, climb_scene::World) {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let world = climb_scene::World::from_file(root.join("scenes/pegboard.toml")).unwrap();
+        let world = climb_scene::World::from_file(root.join("scenes/pegboard_rhsa.toml")).unwrap();
         let model = Model::from_urdf_file(&world.urdf_path, &LoadOptions::default()).unwrap();
         (ClimbingRobot::new(model).unwrap(), world)
     }

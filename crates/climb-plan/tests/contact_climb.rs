@@ -163,7 +163,7 @@ fn ladder_3_m_whole() {
 #[test]
 fn shipped_pegboard() {
     let dir = tmp();
-    let mut scene = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
+    let mut scene = Scene::from_file(root().join("scenes/pegboard_rhsa.toml")).unwrap();
     scene.name = "pegboard_contact".into();
     run(&scene, &dir, None);
 }
@@ -171,7 +171,7 @@ fn shipped_pegboard() {
 /// The shipped pegboard with each hold moved by one or two grid holes (probability 0.3 per
 /// hold, a fixed seed per wall; holds that would land on another are left in place).
 fn perturbed_pegboard(seed: u64) -> (f64, Vec<(f64, f64)>) {
-    let scene = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
+    let scene = Scene::from_file(root().join("scenes/pegboard_rhsa.toml")).unwrap();
     let mut state = seed
         .wrapping_mul(6364136223846793005)
         .wrapping_add(1442695040888963407);

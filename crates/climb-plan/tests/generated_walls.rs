@@ -223,7 +223,7 @@ fn judge(family: &str, res: &[(String, Outcome)], min_fraction: f64) {
 
 #[test]
 fn perturbed_pegboards() {
-    let base = Scene::from_file(root().join("scenes/pegboard.toml")).unwrap();
+    let base = Scene::from_file(root().join("scenes/pegboard_rhsa.toml")).unwrap();
     let scenes = seeds()
         .into_iter()
         .map(|seed| {

@@ -67,10 +67,17 @@ impl PyState {
         vector(py, self.s.torques_nm.clone())
     }
 
-    /// |commanded torque| / available torque per servo (> 1: clamped): shape (dof,).
+    /// |applied torque| / available torque per servo (≤ 1; 1 when saturated): shape (dof,).
     #[getter]
     fn torque_fraction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vector(py, self.s.torque_fraction.clone())
+    }
+
+    /// |commanded torque| / available torque per servo, before the clamp (> 1: the law asked
+    /// for more than the motor had): shape (dof,).
+    #[getter]
+    fn demand_fraction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, self.s.demand_fraction.clone())
     }
 
     /// Pose of the root link (``pelvis``): shape (4, 4).

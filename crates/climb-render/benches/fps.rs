@@ -35,7 +35,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let scene = Scene::from_file(root.join("scenes/pegboard.toml")).expect("pegboard scene");
+    let scene = Scene::from_file(root.join("scenes/pegboard_rhsa.toml")).expect("pegboard scene");
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).expect("robot");
     let pose =
         climb_render::initial_pose(&climb_scene::World::from_scene(&scene), &model).expect("pose");

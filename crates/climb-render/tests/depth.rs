@@ -28,7 +28,7 @@ fn check_backend(backend: BackendPreference) {
     let Some(mut r) = common::renderer(backend, RendererOptions::default()) else {
         return;
     };
-    let mut scene = Scene::from_file(common::root().join("scenes/pegboard.toml")).unwrap();
+    let mut scene = Scene::from_file(common::root().join("scenes/pegboard_rhsa.toml")).unwrap();
     // The pegboard's holds are symmetric left–right; one more near the left edge makes a
     // mirrored image fail.
     scene.wall.holds.push(climb_scene::HoldSpec {
@@ -134,7 +134,7 @@ fn kinect_depth_matches_ray_casts_gl() {
 /// (X_new = 640 − X) brings them back to the left.
 #[test]
 fn image_is_mirrored_like_the_kinect() {
-    let scene = Scene::from_file(common::root().join("scenes/pegboard.toml")).unwrap();
+    let scene = Scene::from_file(common::root().join("scenes/pegboard_rhsa.toml")).unwrap();
     let kinect = KinectCamera::from_scene(&scene.camera).unwrap();
     let c = kinect
         .board_corners(&climb_scene::World::from_scene(&scene).wall)

@@ -22,7 +22,7 @@ fn robot_and_overlays_land_where_the_kinematics_put_them() {
     let Some(mut r) = common::renderer(BackendPreference::Auto, options) else {
         return;
     };
-    let scene = Scene::from_file(common::root().join("scenes/pegboard.toml")).unwrap();
+    let scene = Scene::from_file(common::root().join("scenes/pegboard_rhsa.toml")).unwrap();
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).unwrap();
     let pose = climb_render::initial_pose(&climb_scene::World::from_scene(&scene), &model).unwrap();
     let links = model.link_poses(&pose.world_from_root, &pose.q).unwrap();

@@ -68,7 +68,7 @@ fn divergence_is_located_and_sized() {
 #[test]
 fn cog_plot_is_a_png() {
     let world = climb_scene::World::from_file(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard_rhsa.toml"),
     )
     .unwrap();
     let ctx = PlotContext {

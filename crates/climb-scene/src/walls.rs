@@ -253,7 +253,7 @@ impl Grid {
 }
 
 /// A scene of the given board with the generators' defaults: the pegboard's simulation step
-/// (5 ms, one substep, as `scenes/pegboard.toml`), the default planner settings, a camera and
+/// (5 ms, one substep, as `scenes/pegboard_rhsa.toml`), the default planner settings, a camera and
 /// Kinect fitted to the board, no start holds and no trajectory.
 fn blank_scene(name: String, urdf: &Path, width_mm: f64, height_mm: f64, pitch_mm: f64) -> Scene {
     Scene {

@@ -59,7 +59,7 @@ fn shipped_scenes_load() {
 
 #[test]
 fn pegboard_has_34_holds_numbered_from_the_top_left() {
-    let s = Scene::from_file(repo().join("scenes/pegboard.toml")).unwrap();
+    let s = Scene::from_file(repo().join("scenes/pegboard_rhsa.toml")).unwrap();
     let holds = s.holds();
     assert_eq!(holds.len(), 34);
     assert_eq!((s.wall.width_mm, s.wall.height_mm), (910.0, 910.0));

@@ -78,9 +78,15 @@ pub struct RunSummary {
     pub fall_reason: Option<String>,
     /// Largest |setpoint − position| over all joints and samples, rad.
     pub max_tracking_error_rad: f64,
-    /// Largest |commanded torque| / available torque at the joint's speed, before the clamp
-    /// (see `SimState::torque_fraction`).
+    /// Largest share of a servo's torque–speed line it used: |applied torque| / available
+    /// torque at the joint's speed (see `SimState::torque_fraction`); ≤ 1 by construction,
+    /// 1 when a servo saturated.
     pub max_torque_fraction: f64,
+    /// Largest |commanded torque| / available torque, before the clamp
+    /// (`SimState::demand_fraction`): above 1 the PD law asked for more than the motor had.
+    pub max_demand_fraction: f64,
+    /// Simulated time during which at least one servo was saturated (demand above 1), s.
+    pub saturated_s: f64,
     /// Largest CoG distance from its start, m.
     pub max_cog_drift_m: f64,
     /// Grips holding at the end, limb → hold.
@@ -206,6 +212,8 @@ pub struct Replayer {
     cog0: nalgebra::Point3<f64>,
     max_err: f64,
     max_frac: f64,
+    max_demand: f64,
+    saturated_steps: u64,
     max_drift: f64,
     fell: bool,
     fall_reason: Option<String>,
@@ -264,6 +272,8 @@ impl Replayer {
             cog0,
             max_err: 0.0,
             max_frac: 0.0,
+            max_demand: 0.0,
+            saturated_steps: 0,
             max_drift: 0.0,
             fell: false,
             fall_reason: None,
@@ -465,6 +475,10 @@ impl Replayer {
             for d in 0..s.q.len() {
                 self.max_err = self.max_err.max((s.setpoints[d] - s.q[d]).abs());
                 self.max_frac = self.max_frac.max(s.torque_fraction[d]);
+                self.max_demand = self.max_demand.max(s.demand_fraction[d]);
+            }
+            if s.demand_fraction.iter().any(|&f| f > 1.0) {
+                self.saturated_steps += 1;
             }
             self.max_drift = self.max_drift.max((s.cog - self.cog0).norm());
             self.fall_reason = fall(&model, &s);
@@ -528,6 +542,8 @@ impl Replayer {
             fall_reason: self.fall_reason,
             max_tracking_error_rad: self.max_err,
             max_torque_fraction: self.max_frac,
+            max_demand_fraction: self.max_demand,
+            saturated_s: self.saturated_steps as f64 * self.model.dt_s,
             max_cog_drift_m: self.max_drift,
             final_grips: Limb::ALL
                 .iter()

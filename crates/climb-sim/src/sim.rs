@@ -43,9 +43,14 @@ pub struct SimState {
     /// Torque each servo applied during the last step: its PD law with the feed-forward at the
     /// end-of-step state, clamped to the DC-motor line at the start-of-step speed, N·m.
     pub torques_nm: Vec<f64>,
-    /// |commanded torque| / available torque at that speed, per servo, before the clamp
-    /// (> 1: the law asked for more than the motor has, and it gave what it has).
+    /// |applied torque| / available torque at that speed, per servo: the share of its
+    /// torque–speed line the servo used, ≤ 1 by construction (the applied torque is clamped to
+    /// the line); 1 when it gave all it had.
     pub torque_fraction: Vec<f64>,
+    /// |commanded torque| / available torque, per servo, before the clamp: what the PD law with
+    /// its feed-forward asked for (> 1: more than the motor had, so it saturated and tracking
+    /// lagged).
+    pub demand_fraction: Vec<f64>,
     /// Pose of the root link (`pelvis`).
     pub world_from_root: Isometry3<f64>,
     /// Pose of every model link (index = `LinkId.0`), from the model's kinematics at `q`.
@@ -139,8 +144,10 @@ pub struct Sim {
     grips: [Grip; 4],
     /// Torque each servo applied in the last step, N·m.
     torques: Vec<f64>,
-    /// |law| / available torque of the last step.
+    /// |applied| / available torque of the last step (≤ 1).
     torque_fraction: Vec<f64>,
+    /// |law| / available torque of the last step (the demand, before the clamp).
+    demand_fraction: Vec<f64>,
     /// Simulated time, s, and steps taken.
     t: f64,
     steps: u64,
@@ -195,6 +202,7 @@ impl Sim {
             grips: Default::default(),
             torques: vec![0.0; n],
             torque_fraction: vec![0.0; n],
+            demand_fraction: vec![0.0; n],
             t: 0.0,
             steps: 0,
             events: Vec::new(),
@@ -401,14 +409,19 @@ impl Sim {
             let law = s.kp_nm_per_rad * (c.position_rad - q1[d])
                 + s.kd_nm_s_per_rad * (c.velocity_rad_s - qd1[d]);
             let max = s.available_torque(qd[d], law);
-            self.torques[d] = law.clamp(-max, max);
-            self.torque_fraction[d] = if max > 0.0 {
-                law.abs() / max
+            let applied = law.clamp(-max, max);
+            self.torques[d] = applied;
+            // A servo with nothing left (at its no-load speed) that is asked for torque uses
+            // all it has: fraction 1, demand unbounded.
+            let (used, demand) = if max > 0.0 {
+                (applied.abs() / max, law.abs() / max)
             } else if law == 0.0 {
-                0.0
+                (0.0, 0.0)
             } else {
-                f64::INFINITY
+                (1.0, f64::INFINITY)
             };
+            self.torque_fraction[d] = used.min(1.0);
+            self.demand_fraction[d] = demand;
         }
         self.engine.check_finite(m.model(), &before, dt, self.t)?;
 
@@ -483,6 +496,7 @@ impl Sim {
             setpoints: self.controller.setpoints.clone(),
             torques_nm: self.torques.clone(),
             torque_fraction: self.torque_fraction.clone(),
+            demand_fraction: self.demand_fraction.clone(),
             world_from_root: base,
             world_from_links: poses,
             cog,

@@ -58,9 +58,10 @@ fn static_hang_carries_the_weight_and_stays_still_for_10_s() {
     assert!(drift < COG_DRIFT_TOL_M, "CoG drifted {drift} m");
     // The torque–speed line: the commanded torque never asks more than the motor can give.
     assert!(
-        out.summary.max_torque_fraction <= 1.0,
-        "a servo saturated: {}",
-        out.summary.max_torque_fraction
+        out.summary.max_demand_fraction <= 1.0 && out.summary.saturated_s == 0.0,
+        "a servo saturated: demand {}, {} s",
+        out.summary.max_demand_fraction,
+        out.summary.saturated_s
     );
     for s in &out.samples {
         for (d, sv) in out.samples[0].q.iter().enumerate().map(|(d, _)| (d, d)) {

@@ -60,7 +60,11 @@ fn reach_ends_with_the_right_hand_on_the_new_hold() {
         f < UNLOADED_SHARE * weight,
         "right hand still carries {f} N"
     );
-    assert!(out.summary.max_torque_fraction <= 1.0);
+    assert!(
+        out.summary.max_demand_fraction <= 1.0,
+        "a servo was asked past its torque–speed line: {}",
+        out.summary.max_demand_fraction
+    );
 }
 
 #[test]

@@ -77,10 +77,29 @@ fn torque_speed_line_caps_joint_speed() {
     sim.set_targets(&q).unwrap();
     let omega0 = sim.model().servos[d].no_load_speed_rad_s;
     let mut peak: f64 = 0.0;
+    let (mut used, mut demand): (f64, f64) = (0.0, 0.0);
     for _ in 0..(0.6 / sim.dt()) as usize {
-        sim.step().unwrap();
-        peak = peak.max(sim.state().qd[d].abs());
+        let s = sim.step().unwrap();
+        peak = peak.max(s.qd[d].abs());
+        demand = demand.max(s.demand_fraction[d]);
+        for (f, tau) in s.torque_fraction.iter().zip(&s.torques_nm) {
+            assert!(
+                *f <= 1.0,
+                "a logged torque fraction {f} above the line ({tau} N·m)"
+            );
+        }
+        used = used.max(s.torque_fraction[d]);
     }
+    // A 2 rad step asks far more than the motor has: the law's demand is past the line, the
+    // servo gives all the line allows (fraction 1) and no more.
+    assert!(
+        demand > 1.0,
+        "the step should saturate the servo: demand {demand}"
+    );
+    assert!(
+        (used - 1.0).abs() < 1e-12,
+        "a saturated servo uses its whole line: {used}"
+    );
     println!(
         "a 2 rad step on the shoulder peaks at {peak:.3} rad/s (no-load speed {omega0} rad/s)"
     );

@@ -18,7 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 
 /// A sweep file beside the pegboard scene's absolute path.
 fn write_sweep(dir: &Path, body: &str) -> PathBuf {
-    let scene = std::fs::canonicalize(repo().join("scenes/pegboard.toml")).unwrap();
+    let scene = std::fs::canonicalize(repo().join("scenes/pegboard_rhsa.toml")).unwrap();
     let text = format!("base_scene = {:?}\n{body}", scene.display().to_string());
     let p = dir.join("sweep.toml");
     std::fs::write(&p, text).unwrap();

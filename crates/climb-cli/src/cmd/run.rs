@@ -156,7 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     println!(
-        "ok: {:.2} s simulated in {:.2} s ({:.1} ms per simulated s, {} steps of {} ms); grips {}; max tracking error {:.2e} rad; max torque fraction {:.3}; {} frames; total {:.2} s -> {dir}",
+        "ok: {:.2} s simulated in {:.2} s ({:.1} ms per simulated s, {} steps of {} ms); grips {}; max tracking error {:.2e} rad; max torque fraction {:.3} (demand {:.3}, saturated {:.2} s); {} frames; total {:.2} s -> {dir}",
         s.sim_time_s,
         s.wall_time_s,
         s.ms_per_sim_s,
@@ -165,6 +165,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         grips.join(" "),
         s.max_tracking_error_rad,
         s.max_torque_fraction,
+        s.max_demand_fraction,
+        s.saturated_s,
         c.frames.len(),
         c.timings.total_s,
     );

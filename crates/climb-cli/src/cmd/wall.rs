@@ -47,7 +47,8 @@ struct Output {
 
 #[derive(clap::Args)]
 struct Perturbed {
-    /// The pegboard to perturb.
+    /// The pegboard to perturb (its board, servos, simulation, planning and outputs are kept:
+    /// the shipped one is planned by the contact planner, row by row).
     #[arg(long, default_value = "scenes/pegboard.toml")]
     base: PathBuf,
     /// Probability that a hold moves.

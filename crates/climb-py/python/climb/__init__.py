@@ -8,7 +8,7 @@ millimetres and degrees only where a scene file speaks them (``x_mm``, ``joints_
 Quick start::
 
     import climb
-    world = climb.World.load("scenes/pegboard.toml")
+    world = climb.World.load("scenes/pegboard_rhsa.toml")
     sim = climb.Simulator(world)
     state = sim.step(1000)             # one simulated second at dt = 1 ms
     print(state.cog_m, state.grip_forces_n)

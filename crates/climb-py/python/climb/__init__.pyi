@@ -261,7 +261,10 @@ class State:
         """Shape (dof,)."""
     @property
     def torque_fraction(self) -> _F64:
-        """Shape (dof,)."""
+        """|applied| / available torque (<= 1), shape (dof,)."""
+    @property
+    def demand_fraction(self) -> _F64:
+        """|commanded| / available torque before the clamp, shape (dof,)."""
     @property
     def root_pose(self) -> _F64:
         """Shape (4, 4)."""
