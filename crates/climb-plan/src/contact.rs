@@ -401,8 +401,19 @@ pub const SAMPLE_STEP_RAD: f64 = 0.15;
 pub const MAX_WAYPOINT_DT_S: f64 = 0.1;
 /// Shortest duration of a moving phase, s (the servos lag their setpoints under load).
 pub const MIN_PHASE_S: f64 = 0.4;
-/// Time the free limb waits on its new ring before the grip event, s.
-pub const GRIP_DWELL_S: f64 = 0.3;
+/// Time the free limb waits on its new ring before the grip event, s. The simulator anchors a
+/// grip where the limb is when it engages, so a limb still short of its ring stays off
+/// centre and the body carries the offset into every later move. On a perturbed pegboard
+/// (seed 7) after a fast swing the hand was still 13.3, 7.9 and 6.2 mm short of the ring
+/// 0.3, 0.1 and 0 s before a 0.3 s dwell ended (joint errors decaying from 0.015 to
+/// 0.007 rad, a time constant of about 0.3 s); the offsets of the later grips added up
+/// to a 16.1 mm miss (capture radius 15 mm). With three time constants (and the slower
+/// approach, [`APPROACH_MIN_S`]) the grips of that climb engaged 0.0–1.8 mm off their rings.
+pub const GRIP_DWELL_S: f64 = 0.9;
+/// Shortest duration of the approach onto the new ring, s: twice [`MIN_PHASE_S`], so that
+/// the last millimetres come in slowly and the servos end it with little lag (see
+/// [`GRIP_DWELL_S`]).
+pub const APPROACH_MIN_S: f64 = 0.8;
 /// Margin on the simulator's load ramps, s.
 pub const RAMP_MARGIN_S: f64 = 0.1;
 
@@ -1012,6 +1023,8 @@ struct MoveBuilder<'c, 'a> {
     samples: Vec<Sample>,
     /// A limb moving free in joint space (no target) during the phase.
     free: Option<usize>,
+    /// Shortest duration of the next phases, s ([`MIN_PHASE_S`] but for the approach).
+    min_phase_s: f64,
 }
 
 impl MoveBuilder<'_, '_> {
@@ -1041,7 +1054,7 @@ impl MoveBuilder<'_, '_> {
         let (b0, q0) = (self.base, self.q.clone());
         let n = ((path_len_m / SAMPLE_STEP_M).ceil() as usize)
             .max((max_dq(&q0, q_end) / SAMPLE_STEP_RAD).ceil() as usize)
-            .max((MIN_PHASE_S / MAX_WAYPOINT_DT_S).ceil() as usize);
+            .max((self.min_phase_s / MAX_WAYPOINT_DT_S).ceil() as usize);
         let speed = self.c.rules.speed_rad_s();
         for k in 1..=n {
             let s = ease(k as f64 / n as f64);
@@ -1094,7 +1107,7 @@ impl MoveBuilder<'_, '_> {
                 }
             }
             self.c.test(&pose, held).map_err(|e| self.fail(phase, e))?;
-            let dt = (MIN_PHASE_S / n as f64).max(max_dq(&self.q, &pose.q) / speed);
+            let dt = (self.min_phase_s / n as f64).max(max_dq(&self.q, &pose.q) / speed);
             self.t += dt;
             // Waypoints at most MAX_WAYPOINT_DT_S apart (on the linear segment replayed).
             let parts = (dt / MAX_WAYPOINT_DT_S - 1e-9).ceil().max(1.0) as usize;
@@ -1262,6 +1275,7 @@ impl Checker<'_> {
             t: 0.0,
             samples: Vec::new(),
             free: None,
+            min_phase_s: MIN_PHASE_S,
         };
         let fail = |phase: &str, test: FailedTest, detail: String| Blocked {
             limb: LIMBS[limb].into(),
@@ -1452,6 +1466,7 @@ impl Checker<'_> {
                 return Err(last.unwrap_or(e));
             }
         }
+        mb.min_phase_s = APPROACH_MIN_S;
         mb.phase(
             "approach",
             reach.base,
@@ -1460,6 +1475,7 @@ impl Checker<'_> {
             &|s| with(new + back_new * (1.0 - s)),
             &held3,
         )?;
+        mb.min_phase_s = MIN_PHASE_S;
         mb.hold_still(GRIP_DWELL_S);
         let grip_t = mb.t;
         mb.hold_still(self.rules.load_ramp_s.max(self.rules.hook_seat_s) + RAMP_MARGIN_S);

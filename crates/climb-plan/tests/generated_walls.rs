@@ -162,35 +162,12 @@ fn survey(tag: &str, scenes: Vec<Scene>) -> Vec<(String, Outcome)> {
         .collect()
 }
 
-/// Plans the simulator does not execute, by family and seed, measured 15 Dec 2026 and not
-/// yet fixed in the planner's model (issue 10 wants none): printed, not failed on. Any other
-/// plan that does not climb fails the test.
-const KNOWN_EXECUTION_FAILURES: &[(&str, u64, &str)] = &[(
-    "perturbed pegboards",
-    7,
-    "the right hook arrives 16.1 mm from its ring (capture radius 15 mm) at 56.6 s: the servos lag the planned approach",
-)];
-
-fn known_failure(family: &str, name: &str) -> Option<&'static str> {
-    KNOWN_EXECUTION_FAILURES
-        .iter()
-        .find(|(f, seed, _)| *f == family && name.ends_with(&format!("seed {seed})")))
-        .map(|k| k.2)
-}
-
-/// Every plan climbed (but the [`KNOWN_EXECUTION_FAILURES`]); at least `min_fraction` of the
-/// walls planned.
+/// Every plan climbed; at least `min_fraction` of the walls planned.
 fn judge(family: &str, res: &[(String, Outcome)], min_fraction: f64) {
     let failed: Vec<String> = res
         .iter()
         .filter_map(|(n, o)| match o {
-            Outcome::Failed(e) => match known_failure(family, n) {
-                Some(why) => {
-                    eprintln!("{n}: KNOWN EXECUTION FAILURE ({why}): {e}");
-                    None
-                }
-                None => Some(format!("{n}: {e}")),
-            },
+            Outcome::Failed(e) => Some(format!("{n}: {e}")),
             _ => None,
         })
         .collect();
