@@ -1023,7 +1023,9 @@ struct MoveBuilder<'c, 'a> {
     samples: Vec<Sample>,
     /// A limb moving free in joint space (no target) during the phase.
     free: Option<usize>,
-    /// Shortest duration of the next phases, s ([`MIN_PHASE_S`] but for the approach).
+    /// Shortest duration of the next phases, s ([`MIN_PHASE_S`] but for the approach). A
+    /// longer phase is not sampled more densely: its waypoints between the checked samples
+    /// are interpolated (the checks cost planning time).
     min_phase_s: f64,
 }
 
@@ -1054,7 +1056,7 @@ impl MoveBuilder<'_, '_> {
         let (b0, q0) = (self.base, self.q.clone());
         let n = ((path_len_m / SAMPLE_STEP_M).ceil() as usize)
             .max((max_dq(&q0, q_end) / SAMPLE_STEP_RAD).ceil() as usize)
-            .max((self.min_phase_s / MAX_WAYPOINT_DT_S).ceil() as usize);
+            .max((MIN_PHASE_S / MAX_WAYPOINT_DT_S).ceil() as usize);
         let speed = self.c.rules.speed_rad_s();
         for k in 1..=n {
             let s = ease(k as f64 / n as f64);
