@@ -164,7 +164,7 @@ fn check(dir: &Path, why: &str) -> Held {
     let scene = s["scene"].as_str().unwrap();
     let planned = s["planned"].as_bool().unwrap();
     match scene {
-        "pegboard" => assert!(planned, "{why}: the pegboard climb is planned"),
+        "pegboard_rhsa" => assert!(planned, "{why}: the pegboard climb is planned"),
         "hang" => assert!(!planned, "{why}: the hang is not planned"),
         other => panic!("{why}: unknown scene {other}"),
     }
@@ -192,7 +192,7 @@ fn check(dir: &Path, why: &str) -> Held {
         "{why}: frames on disk differ from the summary's"
     );
     assert_eq!(
-        scene == "pegboard",
+        scene == "pegboard_rhsa",
         !frames.is_empty(),
         "{why}: frames belong to the pegboard run only"
     );
