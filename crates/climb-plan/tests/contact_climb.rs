@@ -72,9 +72,9 @@ fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunRecord, partial:
     assert!(bad.is_empty(), "{name}: {bad:?}");
     assert!(!out.summary.fell, "{name}: fell");
     assert!(
-        out.summary.max_torque_fraction <= 1.0,
-        "{name}: torque fraction {}",
-        out.summary.max_torque_fraction
+        out.summary.max_demand_fraction <= 1.0,
+        "{name}: a servo was asked past its torque–speed line: {}",
+        out.summary.max_demand_fraction
     );
     let top = contact::top_row_ids(scene);
     if partial {

@@ -81,10 +81,10 @@ fn climb(model: &Model, scene: &Scene, _dir: &Path) -> Outcome {
     if !bad.is_empty() || out.summary.fell {
         return Outcome::Failed(format!("{bad:?}"));
     }
-    if out.summary.max_torque_fraction > 1.0 {
+    if out.summary.max_demand_fraction > 1.0 {
         return Outcome::Failed(format!(
-            "torque fraction {:.3}",
-            out.summary.max_torque_fraction
+            "a servo asked past its torque–speed line: demand {:.3}",
+            out.summary.max_demand_fraction
         ));
     }
     let top = contact::top_row_ids(scene);
