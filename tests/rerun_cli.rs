@@ -49,7 +49,14 @@ const NO_SDK: i32 = 3;
 /// Run the Python check on a run's folder; false when it was skipped (no SDK, not under CI).
 fn python_check(dir: &Path) -> bool {
     let script = repo().join("tests/rerun_check.py");
-    let out = match Command::new(python()).arg(&script).arg(dir).output() {
+    let urdf = repo().join("urdf/khr3hv.urdf");
+    let out = match Command::new(python())
+        .arg(&script)
+        .arg(dir)
+        .arg("--urdf")
+        .arg(&urdf)
+        .output()
+    {
         Ok(o) => o,
         Err(e) => {
             assert!(!under_ci(), "CI=true and `{}` cannot run: {e}", python());
