@@ -634,7 +634,7 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
                 .iter()
                 .map(|(l, h)| (l.name().to_string(), h.clone()))
                 .collect();
-            let phase = serde_json::to_value(&s.phase)
+            let phase = serde_json::to_value(s.phase)
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_string))
                 .unwrap_or_else(|| format!("{:?}", s.phase));
