@@ -1,16 +1,17 @@
 //! Benchmark of the four-grip hang (`scenes/hang.toml`) on one core (issue 12): per (dt,
-//! substeps, PGS iterations) the thread's CPU time per step and per simulated second, the wall
-//! time, and the accuracy each buys — the largest deviation of the CoG trace from a reference
-//! run at dt = 0.25 ms; then a profile of a step; then, when the Python package `mujoco` is
-//! importable, the same hang in MuJoCo from the same URDF (`mujoco_hang.py` beside this file),
-//! and as the last line climb/MuJoCo CPU per simulated second at equal accuracy. Medians of
-//! `REPEATS` runs; asserts nothing.
-//!
-//! The PGS iteration count is the compiled-in `SOLVER_PGS_ITERATIONS` (the simulator takes no
-//! option for it); rows for other counts come from rebuilding with the constant changed.
+//! substeps, PGS iterations) the thread's CPU time per step and per simulated second on the
+//! patched multibody (`vendor/README.md`) and on pristine rapier3d 0.36.1's dense algorithms
+//! (`SimOptions::pristine_rapier`, the same binary and process, so the speed-up is a ratio on
+//! one machine), the wall time, and the accuracy each buys — the largest deviation of the CoG
+//! trace from a reference run at dt = 0.25 ms; then a profile of a step; then, when the
+//! Python package `mujoco` is importable, the same hang in MuJoCo from the same URDF
+//! (`mujoco_hang.py` beside this file), and as the last line climb/MuJoCo CPU per simulated
+//! second at equal accuracy. Medians of `REPEATS` runs, patched and pristine interleaved;
+//! asserts nothing.
 //!
 //! `cargo bench -p climb-sim --bench hang [-- SECONDS REPEATS]` (defaults 2 s, 3 runs);
-//! `CLIMB_BENCH_KEEP=1` keeps the JSON handed to `mujoco_hang.py` (in the temp folder).
+//! `-- profile` runs only the scene's own setting (for `perf record`); `CLIMB_BENCH_KEEP=1`
+//! keeps the JSON handed to `mujoco_hang.py` (in the temp folder).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -19,7 +20,7 @@ use std::process::Command;
 use climb_model::{LoadOptions, Model};
 use climb_scene::{LIMBS, Scene};
 use climb_sim::engine::SOLVER_PGS_ITERATIONS;
-use climb_sim::{Sim, StepProfile};
+use climb_sim::{Sim, SimOptions, StepProfile};
 use nalgebra::{Point3, Vector3};
 
 /// The reference run's time step, s (issue 6).
@@ -29,18 +30,25 @@ const REFERENCE_DT_S: f64 = 0.00025;
 const ACCURACY_M: f64 = 1e-5;
 /// Foot share of the weight in the feed-forward (climb-sim's `FOOT_WEIGHT_SHARE`).
 const FOOT_SHARE: f64 = climb_sim::controller::FOOT_WEIGHT_SHARE;
-/// The (dt s, substeps) rows.
-const CONFIGS: [(f64, usize); 10] = [
-    (0.001, 1),
-    (0.002, 1),
-    (0.004, 1),
-    (0.005, 1),
-    (0.008, 1),
-    (0.01, 1),
-    (0.02, 1),
-    (0.005, 2),
-    (0.01, 2),
-    (0.01, 4),
+/// The (dt s, substeps, PGS iterations) rows: dt at the scenes' iteration count, then the
+/// iteration count at the coarse steps where it decides the accuracy.
+const CONFIGS: [(f64, usize, usize); 16] = [
+    (0.001, 1, SOLVER_PGS_ITERATIONS),
+    (0.002, 1, SOLVER_PGS_ITERATIONS),
+    (0.004, 1, SOLVER_PGS_ITERATIONS),
+    (0.005, 1, SOLVER_PGS_ITERATIONS),
+    (0.008, 1, SOLVER_PGS_ITERATIONS),
+    (0.01, 1, SOLVER_PGS_ITERATIONS),
+    (0.02, 1, SOLVER_PGS_ITERATIONS),
+    (0.005, 2, SOLVER_PGS_ITERATIONS),
+    (0.01, 2, SOLVER_PGS_ITERATIONS),
+    (0.01, 4, SOLVER_PGS_ITERATIONS),
+    (0.01, 1, 16),
+    (0.01, 1, 24),
+    (0.01, 1, 48),
+    (0.01, 1, 64),
+    (0.02, 1, 64),
+    (0.02, 1, 128),
 ];
 
 /// The CoG is sampled this often, s (every dt of the table divides it).
@@ -50,17 +58,27 @@ const SAMPLE_S: f64 = 0.04;
 fn run(
     model: &Model,
     scene: &Scene,
-    dt: f64,
-    substeps: usize,
+    setting: Setting,
     seconds: f64,
     profile: bool,
 ) -> (Vec<Point3<f64>>, Times, Option<StepProfile>) {
+    let Setting {
+        dt,
+        substeps,
+        iterations,
+        pristine,
+    } = setting;
     let mut scene = scene.clone();
     scene.simulation.dt_s = dt;
     scene.simulation.substeps = substeps;
     let world = climb_scene::World::from_scene(&scene);
     let robot = climb_robot::ClimbingRobot::new(model.clone()).expect("a climbing robot");
-    let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())
+    let options = SimOptions {
+        pgs_iterations: iterations,
+        pristine_rapier: pristine,
+        ..Default::default()
+    };
+    let sim_model = climb_sim::SimModel::new(&world, &robot, options)
         .expect("hang builds")
         .shared();
     let start = world.start_state(&robot).expect("hang start");
@@ -91,6 +109,16 @@ fn run(
     (cog, times, sim.profile().cloned())
 }
 
+/// One simulator setting.
+#[derive(Debug, Clone, Copy)]
+struct Setting {
+    dt: f64,
+    substeps: usize,
+    iterations: usize,
+    /// Pristine rapier3d 0.36.1's dense multibody algorithms instead of the patch's.
+    pristine: bool,
+}
+
 struct Times {
     wall_s: f64,
     /// CPU time of this thread (Linux `/proc/thread-self/schedstat`): unlike the wall time it
@@ -113,6 +141,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 struct Row {
     label: String,
     cpu_ms_per_s: f64,
+    /// The same setting on pristine rapier's algorithms (climb's rows only).
+    pristine_cpu_ms_per_s: Option<f64>,
     dev_m: f64,
 }
 
@@ -140,68 +170,108 @@ fn main() {
 
 fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) -> Vec<Row> {
     println!(
-        "four-grip hang, {seconds} s simulated, median of {repeats} runs, one thread, patched rapier3d (vendor/)"
+        "four-grip hang, {seconds} s simulated, median of {repeats} runs, one thread; patched: vendor/rapier3d, pristine: the same binary with SimOptions::pristine_rapier"
     );
-    let (reference, ref_t, _) = run(model, scene, REFERENCE_DT_S, 1, seconds, false);
+    let reference_setting = Setting {
+        dt: REFERENCE_DT_S,
+        substeps: 1,
+        iterations: SOLVER_PGS_ITERATIONS,
+        pristine: false,
+    };
+    let (reference, ref_t, _) = run(model, scene, reference_setting, seconds, false);
     println!(
-        "climb reference dt = {} ms, 1 substep, {SOLVER_PGS_ITERATIONS} PGS iterations: {:.1} ms CPU per simulated s",
+        "climb reference dt = {} ms, 1 substep, {SOLVER_PGS_ITERATIONS} PGS iterations, patched: {:.1} ms CPU per simulated s",
         REFERENCE_DT_S * 1000.0,
         1000.0 * ref_t.cpu_s.unwrap_or(ref_t.wall_s) / seconds
     );
     println!(
-        "{:>8} {:>9} {:>10} {:>15} {:>13} {:>14} {:>22}",
+        "{:>6} {:>8} {:>9} {:>15} {:>12} {:>13} {:>8} {:>13} {:>19} {:>20}",
         "dt_ms",
         "substeps",
         "pgs_iters",
         "cpu_us_per_step",
         "cpu_ms_per_s",
+        "pristine_ms_s",
+        "speedup",
         "wall_ms_per_s",
-        "max_cog_dev_vs_ref_mm"
+        "max_cog_dev_ref_mm",
+        "pristine_cog_dev_mm"
     );
     let mut rows = Vec::new();
-    for (dt, sub) in CONFIGS {
+    for (dt, sub, iters) in CONFIGS {
         let mut walls = Vec::new();
         let mut cpus = Vec::new();
+        let mut pristine_cpus = Vec::new();
         let mut cog = Vec::new();
+        let mut pristine_cog = Vec::new();
         for _ in 0..repeats {
-            let (c, t, _) = run(model, scene, dt, sub, seconds, false);
-            walls.push(t.wall_s);
-            cpus.push(t.cpu_s.unwrap_or(t.wall_s));
-            cog = c;
+            for pristine in [false, true] {
+                let setting = Setting {
+                    dt,
+                    substeps: sub,
+                    iterations: iters,
+                    pristine,
+                };
+                let (c, t, _) = run(model, scene, setting, seconds, false);
+                let cpu = t.cpu_s.unwrap_or(t.wall_s);
+                if pristine {
+                    pristine_cpus.push(cpu);
+                    pristine_cog = c;
+                } else {
+                    walls.push(t.wall_s);
+                    cpus.push(cpu);
+                    cog = c;
+                }
+            }
         }
-        let dev = cog
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
-        let (w, c) = (median(walls), median(cpus));
+        let dev = max_dev(&cog, &reference);
+        let pristine_dev = max_dev(&pristine_cog, &reference);
+        let (w, c, pc) = (median(walls), median(cpus), median(pristine_cpus));
         let steps = seconds / dt;
         println!(
-            "{:>8} {:>9} {:>10} {:>15.1} {:>13.2} {:>14.1} {:>22.4}",
+            "{:>6} {:>8} {:>9} {:>15.1} {:>12.2} {:>13.2} {:>7.2}x {:>13.1} {:>19.4} {:>20.4}",
             dt * 1000.0,
             sub,
-            SOLVER_PGS_ITERATIONS,
+            iters,
             1e6 * c / steps,
             1000.0 * c / seconds,
+            1000.0 * pc / seconds,
+            pc / c,
             1000.0 * w / seconds,
-            dev * 1000.0
+            dev * 1000.0,
+            pristine_dev * 1000.0
         );
         rows.push(Row {
             label: format!(
-                "dt {} ms, {sub} substep(s), {SOLVER_PGS_ITERATIONS} PGS iterations",
+                "dt {} ms, {sub} substep(s), {iters} PGS iterations",
                 dt * 1000.0
             ),
             cpu_ms_per_s: 1000.0 * c / seconds,
+            pristine_cpu_ms_per_s: Some(1000.0 * pc / seconds),
             dev_m: dev,
         });
     }
     rows
 }
 
+/// Largest distance between two CoG traces sampled alike, m.
+fn max_dev(a: &[Point3<f64>], b: &[Point3<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max)
+}
+
 /// Where a step's time goes at the scene's own setting.
 fn profile(model: &Model, scene: &Scene, seconds: f64) {
     let (dt, sub) = (scene.simulation.dt_s, scene.simulation.substeps);
-    let (_, _, p) = run(model, scene, dt, sub, seconds, true);
+    let setting = Setting {
+        dt,
+        substeps: sub,
+        iterations: SOLVER_PGS_ITERATIONS,
+        pristine: false,
+    };
+    let (_, _, p) = run(model, scene, setting, seconds, true);
     let p = p.expect("profiling on");
     let per = |x: f64| 1e6 * x / p.steps as f64;
     let step = per(p.control_s + p.physics_s + p.readout_s);
@@ -344,7 +414,7 @@ fn mujoco(
     let script = root.join("crates/climb-sim/benches/mujoco_hang.py");
     let dts: Vec<String> = CONFIGS
         .iter()
-        .filter(|c| c.1 == 1)
+        .filter(|c| c.1 == 1 && c.2 == SOLVER_PGS_ITERATIONS)
         .map(|c| c.0.to_string())
         .collect();
     let out = Command::new("python3")
@@ -388,6 +458,7 @@ fn mujoco(
             rows.push(Row {
                 label: format!("dt {} ms", v[0]),
                 cpu_ms_per_s: v[2],
+                pristine_cpu_ms_per_s: None,
                 dev_m: v[3] / 1000.0,
             });
         }
@@ -405,6 +476,15 @@ fn cheapest(rows: &[Row]) -> Option<&Row> {
 fn last_line(climb: &[Row], mujoco: Option<&[Row]>) {
     let acc = ACCURACY_M * 1000.0;
     let c = cheapest(climb);
+    if let Some((c, p)) = c.and_then(|c| Some((c, c.pristine_cpu_ms_per_s?))) {
+        println!(
+            "patched/pristine rapier at climb's cheapest setting within {acc} mm ({}): {:.2} ms / {:.2} ms CPU per simulated s = {:.2}x faster",
+            c.label,
+            c.cpu_ms_per_s,
+            p,
+            p / c.cpu_ms_per_s
+        );
+    }
     match (c, mujoco.and_then(cheapest)) {
         (Some(c), Some(m)) => println!(
             "climb/MuJoCo at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.2} ms / {:.2} ms CPU per simulated s = {:.1}x (climb {}; MuJoCo {})",
@@ -418,8 +498,6 @@ fn last_line(climb: &[Row], mujoco: Option<&[Row]>) {
             "climb at CoG <= {acc} mm: {:.2} ms CPU per simulated s ({}); no MuJoCo figure to compare",
             c.cpu_ms_per_s, c.label
         ),
-        (None, _) => println!(
-            "climb: no setting in the table keeps the CoG within {acc} mm at {SOLVER_PGS_ITERATIONS} PGS iterations"
-        ),
+        (None, _) => println!("climb: no setting in the table keeps the CoG within {acc} mm"),
     }
 }

@@ -110,7 +110,15 @@ impl Engine {
             ..IntegrationParameters::default()
         };
         params.warmstart_joints = true;
-        params.num_internal_pgs_iterations = SOLVER_PGS_ITERATIONS;
+        if m.options.pgs_iterations == 0 {
+            return Err(SimError::BadInput {
+                path: model.name.clone().into(),
+                key: "SimOptions.pgs_iterations".into(),
+                value: "0".into(),
+                message: "the solver needs at least one PGS iteration per substep".into(),
+            });
+        }
+        params.num_internal_pgs_iterations = m.options.pgs_iterations;
 
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
@@ -313,6 +321,7 @@ impl Engine {
                 .get_multibody_mut(link_id.multibody)
                 .expect("multibody exists");
             mb.set_self_contacts_enabled(self_collision);
+            mb.set_pristine_algorithms(m.options.pristine_rapier);
             mb.forward_kinematics(&bodies, true);
             let mut disp = vec![0.0f32; mb.ndofs()];
             for (d, &lid) in sim_dof_links.iter().enumerate() {

@@ -21,6 +21,13 @@ pub struct SimOptions {
     pub rate_limit_setpoints: bool,
     /// Engage the start state's grips at t = 0.
     pub grip_start_holds: bool,
+    /// PGS iterations per substep of rapier's solver (benchmarks sweep it; every scene runs
+    /// [`SOLVER_PGS_ITERATIONS`](crate::engine::SOLVER_PGS_ITERATIONS)).
+    pub pgs_iterations: usize,
+    /// Run the multibody on pristine rapier3d 0.36.1's dense algorithms instead of the
+    /// vendored patch's (`vendor/README.md`): the benchmark's and the tests' reference, in the
+    /// same process as the patched runs.
+    pub pristine_rapier: bool,
 }
 
 impl Default for SimOptions {
@@ -29,6 +36,8 @@ impl Default for SimOptions {
             fixed_base: false,
             rate_limit_setpoints: true,
             grip_start_holds: true,
+            pgs_iterations: crate::engine::SOLVER_PGS_ITERATIONS,
+            pristine_rapier: false,
         }
     }
 }

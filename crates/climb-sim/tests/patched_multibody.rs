@@ -37,9 +37,19 @@ const PRISTINE_REACH_COG_M: [[f64; 3]; 6] = [[4.548741034242753e-1, -9.776857354
 
 /// CoG at `TIMES_S` and the grip forces at 2 s of a shipped scene's run.
 fn figures(scene: &str) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+    figures_on(scene, false)
+}
+
+/// [`figures`], on the patched multibody or (`pristine`) on pristine rapier's algorithms
+/// (`SimOptions::pristine_rapier`).
+fn figures_on(scene: &str, pristine: bool) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
     let (model, scene) = common::scene(scene);
     let opts = RunOptions {
         duration_s: Some(8.0),
+        sim: climb_sim::SimOptions {
+            pristine_rapier: pristine,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let out = run_scene(&model, &scene, &opts).expect("scene runs");
@@ -133,6 +143,43 @@ fn reach_on_the_patched_multibody_matches_pristine_rapier() {
         dev <= PATCHED_VS_PRISTINE_COG_M,
         "CoG off pristine by {dev} m"
     );
+}
+
+/// The in-process switch to pristine rapier's algorithms (what the hang benchmark's
+/// "pristine" column runs, `SimOptions::pristine_rapier`) against the figures pristine
+/// rapier3d 0.36.1 itself gave, and against the patch in the same process. The switch runs the
+/// release's code for every function the patch changes; it is not bit-for-bit with the
+/// committed figures because climb-sim's own arithmetic changed after they were taken (the
+/// patched run moved by the same amount), so it is held to the same tolerance.
+#[test]
+fn the_pristine_switch_matches_pristine_rapier() {
+    let (hang, grips) = figures_on("scenes/hang.toml", true);
+    let (reach, _) = figures_on("scenes/reach.toml", true);
+    let hang_dev = max_dist(&hang, &PRISTINE_HANG_COG_M);
+    let reach_dev = max_dist(&reach, &PRISTINE_REACH_COG_M);
+    let (patched_hang, _) = figures("scenes/hang.toml");
+    let live: Vec<[f64; 3]> = hang.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let patched_dev = max_dist(&patched_hang, &live);
+    println!(
+        "pristine switch vs pristine rapier: hang CoG {hang_dev:.3e} m, reach CoG {reach_dev:.3e} m; patched vs the switch: hang CoG {patched_dev:.3e} m"
+    );
+    assert!(hang_dev <= PATCHED_VS_PRISTINE_COG_M, "hang: {hang_dev} m");
+    assert!(
+        reach_dev <= PATCHED_VS_PRISTINE_COG_M,
+        "reach: {reach_dev} m"
+    );
+    assert!(
+        patched_dev <= PATCHED_VS_PRISTINE_COG_M,
+        "patched: {patched_dev} m"
+    );
+    for (f, g) in grips.iter().zip(&PRISTINE_HANG_GRIPS_N) {
+        assert!(
+            (f - Vector3::from(*g)).norm() <= PATCHED_VS_PRISTINE_FORCE_N,
+            "{f} vs {g:?}"
+        );
+    }
+    // The switch is a different computation, not the patch under another name.
+    assert!(patched_dev > 0.0, "patched and pristine runs are identical");
 }
 
 mod fallback {
