@@ -31,8 +31,9 @@ const ACCURACY_M: f64 = 1e-5;
 /// Foot share of the weight in the feed-forward (climb-sim's `FOOT_WEIGHT_SHARE`).
 const FOOT_SHARE: f64 = climb_sim::controller::FOOT_WEIGHT_SHARE;
 /// The (dt s, substeps, PGS iterations) rows: dt at the scenes' iteration count, then the
-/// iteration count at the coarse steps where it decides the accuracy.
-const CONFIGS: [(f64, usize, usize); 16] = [
+/// iteration count at the coarse steps where it decides the accuracy (pristine rapier's PGS
+/// needs many; the patch's block solve of the multibody rows needs them only for contacts).
+const CONFIGS: [(f64, usize, usize); 22] = [
     (0.001, 1, SOLVER_PGS_ITERATIONS),
     (0.002, 1, SOLVER_PGS_ITERATIONS),
     (0.004, 1, SOLVER_PGS_ITERATIONS),
@@ -40,15 +41,21 @@ const CONFIGS: [(f64, usize, usize); 16] = [
     (0.008, 1, SOLVER_PGS_ITERATIONS),
     (0.01, 1, SOLVER_PGS_ITERATIONS),
     (0.02, 1, SOLVER_PGS_ITERATIONS),
+    (0.04, 1, SOLVER_PGS_ITERATIONS),
     (0.005, 2, SOLVER_PGS_ITERATIONS),
     (0.01, 2, SOLVER_PGS_ITERATIONS),
-    (0.01, 4, SOLVER_PGS_ITERATIONS),
-    (0.01, 1, 16),
-    (0.01, 1, 24),
-    (0.01, 1, 48),
+    (0.005, 1, 32),
+    (0.01, 1, 1),
+    (0.01, 1, 2),
+    (0.01, 1, 8),
+    (0.01, 1, 32),
     (0.01, 1, 64),
+    (0.02, 1, 1),
+    (0.02, 1, 2),
     (0.02, 1, 64),
     (0.02, 1, 128),
+    (0.04, 1, 1),
+    (0.04, 1, 128),
 ];
 
 /// The CoG is sampled this often, s (every dt of the table divides it).
@@ -141,8 +148,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 struct Row {
     label: String,
     cpu_ms_per_s: f64,
-    /// The same setting on pristine rapier's algorithms (climb's rows only).
-    pristine_cpu_ms_per_s: Option<f64>,
+    /// The same setting on pristine rapier's algorithms (climb's rows only): CPU ms per
+    /// simulated s and CoG deviation, m.
+    pristine: Option<(f64, f64)>,
     dev_m: f64,
 }
 
@@ -247,7 +255,7 @@ fn table(model: &Model, scene: &Scene, seconds: f64, repeats: usize) -> Vec<Row>
                 dt * 1000.0
             ),
             cpu_ms_per_s: 1000.0 * c / seconds,
-            pristine_cpu_ms_per_s: Some(1000.0 * pc / seconds),
+            pristine: Some((1000.0 * pc / seconds, pristine_dev)),
             dev_m: dev,
         });
     }
@@ -458,7 +466,7 @@ fn mujoco(
             rows.push(Row {
                 label: format!("dt {} ms", v[0]),
                 cpu_ms_per_s: v[2],
-                pristine_cpu_ms_per_s: None,
+                pristine: None,
                 dev_m: v[3] / 1000.0,
             });
         }
@@ -476,14 +484,28 @@ fn cheapest(rows: &[Row]) -> Option<&Row> {
 fn last_line(climb: &[Row], mujoco: Option<&[Row]>) {
     let acc = ACCURACY_M * 1000.0;
     let c = cheapest(climb);
-    if let Some((c, p)) = c.and_then(|c| Some((c, c.pristine_cpu_ms_per_s?))) {
-        println!(
-            "patched/pristine rapier at climb's cheapest setting within {acc} mm ({}): {:.2} ms / {:.2} ms CPU per simulated s = {:.2}x faster",
-            c.label,
+    let pristine_rows: Vec<Row> = climb
+        .iter()
+        .filter_map(|r| {
+            let (cpu, dev) = r.pristine?;
+            Some(Row {
+                label: r.label.clone(),
+                cpu_ms_per_s: cpu,
+                pristine: None,
+                dev_m: dev,
+            })
+        })
+        .collect();
+    match (c, cheapest(&pristine_rows)) {
+        (Some(c), Some(p)) => println!(
+            "patched/pristine rapier at equal accuracy (each one's cheapest setting within {acc} mm): {:.2} ms / {:.2} ms CPU per simulated s = {:.2}x faster (patched {}; pristine {})",
             c.cpu_ms_per_s,
-            p,
-            p / c.cpu_ms_per_s
-        );
+            p.cpu_ms_per_s,
+            p.cpu_ms_per_s / c.cpu_ms_per_s,
+            c.label,
+            p.label
+        ),
+        _ => println!("patched/pristine: a simulator has no setting within {acc} mm"),
     }
     match (c, mujoco.and_then(cheapest)) {
         (Some(c), Some(m)) => println!(

@@ -119,6 +119,9 @@ impl Engine {
             });
         }
         params.num_internal_pgs_iterations = m.options.pgs_iterations;
+        // The patch's exact block solve of the multibody's motor, limit and grip rows
+        // (vendor/README.md); pristine rapier sweeps them with PGS.
+        params.multibody_block_solve = !m.options.pristine_rapier;
 
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();

@@ -37,17 +37,22 @@ const PRISTINE_REACH_COG_M: [[f64; 3]; 6] = [[4.548741034242753e-1, -9.776857354
 
 /// CoG at `TIMES_S` and the grip forces at 2 s of a shipped scene's run.
 fn figures(scene: &str) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
-    figures_on(scene, false)
+    figures_on(scene, false, climb_sim::engine::SOLVER_PGS_ITERATIONS)
 }
 
 /// [`figures`], on the patched multibody or (`pristine`) on pristine rapier's algorithms
 /// (`SimOptions::pristine_rapier`).
-fn figures_on(scene: &str, pristine: bool) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+fn figures_on(
+    scene: &str,
+    pristine: bool,
+    pgs_iterations: usize,
+) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
     let (model, scene) = common::scene(scene);
     let opts = RunOptions {
         duration_s: Some(8.0),
         sim: climb_sim::SimOptions {
             pristine_rapier: pristine,
+            pgs_iterations,
             ..Default::default()
         },
         ..Default::default()
@@ -134,6 +139,60 @@ fn hang_on_the_patched_multibody_matches_pristine_rapier() {
     );
 }
 
+/// The patch's block solve against converged PGS, m: a fifth of the hang benchmark's 0.01 mm
+/// accuracy criterion (issue 12); the two measured 8.8e-8 m apart.
+const BLOCK_VS_CONVERGED_PGS_M: f64 = 2e-6;
+
+/// CoG at `TIMES_S` over 8 s of the hang at `dt_s`.
+fn hang_cog(dt_s: f64, pristine: bool, pgs_iterations: usize) -> Vec<Point3<f64>> {
+    let (model, mut scene) = common::scene("scenes/hang.toml");
+    scene.simulation.dt_s = dt_s;
+    let opts = RunOptions {
+        duration_s: Some(8.0),
+        sim: climb_sim::SimOptions {
+            pristine_rapier: pristine,
+            pgs_iterations,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let out = run_scene(&model, &scene, &opts).expect("hang runs");
+    TIMES_S
+        .iter()
+        .map(|&t| {
+            out.samples
+                .iter()
+                .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
+                .expect("samples")
+                .cog
+        })
+        .collect()
+}
+
+/// At dt = 20 ms one pass of the patch's block solve of the motor, limit and grip rows lands
+/// where pristine rapier's PGS gets only after 128 sweeps; one PGS sweep is far off (the
+/// rows are coupled through the whole body).
+#[test]
+fn one_block_solve_pass_is_converged_pgs() {
+    let block = hang_cog(0.02, false, 1);
+    let converged = hang_cog(0.02, true, 128);
+    let one_sweep = hang_cog(0.02, true, 1);
+    let as_rows = |v: &[Point3<f64>]| v.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+    let dev = max_dist(&block, &as_rows(&converged));
+    let sweep_dev = max_dist(&one_sweep, &as_rows(&converged));
+    println!(
+        "hang at dt 20 ms: block solve, 1 pass vs PGS 128 sweeps {dev:.3e} m; PGS 1 sweep vs 128 {sweep_dev:.3e} m"
+    );
+    assert!(
+        dev <= BLOCK_VS_CONVERGED_PGS_M,
+        "block vs converged PGS: {dev} m"
+    );
+    assert!(
+        sweep_dev > 100.0 * BLOCK_VS_CONVERGED_PGS_M,
+        "one PGS sweep is not expected to converge: {sweep_dev} m"
+    );
+}
+
 #[test]
 fn reach_on_the_patched_multibody_matches_pristine_rapier() {
     let (cog, _) = figures("scenes/reach.toml");
@@ -153,8 +212,16 @@ fn reach_on_the_patched_multibody_matches_pristine_rapier() {
 /// patched run moved by the same amount), so it is held to the same tolerance.
 #[test]
 fn the_pristine_switch_matches_pristine_rapier() {
-    let (hang, grips) = figures_on("scenes/hang.toml", true);
-    let (reach, _) = figures_on("scenes/reach.toml", true);
+    let (hang, grips) = figures_on(
+        "scenes/hang.toml",
+        true,
+        climb_sim::engine::SOLVER_PGS_ITERATIONS,
+    );
+    let (reach, _) = figures_on(
+        "scenes/reach.toml",
+        true,
+        climb_sim::engine::SOLVER_PGS_ITERATIONS,
+    );
     let hang_dev = max_dist(&hang, &PRISTINE_HANG_COG_M);
     let reach_dev = max_dist(&reach, &PRISTINE_REACH_COG_M);
     let (patched_hang, _) = figures("scenes/hang.toml");
