@@ -361,6 +361,146 @@ mod fallback {
         }
     }
 
+    /// What holds the tip of [`motor_chain`].
+    #[derive(Clone, Copy, PartialEq)]
+    enum Tip {
+        /// A spherical impulse joint to the fixed base (a grip: the rows still act on the
+        /// multibody alone).
+        Held,
+        /// Also a free rigid body hanging from it by an impulse joint (rows on a second body:
+        /// the block solve's fallback to PGS).
+        HeldAndTethered,
+    }
+
+    /// A three-link chain from a fixed base under a tilted gravity, bent in the y–z plane, its
+    /// tip held where it starts, all joints position motors driving toward 1 rad against the
+    /// hold (motor and hold rows coupled through the chain), stepped 30 times (0.3 s) with
+    /// `iterations` PGS iterations and the block solve on or off. Returns the joint angles.
+    fn motor_chain(tip: Tip, block: bool, iterations: usize) -> [f32; 3] {
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let mut impulse_joints = ImpulseJointSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let base = bodies.insert(RigidBodyBuilder::fixed());
+        let rod = 0.1;
+        let mass = |m: f32| MassProperties::new(Vector::ZERO, m, Vector::new(1e-4, 1e-4, 1e-4));
+        // Link centres (the bodies' origins); joint base–1 at the origin, 1–2 at link 1's
+        // centre, 2–3 at link 2's.
+        let centres = [
+            Vector::new(0.0, rod, 0.0),
+            Vector::new(0.0, rod, -rod),
+            Vector::new(0.0, 2.0 * rod, -rod),
+        ];
+        let mut parent = base;
+        let mut parent_centre = Vector::ZERO;
+        let mut joint_at = Vector::ZERO;
+        let mut handles = Vec::new();
+        for c in centres {
+            let body = bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(c)
+                    .additional_mass_properties(mass(0.1))
+                    .can_sleep(false),
+            );
+            let joint = RevoluteJointBuilder::new(Vector::X)
+                .local_anchor1(joint_at - parent_centre)
+                .local_anchor2(joint_at - c)
+                .motor_position(1.0, 1.0, 0.02)
+                .contacts_enabled(false);
+            handles.push(
+                multibody_joints
+                    .insert(parent, body, joint, true)
+                    .expect("a tree joint"),
+            );
+            parent = body;
+            parent_centre = c;
+            joint_at = c;
+        }
+        let hold = SphericalJointBuilder::new()
+            .local_anchor1(centres[2])
+            .local_anchor2(Vector::ZERO)
+            .contacts_enabled(false);
+        impulse_joints.insert(base, parent, hold, true);
+        if tip == Tip::HeldAndTethered {
+            let weight = bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(centres[2] - Vector::new(0.0, 0.0, rod))
+                    .additional_mass_properties(mass(0.05))
+                    .can_sleep(false),
+            );
+            let tether = SphericalJointBuilder::new()
+                .local_anchor1(Vector::ZERO)
+                .local_anchor2(Vector::new(0.0, 0.0, rod))
+                .contacts_enabled(false);
+            impulse_joints.insert(parent, weight, tether, true);
+        }
+        let mut params = IntegrationParameters {
+            dt: 0.01,
+            ..Default::default()
+        };
+        params.num_internal_pgs_iterations = iterations;
+        params.multibody_block_solve = block;
+        let mut pipeline = PhysicsPipeline::new();
+        let mut islands = IslandManager::new();
+        let mut broad_phase = DefaultBroadPhase::default();
+        let mut narrow_phase = NarrowPhase::new();
+        let mut soft_bodies = SoftBodySet::new();
+        let mut ccd = CCDSolver::new();
+        for _ in 0..30 {
+            pipeline.step(
+                Vector::new(0.0, 4.0, -9.0),
+                &params,
+                &mut islands,
+                &mut broad_phase,
+                &mut narrow_phase,
+                &mut bodies,
+                &mut colliders,
+                &mut impulse_joints,
+                &mut multibody_joints,
+                &mut soft_bodies,
+                &mut ccd,
+                &(),
+                &(),
+            );
+        }
+        let angle = |h: MultibodyJointHandle| {
+            let (mb, link) = multibody_joints.get(h).expect("joint");
+            mb.link(link).unwrap().joint().coords()[3]
+        };
+        [angle(handles[0]), angle(handles[1]), angle(handles[2])]
+    }
+
+    /// Block solve vs converged PGS on the chain, rad: f32 round-off of 30 steps (measured
+    /// 3.9e-7 rad; one PGS sweep a step is 1.3e-5 rad off).
+    const BLOCK_VS_PGS_RAD: f32 = 2e-6;
+
+    #[test]
+    fn the_block_solve_converges_and_falls_back_to_pgs_for_rows_on_a_second_body() {
+        let off =
+            |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max);
+        // Fits (motor rows and the hold's rows, on the multibody alone): one block pass is
+        // where 500 PGS sweeps get, and where one sweep does not.
+        let block = motor_chain(Tip::Held, true, 1);
+        let converged = motor_chain(Tip::Held, false, 500);
+        let one_sweep = motor_chain(Tip::Held, false, 1);
+        println!("chain: block {block:?}, PGS 500 {converged:?}, PGS 1 {one_sweep:?}");
+        assert!(block[0].abs() > 0.01, "the chain moves: {block:?}");
+        assert!(
+            off(block, converged) <= BLOCK_VS_PGS_RAD,
+            "{block:?} vs {converged:?}"
+        );
+        assert!(
+            off(one_sweep, converged) > 5.0 * BLOCK_VS_PGS_RAD,
+            "{one_sweep:?}"
+        );
+        // A row on a second body (the tether): the block solve leaves every pass to PGS, so
+        // switching it on changes no bit.
+        assert_eq!(
+            motor_chain(Tip::HeldAndTethered, true, 2),
+            motor_chain(Tip::HeldAndTethered, false, 2)
+        );
+    }
+
     /// Residual of a solve, relative to the right-hand side: f32 round-off on a 3 × 3.
     const SOLVE_REL_TOL: f32 = 1e-5;
 
