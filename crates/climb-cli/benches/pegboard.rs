@@ -101,20 +101,24 @@ fn replay(
     }
 }
 
-/// Largest distance between `a` and `b` at `b`'s times (each matched to `a`'s nearest sample
-/// within 1 ms), m; `None` when a time of `b` has no sample in `a` (the runs ended apart).
+/// Largest distance between `a` and `b` at `b`'s times, each matched to `a`'s nearest sample
+/// within 1 ms (a time of `b` without one, such as a run's last, off-grid sample, is left out),
+/// m; `None` when fewer than 90 % of `b`'s times match (the runs ended apart).
 fn deviation(a: &CogTrace, b: &CogTrace) -> Option<f64> {
     let mut worst: f64 = 0.0;
+    let mut matched = 0;
     for (t, q) in b.t_s.iter().zip(&b.cog_m) {
         let i = a.t_s.partition_point(|x| *x < t - 1e-3);
-        let (ta, p) = (a.t_s.get(i)?, a.cog_m[i]);
+        let Some(ta) = a.t_s.get(i) else { continue };
         if (ta - t).abs() > 1e-3 {
-            return None;
+            continue;
         }
+        let p = a.cog_m[i];
         let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
         worst = worst.max(d);
+        matched += 1;
     }
-    Some(worst)
+    (matched * 10 >= b.t_s.len() * 9).then_some(worst)
 }
 
 fn mm(d: Option<f64>) -> String {
