@@ -1,9 +1,12 @@
 //! The vendored, patched rapier3d multibody (`vendor/README.md`, issue 12) against pristine
-//! rapier3d 0.36.1: the hang and the reach give the same physics, and the patch's fallback
-//! paths (kinematic dofs, a vanishing pivot) give the same answers as the dense LU.
+//! rapier3d 0.36.1: the hang and the reach give the same physics, one pass of the block solve
+//! is converged PGS, and the patch's fallback paths (kinematic dofs, a vanishing pivot, rows on
+//! a second body) give the same answers as the dense LU and PGS.
 //!
-//! Pristine and patched rapier cannot be linked into one binary (same crate name), so the
-//! pristine figures are committed constants: the output of `pristine_figures` (run it with
+//! The release itself cannot be linked into the same binary (same crate name): its figures
+//! are committed constants, and the in-process switch to its algorithms
+//! (`SimOptions::pristine_rapier`, what the benchmarks' pristine columns run) is held to them.
+//! The constants are the output of `pristine_figures` (run it with
 //! `CLIMB_PRINT_PRISTINE=1 cargo test --release -p climb-sim --test patched_multibody -- --nocapture`)
 //! against pristine rapier (the workspace without its `[patch.crates-io]` and with main's
 //! Cargo.lock, the `fallback` module compiled out), at `SOLVER_PGS_ITERATIONS` = 32.
