@@ -1,9 +1,12 @@
 //! The vendored, patched rapier3d multibody (`vendor/README.md`, issue 12) against pristine
-//! rapier3d 0.36.1: the hang and the reach give the same physics, and the patch's fallback
-//! paths (kinematic dofs, a vanishing pivot) give the same answers as the dense LU.
+//! rapier3d 0.36.1: the hang and the reach give the same physics, one pass of the block solve
+//! is converged PGS, and the patch's fallback paths (kinematic dofs, a vanishing pivot, rows on
+//! a second body) give the same answers as the dense LU and PGS.
 //!
-//! Pristine and patched rapier cannot be linked into one binary (same crate name), so the
-//! pristine figures are committed constants: the output of `pristine_figures` (run it with
+//! The release itself cannot be linked into the same binary (same crate name): its figures
+//! are committed constants, and the in-process switch to its algorithms
+//! (`SimOptions::pristine_rapier`, what the benchmarks' pristine columns run) is held to them.
+//! The constants are the output of `pristine_figures` (run it with
 //! `CLIMB_PRINT_PRISTINE=1 cargo test --release -p climb-sim --test patched_multibody -- --nocapture`)
 //! against pristine rapier (the workspace without its `[patch.crates-io]` and with main's
 //! Cargo.lock, the `fallback` module compiled out), at `SOLVER_PGS_ITERATIONS` = 32.
@@ -37,9 +40,24 @@ const PRISTINE_REACH_COG_M: [[f64; 3]; 6] = [[4.548741034242753e-1, -9.776857354
 
 /// CoG at `TIMES_S` and the grip forces at 2 s of a shipped scene's run.
 fn figures(scene: &str) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+    figures_on(scene, false, climb_sim::engine::SOLVER_PGS_ITERATIONS)
+}
+
+/// [`figures`], on the patched multibody or (`pristine`) on pristine rapier's algorithms
+/// (`SimOptions::pristine_rapier`).
+fn figures_on(
+    scene: &str,
+    pristine: bool,
+    pgs_iterations: usize,
+) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
     let (model, scene) = common::scene(scene);
     let opts = RunOptions {
         duration_s: Some(8.0),
+        sim: climb_sim::SimOptions {
+            pristine_rapier: pristine,
+            pgs_iterations,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let out = run_scene(&model, &scene, &opts).expect("scene runs");
@@ -124,6 +142,60 @@ fn hang_on_the_patched_multibody_matches_pristine_rapier() {
     );
 }
 
+/// The patch's block solve against converged PGS, m: a fifth of the hang benchmark's 0.01 mm
+/// accuracy criterion (issue 12); the two measured 8.8e-8 m apart.
+const BLOCK_VS_CONVERGED_PGS_M: f64 = 2e-6;
+
+/// CoG at `TIMES_S` over 8 s of the hang at `dt_s`.
+fn hang_cog(dt_s: f64, pristine: bool, pgs_iterations: usize) -> Vec<Point3<f64>> {
+    let (model, mut scene) = common::scene("scenes/hang.toml");
+    scene.simulation.dt_s = dt_s;
+    let opts = RunOptions {
+        duration_s: Some(8.0),
+        sim: climb_sim::SimOptions {
+            pristine_rapier: pristine,
+            pgs_iterations,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let out = run_scene(&model, &scene, &opts).expect("hang runs");
+    TIMES_S
+        .iter()
+        .map(|&t| {
+            out.samples
+                .iter()
+                .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
+                .expect("samples")
+                .cog
+        })
+        .collect()
+}
+
+/// At dt = 20 ms one pass of the patch's block solve of the motor, limit and grip rows lands
+/// where pristine rapier's PGS gets only after 128 sweeps; one PGS sweep is far off (the
+/// rows are coupled through the whole body).
+#[test]
+fn one_block_solve_pass_is_converged_pgs() {
+    let block = hang_cog(0.02, false, 1);
+    let converged = hang_cog(0.02, true, 128);
+    let one_sweep = hang_cog(0.02, true, 1);
+    let as_rows = |v: &[Point3<f64>]| v.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+    let dev = max_dist(&block, &as_rows(&converged));
+    let sweep_dev = max_dist(&one_sweep, &as_rows(&converged));
+    println!(
+        "hang at dt 20 ms: block solve, 1 pass vs PGS 128 sweeps {dev:.3e} m; PGS 1 sweep vs 128 {sweep_dev:.3e} m"
+    );
+    assert!(
+        dev <= BLOCK_VS_CONVERGED_PGS_M,
+        "block vs converged PGS: {dev} m"
+    );
+    assert!(
+        sweep_dev > 100.0 * BLOCK_VS_CONVERGED_PGS_M,
+        "one PGS sweep is not expected to converge: {sweep_dev} m"
+    );
+}
+
 #[test]
 fn reach_on_the_patched_multibody_matches_pristine_rapier() {
     let (cog, _) = figures("scenes/reach.toml");
@@ -133,6 +205,51 @@ fn reach_on_the_patched_multibody_matches_pristine_rapier() {
         dev <= PATCHED_VS_PRISTINE_COG_M,
         "CoG off pristine by {dev} m"
     );
+}
+
+/// The in-process switch to pristine rapier's algorithms (what the hang benchmark's
+/// "pristine" column runs, `SimOptions::pristine_rapier`) against the figures pristine
+/// rapier3d 0.36.1 itself gave, and against the patch in the same process. The switch runs the
+/// release's code for every function the patch changes; it is not bit-for-bit with the
+/// committed figures because climb-sim's own arithmetic changed after they were taken (the
+/// patched run moved by the same amount), so it is held to the same tolerance.
+#[test]
+fn the_pristine_switch_matches_pristine_rapier() {
+    let (hang, grips) = figures_on(
+        "scenes/hang.toml",
+        true,
+        climb_sim::engine::SOLVER_PGS_ITERATIONS,
+    );
+    let (reach, _) = figures_on(
+        "scenes/reach.toml",
+        true,
+        climb_sim::engine::SOLVER_PGS_ITERATIONS,
+    );
+    let hang_dev = max_dist(&hang, &PRISTINE_HANG_COG_M);
+    let reach_dev = max_dist(&reach, &PRISTINE_REACH_COG_M);
+    let (patched_hang, _) = figures("scenes/hang.toml");
+    let live: Vec<[f64; 3]> = hang.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let patched_dev = max_dist(&patched_hang, &live);
+    println!(
+        "pristine switch vs pristine rapier: hang CoG {hang_dev:.3e} m, reach CoG {reach_dev:.3e} m; patched vs the switch: hang CoG {patched_dev:.3e} m"
+    );
+    assert!(hang_dev <= PATCHED_VS_PRISTINE_COG_M, "hang: {hang_dev} m");
+    assert!(
+        reach_dev <= PATCHED_VS_PRISTINE_COG_M,
+        "reach: {reach_dev} m"
+    );
+    assert!(
+        patched_dev <= PATCHED_VS_PRISTINE_COG_M,
+        "patched: {patched_dev} m"
+    );
+    for (f, g) in grips.iter().zip(&PRISTINE_HANG_GRIPS_N) {
+        assert!(
+            (f - Vector3::from(*g)).norm() <= PATCHED_VS_PRISTINE_FORCE_N,
+            "{f} vs {g:?}"
+        );
+    }
+    // The switch is a different computation, not the patch under another name.
+    assert!(patched_dev > 0.0, "patched and pristine runs are identical");
 }
 
 mod fallback {
@@ -245,6 +362,146 @@ mod fallback {
                 "{welded:?} vs {kinematic:?}"
             );
         }
+    }
+
+    /// What holds the tip of [`motor_chain`].
+    #[derive(Clone, Copy, PartialEq)]
+    enum Tip {
+        /// A spherical impulse joint to the fixed base (a grip: the rows still act on the
+        /// multibody alone).
+        Held,
+        /// Also a free rigid body hanging from it by an impulse joint (rows on a second body:
+        /// the block solve's fallback to PGS).
+        HeldAndTethered,
+    }
+
+    /// A three-link chain from a fixed base under a tilted gravity, bent in the y–z plane, its
+    /// tip held where it starts, all joints position motors driving toward 1 rad against the
+    /// hold (motor and hold rows coupled through the chain), stepped 30 times (0.3 s) with
+    /// `iterations` PGS iterations and the block solve on or off. Returns the joint angles.
+    fn motor_chain(tip: Tip, block: bool, iterations: usize) -> [f32; 3] {
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let mut impulse_joints = ImpulseJointSet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let base = bodies.insert(RigidBodyBuilder::fixed());
+        let rod = 0.1;
+        let mass = |m: f32| MassProperties::new(Vector::ZERO, m, Vector::new(1e-4, 1e-4, 1e-4));
+        // Link centres (the bodies' origins); joint base–1 at the origin, 1–2 at link 1's
+        // centre, 2–3 at link 2's.
+        let centres = [
+            Vector::new(0.0, rod, 0.0),
+            Vector::new(0.0, rod, -rod),
+            Vector::new(0.0, 2.0 * rod, -rod),
+        ];
+        let mut parent = base;
+        let mut parent_centre = Vector::ZERO;
+        let mut joint_at = Vector::ZERO;
+        let mut handles = Vec::new();
+        for c in centres {
+            let body = bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(c)
+                    .additional_mass_properties(mass(0.1))
+                    .can_sleep(false),
+            );
+            let joint = RevoluteJointBuilder::new(Vector::X)
+                .local_anchor1(joint_at - parent_centre)
+                .local_anchor2(joint_at - c)
+                .motor_position(1.0, 1.0, 0.02)
+                .contacts_enabled(false);
+            handles.push(
+                multibody_joints
+                    .insert(parent, body, joint, true)
+                    .expect("a tree joint"),
+            );
+            parent = body;
+            parent_centre = c;
+            joint_at = c;
+        }
+        let hold = SphericalJointBuilder::new()
+            .local_anchor1(centres[2])
+            .local_anchor2(Vector::ZERO)
+            .contacts_enabled(false);
+        impulse_joints.insert(base, parent, hold, true);
+        if tip == Tip::HeldAndTethered {
+            let weight = bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(centres[2] - Vector::new(0.0, 0.0, rod))
+                    .additional_mass_properties(mass(0.05))
+                    .can_sleep(false),
+            );
+            let tether = SphericalJointBuilder::new()
+                .local_anchor1(Vector::ZERO)
+                .local_anchor2(Vector::new(0.0, 0.0, rod))
+                .contacts_enabled(false);
+            impulse_joints.insert(parent, weight, tether, true);
+        }
+        let mut params = IntegrationParameters {
+            dt: 0.01,
+            ..Default::default()
+        };
+        params.num_internal_pgs_iterations = iterations;
+        params.multibody_block_solve = block;
+        let mut pipeline = PhysicsPipeline::new();
+        let mut islands = IslandManager::new();
+        let mut broad_phase = DefaultBroadPhase::default();
+        let mut narrow_phase = NarrowPhase::new();
+        let mut soft_bodies = SoftBodySet::new();
+        let mut ccd = CCDSolver::new();
+        for _ in 0..30 {
+            pipeline.step(
+                Vector::new(0.0, 4.0, -9.0),
+                &params,
+                &mut islands,
+                &mut broad_phase,
+                &mut narrow_phase,
+                &mut bodies,
+                &mut colliders,
+                &mut impulse_joints,
+                &mut multibody_joints,
+                &mut soft_bodies,
+                &mut ccd,
+                &(),
+                &(),
+            );
+        }
+        let angle = |h: MultibodyJointHandle| {
+            let (mb, link) = multibody_joints.get(h).expect("joint");
+            mb.link(link).unwrap().joint().coords()[3]
+        };
+        [angle(handles[0]), angle(handles[1]), angle(handles[2])]
+    }
+
+    /// Block solve vs converged PGS on the chain, rad: f32 round-off of 30 steps (measured
+    /// 3.9e-7 rad; one PGS sweep a step is 1.3e-5 rad off).
+    const BLOCK_VS_PGS_RAD: f32 = 2e-6;
+
+    #[test]
+    fn the_block_solve_converges_and_falls_back_to_pgs_for_rows_on_a_second_body() {
+        let off =
+            |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max);
+        // Fits (motor rows and the hold's rows, on the multibody alone): one block pass is
+        // where 500 PGS sweeps get, and where one sweep does not.
+        let block = motor_chain(Tip::Held, true, 1);
+        let converged = motor_chain(Tip::Held, false, 500);
+        let one_sweep = motor_chain(Tip::Held, false, 1);
+        println!("chain: block {block:?}, PGS 500 {converged:?}, PGS 1 {one_sweep:?}");
+        assert!(block[0].abs() > 0.01, "the chain moves: {block:?}");
+        assert!(
+            off(block, converged) <= BLOCK_VS_PGS_RAD,
+            "{block:?} vs {converged:?}"
+        );
+        assert!(
+            off(one_sweep, converged) > 5.0 * BLOCK_VS_PGS_RAD,
+            "{one_sweep:?}"
+        );
+        // A row on a second body (the tether): the block solve leaves every pass to PGS, so
+        // switching it on changes no bit.
+        assert_eq!(
+            motor_chain(Tip::HeldAndTethered, true, 2),
+            motor_chain(Tip::HeldAndTethered, false, 2)
+        );
     }
 
     /// Residual of a solve, relative to the right-hand side: f32 round-off on a 3 × 3.
