@@ -1,8 +1,10 @@
-//! Benchmark of the pegboard climb's simulation (issue 12): `scenes/pegboard.toml` is planned
+//! Benchmark of the pegboard climb's simulation (issue 12): `scenes/pegboard_rhsa.toml` (the
+//! board planned by the dissertation's RHSA, 38.6 simulated s; the shipped §6.6 climb of
+//! `scenes/pegboard.toml` lasts twice as long) is planned
 //! once (as `climb run` plans it; not timed), then its trajectory is replayed from the plan's
 //! start per (dt, PGS iterations) on one thread: CPU ms per simulated second (thread CPU
 //! time, median of `REPEATS`), the largest CoG deviation from a replay at dt = 0.25 ms and from
-//! the golden trace `tests/golden/cog/pegboard.csv` (the CoG regression test's 0.1 mm), and
+//! the golden trace `tests/golden/cog/pegboard_rhsa.csv` (the CoG regression test's 0.1 mm), and
 //! whether the replay still climbs (grips made, missed, falls). Rows on pristine rapier3d's
 //! algorithms (`SimOptions::pristine_rapier`) give the patch's gain on the same run. Asserts
 //! nothing; the recovery re-planning of `climb run` is not part of a replay (the golden's run
@@ -132,7 +134,7 @@ fn main() {
         .unwrap_or(1)
         .max(1);
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let world = World::from_file(root.join("scenes/pegboard.toml")).expect("pegboard scene");
+    let world = World::from_file(root.join("scenes/pegboard_rhsa.toml")).expect("pegboard scene");
     let robot = climb_pipeline::load_robot(&world).expect("robot");
     let seen = if world.planning.holds_from == climb_scene::HoldsSource::Kinect {
         world.with_holds(climb_pipeline::kinect_holds(&world).expect("kinect holds"))
@@ -142,8 +144,8 @@ fn main() {
     let plan = climb_plan::plan(&seen, &robot, world.planning.equilibrium)
         .expect("planning runs")
         .expect("the pegboard has a plan");
-    let golden = CogTrace::read_csv(&root.join("tests/golden/cog/pegboard.csv"))
-        .expect("tests/golden/cog/pegboard.csv");
+    let golden = CogTrace::read_csv(&root.join("tests/golden/cog/pegboard_rhsa.csv"))
+        .expect("tests/golden/cog/pegboard_rhsa.csv");
     println!(
         "pegboard climb replay (planned once, not timed), median of {repeats} runs, one thread; scene dt {} ms",
         world.sim.dt_s * 1000.0
