@@ -36,7 +36,8 @@ fn climb(args: &[&str]) -> (i32, String) {
 }
 
 /// The 1 m ladder of hold pairs (seed 1): its plan moves the right hand H14 → H10 → H7 → H3,
-/// gripping H10 from 7.5 s to 29 s; the top row is H1 and H3. `extra` is appended.
+/// gripping H10 from 9.5 s to 36 s, with all four limbs on holds over 14.4–16.4 s; the top row
+/// is H1 and H3. `extra` is appended.
 fn ladder(dir: &Path, extra: &str) -> PathBuf {
     let scene = dir.join("ladder.toml");
     let urdf = repo().join("urdf/khr3hv.urdf");
@@ -130,7 +131,7 @@ fn reached_top(r: &Run) -> bool {
 #[test]
 fn a_hold_breaking_off_is_recovered_from_and_the_open_loop_falls() {
     let d = tmp("break");
-    let fault = "[[simulation.faults]]\nhold = \"H10\"\nbreaks_at_s = 12.0\n";
+    let fault = "[[simulation.faults]]\nhold = \"H10\"\nbreaks_at_s = 15.0\n";
     let scene = ladder(&d, fault);
     let r = run(&scene, &d.join("on"));
     assert_eq!(r.code, 0, "{}", r.stderr);
@@ -138,7 +139,7 @@ fn a_hold_breaking_off_is_recovered_from_and_the_open_loop_falls() {
     let breaks = of_kind(&r.events, "break");
     assert_eq!(breaks.len(), 1, "{:?}", r.events);
     assert_eq!(breaks[0]["hold"], "H10");
-    assert_eq!(breaks[0]["t_s"].as_f64().unwrap(), 12.0);
+    assert_eq!(breaks[0]["t_s"].as_f64().unwrap(), 15.0);
     let replans = of_kind(&r.events, "replan");
     assert!(!replans.is_empty());
     assert_eq!(
@@ -153,12 +154,12 @@ fn a_hold_breaking_off_is_recovered_from_and_the_open_loop_falls() {
     );
     // The re-plan starts from the state the break left: three limbs held, the right hand free.
     assert!(detail.contains("r_hand free"), "{detail}");
-    assert!(first["t_s"].as_f64().unwrap() >= 12.0);
+    assert!(first["t_s"].as_f64().unwrap() >= 15.0);
     // The broken hold is never gripped again.
     assert!(
         of_kind(&r.events, "grip")
             .iter()
-            .all(|e| e["hold"] != "H10" || e["t_s"].as_f64().unwrap() < 12.0)
+            .all(|e| e["hold"] != "H10" || e["t_s"].as_f64().unwrap() < 15.0)
     );
     assert_eq!(of_kind(&r.events, "grip_missed").len(), 0);
     assert_continuous_trace(&r.dir);
