@@ -73,13 +73,8 @@ pub fn parse_corners(s: &str) -> Result<Corners, PlanError> {
 /// Read the renderer's corner file: JSON with `corners_px: {A: [x, y], B, C, D}` (other
 /// keys are allowed and ignored; `side_mm`, when present, is returned too).
 pub fn corners_from_json_file(path: &Path) -> Result<(Corners, Option<f64>), PlanError> {
-    let limit = climb_scene::limits::SCENE_FILE_BYTES;
-    let text = climb_scene::read_text_file(
-        path,
-        "a corner file",
-        climb_scene::limits::value(limit) as u64,
-        limit.0,
-    )?;
+    let text =
+        climb_scene::read_text_file(path, "a corner file", climb_scene::limits::SCENE_FILE_BYTES)?;
     #[derive(Deserialize)]
     struct File {
         corners_px: Corners,

@@ -242,12 +242,10 @@ impl StaticsProblem {
     /// holds, and `[[holds]]` with `x_m`, `y_m`, one of `phi_deg`/`phi_rad`, optional `reach_m`
     /// and `name`.
     pub fn from_file(path: &Path) -> Result<StaticsProblem, PlanError> {
-        let limit = climb_scene::limits::SCENE_FILE_BYTES;
         let text = climb_scene::read_text_file(
             path,
             "a statics file",
-            climb_scene::limits::value(limit) as u64,
-            limit.0,
+            climb_scene::limits::SCENE_FILE_BYTES,
         )?;
         Self::from_str_at(&text, path)
     }

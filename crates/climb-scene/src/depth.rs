@@ -32,13 +32,7 @@ impl DepthImage {
     /// Read a 16-bit greyscale PNG of depths in mm: a regular file of at most
     /// [`crate::limits::DEPTH_FILE_BYTES`], decoded with [`DepthImage::from_png_bytes`]'s caps.
     pub fn from_png(path: &Path) -> Result<DepthImage, SceneError> {
-        let limit = crate::limits::DEPTH_FILE_BYTES;
-        let bytes = crate::read_file_bytes(
-            path,
-            "a depth image",
-            crate::limits::value(limit) as u64,
-            limit.0,
-        )?;
+        let bytes = crate::read_file_bytes(path, "a depth image", crate::limits::DEPTH_FILE_BYTES)?;
         DepthImage::from_png_bytes(&bytes, path)
     }
 

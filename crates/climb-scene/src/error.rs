@@ -104,15 +104,15 @@ fn bytes_text(b: u64) -> String {
     }
 }
 
-/// Read a text file: a regular file (following links) of at most `limit` bytes, UTF-8, a
-/// leading byte-order mark dropped. `limit_name` names the limit in the error.
+/// Read a text file: a regular file (following links) of at most `limit`'s bytes (one of
+/// [`crate::limits`]' byte caps, raised through its environment variable), UTF-8, a leading
+/// byte-order mark dropped.
 pub fn read_text_file(
     path: &Path,
     what: &'static str,
-    limit: u64,
-    limit_name: &'static str,
+    limit: (&'static str, f64),
 ) -> Result<String, SceneError> {
-    text_from_bytes(read_file_bytes(path, what, limit, limit_name)?, path)
+    text_from_bytes(read_file_bytes(path, what, limit)?, path)
 }
 
 /// Read a file's bytes: a regular file (following links) of at most `limit` bytes (checked
@@ -121,9 +121,9 @@ pub fn read_text_file(
 pub fn read_file_bytes(
     path: &Path,
     what: &'static str,
-    limit: u64,
-    limit_name: &'static str,
+    limit: (&'static str, f64),
 ) -> Result<Vec<u8>, SceneError> {
+    let (limit_name, limit) = (limit.0, crate::limits::value(limit) as u64);
     let io = |error| SceneError::Io {
         path: path.to_path_buf(),
         error,

@@ -480,8 +480,7 @@ impl Scene {
     /// Read and validate a scene file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let path = path.as_ref();
-        let limit = limits::value(limits::SCENE_FILE_BYTES) as u64;
-        let text = read_text_file(path, "a scene", limit, limits::SCENE_FILE_BYTES.0)?;
+        let text = read_text_file(path, "a scene", limits::SCENE_FILE_BYTES)?;
         Scene::from_str_at(&text, path)
     }
 

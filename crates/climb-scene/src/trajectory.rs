@@ -89,8 +89,7 @@ impl Trajectory {
     /// Read and validate a trajectory file: CSV when the name ends in `.csv` (any case),
     /// JSON otherwise. At most [`limits::TRAJECTORY_FILE_BYTES`] are read.
     pub fn from_file(path: &Path) -> Result<Trajectory, SceneError> {
-        let limit = limits::value(limits::TRAJECTORY_FILE_BYTES) as u64;
-        let text = read_text_file(path, "a trajectory", limit, limits::TRAJECTORY_FILE_BYTES.0)?;
+        let text = read_text_file(path, "a trajectory", limits::TRAJECTORY_FILE_BYTES)?;
         let mut t = if path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("csv"))

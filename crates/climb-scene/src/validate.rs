@@ -818,8 +818,7 @@ impl Scene {
     /// `climb check` and `climb run` call this once the URDF is loaded.
     pub fn check_against_joints(&self, joint_names: &[&str]) -> Result<(), SceneError> {
         // The text only places the error; a scene built from text without a file has none.
-        let limit = limits::value(limits::SCENE_FILE_BYTES) as u64;
-        let text = crate::read_text_file(&self.path, "a scene", limit, limits::SCENE_FILE_BYTES.0)
+        let text = crate::read_text_file(&self.path, "a scene", limits::SCENE_FILE_BYTES)
             .unwrap_or_default();
         let c = Check {
             scene: self,
