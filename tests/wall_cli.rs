@@ -444,7 +444,7 @@ fn an_unperturbed_generated_pegboard_climbs_like_the_shipped_one() {
     assert_eq!(v["fell"], false, "{v}");
     assert_eq!(
         v["route"],
-        serde_json::json!(["H19", "H14", "H17", "H11", "H5", "H12"]),
+        serde_json::json!(["H19", "H18", "H17", "H11", "H5", "H12"]),
         "{v}"
     );
     assert_eq!(v["limb_moves"], 16, "{v}");

@@ -1,11 +1,15 @@
 //! Contact-planner benchmark (harness = false): planning time of `climb_plan::contact::plan`
 //! against wall height (ladders of 70 mm rows, two holds a row, at 0.9, 1.5 and 3 m) and hold
-//! count, on one core, with the stances expanded and the stance and move checks run.
+//! count (the same and random walls of the pegboard's size with 30, 45 and 60 holds), on one
+//! core, with the stances expanded and the stance and move checks run, and the planned climb's
+//! simulated time per metre the pelvis rises (the trajectory's length over the rise from the
+//! first stance to the last).
 //! Run: `cargo bench -p climb-plan --bench contact` (add `-- --quick` for one run per wall).
 
 use climb_model::nalgebra::Point3;
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact::{self, ContactRules, Hold, SearchParams};
+use climb_scene::walls::{self, HoldCount, RandomWall};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -37,36 +41,80 @@ fn main() {
     let rules = ContactRules::default();
     let sp = SearchParams::default();
     println!(
-        "{:>10} {:>8} {:>6} {:>6} {:>9} {:>9} {:>7} {:>12}",
-        "wall", "height_m", "holds", "moves", "expanded", "stances", "moves?", "median_s"
+        "{:>10} {:>8} {:>6} {:>6} {:>9} {:>9} {:>7} {:>12} {:>10}",
+        "wall",
+        "height_m",
+        "holds",
+        "moves",
+        "expanded",
+        "stances",
+        "moves?",
+        "median_s",
+        "sim_s_per_m"
     );
-    for (name, h, stagger) in [
+    let mut walls: Vec<(String, f64, Vec<Hold>, ContactRules, SearchParams)> = [
         ("ladder", 0.9, 0.0),
         ("ladder", 1.5, 0.0),
         ("ladder", 3.0, 0.0),
         ("staggered", 1.5, 0.035),
-    ] {
-        let holds = ladder(h, stagger);
+    ]
+    .iter()
+    .map(|&(name, h, stagger)| {
+        (
+            name.to_string(),
+            h,
+            ladder(h, stagger),
+            rules.clone(),
+            sp.clone(),
+        )
+    })
+    .collect();
+    // Hold count on one board: random walls of the pegboard's size and band, seed 1.
+    let urdf = root.join("urdf/khr3hv.urdf");
+    for n in [30, 45, 60] {
+        let spec = RandomWall {
+            holds: HoldCount::Range { min: n, max: n },
+            ..RandomWall::default()
+        };
+        let scene = walls::random_wall(&spec, 1, &urdf).expect("the random wall generates");
+        let sp = SearchParams {
+            hole_pitch_m: scene.wall.hole_pitch_mm / 1000.0,
+            ..sp.clone()
+        };
+        walls.push((
+            format!("random{n}"),
+            scene.wall.height_mm / 1000.0,
+            contact::scene_holds(&scene),
+            ContactRules::from_scene(&scene),
+            sp,
+        ));
+    }
+    for (name, h, holds, rules, sp) in &walls {
         let runs = if quick { 1 } else { 3 };
         let mut times: Vec<Duration> = Vec::new();
         let mut last = None;
         for _ in 0..runs {
             let t = Instant::now();
-            let r = contact::plan(&model, &holds, &rules, &sp);
+            let r = contact::plan(&model, holds, rules, sp);
             times.push(t.elapsed());
             last = Some(r);
         }
         times.sort();
         let med = times[times.len() / 2].as_secs_f64();
         match last.expect("at least one run") {
-            Ok(p) => println!(
-                "{name:>10} {h:>8.2} {:>6} {:>6} {:>9} {:>9} {:>7} {med:>12.3}",
-                holds.len(),
-                p.stances.len() - 1,
-                p.expanded,
-                p.stance_checks,
-                p.move_checks
-            ),
+            Ok(p) => {
+                let z = |i: usize| p.stances[i].base_position_m[2];
+                let rise = z(p.stances.len() - 1) - z(0);
+                println!(
+                    "{name:>10} {h:>8.2} {:>6} {:>6} {:>9} {:>9} {:>7} {med:>12.3} {:>10.1}",
+                    holds.len(),
+                    p.stances.len() - 1,
+                    p.expanded,
+                    p.stance_checks,
+                    p.move_checks,
+                    p.trajectory.end_time() / rise
+                )
+            }
             Err(e) => println!(
                 "{name:>10} {h:>8.2} {:>6}  no plan ({med:.3} s): {e}",
                 holds.len()

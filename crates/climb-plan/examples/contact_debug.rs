@@ -69,7 +69,11 @@ fn main() {
         &world,
         &robot,
         Some(&plan.trajectory),
-        climb_sim::SimOptions::default(),
+        climb_sim::SimOptions {
+            // PRISTINE=1: rapier3d's own multibody algorithms instead of the patch's.
+            pristine_rapier: std::env::var_os("PRISTINE").is_some(),
+            ..climb_sim::SimOptions::default()
+        },
         None,
     )
     .unwrap();

@@ -397,6 +397,17 @@ pub const SWING_MIDS_M: [(f64, f64); 5] = [
 /// joint, rad.
 pub const SAMPLE_STEP_M: f64 = 0.02;
 pub const SAMPLE_STEP_RAD: f64 = 0.15;
+/// Largest change of a joint between two samples of a phase, rad: the samples step
+/// [`SAMPLE_STEP_RAD`] along the seed line, [`ease`]'s steepest slope (1.5) makes that
+/// 0.225 rad; more is a jump to another IK branch with the same limb frames.
+pub const MAX_SAMPLE_JUMP_RAD: f64 = 2.0 * SAMPLE_STEP_RAD;
+/// How far the limb frames may leave their points on the joint-space line between two
+/// poses a phase joins ([`Checker::joins`]), m: the 1.8 mm the grips of executed climbs
+/// engaged off their rings (see [`GRIP_DWELL_S`]), rounded down.
+pub const JOIN_TOL_M: f64 = 0.001;
+/// Joint-space step of [`MoveBuilder::rejoin`], rad: a third of [`SAMPLE_STEP_RAD`], so the
+/// limb frames leave their points by well under [`JOIN_TOL_M`] between projections.
+pub const REJOIN_STEP_RAD: f64 = 0.05;
 /// Waypoints are at most this far apart in time, s.
 pub const MAX_WAYPOINT_DT_S: f64 = 0.1;
 /// Shortest duration of a moving phase, s (the servos lag their setpoints under load).
@@ -1062,9 +1073,14 @@ impl MoveBuilder<'_, '_> {
             let s = ease(k as f64 / n as f64);
             let base = lerp_base(&b0, &base_end, s);
             let seed = lerp_q(&q0, q_end, s);
+            // The phase ends on `q_end` itself when the joint-space line from the last sample
+            // keeps the limbs on their holds ([`Checker::joins`]); another IK branch with
+            // the same limb frames is not jumped to: the line between two branches leaves
+            // the holds.
             let q = if k == n
                 && max_dq(&seed, q_end) == 0.0
                 && self.c.test_ik(&base, &pts(s), q_end)
+                && self.c.joins((&self.base, &self.q), (&base, q_end), &pts(s))
             {
                 q_end.to_vec()
             } else {
@@ -1089,6 +1105,24 @@ impl MoveBuilder<'_, '_> {
                         )
                     })?
             };
+            // A sample on another IK branch than the last one: the servos would cross
+            // between them on the joint-space line, which leaves the held rings.
+            let (j, jump) = (0..q.len())
+                .map(|j| (j, (q[j] - self.q[j]).abs()))
+                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            if jump > MAX_SAMPLE_JUMP_RAD {
+                return Err(self.fail(
+                    phase,
+                    Check {
+                        test: FailedTest::Reach,
+                        detail: format!(
+                            "the IK jumps {jump:.2} rad at `{}` at {:.0} % of the phase (another branch)",
+                            self.c.model.dof_names()[j],
+                            s * 100.0
+                        ),
+                    },
+                ));
+            }
             let pose = Pose { base, q };
             if let Some(l) = self.free {
                 let y = self.c.frame_point(&pose, l).y;
@@ -1120,6 +1154,54 @@ impl MoveBuilder<'_, '_> {
                 });
             }
             self.base = base;
+            self.q = pose.q;
+        }
+        Ok(())
+    }
+
+    /// From the current pose to `q_end` with the limbs kept on `pts` at the current base (a
+    /// walk in the IK's null space, e.g. the elbow's swivel): joint-space steps of at most
+    /// [`REJOIN_STEP_RAD`], each projected back onto the holds by the IK from its own
+    /// point on the line, the `held` contacts tested; fails where a projection jumps.
+    fn rejoin(
+        &mut self,
+        phase: &str,
+        q_end: &[f64],
+        pts: &[(usize, Point3<f64>)],
+        held: &[Held],
+    ) -> Result<(), Blocked> {
+        let q0 = self.q.clone();
+        let n = (max_dq(&q0, q_end) / REJOIN_STEP_RAD).ceil() as usize;
+        let speed = self.c.rules.speed_rad_s();
+        for k in 1..=n {
+            let line = lerp_q(&q0, q_end, k as f64 / n as f64);
+            let q = if k == n {
+                Some(q_end.to_vec())
+            } else {
+                self.c.solve_fixed(&self.base, pts, &line, &line)
+            };
+            let q = q
+                .filter(|q| max_dq(q, &self.q) <= 2.0 * REJOIN_STEP_RAD)
+                .ok_or_else(|| {
+                    self.fail(
+                        phase,
+                        Check {
+                            test: FailedTest::Reach,
+                            detail: format!(
+                                "the limbs cannot turn into the stance's pose ({:.2} rad away) on their holds",
+                                max_dq(&q0, q_end)
+                            ),
+                        },
+                    )
+                })?;
+            let pose = Pose { base: self.base, q };
+            self.c.test(&pose, held).map_err(|e| self.fail(phase, e))?;
+            let dt = (max_dq(&self.q, &pose.q) / speed).max(MAX_WAYPOINT_DT_S / 4.0);
+            self.t += dt;
+            self.samples.push(Sample {
+                dt,
+                q: pose.q.clone(),
+            });
             self.q = pose.q;
         }
         Ok(())
@@ -1239,6 +1321,28 @@ impl Checker<'_> {
             .unwrap_or_else(|_| Point3::origin())
     }
 
+    /// Whether the servos can go from pose `a` to pose `b` (base, joints; `b` solving `pts`,
+    /// `a` the phase's last sample, which solved points as near) on the joint-space line, the
+    /// base moving with it: no joint moves more than [`MAX_SAMPLE_JUMP_RAD`] and the limb
+    /// frames stay within [`JOIN_TOL_M`] of `pts` along it.
+    fn joins(
+        &self,
+        a: (&Isometry3<f64>, &[f64]),
+        b: (&Isometry3<f64>, &[f64]),
+        pts: &[(usize, Point3<f64>)],
+    ) -> bool {
+        max_dq(a.1, b.1) <= MAX_SAMPLE_JUMP_RAD
+            && [0.25, 0.5, 0.75].iter().all(|&s| {
+                let q = lerp_q(a.1, b.1, s);
+                let base = lerp_base(a.0, b.0, s);
+                self.model.link_poses(&base, &q).is_ok_and(|poses| {
+                    pts.iter().all(|(l, p)| {
+                        (poses[self.frames[*l].0] * Point3::origin() - p).norm() <= JOIN_TOL_M
+                    })
+                })
+            })
+    }
+
     fn test_ik(&self, base: &Isometry3<f64>, pts: &[(usize, Point3<f64>)], q: &[f64]) -> bool {
         let Ok(poses) = self.model.link_poses(base, q) else {
             return false;
@@ -1308,10 +1412,9 @@ impl Checker<'_> {
         for cand in cands {
             let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
             let Some(q) = self.solve_quick(&base, &with(old), &pa.q, &pa.q) else {
-                last = Check {
-                    test: FailedTest::Reach,
-                    detail: "the four limbs cannot stay on their holds".into(),
-                };
+                if last.test == FailedTest::Reach {
+                    last.detail = "the four limbs cannot stay on their holds".into();
+                }
                 continue;
             };
             let pose = Pose { base, q };
@@ -1319,13 +1422,16 @@ impl Checker<'_> {
             let r = self
                 .test(&pose, &three)
                 .and_then(|_| self.test(&pose, &half))
-                .and_then(|_| self.hover(&base, &stay, limb, old, &pose.q, &held3));
+                .and_then(|_| self.hover(&pose.base, &stay, limb, old, &pose.q, &held3));
             match r {
                 Ok(h) => {
                     shift = Some((pose, h));
                     break;
                 }
-                Err(e) => last = e,
+                // The first candidate that reached its holds tells why (the later ones are
+                // farther from the stance pose).
+                Err(e) if last.test == FailedTest::Reach => last = e,
+                Err(_) => {}
             }
         }
         let (shift, (back_old, off_old)) =
@@ -1356,13 +1462,14 @@ impl Checker<'_> {
             let r = self
                 .test(&pose, &three)
                 .and_then(|_| self.test(&pose, &half))
-                .and_then(|_| self.hover(&base, &stay, limb, new, &pose.q, &held3));
+                .and_then(|_| self.hover(&pose.base, &stay, limb, new, &pose.q, &held3));
             match r {
                 Ok(h) => {
                     reach = Some((pose, h));
                     break;
                 }
-                Err(e) => last = e,
+                Err(e) if last.test == FailedTest::Reach => last = e,
+                Err(_) => {}
             }
         }
         let (reach, (back_new, off_new)) =
@@ -1484,6 +1591,12 @@ impl Checker<'_> {
         // Settle onto the target stance's pose (four contacts loaded).
         let all_new: Vec<(usize, Point3<f64>)> = (0..4).map(|l| (l, self.hold(b[l]))).collect();
         mb.phase("settle", pb.base, &pb.q, 0.0, &|_| all_new.clone(), &all4)?;
+        // The next move starts from the stance's pose: the settle ends on it, walked to on
+        // the holds, not jumped to (on a perturbed pegboard, seed 31, a settle ended with the
+        // right arm raised by its shoulder roll, the stance's pose by its pitch: the servos
+        // crossed the 2.3 rad between them on the joint-space line and tore the hand off its
+        // ring).
+        mb.rejoin("settle", &pb.q, &all_new, &all4)?;
         Ok(Move {
             duration: mb.t,
             samples: mb.samples,

@@ -27,6 +27,11 @@ const MIN_PLANNED_FRACTION: f64 = 0.9;
 const MIN_PLANNED_FRACTION_RANDOM: f64 = 0.8;
 /// Worker threads over the walls unless `CLIMB_TEST_THREADS` says otherwise (CI runs on 2 cores).
 const THREADS: usize = 2;
+/// Relative slack on the planned joint speed between waypoints (floating-point rounding of
+/// the sample time steps), and the absolute slack from the waypoint times' rounding to 1 µs
+/// (1 µs at 1.9 rad/s), rad.
+const SPEED_TOLERANCE: f64 = 1e-6;
+const WAYPOINT_ROUNDING_RAD: f64 = 1e-5;
 /// Walls per family.
 const WALLS: u64 = 10;
 
@@ -73,6 +78,25 @@ fn climb(model: &Model, scene: &Scene, _dir: &Path) -> Outcome {
         Ok(p) => p,
         Err(e) => return Outcome::NoPlan(e.to_string()),
     };
+    // One motion: no joint target moves faster than the planned joint speed between two
+    // waypoints (a jump between IK branches would, and it tears a grip off).
+    let speed = contact::ContactRules::from_scene(scene).speed_rad_s();
+    let w = &plan.trajectory.waypoints;
+    for (a, b) in w.iter().zip(w.iter().skip(1)) {
+        let dq = a
+            .q_rad
+            .iter()
+            .zip(&b.q_rad)
+            .map(|(x, y)| (y - x).abs())
+            .fold(0.0, f64::max);
+        if dq > speed * (b.t_s - a.t_s) * (1.0 + SPEED_TOLERANCE) + WAYPOINT_ROUNDING_RAD {
+            return Outcome::Failed(format!(
+                "joint targets move {dq:.3} rad in {:.3} s at t = {:.2} s (planned speed {speed:.2} rad/s)",
+                b.t_s - a.t_s,
+                a.t_s
+            ));
+        }
+    }
     let out = match common::simulate_plan(model, scene, &plan, None) {
         Ok(o) => o,
         Err(e) => return Outcome::Failed(format!("simulation error: {e}")),
