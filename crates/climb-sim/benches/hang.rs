@@ -18,10 +18,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use climb_model::{LoadOptions, Model};
-use climb_scene::{LIMBS, Scene};
+use climb_scene::Scene;
 use climb_sim::engine::SOLVER_PGS_ITERATIONS;
 use climb_sim::{Sim, SimOptions, StepProfile};
-use nalgebra::{Point3, Vector3};
+use nalgebra::Point3;
 
 /// The reference run's time step, s (issue 6).
 const REFERENCE_DT_S: f64 = 0.00025;
@@ -303,10 +303,10 @@ fn profile(model: &Model, scene: &Scene, seconds: f64) {
     println!("  {:<52} {:>8.1}", "total", step);
 }
 
-/// The hang as `mujoco_hang.py` takes it (JSON): the URDF, the initial root pose and joint
-/// angles, per joint the servo (gains, torque limit, armature, damping) and its target with
-/// climb's gravity feed-forward folded in (q* + τ_ff / kp), and the grips (engagement link,
-/// ring centre).
+/// The hang as `mujoco_hang.py` takes it (JSON): the robot as [`climb_sim::mujoco::model_json`]
+/// writes it (URDF, initial root pose and joint angles, per joint the servo: gains, torque
+/// limit, armature, damping), per joint its target with climb's gravity feed-forward folded in
+/// (q* + τ_ff / kp), and the grips (engagement link, ring centre).
 fn mujoco_input(model: &Model, scene: &Scene) -> serde_json::Value {
     let world = climb_scene::World::from_scene(scene);
     let robot = climb_robot::ClimbingRobot::new(model.clone()).expect("a climbing robot");
@@ -316,32 +316,23 @@ fn mujoco_input(model: &Model, scene: &Scene) -> serde_json::Value {
     let start = world.start_state(&robot).expect("hang start");
     let sim = Sim::new(sim_model.clone(), &start).expect("hang builds");
     let state = sim.state();
-    let servos = climb_sim::servo::servo_table(model, &scene.servos, &scene.path).expect("servos");
-    let frames: Vec<(&str, climb_model::LinkId)> = climb_robot::Limb::ALL
-        .iter()
-        .map(|l| (l.name(), robot.frame(*l)))
-        .collect();
     let mut grips = Vec::new();
     let mut points = Vec::new();
     let mut weights = Vec::new();
     let mut comp_grips = Vec::new();
-    for (limb, link) in &frames {
-        let Some(hold) = scene.robot.start_holds.get(*limb) else {
+    for limb in climb_robot::Limb::ALL {
+        let Some(hold) = scene.robot.start_holds.get(limb.name()) else {
             continue;
         };
         let centre = sim_model.holds[hold];
         grips.push(serde_json::json!({
-            "limb": limb,
-            "link": model.link(*link).name,
+            "limb": limb.name(),
+            "link": climb_sim::mujoco::limb_link(&sim_model, limb),
             "world_m": [centre.x, centre.y, centre.z],
         }));
         points.push(centre);
-        weights.push(if limb.ends_with("foot") {
-            FOOT_SHARE
-        } else {
-            1.0
-        });
-        comp_grips.push(*link);
+        weights.push(if limb.is_hand() { 1.0 } else { FOOT_SHARE });
+        comp_grips.push(robot.frame(limb));
     }
     let weight_force = model.total_mass() * nalgebra::Vector3::from(scene.simulation.gravity_m_s2);
     let forces = climb_sim::servo::distribute_weight(&points, &weights, &state.cog, &weight_force);
@@ -360,36 +351,13 @@ fn mujoco_input(model: &Model, scene: &Scene) -> serde_json::Value {
     } else {
         nalgebra::DVector::zeros(model.dof())
     };
-    let joints: Vec<_> = model
-        .dof_names()
-        .iter()
-        .enumerate()
-        .map(|(d, name)| {
-            let s = &servos[d];
-            serde_json::json!({
-                "name": name,
-                "q0_rad": state.q[d],
-                "target_rad": state.setpoints[d] + tau_ff[d] / s.kp_nm_per_rad,
-                "kp_nm_per_rad": s.kp_nm_per_rad,
-                "kd_nm_s_per_rad": s.kd_nm_s_per_rad,
-                "force_limit_nm": s.stall_torque_nm,
-                "armature_kg_m2": s.armature_kg_m2,
-                "damping_nm_s_per_rad": s.damping_nm_s_per_rad,
-            })
-        })
-        .collect();
-    let r = state.world_from_root;
-    let q = r.rotation.quaternion();
-    let g: Vector3<f64> = nalgebra::Vector3::from(scene.simulation.gravity_m_s2);
-    serde_json::json!({
-        "urdf": scene.urdf_path(),
-        "root_pos_m": [r.translation.x, r.translation.y, r.translation.z],
-        "root_quat_wxyz": [q.w, q.i, q.j, q.k],
-        "gravity_m_s2": [g.x, g.y, g.z],
-        "joints": joints,
-        "grips": grips,
-        "limbs": LIMBS,
-    })
+    let mut input = climb_sim::mujoco::model_json(&sim_model, &scene.urdf_path(), &state);
+    for (d, s) in sim_model.servos.iter().enumerate() {
+        input["joints"][d]["target_rad"] =
+            (state.setpoints[d] + tau_ff[d] / s.kp_nm_per_rad).into();
+    }
+    input["grips"] = grips.into();
+    input
 }
 
 /// MuJoCo's rows, or `None` (with the reason printed) when it cannot run.

@@ -22,9 +22,13 @@ import mujoco
 import numpy as np
 
 
-def build(hang, dt):
-    text = open(hang["urdf"]).read()
-    # Collisions and visuals are not needed (the hang touches nothing; meshes are package://).
+def robot_spec(robot, dt):
+    """The robot of a climb export (`climb_sim::mujoco::model_json`) as an MjSpec, before the
+    grips: free pelvis, the URDF's hinges and limits, per joint climb's armature and passive
+    damping and a position actuator kp / kv with climb's stall torque as its force limit;
+    gravity, implicitfast, Newton, contacts off. Shared with crates/climb-cli/benches/mujoco_climb.py."""
+    text = open(robot["urdf"]).read()
+    # Collisions and visuals are not needed (contacts are off; meshes are package://).
     text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
     text = re.sub(r"<collision>.*?</collision>", "", text, flags=re.S)
     # Keep the engagement frames (fixed links) as bodies for the grip sites.
@@ -36,13 +40,13 @@ def build(hang, dt):
     )
     spec = mujoco.MjSpec.from_string(text)
     spec.option.timestep = dt
-    spec.option.gravity = hang["gravity_m_s2"]
+    spec.option.gravity = robot["gravity_m_s2"]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     root = spec.worldbody.first_body()
     root.add_freejoint(name="root")
-    for j in hang["joints"]:
+    for j in robot["joints"]:
         js = spec.joint(j["name"])
         js.armature = j["armature_kg_m2"]
         js.damping = [j["damping_nm_s_per_rad"], 0.0, 0.0]
@@ -51,21 +55,41 @@ def build(hang, dt):
         act.set_to_position(kp=j["kp_nm_per_rad"], kv=j["kd_nm_s_per_rad"])
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-j["force_limit_nm"], j["force_limit_nm"]]
-    for g in hang["grips"]:
-        spec.body(g["link"]).add_site(name=g["limb"] + "_frame", pos=[0, 0, 0])
-        spec.worldbody.add_site(name=g["limb"] + "_ring", pos=g["world_m"])
-        spec.add_equality(
-            type=mujoco.mjtEq.mjEQ_CONNECT,
-            objtype=mujoco.mjtObj.mjOBJ_SITE,
-            name1=g["limb"] + "_frame",
-            name2=g["limb"] + "_ring",
-            solimp=[0.9999, 0.9999, 0.001, 0.5, 2],
-        )
-    model = spec.compile()
+    return spec
+
+
+def add_grip(spec, limb, link, world_m):
+    """A grip: a `connect` equality between a site at the limb's engagement frame (the origin of
+    `link`) and one on the world at `world_m` (solimp 0.9999), named LIMB_grip. Returns the
+    equality."""
+    spec.body(link).add_site(name=limb + "_frame", pos=[0, 0, 0])
+    spec.worldbody.add_site(name=limb + "_ring", pos=world_m)
+    return spec.add_equality(
+        name=limb + "_grip",
+        type=mujoco.mjtEq.mjEQ_CONNECT,
+        objtype=mujoco.mjtObj.mjOBJ_SITE,
+        name1=limb + "_frame",
+        name2=limb + "_ring",
+        solimp=[0.9999, 0.9999, 0.001, 0.5, 2],
+    )
+
+
+def start_data(robot, model):
+    """MjData at the export's root pose and joint angles, at rest."""
     data = mujoco.MjData(model)
-    data.joint("root").qpos[:] = hang["root_pos_m"] + hang["root_quat_wxyz"]
-    for j in hang["joints"]:
+    data.joint("root").qpos[:] = robot["root_pos_m"] + robot["root_quat_wxyz"]
+    for j in robot["joints"]:
         data.joint(j["name"]).qpos[0] = j["q0_rad"]
+    return data
+
+
+def build(hang, dt):
+    spec = robot_spec(hang, dt)
+    for g in hang["grips"]:
+        add_grip(spec, g["limb"], g["link"], g["world_m"])
+    model = spec.compile()
+    data = start_data(hang, model)
+    for j in hang["joints"]:
         data.actuator(j["name"]).ctrl[0] = j["target_rad"]
     mujoco.mj_forward(model, data)
     return model, data

@@ -441,6 +441,15 @@ impl Engine {
         );
     }
 
+    /// Contact pairs with an active contact after the last step (link–board, link–ring, or
+    /// self-contact when it is on).
+    pub fn active_contact_pairs(&self) -> usize {
+        self.narrow_phase
+            .contact_pairs()
+            .filter(|p| p.has_any_active_contact())
+            .count()
+    }
+
     /// World position of a limb's engagement frame, m.
     pub fn frame_point(&self, f: &LimbFrame) -> Point3<f64> {
         let h = self.link_bodies[f.link.0].expect("limb links have bodies");

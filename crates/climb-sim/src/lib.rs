@@ -12,6 +12,7 @@ pub mod controller;
 pub mod engine;
 pub mod error;
 pub mod model;
+pub mod mujoco;
 pub mod replay;
 pub mod servo;
 pub mod sim;
@@ -24,7 +25,9 @@ pub use replay::{
     CancelFlag, HoldBreak, Replayer, RunOptions, RunRecord, RunSummary, Stop, cancelled, run,
 };
 pub use servo::ServoParams;
-pub use sim::{GripState, Sim, SimEvent, SimEventKind, SimState, StepProfile, hook_excess};
+pub use sim::{
+    GripState, LoggedStep, Sim, SimEvent, SimEventKind, SimState, StepProfile, hook_excess,
+};
 
 use climb_robot::ClimbingRobot;
 use climb_scene::World;

@@ -289,6 +289,16 @@ impl Replayer {
         })
     }
 
+    /// Log every step's servo commands from now on ([`Sim::enable_command_log`]).
+    pub fn enable_command_log(&mut self) {
+        self.sim.enable_command_log();
+    }
+
+    /// The steps logged so far ([`Sim::take_command_log`]).
+    pub fn take_command_log(&mut self) -> Vec<crate::sim::LoggedStep> {
+        self.sim.take_command_log()
+    }
+
     /// Holds that break off the wall at their times (see [`HoldBreak`]).
     pub fn set_breaks(&mut self, mut breaks: Vec<HoldBreak>) -> Result<(), SimError> {
         for b in &breaks {

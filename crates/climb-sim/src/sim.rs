@@ -118,6 +118,22 @@ pub struct StepProfile {
     pub readout_s: f64,
 }
 
+/// One step as the servos saw it (see [`Sim::enable_command_log`]): what another simulator
+/// needs to replay the run open-loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggedStep {
+    /// Simulated time at the start of the step, s.
+    pub t_s: f64,
+    /// Every joint's command for the step (`q` order): position target with the gravity
+    /// compensation folded in, velocity target, torque bound.
+    pub commands: Vec<MotorCommand>,
+    /// World position of each limb's engagement frame at the start of the step (by
+    /// `Limb::index`), m: where a grip made before this step is anchored.
+    pub limb_points: [Point3<f64>; 4],
+    /// Contact pairs touching after the step (links against board or rings).
+    pub contact_pairs: usize,
+}
+
 /// A grip's run-time data.
 #[derive(Debug, Clone, Default)]
 struct Grip {
@@ -156,6 +172,8 @@ pub struct Sim {
     profile: Option<StepProfile>,
     /// A value to read back for one joint after the next physics step ([`Sim::inject_joint_value`]).
     inject: Option<(usize, f64)>,
+    /// Every step's commands, once [`Sim::enable_command_log`] is on.
+    command_log: Option<Vec<LoggedStep>>,
 }
 
 /// Refuse a non-finite joint position or velocity after a step: [`SimError::BlowUp`] at `t_s`
@@ -208,6 +226,7 @@ impl Sim {
             events: Vec::new(),
             profile: None,
             inject: None,
+            command_log: None,
             model,
         };
         if sim.model.options.grip_start_holds {
@@ -389,9 +408,21 @@ impl Sim {
             });
         }
         self.engine.apply_motors(&m, &commands, &q, &qd);
+        let limb_points = self
+            .command_log
+            .is_some()
+            .then(|| std::array::from_fn(|k| self.engine.frame_point(&m.limb_frames[k])));
         let before = self.engine.body_poses();
         let control_done = std::time::Instant::now();
         self.engine.step(&m.gravity_m_s2);
+        if let (Some(log), Some(limb_points)) = (&mut self.command_log, limb_points) {
+            log.push(LoggedStep {
+                t_s: self.t,
+                commands: commands.clone(),
+                limb_points,
+                contact_pairs: self.engine.active_contact_pairs(),
+            });
+        }
         let physics_done = std::time::Instant::now();
         // Time as a whole number of nanoseconds, so the trace prints 0.015, not 0.015000000000000001.
         self.t = ((self.steps + 1) as f64 * dt * 1e9).round() / 1e9;
@@ -512,6 +543,22 @@ impl Sim {
         if dof < self.model.dof() {
             self.inject = Some((dof, value));
         }
+    }
+
+    /// Start logging every step's servo commands, limb frame points and contacts
+    /// ([`LoggedStep`]; for exporting a run to another simulator, e.g. the pegboard bench's
+    /// MuJoCo replay).
+    pub fn enable_command_log(&mut self) {
+        self.command_log = Some(Vec::new());
+    }
+
+    /// The steps logged since [`Sim::enable_command_log`] (empty when it is off); the log
+    /// goes on.
+    pub fn take_command_log(&mut self) -> Vec<LoggedStep> {
+        self.command_log
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 
     /// Start accumulating a [`StepProfile`].
