@@ -6,25 +6,57 @@
 //! time, median of `REPEATS`), the largest CoG deviation from a replay at dt = 0.25 ms and from
 //! the golden trace `tests/golden/cog/pegboard_rhsa.csv` (the CoG regression test's 0.1 mm), and
 //! whether the replay still climbs (grips made, missed, falls). Rows on pristine rapier3d's
-//! algorithms (`SimOptions::pristine_rapier`) give the patch's gain on the same run. Asserts
-//! nothing; the recovery re-planning of `climb run` is not part of a replay (the golden's run
-//! needs none).
+//! algorithms (`SimOptions::pristine_rapier`) give the patch's gain on the same run. The
+//! recovery re-planning of `climb run` is not part of a replay (the golden's run needs none).
+//!
+//! Then, when the Python package `mujoco` is importable, the same climb open-loop in MuJoCo
+//! (`mujoco_climb.py` beside this file): the replay at the scene's dt is logged
+//! ([`climb_sim::Sim::enable_command_log`]) and exported as JSON — the robot
+//! ([`climb_sim::mujoco::model_json`], as the hang bench exports it), per step of 5 ms every
+//! joint's position target with climb's gravity compensation folded in (q* + τ_ff / kp) and
+//! its velocity target (the speed feed-forward), the grip events (time, limb, engage with the
+//! anchor where climb's limb frame was / release or break) and climb's CoG trace. MuJoCo
+//! replays that series at each of its dts, holding each 5 ms sample (zero-order hold, as
+//! climb's servo holds a command over its step), and the bench prints its rows beside climb's.
+//! What differs from climb's closed loop: the feed-forward is climb's, computed from climb's
+//! state, not MuJoCo's; the setpoints and events are those of climb's 5 ms run at every MuJoCo
+//! dt (climb's own coarse rows re-sample the trajectory and move their events to their step);
+//! the torque–speed clamp is applied from MuJoCo's own joint speeds once per 5 ms sample;
+//! grips never break by force in MuJoCo (climb's breaks, if any, are replayed as releases);
+//! contacts are off (the bench prints how many of climb's steps had a link touching the
+//! wall). The last line: climb/MuJoCo CPU ms per simulated second, each at its cheapest
+//! setting whose CoG stays within `ACCURACY_M` (0.1 mm) of its own dt = 0.25 ms run. Asserts
+//! nothing.
 //!
 //! `cargo bench -p climb-cli --bench pegboard [-- REPEATS]` (default 1; the climb lasts ~39
-//! simulated seconds, the reference about a minute of CPU).
+//! simulated seconds, the reference about a minute of CPU); `CLIMB_BENCH_KEEP=1` keeps the
+//! JSON handed to `mujoco_climb.py` (in the temp folder).
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use climb_report::CogTrace;
 use climb_scene::World;
 use climb_sim::engine::SOLVER_PGS_ITERATIONS;
-use climb_sim::{RunOptions, SimEventKind, SimModel, SimOptions};
+use climb_sim::{LoggedStep, Replayer, RunOptions, RunRecord, SimEventKind, SimModel, SimOptions};
+use serde_json::json;
 
 /// The reference replay's time step, s (the hang benchmark's).
 const REFERENCE_DT_S: f64 = 0.00025;
-/// The (dt s, PGS iterations, pristine rapier) rows: the scene's setting, coarser steps, and
-/// pristine rapier at the scene's setting.
-const CONFIGS: [(f64, usize, bool); 7] = [
+/// "Equal accuracy" on the climb: the CoG stays within this of each simulator's own
+/// dt = 0.25 ms run, m (issue 12: 0.1 mm for the pegboard climb, the CoG goldens' tolerance).
+const ACCURACY_M: f64 = 1e-4;
+/// MuJoCo's time steps, s (beside its dt = 0.25 ms reference).
+const MUJOCO_DTS: [f64; 8] = [0.0005, 0.001, 0.002, 0.0025, 0.005, 0.01, 0.02, 0.04];
+/// The CoG is compared every this often in MuJoCo's rows, s (every MuJoCo dt divides it).
+const MUJOCO_SAMPLE_S: f64 = 0.04;
+/// The (dt s, PGS iterations, pristine rapier) rows: the scene's setting, finer and coarser
+/// steps, and pristine rapier at the scene's setting.
+const CONFIGS: [(f64, usize, bool); 10] = [
+    (0.0005, SOLVER_PGS_ITERATIONS, false),
+    (0.001, SOLVER_PGS_ITERATIONS, false),
+    (0.002, SOLVER_PGS_ITERATIONS, false),
     (0.005, SOLVER_PGS_ITERATIONS, false),
     (0.005, SOLVER_PGS_ITERATIONS, true),
     (0.005, 4, false),
@@ -58,6 +90,20 @@ fn replay(
     iterations: usize,
     pristine: bool,
 ) -> Replay {
+    replay_logged(world, robot, plan, dt, iterations, pristine, false).0
+}
+
+/// [`replay`], and with `log` every step's servo commands, the run's record and its model
+/// (for the MuJoCo export; the log's time is counted in the CPU time).
+fn replay_logged(
+    world: &World,
+    robot: &climb_robot::ClimbingRobot,
+    plan: &climb_plan::Plan,
+    dt: f64,
+    iterations: usize,
+    pristine: bool,
+    log: bool,
+) -> (Replay, Vec<LoggedStep>, RunRecord, std::sync::Arc<SimModel>) {
     let mut world = world.clone();
     world.sim.dt_s = dt;
     let options = SimOptions {
@@ -76,21 +122,28 @@ fn replay(
     };
     let t0 = std::time::Instant::now();
     let cpu0 = cpu_time_s();
-    let out = climb_sim::run(
+    let mut replayer = Replayer::new(
         &model,
         &plan.start,
         Some(&plan.trajectory),
         &run_options,
         &world.name,
-        &mut |_, _| {},
     )
-    .expect("the pegboard replay runs");
+    .expect("the pegboard replay starts");
+    if log {
+        replayer.enable_command_log();
+    }
+    replayer
+        .advance(false, &mut |_, _| {})
+        .expect("the pegboard replay runs");
+    let steps = replayer.take_command_log();
+    let out = replayer.finish();
     let cpu_s = cpu_time_s()
         .zip(cpu0)
         .map(|(b, a)| b - a)
         .unwrap_or_else(|| t0.elapsed().as_secs_f64());
     let count = |k: SimEventKind| out.events.iter().filter(|e| e.kind == k).count();
-    Replay {
+    let r = Replay {
         cog: CogTrace {
             t_s: out.samples.iter().map(|s| s.t_s).collect(),
             cog_m: out.samples.iter().map(|s| s.cog.coords.into()).collect(),
@@ -100,7 +153,8 @@ fn replay(
         grips: count(SimEventKind::Grip),
         missed: count(SimEventKind::GripMissed),
         fell: count(SimEventKind::Fall) > 0,
-    }
+    };
+    (r, steps, out, model)
 }
 
 /// Largest distance between `a` and `b` at `b`'s times, each matched to `a`'s nearest sample
@@ -178,6 +232,7 @@ fn main() {
         "missed",
         "fell"
     );
+    let mut rows = Vec::new();
     for (dt, iterations, pristine) in CONFIGS {
         let mut runs: Vec<Replay> = (0..repeats)
             .map(|_| replay(&world, &robot, &plan, dt, iterations, pristine))
@@ -197,5 +252,212 @@ fn main() {
             r.missed,
             r.fell
         );
+        if !pristine {
+            rows.push(Row {
+                label: format!("dt {} ms, {iterations} PGS iterations", dt * 1000.0),
+                cpu_ms_per_s: 1000.0 * r.cpu_s / r.sim_s,
+                dev_m: deviation(&r.cog, &reference.cog).filter(|_| !r.fell),
+            });
+        }
+    }
+    let mujoco = mujoco(&root, &world, &robot, &plan, repeats);
+    last_line(&rows, mujoco.as_deref());
+}
+
+/// One row of a simulator's table, for the last line.
+struct Row {
+    label: String,
+    cpu_ms_per_s: f64,
+    /// CoG deviation from the simulator's own dt = 0.25 ms run, m (`None`: the runs ended apart,
+    /// or the robot fell / left the wall).
+    dev_m: Option<f64>,
+}
+
+/// The climb as `mujoco_climb.py` takes it (JSON), from a replay at the scene's dt logged step
+/// by step: the robot at the replay's start ([`climb_sim::mujoco::model_json`]), the control
+/// period, per step every joint's position target (the gravity compensation folded in) and
+/// velocity target, the grip events (engage: anchor where climb's limb frame was when it
+/// engaged; release: commanded or broken), climb's CoG trace and how many steps touched the
+/// wall.
+fn mujoco_input(
+    world: &World,
+    model: &SimModel,
+    steps: &[LoggedStep],
+    out: &RunRecord,
+) -> serde_json::Value {
+    let dt = model.dt_s;
+    let mut input = climb_sim::mujoco::model_json(model, &world.urdf_path, &out.samples[0]);
+    let series = |f: fn(&climb_sim::MotorCommand) -> f64| -> Vec<Vec<f64>> {
+        steps
+            .iter()
+            .map(|s| s.commands.iter().map(f).collect())
+            .collect()
+    };
+    let mut events = Vec::new();
+    for e in &out.events {
+        let Some(limb) = e.limb else { continue };
+        let kind = match e.kind {
+            SimEventKind::Grip => "engage",
+            SimEventKind::Release | SimEventKind::Break => "release",
+            _ => continue,
+        };
+        let mut ev = json!({
+            "t_s": e.t_s,
+            "limb": limb.name(),
+            "kind": kind,
+            "link": climb_sim::mujoco::limb_link(model, limb),
+        });
+        if e.kind == SimEventKind::Grip {
+            // The grip was made before the step starting at t_s; its anchor is the limb frame
+            // then.
+            let i = (e.t_s / dt).round() as usize;
+            let Some(s) = steps.get(i) else { continue };
+            assert!((s.t_s - e.t_s).abs() < 1e-9, "the log is step by step");
+            let p = s.limb_points[limb.index()];
+            ev["world_m"] = json!([p.x, p.y, p.z]);
+        }
+        events.push(ev);
+    }
+    let cog: Vec<[f64; 4]> = out
+        .samples
+        .iter()
+        .map(|s| [s.t_s, s.cog.x, s.cog.y, s.cog.z])
+        .collect();
+    input["control_dt_s"] = dt.into();
+    input["position_rad"] = series(|c| c.position_rad).into();
+    input["velocity_rad_s"] = series(|c| c.velocity_rad_s).into();
+    input["events"] = events.into();
+    input["climb_cog"] = json!(cog);
+    input["climb_fell"] = out.summary.fell.into();
+    input["capture_radius_m"] = model.contact.capture_radius_m.into();
+    input["contact_steps"] = steps.iter().filter(|s| s.contact_pairs > 0).count().into();
+    input
+}
+
+/// MuJoCo's rows, or `None` (with the reason printed) when it cannot run.
+fn mujoco(
+    root: &Path,
+    world: &World,
+    robot: &climb_robot::ClimbingRobot,
+    plan: &climb_plan::Plan,
+    repeats: usize,
+) -> Option<Vec<Row>> {
+    let probe = Command::new("python3")
+        .args(["-c", "import mujoco; print(mujoco.__version__)"])
+        .output();
+    let version = match probe {
+        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).trim().to_string(),
+        _ => {
+            println!(
+                "mujoco: the Python package is not importable (`pip install mujoco`); climb's figures only"
+            );
+            return None;
+        }
+    };
+    let dt = world.sim.dt_s;
+    let (_, steps, out, model) =
+        replay_logged(world, robot, plan, dt, SOLVER_PGS_ITERATIONS, false, true);
+    let contact_steps = steps.iter().filter(|s| s.contact_pairs > 0).count();
+    println!(
+        "mujoco {version}: replays climb's logged dt = {} ms run open-loop ({} steps; {contact_steps} of them with a link touching the board or a ring in climb)",
+        dt * 1000.0,
+        steps.len()
+    );
+    let dir = std::env::temp_dir().join(format!("climb-pegboard-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).ok()?;
+    let input = dir.join("pegboard.json");
+    let mut f = std::fs::File::create(&input).ok()?;
+    f.write_all(
+        mujoco_input(world, &model, &steps, &out)
+            .to_string()
+            .as_bytes(),
+    )
+    .ok()?;
+    drop(f);
+    let script = root.join("crates/climb-cli/benches/mujoco_climb.py");
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(&input)
+        .args(["--repeats", &repeats.to_string()])
+        .args(["--reference-dt", &REFERENCE_DT_S.to_string()])
+        .args(["--sample", &MUJOCO_SAMPLE_S.to_string()])
+        .arg("--dt")
+        .args(MUJOCO_DTS.iter().map(|d| d.to_string()))
+        .output();
+    if std::env::var_os("CLIMB_BENCH_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let out = match out {
+        Ok(o) if o.status.success() => o,
+        Ok(o) => {
+            println!(
+                "mujoco {version}: mujoco_climb.py failed: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+            return None;
+        }
+        Err(e) => {
+            println!("mujoco {version}: cannot run python3: {e}");
+            return None;
+        }
+    };
+    let mut rows = Vec::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        println!("{line}");
+        // Data rows: "dt_ms cpu_us_per_step cpu_ms_per_s cog_dev_ref_mm cog_dev_climb_mm
+        // final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall" (see the script); a
+        // replay that left the wall has no accuracy.
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .unwrap_or_default();
+        if v.len() == 9 {
+            rows.push(Row {
+                label: format!("dt {} ms", v[0]),
+                cpu_ms_per_s: v[2],
+                dev_m: (v[8] == 1.0).then_some(v[3] / 1000.0),
+            });
+        }
+    }
+    Some(rows)
+}
+
+/// The cheapest row within `ACCURACY_M` of its reference.
+fn cheapest(rows: &[Row]) -> Option<&Row> {
+    rows.iter()
+        .filter(|r| r.dev_m.is_some_and(|d| d <= ACCURACY_M))
+        .min_by(|a, b| a.cpu_ms_per_s.total_cmp(&b.cpu_ms_per_s))
+}
+
+fn last_line(climb: &[Row], mujoco: Option<&[Row]>) {
+    let acc = ACCURACY_M * 1000.0;
+    let m = mujoco.and_then(cheapest);
+    match (cheapest(climb), m) {
+        (Some(c), Some(m)) => println!(
+            "climb/MuJoCo on the pegboard climb at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.2} ms / {:.2} ms CPU per simulated s = {:.1}x (climb {}; MuJoCo {}, open-loop replay of climb's commands)",
+            c.cpu_ms_per_s,
+            m.cpu_ms_per_s,
+            c.cpu_ms_per_s / m.cpu_ms_per_s,
+            c.label,
+            m.label
+        ),
+        (Some(c), None) => println!(
+            "climb at CoG <= {acc} mm: {:.2} ms CPU per simulated s ({}); {}",
+            c.cpu_ms_per_s,
+            c.label,
+            if mujoco.is_some() {
+                "MuJoCo has no tested dt within it: no ratio"
+            } else {
+                "no MuJoCo figure to compare"
+            }
+        ),
+        (None, Some(m)) => println!(
+            "no climb/MuJoCo ratio: no tested climb setting keeps the CoG within {acc} mm of its dt 0.25 ms run (MuJoCo does at {:.2} ms CPU per simulated s, {})",
+            m.cpu_ms_per_s, m.label
+        ),
+        (None, None) => println!(
+            "no climb/MuJoCo ratio: neither simulator keeps the CoG within {acc} mm of its own dt 0.25 ms run at any tested dt"
+        ),
     }
 }

@@ -59,11 +59,13 @@ def robot_spec(robot, dt):
 
 
 def add_grip(spec, limb, link, world_m):
-    """A grip: a `connect` equality between a site at the limb's engagement frame (the origin of
-    `link`) and one on the world at `world_m` (solimp 0.9999), named LIMB_grip. Returns the
-    equality."""
+    """A grip: a `connect` equality (named LIMB_grip, solimp 0.9999) between a site at the limb's
+    engagement frame (the origin of `link`) and one at the origin of a mocap body LIMB_ring at
+    `world_m` (fixed in the dynamics like the world; `data.mocap_pos` moves the anchor at run
+    time, which a site on the world body does not follow). Returns the equality."""
     spec.body(link).add_site(name=limb + "_frame", pos=[0, 0, 0])
-    spec.worldbody.add_site(name=limb + "_ring", pos=world_m)
+    ring = spec.worldbody.add_body(name=limb + "_ring", pos=world_m, mocap=True)
+    ring.add_site(name=limb + "_ring", pos=[0, 0, 0])
     return spec.add_equality(
         name=limb + "_grip",
         type=mujoco.mjtEq.mjEQ_CONNECT,
