@@ -8,26 +8,29 @@ armature, damping), per control step every joint's position target with climb's 
 compensation folded in and its velocity target (climb's speed feed-forward), the grip events
 (time, limb, engage with the anchor where climb's limb frame was / release), and climb's CoG
 trace. This builds the same model as mujoco_hang.py (`robot_spec`: free pelvis, the URDF's
-hinges and limits, position actuators kp / kv; implicitfast, Newton; contacts off) with one
+hinges and limits, position actuators kp / kv; implicitfast, Newton; contacts off, or with
+--contacts on climb's: its links' collision boxes against the board, friction 0.5) with one
 `connect` equality per limb (to a site on a mocap body), inactive until its first engagement; at
 each event (applied before the first step at or after its time) the mocap body moves to the
-event's anchor and `eq_active` switches the grip on or off. The command is held over each 5 ms sample (zero-order
-hold, as climb's servo holds a step's command); the velocity target is folded into the position
-target, kp (p + kd v / kp − q) − kd q̇ = kp (p − q) + kd (v − q̇); once per sample the
+event's anchor and `eq_active` switches the grip on or off. The command is held over each 5 ms
+sample (zero-order hold, as climb's servo holds a step's command); the velocity target is
+folded into the position target, kp (p + kd v / kp − q) − kd q̇ = kp (p − q) + kd (v − q̇);
+once per sample the
 actuator's force range is climb's torque–speed clamp at MuJoCo's own joint speed (symmetric,
 bounded by the DC-motor line when the PD law drives the motion, the stall torque when it
 brakes). Only mj_step is timed (thread CPU time around each call: one call per 5 ms sample or
 per step when dt is larger, ~0.4 µs of timer each).
 
 Prints per dt one row, "dt_ms cpu_us_per_step cpu_ms_per_s cog_dev_ref_mm cog_dev_climb_mm
-final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall": the largest CoG deviation from
-MuJoCo's own dt = 0.25 ms run and from climb's 5 ms trace (CoG every --sample s), the final
+final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall contacts": the largest CoG deviation
+from MuJoCo's own dt = 0.25 ms run and from climb's 5 ms trace (CoG every --sample s), the final
 CoG height minus climb's, the largest distance between a limb frame and the anchor it engages
 (how far the grip snaps the limb), the largest stretch of an engaged grip over the run, and 1
 when the robot stays on the wall, else 0: climb's fall rule (at least two grips on, the CoG
 never more than 0.30 m below the lowest engaged anchor) and no grip stretched beyond climb's
 capture radius (a limb frame that far from its ring could not hold it), checked every --sample
-s. Other lines are comments.
+s, and 1 with contacts on (--contacts on: climb's link-board contacts, see `robot_spec`).
+Other lines are comments.
 """
 
 import argparse
@@ -40,6 +43,8 @@ import time
 import mujoco
 import numpy as np
 
+# The hang script's model builder, imported without leaving a __pycache__ in the tree.
+sys.dont_write_bytecode = True
 sys.path.insert(
     0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../climb-sim/benches")
 )
@@ -50,8 +55,8 @@ FALL_DROP_M = 0.30
 MIN_GRIPS = 2
 
 
-def build(climb, dt):
-    spec = robot_spec(climb, dt)
+def build(climb, dt, contacts):
+    spec = robot_spec(climb, dt, climb["contacts"] if contacts else None)
     grips = {}
     for limb in climb["limbs"]:
         link = next((e["link"] for e in climb["events"] if e["limb"] == limb), None)
@@ -95,8 +100,8 @@ class Servos:
         model.actuator_forcerange[self.act, 1] = bound
 
 
-def run(climb, dt, sample):
-    model, data, grips = build(climb, dt)
+def run(climb, dt, sample, contacts):
+    model, data, grips = build(climb, dt, contacts)
     servos = Servos(climb, model)
     period = climb["control_dt_s"]
     n_samples = len(servos.ctrl)
@@ -178,27 +183,33 @@ def climb_cog_at(climb, times):
     return trace[idx, 1:], trace[idx, 0]
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("climb")
-    ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--reference-dt", type=float, default=0.00025)
-    ap.add_argument("--sample", type=float, default=0.04)
-    ap.add_argument("--dt", type=float, nargs="+", required=True)
-    a = ap.parse_args()
-    # MuJoCo's warnings (a blow-up at a coarse dt) as comment lines, not mixed into a row.
-    mujoco.set_mju_user_warning(lambda msg: print(f"# mujoco warning: {msg.strip()}", flush=True))
-    climb = json.load(open(a.climb))
+def table(climb, a, contacts):
+    """The reference run and one row per dt, with contacts on or off."""
     ref, ref_final, ref_cpu, _, duration, ref_gap, ref_stretch, ref_wall = run(
-        climb, a.reference_dt, a.sample
+        climb, a.reference_dt, a.sample, contacts
     )
-    model, _, grips = build(climb, a.reference_dt)
+    model, _, grips = build(climb, a.reference_dt, contacts)
     times = np.arange(len(ref)) * a.sample
     climb_at, climb_t = climb_cog_at(climb, times)
     matched = np.abs(climb_t - times) < 1e-3
     climb_final = np.array(climb["climb_cog"][-1][1:])
+    # Where MuJoCo's reference leaves climb's CoG: in or out of the spans where a link of
+    # climb's robot touched the board.
+    off = np.where(matched, np.linalg.norm(ref - climb_at, axis=1), 0.0)
+    touching = np.zeros(len(times), dtype=bool)
+    for a0, a1 in climb["contact_spans_s"]:
+        touching |= (times >= a0) & (times <= a1)
+    worst = int(np.argmax(off))
     print(
-        f"# mujoco {mujoco.__version__}: {model.nv} dofs, {model.nu} actuators, "
+        f"# mujoco reference vs climb's CoG: largest {1000 * off[worst]:.2f} mm at t = "
+        f"{times[worst]:.2f} s; {1000 * off[touching].max(initial=0):.2f} mm at most while a "
+        f"link of climb's touched the wall ({len(climb['contact_spans_s'])} spans, "
+        f"{sum(b - a for a, b in climb['contact_spans_s']):.2f} s), "
+        f"{1000 * off[~touching].max(initial=0):.2f} mm at most otherwise"
+    )
+    print(
+        f"# mujoco {mujoco.__version__}, contacts {'on' if contacts else 'off'} "
+        f"({model.ngeom} geoms): {model.nv} dofs, {model.nu} actuators, "
         f"{len(grips)} connect equalities (one per limb), mass {sum(model.body_mass):.4f} kg; "
         f"{len(climb['events'])} grip events, {duration:.2f} s simulated (climb fell: "
         f"{climb['climb_fell']}); reference dt = {a.reference_dt * 1000} ms: "
@@ -210,12 +221,12 @@ def main():
     )
     print(
         "# dt_ms cpu_us_per_step cpu_ms_per_s cog_dev_ref_mm cog_dev_climb_mm "
-        "final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall"
+        "final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall contacts"
     )
     for dt in a.dt:
         cpus = []
         for _ in range(a.repeats):
-            cog, final, cpu, steps, _, gap, stretch, wall = run(climb, dt, a.sample)
+            cog, final, cpu, steps, _, gap, stretch, wall = run(climb, dt, a.sample, contacts)
             cpus.append(cpu)
         cpu = sorted(cpus)[len(cpus) // 2]
         n = min(len(cog), len(ref))
@@ -225,8 +236,26 @@ def main():
         print(
             f"{dt * 1000:g} {1e6 * cpu / steps:.2f} {1000 * cpu / duration:.3f} "
             f"{dev * 1000:.4f} {dev_climb * 1000:.3f} {1000 * (final[2] - climb_final[2]):.3f} "
-            f"{gap * 1000:.3f} {stretch * 1000:.3f} {int(wall)}"
+            f"{gap * 1000:.3f} {stretch * 1000:.3f} {int(wall)} {int(contacts)}"
         )
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("climb")
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--reference-dt", type=float, default=0.00025)
+    ap.add_argument("--sample", type=float, default=0.04)
+    ap.add_argument("--dt", type=float, nargs="+", required=True)
+    ap.add_argument("--contacts", choices=["off", "on"], nargs="+", default=["off"])
+    a = ap.parse_args()
+    # MuJoCo's warnings (a blow-up at a coarse dt) as comment lines, not mixed into a row.
+    mujoco.set_mju_user_warning(lambda msg: print(f"# mujoco warning: {msg.strip()}", flush=True))
+    climb = json.load(open(a.climb))
+    if climb["contacts"]["self_collision"]:
+        print("# climb's scene has self-contact on; the MuJoCo model has none")
+    for mode in a.contacts:
+        table(climb, a, mode == "on")
     return 0
 
 

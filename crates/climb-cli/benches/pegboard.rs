@@ -22,11 +22,14 @@
 //! state, not MuJoCo's; the setpoints and events are those of climb's 5 ms run at every MuJoCo
 //! dt (climb's own coarse rows re-sample the trajectory and move their events to their step);
 //! the torque–speed clamp is applied from MuJoCo's own joint speeds once per 5 ms sample;
-//! grips never break by force in MuJoCo (climb's breaks, if any, are replayed as releases);
-//! contacts are off (the bench prints how many of climb's steps had a link touching the
-//! wall). The last line: climb/MuJoCo CPU ms per simulated second, each at its cheapest
-//! setting whose CoG stays within `ACCURACY_M` (0.1 mm) of its own dt = 0.25 ms run. Asserts
-//! nothing.
+//! grips never break by force in MuJoCo (climb's breaks, if any, are replayed as releases).
+//! climb's replay touches the board with a link now and then (the bench prints when), so
+//! MuJoCo runs twice: contacts off, and on with climb's contacts
+//! ([`climb_sim::mujoco::contacts_json`]: its links' collision boxes against the board,
+//! friction 0.5; MuJoCo's soft contact model, not rapier's). The last line: climb/MuJoCo CPU
+//! ms per simulated second, each at its cheapest setting whose CoG stays within `ACCURACY_M`
+//! (0.1 mm) of its own dt = 0.25 ms run (and on the wall), MuJoCo with contacts on (the
+//! contacts-off ratio beside it). Asserts nothing.
 //!
 //! `cargo bench -p climb-cli --bench pegboard [-- REPEATS]` (default 1; the climb lasts ~39
 //! simulated seconds, the reference about a minute of CPU); `CLIMB_BENCH_KEEP=1` keeps the
@@ -277,8 +280,8 @@ struct Row {
 /// by step: the robot at the replay's start ([`climb_sim::mujoco::model_json`]), the control
 /// period, per step every joint's position target (the gravity compensation folded in) and
 /// velocity target, the grip events (engage: anchor where climb's limb frame was when it
-/// engaged; release: commanded or broken), climb's CoG trace and how many steps touched the
-/// wall.
+/// engaged; release: commanded or broken), climb's CoG trace and the spans during which a link
+/// touched the wall.
 fn mujoco_input(
     world: &World,
     model: &SimModel,
@@ -330,8 +333,21 @@ fn mujoco_input(
     input["climb_cog"] = json!(cog);
     input["climb_fell"] = out.summary.fell.into();
     input["capture_radius_m"] = model.contact.capture_radius_m.into();
-    input["contact_steps"] = steps.iter().filter(|s| s.contact_pairs > 0).count().into();
+    input["contact_spans_s"] = json!(contact_intervals(steps, dt));
+    input["contacts"] = climb_sim::mujoco::contacts_json(model);
     input
+}
+
+/// The time spans of the logged steps during which a link touched the wall, s.
+fn contact_intervals(steps: &[LoggedStep], dt: f64) -> Vec<(f64, f64)> {
+    let mut spans: Vec<(f64, f64)> = Vec::new();
+    for s in steps.iter().filter(|s| s.contact_pairs > 0) {
+        match spans.last_mut() {
+            Some(last) if s.t_s - last.1 < 0.5 * dt => last.1 = s.t_s + dt,
+            _ => spans.push((s.t_s, s.t_s + dt)),
+        }
+    }
+    spans
 }
 
 /// MuJoCo's rows, or `None` (with the reason printed) when it cannot run.
@@ -358,10 +374,18 @@ fn mujoco(
     let (_, steps, out, model) =
         replay_logged(world, robot, plan, dt, SOLVER_PGS_ITERATIONS, false, true);
     let contact_steps = steps.iter().filter(|s| s.contact_pairs > 0).count();
+    let touching = contact_intervals(&steps, dt);
+    let spans: Vec<String> = touching
+        .iter()
+        .map(|(a, b)| format!("{a:.2}–{b:.2}"))
+        .collect();
     println!(
-        "mujoco {version}: replays climb's logged dt = {} ms run open-loop ({} steps; {contact_steps} of them with a link touching the board or a ring in climb)",
+        "mujoco {version}: replays climb's logged dt = {} ms run open-loop ({} steps; in climb {contact_steps} of them had a link touching the board, at most {} pairs, in {} spans, s: {})",
         dt * 1000.0,
-        steps.len()
+        steps.len(),
+        steps.iter().map(|s| s.contact_pairs).max().unwrap_or(0),
+        touching.len(),
+        spans.join(", ")
     );
     let dir = std::env::temp_dir().join(format!("climb-pegboard-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).ok()?;
@@ -383,6 +407,7 @@ fn mujoco(
         .args(["--sample", &MUJOCO_SAMPLE_S.to_string()])
         .arg("--dt")
         .args(MUJOCO_DTS.iter().map(|d| d.to_string()))
+        .args(["--contacts", "off", "on"])
         .output();
     if std::env::var_os("CLIMB_BENCH_KEEP").is_none() {
         let _ = std::fs::remove_dir_all(&dir);
@@ -405,16 +430,20 @@ fn mujoco(
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         println!("{line}");
         // Data rows: "dt_ms cpu_us_per_step cpu_ms_per_s cog_dev_ref_mm cog_dev_climb_mm
-        // final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall" (see the script); a
-        // replay that left the wall has no accuracy.
+        // final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall contacts" (see the
+        // script); a replay that left the wall has no accuracy.
         let v: Vec<f64> = line
             .split_whitespace()
             .map(|x| x.parse::<f64>())
             .collect::<Result<_, _>>()
             .unwrap_or_default();
-        if v.len() == 9 {
+        if v.len() == 10 {
             rows.push(Row {
-                label: format!("dt {} ms", v[0]),
+                label: format!(
+                    "dt {} ms, contacts {}",
+                    v[0],
+                    if v[9] == 1.0 { "on" } else { "off" }
+                ),
                 cpu_ms_per_s: v[2],
                 dev_m: (v[8] == 1.0).then_some(v[3] / 1000.0),
             });
@@ -430,17 +459,41 @@ fn cheapest(rows: &[Row]) -> Option<&Row> {
         .min_by(|a, b| a.cpu_ms_per_s.total_cmp(&b.cpu_ms_per_s))
 }
 
+/// The last line: climb against MuJoCo with contacts on (climb's replay touches the board),
+/// the contacts-off figure beside it.
 fn last_line(climb: &[Row], mujoco: Option<&[Row]>) {
     let acc = ACCURACY_M * 1000.0;
-    let m = mujoco.and_then(cheapest);
+    let with = |on: bool| -> Vec<Row> {
+        mujoco
+            .unwrap_or_default()
+            .iter()
+            .filter(|r| {
+                r.label
+                    .ends_with(if on { "contacts on" } else { "contacts off" })
+            })
+            .map(|r| Row {
+                label: r.label.clone(),
+                cpu_ms_per_s: r.cpu_ms_per_s,
+                dev_m: r.dev_m,
+            })
+            .collect()
+    };
+    let (on, off) = (with(true), with(false));
+    let m = cheapest(&on);
     match (cheapest(climb), m) {
         (Some(c), Some(m)) => println!(
-            "climb/MuJoCo on the pegboard climb at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.2} ms / {:.2} ms CPU per simulated s = {:.1}x (climb {}; MuJoCo {}, open-loop replay of climb's commands)",
+            "climb/MuJoCo on the pegboard climb at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.2} ms / {:.2} ms CPU per simulated s = {:.1}x (climb {}; MuJoCo {}, open-loop replay of climb's commands{})",
             c.cpu_ms_per_s,
             m.cpu_ms_per_s,
             c.cpu_ms_per_s / m.cpu_ms_per_s,
             c.label,
-            m.label
+            m.label,
+            cheapest(&off).map_or(String::new(), |o| format!(
+                "; with contacts off {:.2} ms at {} = {:.1}x",
+                o.cpu_ms_per_s,
+                o.label,
+                c.cpu_ms_per_s / o.cpu_ms_per_s
+            ))
         ),
         (Some(c), None) => println!(
             "climb at CoG <= {acc} mm: {:.2} ms CPU per simulated s ({}); {}",

@@ -22,15 +22,24 @@ import mujoco
 import numpy as np
 
 
-def robot_spec(robot, dt):
+def robot_spec(robot, dt, contacts=None):
     """The robot of a climb export (`climb_sim::mujoco::model_json`) as an MjSpec, before the
     grips: free pelvis, the URDF's hinges and limits, per joint climb's armature and passive
     damping and a position actuator kp / kv with climb's stall torque as its force limit;
-    gravity, implicitfast, Newton, contacts off. Shared with crates/climb-cli/benches/mujoco_climb.py."""
+    gravity, implicitfast, Newton. Contacts off, or with `contacts` (`climb_sim::mujoco::
+    contacts_json`) climb's: the collision boxes of its contact links (massless) against the
+    board, friction 0.5, no self-contact. Shared with crates/climb-cli/benches/mujoco_climb.py."""
     text = open(robot["urdf"]).read()
-    # Collisions and visuals are not needed (contacts are off; meshes are package://).
+    # Visuals are not needed (meshes are package://); collisions only where climb has them.
     text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
-    text = re.sub(r"<collision>.*?</collision>", "", text, flags=re.S)
+    keep = set(contacts["contact_links"]) if contacts else set()
+
+    def link(m):
+        if m.group(1) in keep:
+            return m.group(0)
+        return re.sub(r"<collision>.*?</collision>", "", m.group(0), flags=re.S)
+
+    text = re.sub(r'<link\s+name="([^"]+)"[^>]*?(?:/>|>.*?</link>)', link, text, flags=re.S)
     # Keep the engagement frames (fixed links) as bodies for the grip sites.
     text = re.sub(
         r"(<robot[^>]*>)",
@@ -43,7 +52,24 @@ def robot_spec(robot, dt):
     spec.option.gravity = robot["gravity_m_s2"]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    if contacts:
+        mu = contacts["friction"]
+        for g in spec.geoms:
+            # Robot geoms touch only the board (contype 1 against its conaffinity 1).
+            g.contype, g.conaffinity = 1, 0
+            g.friction = [mu, 0.005, 0.0001]
+            g.density = 0.0
+        spec.worldbody.add_geom(
+            name="board",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[x / 2 for x in contacts["board_size_m"]],
+            pos=contacts["board_centre_m"],
+            contype=0,
+            conaffinity=1,
+            friction=[mu, 0.005, 0.0001],
+        )
+    else:
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     root = spec.worldbody.first_body()
     root.add_freejoint(name="root")
     for j in robot["joints"]:

@@ -53,3 +53,29 @@ pub fn model_json(m: &SimModel, urdf: &Path, state: &SimState) -> Value {
 pub fn limb_link(m: &SimModel, limb: Limb) -> String {
     m.model().link(m.robot.frame(limb)).name.clone()
 }
+
+/// The contacts climb's engine models (`engine.rs`), for a MuJoCo replay that turns them on:
+/// the board (`board_size_m` full extents x, y, z and `board_centre_m`; the rings collide with
+/// nothing, the hooks' and feet's contact with them is the grip), friction 0.5, the URDF links
+/// whose collision shapes touch the board (`contact_links`: all but those merged into a limb's
+/// engaging link; mesh shapes are left out by climb), and whether links also touch each other
+/// (`self_collision`).
+pub fn contacts_json(m: &SimModel) -> Value {
+    let model = m.model();
+    let engaging: Vec<climb_model::LinkId> = m.limb_frames.iter().map(|f| f.link).collect();
+    let links: Vec<&str> = model
+        .links
+        .iter()
+        .enumerate()
+        .filter(|(i, l)| !l.collisions.is_empty() && !engaging.contains(&m.merged_into[*i].0))
+        .map(|(_, l)| l.name.as_str())
+        .collect();
+    let w = &m.wall;
+    json!({
+        "board_size_m": [w.width_m, w.thickness_m, w.height_m],
+        "board_centre_m": [w.width_m / 2.0, w.thickness_m / 2.0, w.bottom_m + w.height_m / 2.0],
+        "friction": 0.5,
+        "contact_links": links,
+        "self_collision": m.self_collision != climb_scene::SelfCollision::None,
+    })
+}
