@@ -436,7 +436,7 @@ fn an_unperturbed_generated_pegboard_climbs_like_the_shipped_one() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let run_dir = dir.join("run").to_string_lossy().into_owned();
-    let o = climb(&["run", &wall, "--out", &run_dir, "--no-frames"]);
+    let o = climb(&["run", &wall, "--out", &run_dir, "--no-frames", "--no-video"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("run/summary.json")).unwrap()).unwrap();

@@ -1,7 +1,8 @@
 //! The contact planner's plans executed in the simulator: walls built in code (ladders of
 //! 70 mm rows at 1.5 m and 3 m, staggered rows) and the shipped pegboard. Each plan must climb
 //! from the lowest holds to a top-row hold with no fall, no missed grip, no broken grip and no
-//! servo past its torque–speed line.
+//! servo past its torque–speed line. Walls from the seeded generators (perturbed pegboards,
+//! random walls, the three ladder patterns) are `generated_walls.rs`.
 
 mod common;
 
@@ -166,112 +167,4 @@ fn shipped_pegboard() {
     let mut scene = Scene::from_file(root().join("scenes/pegboard_rhsa.toml")).unwrap();
     scene.name = "pegboard_contact".into();
     run(&scene, &dir, None);
-}
-
-/// The shipped pegboard with each hold moved by one or two grid holes (probability 0.3 per
-/// hold, a fixed seed per wall; holds that would land on another are left in place).
-fn perturbed_pegboard(seed: u64) -> (f64, Vec<(f64, f64)>) {
-    let scene = Scene::from_file(root().join("scenes/pegboard_rhsa.toml")).unwrap();
-    let mut state = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 33) as f64 / (1u64 << 31) as f64
-    };
-    let mut holds: Vec<(f64, f64)> = scene.holds().iter().map(|h| (h.x_mm, h.y_mm)).collect();
-    for i in 0..holds.len() {
-        if next() >= 0.3 {
-            continue;
-        }
-        let step = |u: f64| [-70.0, -35.0, 35.0, 70.0][(u * 4.0).min(3.0) as usize];
-        let (dx, dy) = (step(next()), step(next()));
-        let (x, y) = (holds[i].0 + dx, holds[i].1 + dy);
-        let inside = (35.0..=875.0).contains(&x) && (35.0..=875.0).contains(&y);
-        let free = holds
-            .iter()
-            .enumerate()
-            .all(|(j, h)| j == i || (h.0 - x).hypot(h.1 - y) >= 35.0);
-        if inside && free {
-            holds[i] = (x, y);
-        }
-    }
-    (910.0, holds)
-}
-
-/// Survey on perturbed pegboards (`--ignored`): every wall the planner returns a plan for
-/// must climb in simulation; walls without a plan are named with the reason.
-#[test]
-#[ignore]
-fn perturbed_pegboards_survey() {
-    let dir = tmp();
-    let m = model();
-    let mut planned = 0;
-    let mut no_plan = Vec::new();
-    for seed in 1..=10u64 {
-        let (h, holds) = perturbed_pegboard(seed);
-        let name = format!("perturbed_{seed}");
-        let scene = load(&wall_scene(&name, h, &holds), &dir, &name);
-        match contact::plan_scene(&m, &scene) {
-            Ok(_) => {
-                planned += 1;
-                run(&scene, &dir, None);
-            }
-            Err(e) => no_plan.push(format!("{name}: {e}")),
-        }
-    }
-    eprintln!("{planned}/10 planned and climbed; no plan: {no_plan:#?}");
-}
-
-/// A random wall of the pegboard's density: 30–45 holds on the 35 mm grid of a 910 mm board,
-/// at least 70 mm apart, inside a central band 300–650 mm wide (a fixed seed per wall).
-fn random_wall(seed: u64) -> (f64, Vec<(f64, f64)>) {
-    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(7);
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 33) as f64 / (1u64 << 31) as f64
-    };
-    let band = 300.0 + 350.0 * next();
-    let n = 30 + (next() * 16.0) as usize;
-    let lo = ((455.0 - band / 2.0) / 35.0).ceil() as i64;
-    let hi = ((455.0 + band / 2.0) / 35.0).floor() as i64;
-    let mut holds: Vec<(f64, f64)> = Vec::new();
-    let mut tries = 0;
-    while holds.len() < n && tries < 20_000 {
-        tries += 1;
-        let cx = lo + (next() * (hi - lo + 1) as f64) as i64;
-        let cy = 2 + (next() * 23.0) as i64;
-        let (x, y) = (cx as f64 * 35.0, cy as f64 * 35.0);
-        if holds.iter().all(|h| (h.0 - x).hypot(h.1 - y) >= 70.0) {
-            holds.push((x, y));
-        }
-    }
-    (910.0, holds)
-}
-
-/// Survey on random walls (`--ignored`), as [`perturbed_pegboards_survey`].
-#[test]
-#[ignore]
-fn random_walls_survey() {
-    let dir = tmp();
-    let m = model();
-    let mut planned = 0;
-    let mut no_plan = Vec::new();
-    for seed in 1..=10u64 {
-        let (h, holds) = random_wall(seed);
-        let name = format!("random_{seed}");
-        let scene = load(&wall_scene(&name, h, &holds), &dir, &name);
-        match contact::plan_scene(&m, &scene) {
-            Ok(_) => {
-                planned += 1;
-                run(&scene, &dir, None);
-            }
-            Err(e) => no_plan.push(format!("{name}: {e}")),
-        }
-    }
-    eprintln!("{planned}/10 planned and climbed; no plan: {no_plan:#?}");
 }
