@@ -35,9 +35,7 @@
 //! simulated seconds, the reference about a minute of CPU); `CLIMB_BENCH_KEEP=1` keeps the
 //! JSON handed to `mujoco_climb.py` (in the temp folder).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use climb_report::CogTrace;
 use climb_scene::World;
@@ -358,18 +356,7 @@ fn mujoco(
     plan: &climb_plan::Plan,
     repeats: usize,
 ) -> Option<Vec<Row>> {
-    let probe = Command::new("python3")
-        .args(["-c", "import mujoco; print(mujoco.__version__)"])
-        .output();
-    let version = match probe {
-        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).trim().to_string(),
-        _ => {
-            println!(
-                "mujoco: the Python package is not importable (`pip install mujoco`); climb's figures only"
-            );
-            return None;
-        }
-    };
+    let version = climb_sim::mujoco::python_mujoco_version()?;
     let dt = world.sim.dt_s;
     let (_, steps, out, model) =
         replay_logged(world, robot, plan, dt, SOLVER_PGS_ITERATIONS, false, true);
@@ -387,47 +374,32 @@ fn mujoco(
         touching.len(),
         spans.join(", ")
     );
-    let dir = std::env::temp_dir().join(format!("climb-pegboard-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).ok()?;
-    let input = dir.join("pegboard.json");
-    let mut f = std::fs::File::create(&input).ok()?;
-    f.write_all(
-        mujoco_input(world, &model, &steps, &out)
-            .to_string()
-            .as_bytes(),
-    )
-    .ok()?;
-    drop(f);
     let script = root.join("crates/climb-cli/benches/mujoco_climb.py");
-    let out = Command::new("python3")
-        .arg(&script)
-        .arg(&input)
-        .args(["--repeats", &repeats.to_string()])
-        .args(["--reference-dt", &REFERENCE_DT_S.to_string()])
-        .args(["--sample", &MUJOCO_SAMPLE_S.to_string()])
-        .arg("--dt")
-        .args(MUJOCO_DTS.iter().map(|d| d.to_string()))
-        .args(["--contacts", "off", "on"])
-        .output();
-    if std::env::var_os("CLIMB_BENCH_KEEP").is_none() {
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-    let out = match out {
-        Ok(o) if o.status.success() => o,
-        Ok(o) => {
-            println!(
-                "mujoco {version}: mujoco_climb.py failed: {}",
-                String::from_utf8_lossy(&o.stderr).trim()
-            );
-            return None;
-        }
-        Err(e) => {
-            println!("mujoco {version}: cannot run python3: {e}");
-            return None;
-        }
-    };
+    let mut args: Vec<String> = [
+        "--repeats",
+        &repeats.to_string(),
+        "--reference-dt",
+        &REFERENCE_DT_S.to_string(),
+        "--sample",
+        &MUJOCO_SAMPLE_S.to_string(),
+        "--contacts",
+        "off",
+        "on",
+        "--dt",
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .collect();
+    args.extend(MUJOCO_DTS.iter().map(|d| d.to_string()));
+    let text = climb_sim::mujoco::run_script(
+        "pegboard",
+        &version,
+        &script,
+        &mujoco_input(world, &model, &steps, &out),
+        &args,
+    )?;
     let mut rows = Vec::new();
-    for line in String::from_utf8_lossy(&out.stdout).lines() {
+    for line in text.lines() {
         println!("{line}");
         // Data rows: "dt_ms cpu_us_per_step cpu_ms_per_s cog_dev_ref_mm cog_dev_climb_mm
         // final_dz_climb_mm max_engage_gap_mm max_grip_gap_mm on_wall contacts" (see the

@@ -13,9 +13,7 @@
 //! `-- profile` runs only the scene's own setting (for `perf record`); `CLIMB_BENCH_KEEP=1`
 //! keeps the JSON handed to `mujoco_hang.py` (in the temp folder).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use climb_model::{LoadOptions, Model};
 use climb_scene::Scene;
@@ -368,59 +366,35 @@ fn mujoco(
     seconds: f64,
     repeats: usize,
 ) -> Option<Vec<Row>> {
-    let probe = Command::new("python3")
-        .args(["-c", "import mujoco; print(mujoco.__version__)"])
-        .output();
-    let version = match probe {
-        Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).trim().to_string(),
-        _ => {
-            println!(
-                "mujoco: the Python package is not importable (`pip install mujoco`); climb's figures only"
-            );
-            return None;
-        }
-    };
-    let dir = std::env::temp_dir().join(format!("climb-hang-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).ok()?;
-    let input = dir.join("hang.json");
-    let mut f = std::fs::File::create(&input).ok()?;
-    f.write_all(mujoco_input(model, scene).to_string().as_bytes())
-        .ok()?;
-    drop(f);
+    let version = climb_sim::mujoco::python_mujoco_version()?;
     let script = root.join("crates/climb-sim/benches/mujoco_hang.py");
-    let dts: Vec<String> = CONFIGS
-        .iter()
-        .filter(|c| c.1 == 1 && c.2 == SOLVER_PGS_ITERATIONS)
-        .map(|c| c.0.to_string())
-        .collect();
-    let out = Command::new("python3")
-        .arg(&script)
-        .arg(&input)
-        .args(["--seconds", &seconds.to_string()])
-        .args(["--repeats", &repeats.to_string()])
-        .args(["--reference-dt", &REFERENCE_DT_S.to_string()])
-        .args(["--sample", &SAMPLE_S.to_string()])
-        .arg("--dt")
-        .args(&dts)
-        .output();
-    if std::env::var_os("CLIMB_BENCH_KEEP").is_none() {
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-    let out = match out {
-        Ok(o) if o.status.success() => o,
-        Ok(o) => {
-            println!(
-                "mujoco {version}: mujoco_hang.py failed: {}",
-                String::from_utf8_lossy(&o.stderr).trim()
-            );
-            return None;
-        }
-        Err(e) => {
-            println!("mujoco {version}: cannot run python3: {e}");
-            return None;
-        }
-    };
-    let text = String::from_utf8_lossy(&out.stdout);
+    let mut args: Vec<String> = [
+        "--seconds",
+        &seconds.to_string(),
+        "--repeats",
+        &repeats.to_string(),
+        "--reference-dt",
+        &REFERENCE_DT_S.to_string(),
+        "--sample",
+        &SAMPLE_S.to_string(),
+        "--dt",
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .collect();
+    args.extend(
+        CONFIGS
+            .iter()
+            .filter(|c| c.1 == 1 && c.2 == SOLVER_PGS_ITERATIONS)
+            .map(|c| c.0.to_string()),
+    );
+    let text = climb_sim::mujoco::run_script(
+        "hang",
+        &version,
+        &script,
+        &mujoco_input(model, scene),
+        &args,
+    )?;
     let mut rows = Vec::new();
     for line in text.lines() {
         println!("{line}");

@@ -79,3 +79,65 @@ pub fn contacts_json(m: &SimModel) -> Value {
         "self_collision": m.self_collision != climb_scene::SelfCollision::None,
     })
 }
+
+/// The version of the Python package `mujoco`, or `None` (saying so on stdout) when
+/// `python3 -c "import mujoco"` fails: the benches then print climb's figures only.
+pub fn python_mujoco_version() -> Option<String> {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import mujoco; print(mujoco.__version__)"])
+        .output();
+    match probe {
+        Ok(o) if o.status.success() => Some(String::from_utf8_lossy(&o.stdout).trim().to_string()),
+        _ => {
+            println!(
+                "mujoco: the Python package is not importable (`pip install mujoco`); climb's figures only"
+            );
+            None
+        }
+    }
+}
+
+/// Run a bench's MuJoCo script: `input` written to `<tag>.json` in a fresh temporary folder,
+/// `python3 SCRIPT THAT-FILE ARGS…`, the folder removed afterwards (kept when
+/// `CLIMB_BENCH_KEEP` is set). The script's stdout, or `None` (the reason printed, prefixed
+/// with MuJoCo's `version`) when the input cannot be written, python3 cannot start or the
+/// script fails.
+pub fn run_script(
+    tag: &str,
+    version: &str,
+    script: &Path,
+    input: &Value,
+    args: &[String],
+) -> Option<String> {
+    let dir = std::env::temp_dir().join(format!("climb-{tag}-bench-{}", std::process::id()));
+    let file = dir.join(format!("{tag}.json"));
+    if let Err(e) =
+        std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(&file, input.to_string()))
+    {
+        println!("mujoco {version}: cannot write {}: {e}", file.display());
+        return None;
+    }
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(&file)
+        .args(args)
+        .output();
+    if std::env::var_os("CLIMB_BENCH_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let name = script.file_name().unwrap_or_default().to_string_lossy();
+    match out {
+        Ok(o) if o.status.success() => Some(String::from_utf8_lossy(&o.stdout).into_owned()),
+        Ok(o) => {
+            println!(
+                "mujoco {version}: {name} failed: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+            None
+        }
+        Err(e) => {
+            println!("mujoco {version}: cannot run python3: {e}");
+            None
+        }
+    }
+}
