@@ -1018,10 +1018,16 @@ fn lerp_q(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
 }
 
 fn max_dq(a: &[f64], b: &[f64]) -> f64 {
+    max_dq_at(a, b).1
+}
+
+/// The joint that differs most between `a` and `b`, and by how much, rad.
+fn max_dq_at(a: &[f64], b: &[f64]) -> (usize, f64) {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+        .enumerate()
+        .fold((0, 0.0), |m, d| if d.1 > m.1 { d } else { m })
 }
 
 struct MoveBuilder<'c, 'a> {
@@ -1107,9 +1113,7 @@ impl MoveBuilder<'_, '_> {
             };
             // A sample on another IK branch than the last one: the servos would cross
             // between them on the joint-space line, which leaves the held rings.
-            let (j, jump) = (0..q.len())
-                .map(|j| (j, (q[j] - self.q[j]).abs()))
-                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            let (j, jump) = max_dq_at(&q, &self.q);
             if jump > MAX_SAMPLE_JUMP_RAD {
                 return Err(self.fail(
                     phase,

@@ -28,8 +28,8 @@ const MIN_PLANNED_FRACTION_RANDOM: f64 = 0.8;
 /// Worker threads over the walls unless `CLIMB_TEST_THREADS` says otherwise (CI runs on 2 cores).
 const THREADS: usize = 2;
 /// Relative slack on the planned joint speed between waypoints (floating-point rounding of
-/// the sample time steps), and the absolute slack from the waypoint times' rounding to 1 µs
-/// (1 µs at 1.9 rad/s), rad.
+/// the sample time steps), and the absolute slack for the waypoint times' rounding to 1 µs,
+/// rad (1 µs at the planned 1.87 rad/s moves a joint 1.9e-6 rad; five times that).
 const SPEED_TOLERANCE: f64 = 1e-6;
 const WAYPOINT_ROUNDING_RAD: f64 = 1e-5;
 /// Walls per family.
