@@ -8,7 +8,9 @@
 //!   highest hand over the largest hand gain of one move". Neighbours are generated with cheap
 //!   geometric prefilters only (reach discs from the shoulders and hips, hands above feet, left
 //!   and right not crossed); the whole-body stance and the move to it are checked lazily, when
-//!   the search pops the neighbour, and cached by stance and by move.
+//!   the search pops the neighbour, and cached by stance and by move. Other low starts are
+//!   alternatives the search may continue from ([`START_FOOT_RISE_M`]); a wall with no climb
+//!   at [`MIN_HAND_FOOT_SPAN_M`] is searched again at [`RELAXED_HAND_FOOT_SPAN_M`].
 //! - **Stance feasibility** ([`Checker`]): whole-body IK over the floating base — the base
 //!   placed at seeds in front of the holds (nearest the wall first, [`STANCE_SEEDS_M`],
 //!   [`STANCE_SIDE_M`]) and all four limbs solved there by `climb_model::ik::solve_stance`,
@@ -477,6 +479,31 @@ pub const BASE_NUDGES_M: [(f64, f64); 7] = [
 /// off its ring comes within the arm's shortest reach of its shoulder.
 pub const MIN_HAND_FOOT_SPAN_M: f64 = 0.25;
 
+/// Start stances: the feet on one of the [`START_FOOT_PAIRS`] lowest pairs of holds side by
+/// side, the hands on the lowest pairs the prefilter passes ([`START_HAND_PAIRS_TRIED`] per
+/// foot pair). The first feasible one is the search's start; the others are alternative
+/// starts, reached when the climb from the first costs more than theirs (a first start whose
+/// every neighbour is blocked no longer ends the search: on random walls seeds 25, 39 and 40
+/// of 1–40 ended after 1–7 stances).
+pub const START_FOOT_PAIRS: usize = 4;
+pub const START_HAND_PAIRS_TRIED: usize = 12;
+/// An alternative start's higher foot is at most this far above the first start's, m (one
+/// 70 mm ladder row), and no alternative start is a goal already: a climb starts at the
+/// bottom. Without it three of 60 random walls (seeds 15, 40, 41) "climbed" in 0–5 moves from
+/// feet 175–210 mm up the wall.
+pub const START_FOOT_RISE_M: f64 = 0.07;
+/// Search cost of a start stance per place after the first (a tie-break, in moves).
+pub const START_RANK_COST: f64 = 0.01;
+
+/// The lower hand's least height above the higher foot in the search's second pass, m, run
+/// when no climb keeps [`MIN_HAND_FOOT_SPAN_M`]: on sparse random walls (CI seeds 3 and 10)
+/// the next foot holds lie a few mm inside that span. Only the second pass uses it, since
+/// climbs through such stances execute less reliably (with it in a single pass, one random
+/// wall and one staggered ladder that plan at the full span took plans whose grips missed
+/// their rings in the simulator, the body twisting 0.3 rad about the vertical while a foot
+/// swung); the stance, torque and clearance tests still judge each stance in full.
+pub const RELAXED_HAND_FOOT_SPAN_M: f64 = 0.21;
+
 /// Sideways offsets of a stance's base seeds from the holds' centroid, m, tried in order
 /// (a wall's holds need not sit symmetric about the body).
 pub const STANCE_SIDE_M: [f64; 3] = [0.0, -0.025, 0.025];
@@ -922,6 +949,11 @@ impl<'a> Checker<'a> {
     /// Cheap geometric test of a stance: distinct holds, hands above feet, left and right not
     /// crossed, and one pelvis position (on a 1 cm grid) inside all four reach discs.
     pub fn prefilter(&self, s: &Stance) -> bool {
+        self.prefilter_span(s, MIN_HAND_FOOT_SPAN_M)
+    }
+
+    /// [`Checker::prefilter`] with the lower hand at least `span` m above the higher foot.
+    pub fn prefilter_span(&self, s: &Stance, span: f64) -> bool {
         for i in 0..4 {
             for j in i + 1..4 {
                 if s[i] == s[j] {
@@ -932,7 +964,7 @@ impl<'a> Checker<'a> {
         let p: Vec<Point3<f64>> = s.iter().map(|&h| self.hold(h)).collect();
         let min_hand = p[0].z.min(p[1].z);
         let max_foot = p[2].z.max(p[3].z);
-        if min_hand < max_foot + MIN_HAND_FOOT_SPAN_M {
+        if min_hand < max_foot + span {
             return false;
         }
         if p[0].x > p[1].x - 0.02 || p[2].x > p[3].x - 0.02 {
@@ -1773,7 +1805,10 @@ pub fn plan_from(
             Err(e) => start_fail = Some(e),
         }
     }
-    'feet: for &(_, lf, rf) in foot_pairs.iter().take(4) {
+    // The first feasible start (lowest feet, then lowest hands) is checked here; the other
+    // candidates become alternative starts, checked lazily when the search reaches them.
+    let mut alternatives: Vec<Stance> = Vec::new();
+    for &(_, lf, rf) in foot_pairs.iter().take(START_FOOT_PAIRS) {
         let mut hand_pairs: Vec<(f64, usize, usize)> = Vec::new();
         for &lh in &order {
             for &rh in &order {
@@ -1784,13 +1819,17 @@ pub fn plan_from(
             }
         }
         hand_pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for &(_, lh, rh) in hand_pairs.iter().take(12) {
+        for &(_, lh, rh) in hand_pairs.iter().take(START_HAND_PAIRS_TRIED) {
             let s = [lh, rh, lf, rf];
-            match stance_of(&s, &mut stances) {
-                Ok(_) => {
-                    starts.push(s);
-                    break 'feet;
+            if let Some(first) = starts.first() {
+                let rise = z[lf].max(z[rf]) - z[first[2]].max(z[first[3]]);
+                if rise <= START_FOOT_RISE_M && !is_goal(&s) {
+                    alternatives.push(s);
                 }
+                continue;
+            }
+            match stance_of(&s, &mut stances) {
+                Ok(_) => starts.push(s),
                 Err(e) => start_fail = Some(e),
             }
         }
@@ -1812,106 +1851,138 @@ pub fn plan_from(
         })));
     };
 
-    // Weighted A* with lazy stance and move checks.
-    let mut open = BinaryHeap::new();
+    // The starts after the first (the lowest feet, then the lowest hands) cost what their
+    // higher hands save in the heuristic, the moves their higher feet would take, and a
+    // little for their rank: the search leaves the first start only when the climb from it
+    // costs more.
+    let feet_z = |s: &Stance| z[s[2]].max(z[s[3]]);
+    let start_cost = |k: usize, s: &Stance| {
+        if k == 0 {
+            return 0.0;
+        }
+        sp.heuristic_weight * (heur(&start) - heur(s)).max(0.0)
+            + (feet_z(s) - feet_z(&start)).max(0.0) / gain
+            + START_RANK_COST * k as f64
+    };
+    // Weighted A* with lazy stance and move checks, first with the hands at least
+    // MIN_HAND_FOOT_SPAN_M above the feet, then (if that finds no climb) with the relaxed
+    // span; the checks made in the first pass are kept for the second.
     let mut closed: HashMap<Stance, (f64, Option<Stance>)> = HashMap::new();
-    open.push(Open {
-        f: sp.heuristic_weight * heur(&start),
-        g: 0.0,
-        node: start,
-        parent: None,
-    });
     let mut expanded = 0;
     let mut best: (f64, Stance) = (hand_z(&start), start);
     let mut best_block: HashMap<Stance, Blocked> = HashMap::new();
     let mut goal = None;
     let mut failures: BTreeMap<String, usize> = BTreeMap::new();
     let debug = std::env::var_os("CLIMB_CONTACT_DEBUG").is_some();
-    while let Some(o) = open.pop() {
-        if closed.contains_key(&o.node) {
-            continue;
+    for move_span in [MIN_HAND_FOOT_SPAN_M, RELAXED_HAND_FOOT_SPAN_M] {
+        let mut open = BinaryHeap::new();
+        closed.clear();
+        best_block.clear();
+        failures.clear();
+        expanded = 0;
+        best = (hand_z(&start), start);
+        for (k, s) in starts.iter().chain(&alternatives).enumerate() {
+            let g = start_cost(k, s);
+            open.push(Open {
+                f: g + sp.heuristic_weight * heur(s),
+                g,
+                node: *s,
+                parent: None,
+            });
         }
-        // Lazy checks: the stance, then the move from its parent.
-        if let Some(par) = o.parent {
-            let st = stance_of(&o.node, &mut stances);
-            let limb = (0..4).find(|&l| par[l] != o.node[l]).unwrap_or(0);
-            let blocked = match st {
-                Err(e) => Some(Blocked {
-                    limb: LIMBS[limb].into(),
-                    hold: holds[o.node[limb]].id.clone(),
-                    phase: "stance".into(),
-                    test: e.test,
-                    detail: e.detail,
-                }),
-                Ok((pb, _)) => {
-                    let pa = stances[&par].as_ref().expect("parent feasible").0.clone();
-                    let m = moves.entry((par, o.node)).or_insert_with(|| {
-                        move_checks += 1;
-                        let t = std::time::Instant::now();
-                        let r = c.plan_move(&par, &pa, &o.node, &pb);
-                        move_time += t.elapsed().as_secs_f64();
-                        r
-                    });
-                    m.as_ref().err().cloned()
-                }
-            };
-            if let Some(b) = blocked {
-                *failures
-                    .entry(format!("{}: {}", b.phase, b.test))
-                    .or_insert(0) += 1;
-                if debug {
-                    eprintln!(
-                        "{:?} -> {:?}: {} {} {}: {}",
-                        par, o.node, b.limb, b.phase, b.test, b.detail
-                    );
-                }
-                // Keep the most promising failure (the highest target) per parent.
-                let e = best_block.entry(par).or_insert_with(|| b.clone());
-                let hz = |id: &str| holds.iter().find(|h| h.id == id).map_or(0.0, |h| h.p.z);
-                if hz(&b.hold) > hz(&e.hold) {
-                    *e = b;
-                }
+        while let Some(o) = open.pop() {
+            if closed.contains_key(&o.node) {
                 continue;
             }
-        }
-        closed.insert(o.node, (o.g, o.parent));
-        expanded += 1;
-        if hand_z(&o.node) > best.0 {
-            best = (hand_z(&o.node), o.node);
-        }
-        if is_goal(&o.node) {
-            goal = Some(o.node);
-            break;
-        }
-        if expanded >= sp.max_expansions {
-            break;
-        }
-        // Neighbours: one limb to another hold nearby, geometric prefilter only.
-        for l in 0..4 {
-            let cur = holds[o.node[l]].p;
-            for (h, hold) in holds.iter().enumerate() {
-                if h == o.node[l] {
-                    continue;
-                }
-                let d = (hold.p - cur).norm();
-                if d > sp.max_move_m || sp.max_rise_m.is_some_and(|r| hold.p.z - cur.z > r) {
-                    continue;
-                }
-                let mut n = o.node;
-                n[l] = h;
-                if closed.contains_key(&n) || !c.prefilter(&n) {
-                    continue;
-                }
-                // Cost: one move, plus a little for its length and for going down.
-                let down = (cur.z - hold.p.z).max(0.0);
-                let g = o.g + 1.0 + d + 2.0 * down;
-                open.push(Open {
-                    f: g + sp.heuristic_weight * heur(&n),
-                    g,
-                    node: n,
-                    parent: Some(o.node),
-                });
+            // Lazy checks: the stance, then the move from its parent; an alternative start's
+            // stance.
+            if o.parent.is_none() && stance_of(&o.node, &mut stances).is_err() {
+                continue;
             }
+            if let Some(par) = o.parent {
+                let st = stance_of(&o.node, &mut stances);
+                let limb = (0..4).find(|&l| par[l] != o.node[l]).unwrap_or(0);
+                let blocked = match st {
+                    Err(e) => Some(Blocked {
+                        limb: LIMBS[limb].into(),
+                        hold: holds[o.node[limb]].id.clone(),
+                        phase: "stance".into(),
+                        test: e.test,
+                        detail: e.detail,
+                    }),
+                    Ok((pb, _)) => {
+                        let pa = stances[&par].as_ref().expect("parent feasible").0.clone();
+                        let m = moves.entry((par, o.node)).or_insert_with(|| {
+                            move_checks += 1;
+                            let t = std::time::Instant::now();
+                            let r = c.plan_move(&par, &pa, &o.node, &pb);
+                            move_time += t.elapsed().as_secs_f64();
+                            r
+                        });
+                        m.as_ref().err().cloned()
+                    }
+                };
+                if let Some(b) = blocked {
+                    *failures
+                        .entry(format!("{}: {}", b.phase, b.test))
+                        .or_insert(0) += 1;
+                    if debug {
+                        eprintln!(
+                            "{:?} -> {:?}: {} {} {}: {}",
+                            par, o.node, b.limb, b.phase, b.test, b.detail
+                        );
+                    }
+                    // Keep the most promising failure (the highest target) per parent.
+                    let e = best_block.entry(par).or_insert_with(|| b.clone());
+                    let hz = |id: &str| holds.iter().find(|h| h.id == id).map_or(0.0, |h| h.p.z);
+                    if hz(&b.hold) > hz(&e.hold) {
+                        *e = b;
+                    }
+                    continue;
+                }
+            }
+            closed.insert(o.node, (o.g, o.parent));
+            expanded += 1;
+            if hand_z(&o.node) > best.0 {
+                best = (hand_z(&o.node), o.node);
+            }
+            if is_goal(&o.node) {
+                goal = Some(o.node);
+                break;
+            }
+            if expanded >= sp.max_expansions {
+                break;
+            }
+            // Neighbours: one limb to another hold nearby, geometric prefilter only.
+            for l in 0..4 {
+                let cur = holds[o.node[l]].p;
+                for (h, hold) in holds.iter().enumerate() {
+                    if h == o.node[l] {
+                        continue;
+                    }
+                    let d = (hold.p - cur).norm();
+                    if d > sp.max_move_m || sp.max_rise_m.is_some_and(|r| hold.p.z - cur.z > r) {
+                        continue;
+                    }
+                    let mut n = o.node;
+                    n[l] = h;
+                    if closed.contains_key(&n) || !c.prefilter_span(&n, move_span) {
+                        continue;
+                    }
+                    // Cost: one move, plus a little for its length and for going down.
+                    let down = (cur.z - hold.p.z).max(0.0);
+                    let g = o.g + 1.0 + d + 2.0 * down;
+                    open.push(Open {
+                        f: g + sp.heuristic_weight * heur(&n),
+                        g,
+                        node: n,
+                        parent: Some(o.node),
+                    });
+                }
+            }
+        }
+        if goal.is_some() {
+            break;
         }
     }
     let stance_checks = *c.stance_checks.borrow();

@@ -19,12 +19,10 @@ use climb_scene::walls::{self, LadderPattern, RandomWall};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Share of perturbed walls the planner must plan (issue 10's 90 %).
+/// Share of perturbed and random walls the planner must plan (issue 10's 90 %). Measured on
+/// 20 Dec 2026: 10/10 of each family on these seeds, and 50/50 of each on the held-out seeds
+/// 11–60 (`CLIMB_TEST_SEEDS`), every plan climbed.
 const MIN_PLANNED_FRACTION: f64 = 0.9;
-/// Share of random walls the planner must plan: 8/10 measured on these seeds (15 Dec 2026;
-/// seeds 3 and 10 fail the clearance and reach tests one or two rows below the top), short of
-/// issue 10's 90 %; raise it when the stance model reaches more.
-const MIN_PLANNED_FRACTION_RANDOM: f64 = 0.8;
 /// Worker threads over the walls unless `CLIMB_TEST_THREADS` says otherwise (CI runs on 2 cores).
 const THREADS: usize = 2;
 /// Relative slack on the planned joint speed between waypoints (floating-point rounding of
@@ -251,7 +249,7 @@ fn random_walls() {
     judge(
         "random walls",
         &survey("random", scenes),
-        MIN_PLANNED_FRACTION_RANDOM,
+        MIN_PLANNED_FRACTION,
     );
 }
 
