@@ -32,7 +32,8 @@ enum Command {
     Statics(cmd::statics::Args),
     /// Detect ring holds in a Kinect depth image (§6.3).
     Detect(cmd::detect::Args),
-    /// Plan a climb with the Right Hand Search Algorithm (§6.4) and the local planner (§6.5).
+    /// Plan a climb with the scene's planner: the contact planner (default) or RHSA (§6.4) and
+    /// the 4-3-4 local planner (§6.5).
     Plan(cmd::plan::Args),
     /// Simulate a scene and write the trace, events and summary.
     Run(cmd::run::Args),

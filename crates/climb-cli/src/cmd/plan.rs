@@ -1,6 +1,8 @@
-//! `climb plan SCENE --out plan.json`: the Right Hand Search Algorithm (§6.4) over the scene's
-//! holds, then the 4-3-4 local planner (§6.5). Prints the route and the planning times;
-//! writes the route, the stances and the replayable trajectory. Exit 1 when there is no route.
+//! `climb plan SCENE --out plan.json`: the scene's `planning.planner` — the contact planner
+//! (`climb_plan::contact`, the default) or the Right Hand Search Algorithm (§6.4) over the
+//! scene's holds, then the 4-3-4 local planner (§6.5); RHSA's roadmap and route are printed
+//! either way. Prints the planning times; writes the route, the stances and the replayable
+//! trajectory. Exit 1 when there is no plan.
 
 use anyhow::Context;
 use climb_plan::rhsa;

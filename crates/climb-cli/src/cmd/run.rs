@@ -1,6 +1,7 @@
 //! `climb run SCENE --out DIR [--trajectory FILE] [--duration S] [--no-frames]`: the whole
-//! climb (climb-pipeline). A scene without a trajectory is planned first (RHSA and the local
-//! planner, on the scene's holds or on those detected by the simulated Kinect), then
+//! climb (climb-pipeline). A scene without a trajectory is planned first (with its
+//! `planning.planner`: the contact planner by default, or RHSA and the local planner; on the
+//! scene's holds or on those detected by the simulated Kinect), then
 //! simulated with the rapier model replaying the plan; snapshots, the CoG plot and the
 //! summary are written into DIR.
 //!
