@@ -1,12 +1,15 @@
 //! Plan (no simulation) the generated walls of a family over a range of seeds and print one
-//! line a wall: `cargo run --release -p climb-plan --example plan_survey -- random|perturbed
-//! FIRST LAST`. For surveying the planner's success rate on held-out seeds quickly; the
-//! `generated_walls` test also climbs each plan.
+//! line a wall: `cargo run --release -p climb-plan --example plan_survey --
+//! random|perturbed|ladder-pairs|ladder-staggered|ladder-triples FIRST LAST [HEIGHT_MM]`
+//! (random walls and ladders of that height: random walls keep the pegboard's density of
+//! holds per square metre, 30–45 on 910 mm; ladders default to 1500 mm). For surveying the
+//! planner's success rate on held-out seeds quickly; the `generated_walls` test also climbs
+//! each plan.
 
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact;
 use climb_scene::Scene;
-use climb_scene::walls::{self, RandomWall};
+use climb_scene::walls::{self, HoldCount, LadderPattern, RandomWall};
 use std::path::Path;
 
 fn main() {
@@ -16,16 +19,34 @@ fn main() {
     let family = a.get(1).cloned().unwrap_or_else(|| "random".into());
     let first: u64 = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
     let last: u64 = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(10);
+    let height_mm: Option<f64> = a.get(4).and_then(|s| s.parse().ok());
     let model = Model::from_urdf_file(&urdf, &LoadOptions::default()).unwrap();
     let base = Scene::from_file(root.join("scenes/pegboard_rhsa.toml")).unwrap();
     let (mut planned, mut total, mut secs) = (0, 0, 0.0);
     for seed in first..=last {
-        let scene = if family == "perturbed" {
-            let mut s = walls::perturbed_pegboard(&base, 0.3, 2, seed, &urdf).unwrap();
-            s.planning = climb_scene::Planning::default();
-            s
-        } else {
-            walls::random_wall(&RandomWall::default(), seed, &urdf).unwrap()
+        let ladder = |p| walls::ladder(height_mm.unwrap_or(1500.0), 70.0, p, seed, &urdf).unwrap();
+        let scene = match family.as_str() {
+            "perturbed" => {
+                let mut s = walls::perturbed_pegboard(&base, 0.3, 2, seed, &urdf).unwrap();
+                s.planning = climb_scene::Planning::default();
+                s
+            }
+            "ladder-pairs" => ladder(LadderPattern::Pairs),
+            "ladder-staggered" => ladder(LadderPattern::Staggered),
+            "ladder-triples" => ladder(LadderPattern::Triples),
+            _ => {
+                let mut w = RandomWall::default();
+                if let Some(h) = height_mm {
+                    // The default's density: 30–45 holds on 910 × 910 mm.
+                    let scale = h / w.height_mm;
+                    w.height_mm = h;
+                    w.holds = HoldCount::Range {
+                        min: (30.0 * scale).round() as u32,
+                        max: (45.0 * scale).round() as u32,
+                    };
+                }
+                walls::random_wall(&w, seed, &urdf).unwrap()
+            }
         };
         let t = std::time::Instant::now();
         let r = contact::plan_scene(&model, &scene);
