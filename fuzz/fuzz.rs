@@ -134,8 +134,19 @@ fn clear(target: &str, message: &str) -> bool {
             "XmlEvent",
         ]
         .iter()
-        .any(|t| message.contains(t))
+        .any(|t| contains_word(message, t))
         && message.matches("os error").count() <= 1
+}
+
+/// `word` occurs in `text` not inside a longer word or number (a Rust type name leaking into
+/// a message, not the hex digits `…f64…` of a checksum).
+fn contains_word(text: &str, word: &str) -> bool {
+    text.match_indices(word).any(|(i, _)| {
+        let before = text[..i].chars().next_back();
+        let after = text[i + word.len()..].chars().next();
+        !before.is_some_and(|c| c.is_alphanumeric() || c == '_')
+            && !after.is_some_and(|c| c.is_alphanumeric() || c == '_')
+    })
 }
 
 /// xorshift64*: a small deterministic generator.

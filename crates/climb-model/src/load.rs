@@ -200,6 +200,24 @@ fn parse_message(text: &str, raw: &str) -> String {
             );
         }
     }
+    // serde-xml-rs: "Expected token XmlEvent::EndElement { name, .. }, found Characters(…)":
+    // text inside an element that holds only elements (or none).
+    if let Some(rest) = raw.split("found Characters(").nth(1) {
+        let body = rest.strip_suffix(')').unwrap_or(rest);
+        let shown = short(&body.trim().escape_debug().to_string());
+        return match stray_text_offset(text, body.trim()) {
+            Some(at) => {
+                let l = locate_offset(text, at);
+                format!(
+                    "line {}, column {}: text `{shown}` inside `<{}>`, which the URDF schema allows only elements in",
+                    l.line,
+                    l.column,
+                    enclosing_element(text, at)
+                )
+            }
+            None => format!("text `{shown}` where the URDF schema allows only elements"),
+        };
+    }
     // "Wrong vector element count, expected 3 found 4 for [1 1 1 1]": find the value.
     if let Some(v) = raw.split(" for [").nth(1).and_then(|r| r.strip_suffix(']')) {
         let want: Vec<&str> = v.split_whitespace().collect();
@@ -291,6 +309,53 @@ fn element_at(text: &str, at: Location) -> String {
                 .collect()
         })
         .unwrap_or_default()
+}
+
+/// Byte offset of the first occurrence of `needle` in element content (after a `>`, not
+/// inside a tag, an attribute or a comment's start).
+fn stray_text_offset(text: &str, needle: &str) -> Option<usize> {
+    if needle.is_empty() {
+        return None;
+    }
+    text.match_indices(needle).map(|(i, _)| i).find(|&i| {
+        let before = &text[..i];
+        match (before.rfind('>'), before.rfind('<')) {
+            (Some(gt), Some(lt)) => gt > lt && !before[lt..].starts_with("<!--"),
+            (Some(_), None) => true,
+            _ => false,
+        }
+    })
+}
+
+/// Name of the innermost element open at byte `at` (a scan of the tags before it).
+fn enclosing_element(text: &str, at: usize) -> String {
+    let mut open: Vec<String> = Vec::new();
+    let before = &text[..at];
+    let mut i = 0;
+    while let Some(lt) = before[i..].find('<') {
+        let start = i + lt;
+        let Some(gt) = before[start..].find('>') else {
+            break;
+        };
+        let tag = &before[start + 1..start + gt];
+        i = start + gt + 1;
+        if tag.starts_with('?') || tag.starts_with('!') || tag.ends_with('/') {
+            continue;
+        }
+        let name: String = tag
+            .trim_start_matches('/')
+            .chars()
+            .take_while(|c| !c.is_whitespace())
+            .collect();
+        if tag.starts_with('/') {
+            if let Some(k) = open.iter().rposition(|n| *n == name) {
+                open.truncate(k);
+            }
+        } else {
+            open.push(name);
+        }
+    }
+    open.pop().unwrap_or_else(|| "robot".into())
 }
 
 /// A message part shortened to 200 characters.

@@ -195,6 +195,26 @@ fn malformed_xml_is_refused() {
 }
 
 #[test]
+fn stray_text_names_the_place_and_the_element() {
+    // The fuzzer's case: another format's lines pasted into a link's geometry.
+    let links = LINKS.replacen(
+        "</inertial></link>",
+        "</inertial><collision><geometry><box size=\"1 1 1\"/>\n[[wall.holds]]\nx_mm = 35\n</geometry></collision></link>",
+        1,
+    );
+    let text = robot(&format!("{links}\n{}", joint("j", "revolute", "a", "b")));
+    let msg = message(&text);
+    assert!(
+        msg.contains("bad.urdf")
+            && msg.contains("line 4, column 1:")
+            && msg.contains("[[wall.holds]]")
+            && msg.contains("inside `<geometry>`")
+            && !msg.contains("XmlEvent"),
+        "{msg}"
+    );
+}
+
+#[test]
 fn a_missing_file_is_an_io_error() {
     let e = Model::from_urdf_file("/nonexistent/robot.urdf", &LoadOptions::default()).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/robot.urdf"));

@@ -50,9 +50,12 @@ impl DepthImage {
         limits.max_image_height = Some(DEPTH_IMAGE_MAX_SIDE_PX);
         limits.max_alloc = Some(DEPTH_IMAGE_MAX_ALLOC_BYTES);
         reader.limits(limits);
-        let img = reader
-            .decode()
-            .map_err(|e| bad(format!("cannot decode the PNG: {e}")))?;
+        let img = reader.decode().map_err(|e| {
+            bad(format!(
+                "cannot decode the PNG: {}",
+                png_message(&e.to_string())
+            ))
+        })?;
         let image::DynamicImage::ImageLuma16(buf) = img else {
             return Err(bad(format!(
                 "expected a 16-bit greyscale PNG of depths in mm, found {:?}",
@@ -103,6 +106,30 @@ pub struct Corners {
     pub d: [f64; 2],
 }
 
+/// The PNG decoder's message without its Rust debug dump: `ChunkType { type: IDAT, critical:
+/// true, … }` becomes the chunk's name, and a CRC mismatch says the file is damaged.
+fn png_message(raw: &str) -> String {
+    let mut m = raw
+        .trim()
+        .trim_start_matches("Format error decoding Png: ")
+        .to_string();
+    while let Some(i) = m.find("ChunkType { type: ") {
+        let rest = &m[i + "ChunkType { type: ".len()..];
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric())
+            .collect();
+        let end = rest
+            .find('}')
+            .map_or(m.len(), |j| i + "ChunkType { type: ".len() + j + 1);
+        m.replace_range(i..end, &format!("`{name}`"));
+    }
+    if m.starts_with("CRC error") {
+        m = m.trim_end_matches('.').to_string() + " (the file is damaged)";
+    }
+    m
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -117,6 +144,28 @@ mod tests {
         let back = DepthImage::from_png_bytes(&img.to_png_bytes(), Path::new("mem.png")).unwrap();
         assert_eq!(back, img);
         assert_eq!(back.at(2, 1), 7);
+    }
+
+    #[test]
+    fn a_damaged_png_names_the_chunk_not_the_decoders_types() {
+        let img = DepthImage {
+            width: 3,
+            height: 2,
+            depth_mm: vec![0, 1, 500, 65535, 1200, 7],
+        };
+        let mut bytes = img.to_png_bytes();
+        // The first byte of IHDR's width (8-byte signature, 4 length, 4 type): its CRC fails.
+        bytes[16] ^= 0x40;
+        let err = DepthImage::from_png_bytes(&bytes, Path::new("d.png")).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("d.png")
+                && msg.contains("CRC error")
+                && msg.contains("`IHDR`")
+                && msg.contains("damaged")
+                && !msg.contains("ChunkType"),
+            "{msg}"
+        );
     }
 
     #[test]
