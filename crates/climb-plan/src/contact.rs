@@ -8,8 +8,7 @@
 //!   highest hand over the largest hand gain of one move". Neighbours are generated with cheap
 //!   geometric prefilters only (reach discs from the shoulders and hips, hands above feet, left
 //!   and right not crossed); the whole-body stance and the move to it are checked lazily, when
-//!   the search pops the neighbour, and cached by stance and by move. Other low starts are
-//!   alternatives the search may continue from ([`START_FOOT_RISE_M`]); a wall with no climb
+//!   the search pops the neighbour, and cached by stance and by move. A wall with no climb
 //!   at [`MIN_HAND_FOOT_SPAN_M`] is searched again at [`RELAXED_HAND_FOOT_SPAN_M`].
 //! - **Stance feasibility** ([`Checker`]): whole-body IK over the floating base — the base
 //!   placed at seeds in front of the holds (nearest the wall first, [`STANCE_SEEDS_M`],
@@ -478,22 +477,6 @@ pub const BASE_NUDGES_M: [(f64, f64); 7] = [
 /// line (1.3 N·m with the hands 140 mm over the feet, 0.4 N·m at 350 mm) and a hand backing
 /// off its ring comes within the arm's shortest reach of its shoulder.
 pub const MIN_HAND_FOOT_SPAN_M: f64 = 0.25;
-
-/// Start stances: the feet on one of the [`START_FOOT_PAIRS`] lowest pairs of holds side by
-/// side, the hands on the lowest pairs the prefilter passes ([`START_HAND_PAIRS_TRIED`] per
-/// foot pair). The first feasible one is the search's start; the others are alternative
-/// starts, reached when the climb from the first costs more than theirs (a first start whose
-/// every neighbour is blocked no longer ends the search: on random walls seeds 25, 39 and 40
-/// of 1–40 ended after 1–7 stances).
-pub const START_FOOT_PAIRS: usize = 4;
-pub const START_HAND_PAIRS_TRIED: usize = 12;
-/// An alternative start's higher foot is at most this far above the first start's, m (one
-/// 70 mm ladder row), and no alternative start is a goal already: a climb starts at the
-/// bottom. Without it three of 60 random walls (seeds 15, 40, 41) "climbed" in 0–5 moves from
-/// feet 175–210 mm up the wall.
-pub const START_FOOT_RISE_M: f64 = 0.07;
-/// Search cost of a start stance per place after the first (a tie-break, in moves).
-pub const START_RANK_COST: f64 = 0.01;
 
 /// The lower hand's least height above the higher foot in the search's second pass, m, run
 /// when no climb keeps [`MIN_HAND_FOOT_SPAN_M`]: on sparse random walls (CI seeds 3 and 10)
@@ -1805,10 +1788,7 @@ pub fn plan_from(
             Err(e) => start_fail = Some(e),
         }
     }
-    // The first feasible start (lowest feet, then lowest hands) is checked here; the other
-    // candidates become alternative starts, checked lazily when the search reaches them.
-    let mut alternatives: Vec<Stance> = Vec::new();
-    for &(_, lf, rf) in foot_pairs.iter().take(START_FOOT_PAIRS) {
+    'feet: for &(_, lf, rf) in foot_pairs.iter().take(4) {
         let mut hand_pairs: Vec<(f64, usize, usize)> = Vec::new();
         for &lh in &order {
             for &rh in &order {
@@ -1819,17 +1799,13 @@ pub fn plan_from(
             }
         }
         hand_pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for &(_, lh, rh) in hand_pairs.iter().take(START_HAND_PAIRS_TRIED) {
+        for &(_, lh, rh) in hand_pairs.iter().take(12) {
             let s = [lh, rh, lf, rf];
-            if let Some(first) = starts.first() {
-                let rise = z[lf].max(z[rf]) - z[first[2]].max(z[first[3]]);
-                if rise <= START_FOOT_RISE_M && !is_goal(&s) {
-                    alternatives.push(s);
-                }
-                continue;
-            }
             match stance_of(&s, &mut stances) {
-                Ok(_) => starts.push(s),
+                Ok(_) => {
+                    starts.push(s);
+                    break 'feet;
+                }
                 Err(e) => start_fail = Some(e),
             }
         }
@@ -1851,19 +1827,6 @@ pub fn plan_from(
         })));
     };
 
-    // The starts after the first (the lowest feet, then the lowest hands) cost what their
-    // higher hands save in the heuristic, the moves their higher feet would take, and a
-    // little for their rank: the search leaves the first start only when the climb from it
-    // costs more.
-    let feet_z = |s: &Stance| z[s[2]].max(z[s[3]]);
-    let start_cost = |k: usize, s: &Stance| {
-        if k == 0 {
-            return 0.0;
-        }
-        sp.heuristic_weight * (heur(&start) - heur(s)).max(0.0)
-            + (feet_z(s) - feet_z(&start)).max(0.0) / gain
-            + START_RANK_COST * k as f64
-    };
     // Weighted A* with lazy stance and move checks, first with the hands at least
     // MIN_HAND_FOOT_SPAN_M above the feet, then (if that finds no climb) with the relaxed
     // span; the checks made in the first pass are kept for the second.
@@ -1874,6 +1837,9 @@ pub fn plan_from(
     let mut goal = None;
     let mut failures: BTreeMap<String, usize> = BTreeMap::new();
     let debug = std::env::var_os("CLIMB_CONTACT_DEBUG").is_some();
+    // Whether the span kept out a neighbour the relaxed span lets in (else a second pass
+    // would search the same graph again).
+    let mut span_pruned = false;
     for move_span in [MIN_HAND_FOOT_SPAN_M, RELAXED_HAND_FOOT_SPAN_M] {
         let mut open = BinaryHeap::new();
         closed.clear();
@@ -1881,24 +1847,17 @@ pub fn plan_from(
         failures.clear();
         expanded = 0;
         best = (hand_z(&start), start);
-        for (k, s) in starts.iter().chain(&alternatives).enumerate() {
-            let g = start_cost(k, s);
-            open.push(Open {
-                f: g + sp.heuristic_weight * heur(s),
-                g,
-                node: *s,
-                parent: None,
-            });
-        }
+        open.push(Open {
+            f: sp.heuristic_weight * heur(&start),
+            g: 0.0,
+            node: start,
+            parent: None,
+        });
         while let Some(o) = open.pop() {
             if closed.contains_key(&o.node) {
                 continue;
             }
-            // Lazy checks: the stance, then the move from its parent; an alternative start's
-            // stance.
-            if o.parent.is_none() && stance_of(&o.node, &mut stances).is_err() {
-                continue;
-            }
+            // Lazy checks: the stance, then the move from its parent.
             if let Some(par) = o.parent {
                 let st = stance_of(&o.node, &mut stances);
                 let limb = (0..4).find(|&l| par[l] != o.node[l]).unwrap_or(0);
@@ -1966,7 +1925,12 @@ pub fn plan_from(
                     }
                     let mut n = o.node;
                     n[l] = h;
-                    if closed.contains_key(&n) || !c.prefilter_span(&n, move_span) {
+                    if closed.contains_key(&n) {
+                        continue;
+                    }
+                    if !c.prefilter_span(&n, move_span) {
+                        span_pruned |= move_span > RELAXED_HAND_FOOT_SPAN_M
+                            && c.prefilter_span(&n, RELAXED_HAND_FOOT_SPAN_M);
                         continue;
                     }
                     // Cost: one move, plus a little for its length and for going down.
@@ -1981,7 +1945,7 @@ pub fn plan_from(
                 }
             }
         }
-        if goal.is_some() {
+        if goal.is_some() || !span_pruned {
             break;
         }
     }

@@ -20,8 +20,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// Share of perturbed and random walls the planner must plan (issue 10's 90 %). Measured on
-/// 20 Dec 2026: 10/10 of each family on these seeds, and 50/50 of each on the held-out seeds
-/// 11–60 (`CLIMB_TEST_SEEDS`), every plan climbed.
+/// 20 Dec 2026: 10/10 of each family on these seeds, and 49/50 random and 50/50 perturbed on
+/// the held-out seeds 11–60 (`CLIMB_TEST_SEEDS`), every plan climbed.
 const MIN_PLANNED_FRACTION: f64 = 0.9;
 /// Worker threads over the walls unless `CLIMB_TEST_THREADS` says otherwise (CI runs on 2 cores).
 const THREADS: usize = 2;
@@ -30,6 +30,12 @@ const THREADS: usize = 2;
 /// rad (1 µs at the planned 1.87 rad/s moves a joint 1.9e-6 rad; five times that).
 const SPEED_TOLERANCE: f64 = 1e-6;
 const WAYPOINT_ROUNDING_RAD: f64 = 1e-5;
+/// [`a_wall_blocked_at_the_full_span_is_climbed_from_the_bottom`]: the fewest limb moves of a
+/// climb from the bottom of its 910 mm walls (they take 12 and 11, 20 Dec 2026; a start near
+/// the top would take 0–5), and how far its higher start foot may sit above the wall's lowest
+/// hold (one 35 mm grid hole; both start on it).
+const MIN_CLIMB_MOVES: usize = 8;
+const START_FEET_ABOVE_LOWEST_M: f64 = 0.035;
 /// Walls per family.
 const WALLS: u64 = 10;
 
@@ -264,4 +270,34 @@ fn ladders_1_5_m() {
     .map(|&p| walls::ladder(1500.0, 70.0, p, 1, &urdf()).unwrap())
     .collect();
     judge("ladders at 1.5 m", &survey("ladder", scenes), 1.0);
+}
+
+/// Random walls whose start stance is a dead end at the full hand–foot span (before the
+/// relaxed second pass the search ended there after 1 and 3 stances): the planner still climbs
+/// from the bottom — the feet on the wall's lowest hold — and more than a move or two.
+#[test]
+fn a_wall_blocked_at_the_full_span_is_climbed_from_the_bottom() {
+    let m = model();
+    for seed in [25, 39] {
+        let scene = walls::random_wall(&RandomWall::default(), seed, &urdf()).unwrap();
+        let plan =
+            contact::plan_scene(&m, &scene).unwrap_or_else(|e| panic!("random seed {seed}: {e}"));
+        let holds = contact::scene_holds(&scene);
+        let z = |limb: &str| {
+            let id = &plan.start.start_holds[limb];
+            holds.iter().find(|h| &h.id == id).unwrap().p.z
+        };
+        let lowest = holds.iter().map(|h| h.p.z).fold(f64::INFINITY, f64::min);
+        let feet = z("l_foot").max(z("r_foot"));
+        assert!(
+            feet - lowest <= START_FEET_ABOVE_LOWEST_M,
+            "random seed {seed}: the climb starts with a foot {:.0} mm above the lowest hold",
+            (feet - lowest) * 1e3
+        );
+        let moves = plan.stances.len() - 1;
+        assert!(
+            moves >= MIN_CLIMB_MOVES,
+            "random seed {seed}: {moves} moves"
+        );
+    }
 }

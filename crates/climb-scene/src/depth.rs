@@ -134,13 +134,18 @@ fn png_message(raw: &str) -> String {
 mod tests {
     use super::*;
 
-    #[test]
-    fn png_round_trip_keeps_every_reading() {
-        let img = DepthImage {
+    /// A 3 × 2 image with the extreme readings.
+    fn sample() -> DepthImage {
+        DepthImage {
             width: 3,
             height: 2,
             depth_mm: vec![0, 1, 500, 65535, 1200, 7],
-        };
+        }
+    }
+
+    #[test]
+    fn png_round_trip_keeps_every_reading() {
+        let img = sample();
         let back = DepthImage::from_png_bytes(&img.to_png_bytes(), Path::new("mem.png")).unwrap();
         assert_eq!(back, img);
         assert_eq!(back.at(2, 1), 7);
@@ -148,11 +153,7 @@ mod tests {
 
     #[test]
     fn a_damaged_png_names_the_chunk_not_the_decoders_types() {
-        let img = DepthImage {
-            width: 3,
-            height: 2,
-            depth_mm: vec![0, 1, 500, 65535, 1200, 7],
-        };
+        let img = sample();
         let mut bytes = img.to_png_bytes();
         // The first byte of IHDR's width (8-byte signature, 4 length, 4 type): its CRC fails.
         bytes[16] ^= 0x40;
