@@ -6,7 +6,9 @@
 //! time, median of `REPEATS`), the largest CoG deviation from a replay at dt = 0.25 ms and from
 //! the golden trace `tests/golden/cog/pegboard_rhsa.csv` (the CoG regression test's 0.1 mm), and
 //! whether the replay still climbs (grips made, missed, falls). Rows on pristine rapier3d's
-//! algorithms (`SimOptions::pristine_rapier`) give the patch's gain on the same run. The
+//! algorithms (`SimOptions::pristine_rapier`) give the patch's gain on the same run; rows with
+//! `simulation.servo_integration = "trapezoidal"` are measured against their own dt = 0.25 ms
+//! run (the bench prints how far the two references lie apart). The
 //! recovery re-planning of `climb run` is not part of a replay (the golden's run needs none).
 //!
 //! Then, when the Python package `mujoco` is importable, the same climb open-loop in MuJoCo
@@ -38,7 +40,7 @@
 use std::path::{Path, PathBuf};
 
 use climb_report::CogTrace;
-use climb_scene::World;
+use climb_scene::{ServoIntegration, World};
 use climb_sim::engine::SOLVER_PGS_ITERATIONS;
 use climb_sim::{LoggedStep, Replayer, RunOptions, RunRecord, SimEventKind, SimModel, SimOptions};
 use serde_json::json;
@@ -49,22 +51,46 @@ const REFERENCE_DT_S: f64 = 0.00025;
 /// dt = 0.25 ms run, m (issue 12: 0.1 mm for the pegboard climb, the CoG goldens' tolerance).
 const ACCURACY_M: f64 = 1e-4;
 /// MuJoCo's time steps, s (beside its dt = 0.25 ms reference).
-const MUJOCO_DTS: [f64; 8] = [0.0005, 0.001, 0.002, 0.0025, 0.005, 0.01, 0.02, 0.04];
+const MUJOCO_DTS: [f64; 11] = [
+    STEP_5_10, STEP_5_8, STEP_5_7, STEP_5_6, 0.001, 0.002, 0.0025, 0.005, 0.01, 0.02, 0.04,
+];
+/// Steps of 5/k ms between 0.5 and 1 ms, shared by both simulators' tables, where the climb
+/// crosses the 0.1 mm line: each divides MuJoCo's 5 ms command sample and 40 ms CoG sample and
+/// climb's 10 ms trace sample, so both compare their CoG at the same times at every step.
+const STEP_5_10: f64 = 0.005 / 10.0;
+const STEP_5_8: f64 = 0.005 / 8.0;
+const STEP_5_7: f64 = 0.005 / 7.0;
+const STEP_5_6: f64 = 0.005 / 6.0;
 /// The CoG is compared every this often in MuJoCo's rows, s (every MuJoCo dt divides it).
 const MUJOCO_SAMPLE_S: f64 = 0.04;
-/// The (dt s, PGS iterations, pristine rapier) rows: the scene's setting, finer and coarser
-/// steps, and pristine rapier at the scene's setting.
-const CONFIGS: [(f64, usize, bool); 10] = [
-    (0.0005, SOLVER_PGS_ITERATIONS, false),
-    (0.001, SOLVER_PGS_ITERATIONS, false),
-    (0.002, SOLVER_PGS_ITERATIONS, false),
-    (0.005, SOLVER_PGS_ITERATIONS, false),
-    (0.005, SOLVER_PGS_ITERATIONS, true),
-    (0.005, 4, false),
-    (0.01, SOLVER_PGS_ITERATIONS, false),
-    (0.01, SOLVER_PGS_ITERATIONS, true),
-    (0.02, SOLVER_PGS_ITERATIONS, false),
-    (0.02, SOLVER_PGS_ITERATIONS, true),
+/// Backward Euler (rapier's implicit motor, the scenes' default) and the trapezoidal servo
+/// force (`simulation.servo_integration`).
+const BE: ServoIntegration = ServoIntegration::BackwardEuler;
+const TRAPEZOIDAL: ServoIntegration = ServoIntegration::Trapezoidal;
+/// The (dt s, PGS iterations, pristine rapier, servo integration) rows: the scene's setting,
+/// finer and coarser steps, pristine rapier at the scene's setting, and the trapezoidal servo
+/// force (compared with its own dt = 0.25 ms run).
+const CONFIGS: [(f64, usize, bool, ServoIntegration); 20] = [
+    (STEP_5_10, SOLVER_PGS_ITERATIONS, false, BE),
+    (STEP_5_8, SOLVER_PGS_ITERATIONS, false, BE),
+    (STEP_5_7, SOLVER_PGS_ITERATIONS, false, BE),
+    (STEP_5_6, SOLVER_PGS_ITERATIONS, false, BE),
+    (0.001, SOLVER_PGS_ITERATIONS, false, BE),
+    (0.002, SOLVER_PGS_ITERATIONS, false, BE),
+    (0.005, SOLVER_PGS_ITERATIONS, false, BE),
+    (0.005, SOLVER_PGS_ITERATIONS, true, BE),
+    (0.005, 4, false, BE),
+    (0.01, SOLVER_PGS_ITERATIONS, false, BE),
+    (0.01, SOLVER_PGS_ITERATIONS, true, BE),
+    (0.02, SOLVER_PGS_ITERATIONS, false, BE),
+    (0.02, SOLVER_PGS_ITERATIONS, true, BE),
+    (STEP_5_10, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (STEP_5_8, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (STEP_5_7, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (STEP_5_6, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (0.001, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (0.002, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (0.005, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
 ];
 
 fn cpu_time_s() -> Option<f64> {
@@ -90,8 +116,11 @@ fn replay(
     dt: f64,
     iterations: usize,
     pristine: bool,
+    integration: ServoIntegration,
 ) -> Replay {
-    replay_logged(world, robot, plan, dt, iterations, pristine, false).0
+    let mut world = world.clone();
+    world.sim.servo_integration = integration;
+    replay_logged(&world, robot, plan, dt, iterations, pristine, false).0
 }
 
 /// [`replay`], and with `log` every step's servo commands, the run's record and its model
@@ -158,16 +187,24 @@ fn replay_logged(
     (r, steps, out, model)
 }
 
-/// Largest distance between `a` and `b` at `b`'s times, each matched to `a`'s nearest sample
-/// within 1 ms (a time of `b` without one, such as a run's last, off-grid sample, is left out),
-/// m; `None` when fewer than 90 % of `b`'s times match (the runs ended apart).
+/// Two samples are at the same time within this, s (trace times are whole nanoseconds).
+const SAME_TIME_S: f64 = 1e-7;
+/// A comparison needs this fraction of `b`'s samples to have one of `a` at the same time: a
+/// step that does not divide the trace's 10 ms period samples off the grid (dt = 0.75 ms lands
+/// on it every third sample), and runs that ended apart share few times.
+const MIN_MATCHED_FRACTION: f64 = 0.25;
+
+/// Largest distance between `a` and `b` at the times they share (a sample of `b` taken off
+/// `a`'s grid is left out: comparing samples up to a step apart would add the CoG's motion
+/// over that time), m; `None` when they share fewer than [`MIN_MATCHED_FRACTION`] of `b`'s
+/// times (the runs ended apart).
 fn deviation(a: &CogTrace, b: &CogTrace) -> Option<f64> {
     let mut worst: f64 = 0.0;
     let mut matched = 0;
     for (t, q) in b.t_s.iter().zip(&b.cog_m) {
-        let i = a.t_s.partition_point(|x| *x < t - 1e-3);
+        let i = a.t_s.partition_point(|x| *x < t - SAME_TIME_S);
         let Some(ta) = a.t_s.get(i) else { continue };
-        if (ta - t).abs() > 1e-3 {
+        if (ta - t).abs() > SAME_TIME_S {
             continue;
         }
         let p = a.cog_m[i];
@@ -175,7 +212,7 @@ fn deviation(a: &CogTrace, b: &CogTrace) -> Option<f64> {
         worst = worst.max(d);
         matched += 1;
     }
-    (matched * 10 >= b.t_s.len() * 9).then_some(worst)
+    (matched as f64 >= MIN_MATCHED_FRACTION * b.t_s.len() as f64).then_some(worst)
 }
 
 fn mm(d: Option<f64>) -> String {
@@ -205,26 +242,42 @@ fn main() {
         "pegboard climb replay (planned once, not timed), median of {repeats} runs, one thread; scene dt {} ms",
         world.sim.dt_s * 1000.0
     );
-    let reference = replay(
-        &world,
-        &robot,
-        &plan,
-        REFERENCE_DT_S,
-        SOLVER_PGS_ITERATIONS,
-        false,
+    // Each servo integration's own fine run: a row's accuracy is its distance from the run of
+    // the same scheme at dt = 0.25 ms (both converge to the same motion; the bench prints how
+    // far apart the two references are).
+    let references: Vec<(ServoIntegration, Replay)> = [BE, TRAPEZOIDAL]
+        .into_iter()
+        .map(|integration| {
+            let r = replay(
+                &world,
+                &robot,
+                &plan,
+                REFERENCE_DT_S,
+                SOLVER_PGS_ITERATIONS,
+                false,
+                integration,
+            );
+            println!(
+                "reference dt = {} ms, {SOLVER_PGS_ITERATIONS} PGS iterations, patched, servo {}: {:.1} s simulated, {:.1} ms CPU per simulated s, golden deviation {} mm",
+                REFERENCE_DT_S * 1000.0,
+                servo_name(integration),
+                r.sim_s,
+                1000.0 * r.cpu_s / r.sim_s,
+                mm(deviation(&r.cog, &golden))
+            );
+            (integration, r)
+        })
+        .collect();
+    println!(
+        "the two references: {} mm apart",
+        mm(deviation(&references[0].1.cog, &references[1].1.cog))
     );
     println!(
-        "reference dt = {} ms, {SOLVER_PGS_ITERATIONS} PGS iterations, patched: {:.1} s simulated, {:.1} ms CPU per simulated s, golden deviation {} mm",
-        REFERENCE_DT_S * 1000.0,
-        reference.sim_s,
-        1000.0 * reference.cpu_s / reference.sim_s,
-        mm(deviation(&reference.cog, &golden))
-    );
-    println!(
-        "{:>6} {:>9} {:>9} {:>12} {:>11} {:>16} {:>19} {:>6} {:>7} {:>5}",
+        "{:>6} {:>9} {:>9} {:>14} {:>12} {:>11} {:>16} {:>19} {:>6} {:>7} {:>5}",
         "dt_ms",
         "pgs_iters",
         "rapier",
+        "servo",
         "cpu_ms_per_s",
         "simulated_s",
         "cog_dev_ref_mm",
@@ -234,17 +287,23 @@ fn main() {
         "fell"
     );
     let mut rows = Vec::new();
-    for (dt, iterations, pristine) in CONFIGS {
+    for (dt, iterations, pristine, integration) in CONFIGS {
         let mut runs: Vec<Replay> = (0..repeats)
-            .map(|_| replay(&world, &robot, &plan, dt, iterations, pristine))
+            .map(|_| replay(&world, &robot, &plan, dt, iterations, pristine, integration))
             .collect();
         runs.sort_by(|a, b| (a.cpu_s / a.sim_s).total_cmp(&(b.cpu_s / b.sim_s)));
         let r = &runs[runs.len() / 2];
+        let reference = &references
+            .iter()
+            .find(|(i, _)| *i == integration)
+            .expect("a reference per integration")
+            .1;
         println!(
-            "{:>6} {:>9} {:>9} {:>12.2} {:>11.2} {:>16} {:>19} {:>6} {:>7} {:>5}",
-            dt * 1000.0,
+            "{:>6} {:>9} {:>9} {:>14} {:>12.2} {:>11.2} {:>16} {:>19} {:>6} {:>7} {:>5}",
+            ms(dt),
             iterations,
             if pristine { "pristine" } else { "patched" },
+            servo_name(integration),
             1000.0 * r.cpu_s / r.sim_s,
             r.sim_s,
             mm(deviation(&r.cog, &reference.cog)),
@@ -255,7 +314,11 @@ fn main() {
         );
         if !pristine {
             rows.push(Row {
-                label: format!("dt {} ms, {iterations} PGS iterations", dt * 1000.0),
+                label: format!(
+                    "dt {} ms, {iterations} PGS iterations, {} servo force",
+                    ms(dt),
+                    servo_name(integration)
+                ),
                 cpu_ms_per_s: 1000.0 * r.cpu_s / r.sim_s,
                 dev_m: deviation(&r.cog, &reference.cog).filter(|_| !r.fell),
             });
@@ -263,6 +326,18 @@ fn main() {
     }
     let mujoco = mujoco(&root, &world, &robot, &plan, repeats);
     last_line(&rows, mujoco.as_deref());
+}
+
+/// A step in ms, to the µs (0.714 for 5/7 ms).
+fn ms(dt: f64) -> String {
+    format!("{}", (dt * 1e6).round() / 1e3)
+}
+
+fn servo_name(integration: ServoIntegration) -> &'static str {
+    match integration {
+        ServoIntegration::BackwardEuler => "backward_euler",
+        ServoIntegration::Trapezoidal => "trapezoidal",
+    }
 }
 
 /// One row of a simulator's table, for the last line.

@@ -194,11 +194,12 @@ fn file_kind(meta: &std::fs::Metadata) -> &'static str {
 }
 
 /// Allowed values of the scene's enum keys, by the key's last name.
-const ENUM_VALUES: [(&str, &str); 7] = [
+const ENUM_VALUES: [(&str, &str); 8] = [
     ("motion", "\"paper\" or \"whole_body\""),
     ("holds_from", "\"scene\" or \"kinect\""),
     ("numbering", "\"distance\" or \"file\""),
     ("self_collision", "\"none\" or \"non_adjacent\""),
+    ("servo_integration", "\"backward_euler\" or \"trapezoidal\""),
     ("interpolation", "\"linear\" or \"cubic\""),
     ("planner", "\"contact\" or \"rhsa\""),
     ("equilibrium", "\"paper\" or \"spatial\""),

@@ -254,6 +254,8 @@ pub struct Simulation {
     pub trajectory: Option<PathBuf>,
     /// Whether the robot's own links collide with each other (`none`, `non_adjacent`).
     pub self_collision: SelfCollision,
+    /// How a step integrates the servos' PD force (`backward_euler`, `trapezoidal`).
+    pub servo_integration: ServoIntegration,
     /// Faults injected into the run (`[[simulation.faults]]`), to test recovery.
     pub faults: Vec<Fault>,
 }
@@ -291,6 +293,7 @@ impl Default for Simulation {
             hook_cone_deg: 90.0,
             trajectory: None,
             self_collision: SelfCollision::None,
+            servo_integration: ServoIntegration::BackwardEuler,
             faults: Vec::new(),
         }
     }
@@ -303,6 +306,20 @@ pub enum SelfCollision {
     #[default]
     None,
     NonAdjacent,
+}
+
+/// How a step integrates a servo's PD force `kp (q* − q) + kd (q̇* − q̇)` (docs/simulation.md,
+/// "Servos").
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ServoIntegration {
+    /// At the end of the step (rapier's implicit motor): first order, strongly damped. The
+    /// default, and what the CoG goldens were recorded with.
+    #[default]
+    BackwardEuler,
+    /// The mean of the law at the step's start and at its end (the trapezoidal rule on the
+    /// force): about half the time-step error of `backward_euler` on a moving climb.
+    Trapezoidal,
 }
 
 /// `[planning]`.

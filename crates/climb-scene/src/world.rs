@@ -14,7 +14,7 @@ use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 use crate::{
     Camera, Equilibrium, HoldsSource, Motion, Outputs, Planner, Scene, SceneError, SelfCollision,
-    Servos,
+    ServoIntegration, Servos,
 };
 
 /// A hook lets go of its ring when the part of its load outside the hook cone exceeds this,
@@ -175,6 +175,8 @@ pub struct SimSettings {
     /// Gravity, m/s², world frame.
     pub gravity_m_s2: Vector3<f64>,
     pub self_collision: SelfCollision,
+    /// How a step integrates the servos' PD force.
+    pub servo_integration: ServoIntegration,
     /// Faults injected into the run (`[[simulation.faults]]`).
     pub faults: Vec<HoldFault>,
 }
@@ -342,6 +344,7 @@ impl World {
                 substeps: sim.substeps,
                 gravity_m_s2: Vector3::from(sim.gravity_m_s2),
                 self_collision: sim.self_collision,
+                servo_integration: sim.servo_integration,
                 faults: sim
                     .faults
                     .iter()

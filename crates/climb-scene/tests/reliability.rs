@@ -232,6 +232,13 @@ fn an_enum_of_the_wrong_type_lists_the_allowed_values() {
     assert!(!m.contains("wanted string or table"), "{m}");
     let m = err_with("[simulation]\nself_collision = true");
     assert!(m.contains("\"none\" or \"non_adjacent\""), "{m}");
+    let m = err_with("[simulation]\nservo_integration = 2");
+    assert!(m.contains("\"backward_euler\" or \"trapezoidal\""), "{m}");
+    let m = err_with("[simulation]\nservo_integration = \"rk4\"");
+    assert!(
+        m.contains("simulation.servo_integration") && m.contains("`rk4`"),
+        "{m}"
+    );
 }
 
 #[test]

@@ -391,7 +391,18 @@ impl Engine {
     /// Set every joint's motor (the PD law solved implicitly by rapier, bounded by the
     /// command's torque) and switch limit rows on only near a limit: a limit row costs a solve
     /// with the multibody's mass matrix even when the joint is far from it.
-    pub fn apply_motors(&mut self, m: &SimModel, commands: &[MotorCommand], q: &[f64], qd: &[f64]) {
+    ///
+    /// With `start` (the previous step's commands) and `theta` < 1 the motor applies
+    /// `θ · law(end of step) + (1 − θ) · law_prev(q, qd)` instead of the law at the end of the
+    /// step alone (θ = ½: the trapezoidal rule on the servo force; see [`crate::sim::servo_theta`]).
+    pub fn apply_motors(
+        &mut self,
+        m: &SimModel,
+        commands: &[MotorCommand],
+        start: Option<(&[MotorCommand], f64)>,
+        q: &[f64],
+        qd: &[f64],
+    ) {
         let id = *self
             .multibody_joints
             .rigid_body_link(self.root_body)
@@ -403,12 +414,28 @@ impl Engine {
         for (d, c) in commands.iter().enumerate() {
             let s = &m.servos[d];
             let link = mb.link_mut(self.dof_links[d]).expect("link exists");
+            // rapier's force-based motor applies k (p − q) + c u − (k dt + c) v⁺ (v⁺: the
+            // velocity at the step's end). With k = θ kp, c = θ kd, u = q̇* and the target moved
+            // by (1 − θ)/θ · law_prev / kp it applies θ · law⁺ + (1 − θ) · law_prev.
+            let (target, stiffness, damping) = match start {
+                Some((prev, theta)) if theta < 1.0 => {
+                    let p = &prev[d];
+                    let law_prev = s.kp_nm_per_rad * (p.position_rad - q[d])
+                        + s.kd_nm_s_per_rad * (p.velocity_rad_s - qd[d]);
+                    (
+                        c.position_rad + (1.0 - theta) / theta * law_prev / s.kp_nm_per_rad,
+                        theta * s.kp_nm_per_rad,
+                        theta * s.kd_nm_s_per_rad,
+                    )
+                }
+                _ => (c.position_rad, s.kp_nm_per_rad, s.kd_nm_s_per_rad),
+            };
             link.joint.data.set_motor(
                 JointAxis::AngX,
-                c.position_rad as f32,
+                target as f32,
                 c.velocity_rad_s as f32,
-                s.kp_nm_per_rad as f32,
-                s.kd_nm_s_per_rad as f32,
+                stiffness as f32,
+                damping as f32,
             );
             link.joint
                 .data

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use climb_model::{LinkId, Model};
 use climb_robot::{ClimbingRobot, Limb};
-use climb_scene::{ContactRules, SelfCollision, WallGeometry, World};
+use climb_scene::{ContactRules, SelfCollision, ServoIntegration, WallGeometry, World};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::error::SimError;
@@ -72,6 +72,8 @@ pub struct SimModel {
     /// Grip engagement and release rules (shared with the planner).
     pub contact: ContactRules,
     pub self_collision: SelfCollision,
+    /// How a step integrates the servos' PD force (`simulation.servo_integration`).
+    pub servo_integration: ServoIntegration,
     /// The board.
     pub wall: WallGeometry,
     /// Ring centres by hold id, world, m.
@@ -120,6 +122,7 @@ impl SimModel {
             speed_feed_forward: world.servos.speed_feed_forward,
             contact: world.contact,
             self_collision: world.sim.self_collision,
+            servo_integration: world.sim.servo_integration,
             wall: world.wall,
             holds: world
                 .holds

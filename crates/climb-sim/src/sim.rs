@@ -5,6 +5,7 @@
 use std::sync::Arc;
 
 use climb_robot::{Limb, RobotState};
+use climb_scene::ServoIntegration;
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::controller::{MotorCommand, ServoController};
@@ -174,6 +175,8 @@ pub struct Sim {
     inject: Option<(usize, f64)>,
     /// Every step's commands, once [`Sim::enable_command_log`] is on.
     command_log: Option<Vec<LoggedStep>>,
+    /// The last step's motor commands (the start-of-step law of the trapezoidal servo force).
+    prev_commands: Option<Vec<MotorCommand>>,
 }
 
 /// Refuse a non-finite joint position or velocity after a step: [`SimError::BlowUp`] at `t_s`
@@ -227,6 +230,7 @@ impl Sim {
             profile: None,
             inject: None,
             command_log: None,
+            prev_commands: None,
             model,
         };
         if sim.model.options.grip_start_holds {
@@ -407,7 +411,9 @@ impl Sim {
                 ),
             });
         }
-        self.engine.apply_motors(&m, &commands, &q, &qd);
+        let theta = servo_theta(m.servo_integration);
+        let start = self.prev_commands.as_deref().map(|p| (p, theta));
+        self.engine.apply_motors(&m, &commands, start, &q, &qd);
         let limb_points = self
             .command_log
             .is_some()
@@ -437,8 +443,17 @@ impl Sim {
         check_joints_finite(m.model(), &q1, &qd1, self.t)?;
         for (d, c) in commands.iter().enumerate() {
             let s = &m.servos[d];
-            let law = s.kp_nm_per_rad * (c.position_rad - q1[d])
+            let mut law = s.kp_nm_per_rad * (c.position_rad - q1[d])
                 + s.kd_nm_s_per_rad * (c.velocity_rad_s - qd1[d]);
+            if let Some((prev, theta)) = start
+                && theta < 1.0
+            {
+                // What the motor applied: the law's weighted mean over the step.
+                let p = &prev[d];
+                let law_prev = s.kp_nm_per_rad * (p.position_rad - q[d])
+                    + s.kd_nm_s_per_rad * (p.velocity_rad_s - qd[d]);
+                law = theta * law + (1.0 - theta) * law_prev;
+            }
             let max = s.available_torque(qd[d], law);
             let applied = law.clamp(-max, max);
             self.torques[d] = applied;
@@ -454,6 +469,7 @@ impl Sim {
             self.torque_fraction[d] = used.min(1.0);
             self.demand_fraction[d] = demand;
         }
+        self.prev_commands = Some(commands);
         self.engine.check_finite(m.model(), &before, dt, self.t)?;
 
         let h = dt / m.substeps as f64;
@@ -576,6 +592,21 @@ impl Sim {
         self.engine.body_poses()
     }
 }
+
+/// Weight of the end-of-step law in the servo force a step applies (θ of the θ-method):
+/// 1 for `backward_euler` (rapier's implicit motor), [`TRAPEZOIDAL_THETA`] for `trapezoidal`.
+pub fn servo_theta(integration: ServoIntegration) -> f64 {
+    match integration {
+        ServoIntegration::BackwardEuler => 1.0,
+        ServoIntegration::Trapezoidal => TRAPEZOIDAL_THETA,
+    }
+}
+
+/// θ of `simulation.servo_integration = "trapezoidal"`: the law at the step's start and end
+/// weigh alike. On the RHSA pegboard climb it halves the CoG's time-step error (1.09 → 0.59 mm
+/// at dt = 5 ms, 0.195 → 0.119 mm at 1 ms, against each one's dt = 0.25 ms run; θ = 0.6 and
+/// 0.75 gave 0.69 and 0.84 mm at 5 ms).
+pub const TRAPEZOIDAL_THETA: f64 = 0.5;
 
 /// How far a hook's load lies outside its cone of half-angle `cone` about +z, N:
 /// |F|·sin(θ − cone) for a force at angle θ from +z beyond the cone, else 0.

@@ -4,6 +4,7 @@
 
 mod common;
 
+use climb_scene::ServoIntegration;
 use common::{RunOptions, run_scene};
 use nalgebra::Vector3;
 
@@ -17,7 +18,18 @@ const SETTLE_S: f64 = 0.05;
 
 #[test]
 fn static_hang_carries_the_weight_and_stays_still_for_10_s() {
-    let (model, scene) = common::scene("scenes/hang.toml");
+    check_hang(ServoIntegration::BackwardEuler);
+}
+
+/// The same with `simulation.servo_integration = "trapezoidal"`.
+#[test]
+fn static_hang_with_the_trapezoidal_servo_force() {
+    check_hang(ServoIntegration::Trapezoidal);
+}
+
+fn check_hang(integration: ServoIntegration) {
+    let (model, mut scene) = common::scene("scenes/hang.toml");
+    scene.simulation.servo_integration = integration;
     assert_eq!(scene.simulation.duration_s, 10.0);
     let out = run_scene(&model, &scene, &RunOptions::default()).expect("hang runs");
     let weight = model.total_mass() * nalgebra::Vector3::from(scene.simulation.gravity_m_s2);
@@ -46,7 +58,7 @@ fn static_hang_carries_the_weight_and_stays_still_for_10_s() {
         .map(|s| (s.cog - c0).norm())
         .fold(0.0, f64::max);
     println!(
-        "hang: {} samples, worst weight mismatch {:.4} %, CoG drift {:.4} mm, max torque fraction {:.3}, max tracking error {:.2e} rad",
+        "hang ({integration:?}): {} samples, worst weight mismatch {:.4} %, CoG drift {:.4} mm, max torque fraction {:.3}, max tracking error {:.2e} rad",
         out.samples.len(),
         worst * 100.0,
         drift * 1000.0,
