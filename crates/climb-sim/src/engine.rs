@@ -392,14 +392,14 @@ impl Engine {
     /// command's torque) and switch limit rows on only near a limit: a limit row costs a solve
     /// with the multibody's mass matrix even when the joint is far from it.
     ///
-    /// With `start` (the previous step's commands) and `theta` < 1 the motor applies
-    /// `θ · law(end of step) + (1 − θ) · law_prev(q, qd)` instead of the law at the end of the
-    /// step alone (θ = ½: the trapezoidal rule on the servo force; see [`crate::sim::servo_theta`]).
+    /// With `start` = (each joint's law at the step's start, θ) the motor applies
+    /// `θ · law(end of step) + (1 − θ) · law_start` instead of the law at the end of the step
+    /// alone (θ = ½: the trapezoidal rule on the servo force; see [`crate::sim::servo_theta`]).
     pub fn apply_motors(
         &mut self,
         m: &SimModel,
         commands: &[MotorCommand],
-        start: Option<(&[MotorCommand], f64)>,
+        start: Option<(&[f64], f64)>,
         q: &[f64],
         qd: &[f64],
     ) {
@@ -416,18 +416,13 @@ impl Engine {
             let link = mb.link_mut(self.dof_links[d]).expect("link exists");
             // rapier's force-based motor applies k (p − q) + c u − (k dt + c) v⁺ (v⁺: the
             // velocity at the step's end). With k = θ kp, c = θ kd, u = q̇* and the target moved
-            // by (1 − θ)/θ · law_prev / kp it applies θ · law⁺ + (1 − θ) · law_prev.
+            // by (1 − θ)/θ · law_start / kp it applies θ · law⁺ + (1 − θ) · law_start.
             let (target, stiffness, damping) = match start {
-                Some((prev, theta)) if theta < 1.0 => {
-                    let p = &prev[d];
-                    let law_prev = s.kp_nm_per_rad * (p.position_rad - q[d])
-                        + s.kd_nm_s_per_rad * (p.velocity_rad_s - qd[d]);
-                    (
-                        c.position_rad + (1.0 - theta) / theta * law_prev / s.kp_nm_per_rad,
-                        theta * s.kp_nm_per_rad,
-                        theta * s.kd_nm_s_per_rad,
-                    )
-                }
+                Some((law_start, theta)) if theta < 1.0 => (
+                    c.position_rad + (1.0 - theta) / theta * law_start[d] / s.kp_nm_per_rad,
+                    theta * s.kp_nm_per_rad,
+                    theta * s.kd_nm_s_per_rad,
+                ),
                 _ => (c.position_rad, s.kp_nm_per_rad, s.kd_nm_s_per_rad),
             };
             link.joint.data.set_motor(

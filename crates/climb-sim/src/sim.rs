@@ -411,8 +411,24 @@ impl Sim {
                 ),
             });
         }
+        // The trapezoidal servo force: each joint's law at the step's start (the previous
+        // step's command at the current state), once for the motor and the torque readout.
         let theta = servo_theta(m.servo_integration);
-        let start = self.prev_commands.as_deref().map(|p| (p, theta));
+        let law_start: Option<Vec<f64>> = self
+            .prev_commands
+            .as_deref()
+            .filter(|_| theta < 1.0)
+            .map(|prev| {
+                prev.iter()
+                    .enumerate()
+                    .map(|(d, p)| {
+                        let s = &m.servos[d];
+                        s.kp_nm_per_rad * (p.position_rad - q[d])
+                            + s.kd_nm_s_per_rad * (p.velocity_rad_s - qd[d])
+                    })
+                    .collect()
+            });
+        let start = law_start.as_deref().map(|l| (l, theta));
         self.engine.apply_motors(&m, &commands, start, &q, &qd);
         let limb_points = self
             .command_log
@@ -445,14 +461,9 @@ impl Sim {
             let s = &m.servos[d];
             let mut law = s.kp_nm_per_rad * (c.position_rad - q1[d])
                 + s.kd_nm_s_per_rad * (c.velocity_rad_s - qd1[d]);
-            if let Some((prev, theta)) = start
-                && theta < 1.0
-            {
+            if let Some((law_start, theta)) = start {
                 // What the motor applied: the law's weighted mean over the step.
-                let p = &prev[d];
-                let law_prev = s.kp_nm_per_rad * (p.position_rad - q[d])
-                    + s.kd_nm_s_per_rad * (p.velocity_rad_s - qd[d]);
-                law = theta * law + (1.0 - theta) * law_prev;
+                law = theta * law + (1.0 - theta) * law_start[d];
             }
             let max = s.available_torque(qd[d], law);
             let applied = law.clamp(-max, max);
