@@ -61,6 +61,10 @@ const STEP_5_10: f64 = 0.005 / 10.0;
 const STEP_5_8: f64 = 0.005 / 8.0;
 const STEP_5_7: f64 = 0.005 / 7.0;
 const STEP_5_6: f64 = 0.005 / 6.0;
+/// Steps of 5/k ms between 1 and 2.5 ms for the trapezoidal rows, whose error crosses the
+/// 0.1 mm line there (each divides climb's 10 ms trace sample).
+const STEP_5_4: f64 = 0.005 / 4.0;
+const STEP_5_3: f64 = 0.005 / 3.0;
 /// The CoG is compared every this often in MuJoCo's rows, s (every MuJoCo dt divides it).
 const MUJOCO_SAMPLE_S: f64 = 0.04;
 /// Backward Euler (rapier's implicit motor, the scenes' default) and the trapezoidal servo
@@ -70,7 +74,7 @@ const TRAPEZOIDAL: ServoIntegration = ServoIntegration::Trapezoidal;
 /// The (dt s, PGS iterations, pristine rapier, servo integration) rows: the scene's setting,
 /// finer and coarser steps, pristine rapier at the scene's setting, and the trapezoidal servo
 /// force (compared with its own dt = 0.25 ms run).
-const CONFIGS: [(f64, usize, bool, ServoIntegration); 20] = [
+const CONFIGS: [(f64, usize, bool, ServoIntegration); 23] = [
     (STEP_5_10, SOLVER_PGS_ITERATIONS, false, BE),
     (STEP_5_8, SOLVER_PGS_ITERATIONS, false, BE),
     (STEP_5_7, SOLVER_PGS_ITERATIONS, false, BE),
@@ -89,7 +93,10 @@ const CONFIGS: [(f64, usize, bool, ServoIntegration); 20] = [
     (STEP_5_7, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
     (STEP_5_6, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
     (0.001, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (STEP_5_4, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (STEP_5_3, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
     (0.002, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
+    (0.0025, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
     (0.005, SOLVER_PGS_ITERATIONS, false, TRAPEZOIDAL),
 ];
 

@@ -318,7 +318,8 @@ pub enum ServoIntegration {
     #[default]
     BackwardEuler,
     /// The mean of the law at the step's start and at its end (the trapezoidal rule on the
-    /// force): about half the time-step error of `backward_euler` on a moving climb.
+    /// force), with the trajectory sampled at mid-step: a quarter to a half of the time-step
+    /// error of `backward_euler` on a moving climb.
     Trapezoidal,
 }
 

@@ -408,6 +408,7 @@ impl Replayer {
         }
         let model = Arc::clone(&self.model);
         let dt = self.sim.dt();
+        let theta = crate::sim::servo_theta(model.servo_integration);
         while self.step < self.total_steps {
             let t_next = (self.step + 1) as f64 * dt;
             if !self.breaks.is_empty() {
@@ -415,9 +416,12 @@ impl Replayer {
             }
             let sim = &mut self.sim;
             if let Some(r) = &self.replay {
-                // Targets of this step.
+                // Targets of this step, sampled where the servo scheme centres its force
+                // (`target_sample_time`: the step's end for backward Euler, its middle for
+                // the trapezoidal force).
                 let mut q = self.q0.clone();
-                for (v, &d) in r.traj.sample(t_next).iter().zip(&r.dofs) {
+                let t_target = crate::sim::target_sample_time(t_next, dt, theta);
+                for (v, &d) in r.traj.sample(t_target).iter().zip(&r.dofs) {
                     q[d] = *v;
                 }
                 sim.set_targets(&q)?;

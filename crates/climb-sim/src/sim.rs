@@ -613,10 +613,26 @@ pub fn servo_theta(integration: ServoIntegration) -> f64 {
     }
 }
 
+/// When the step ending at `t_end_s` (of `dt_s`) samples the trajectory for its servo targets,
+/// s: `t + θ·dt` for the step from `t`, computed as `t_end − (1 − θ)·dt` so that backward
+/// Euler samples exactly the step's end. Backward Euler (θ = 1) applies the law at the step's end, so its targets are the
+/// trajectory's there. The trapezoidal force (θ = ½) is the mean of the law at the step's start
+/// (the previous step's targets) and end; with its targets sampled half a step early, at
+/// `t + dt/2`, that mean is the law's at the trajectory's `t`, which is where rapier's
+/// semi-implicit Euler puts the kick from `v(t − dt/2)` to `v(t + dt/2)`. Sampled at the end
+/// instead, the trapezoidal servo leads the trajectory by half a step: on the RHSA pegboard
+/// climb, its CoG's distance from its dt = 0.25 ms run was 0.236 mm at dt = 2 ms and 0.59 mm at
+/// 5 ms; sampled at `t + dt/2` it is 0.114 and 0.281 mm (`t + 0.25 dt` and `t + 0.75 dt` gave
+/// 0.166 and 0.116 mm at 2 ms).
+pub fn target_sample_time(t_end_s: f64, dt_s: f64, theta: f64) -> f64 {
+    t_end_s - (1.0 - theta) * dt_s
+}
+
 /// θ of `simulation.servo_integration = "trapezoidal"`: the law at the step's start and end
-/// weigh alike. On the RHSA pegboard climb it halves the CoG's time-step error (1.09 → 0.59 mm
-/// at dt = 5 ms, 0.195 → 0.119 mm at 1 ms, against each one's dt = 0.25 ms run; θ = 0.6 and
-/// 0.75 gave 0.69 and 0.84 mm at 5 ms).
+/// weigh alike. On the RHSA pegboard climb, with its targets sampled at mid-step
+/// ([`target_sample_time`]), it leaves about a quarter of backward Euler's CoG time-step error
+/// (1.09 → 0.281 mm at dt = 5 ms, 0.436 → 0.114 mm at 2 ms, against each one's dt = 0.25 ms
+/// run); sampled at the step's end, θ = ½, 0.6 and 0.75 gave 0.59, 0.69 and 0.84 mm at 5 ms.
 pub const TRAPEZOIDAL_THETA: f64 = 0.5;
 
 /// How far a hook's load lies outside its cone of half-angle `cone` about +z, N:

@@ -12,9 +12,11 @@ const COARSE_DT_S: f64 = 0.005;
 /// run at this step.
 const FINE_DT_S: f64 = 0.0005;
 /// The trapezoidal force must leave at most this fraction of backward Euler's CoG error at the
-/// coarse step (measured on the reach: 0.168 / 0.273 mm = 0.61; 0.54 on the RHSA pegboard climb,
-/// `cargo bench -p climb-cli --bench pegboard`).
-const MAX_ERROR_RATIO: f64 = 0.8;
+/// coarse step. Measured on the reach: 0.080 / 0.273 mm = 0.29 with its targets sampled at mid-step
+/// (`climb_sim::sim::target_sample_time`); sampled at the step's end as backward Euler's are, it
+/// was 0.168 / 0.273 = 0.61, which this bound rejects. On the RHSA pegboard climb
+/// (`cargo bench -p climb-cli --bench pegboard`) the ratio is about 0.26 at 5 ms.
+const MAX_ERROR_RATIO: f64 = 0.5;
 
 /// Largest CoG distance between two runs at their common sample times, m.
 fn cog_gap(a: &climb_sim::RunRecord, b: &climb_sim::RunRecord) -> f64 {
