@@ -248,6 +248,9 @@ def main():
     ap.add_argument("--sample", type=float, default=0.04)
     ap.add_argument("--dt", type=float, nargs="+", required=True)
     ap.add_argument("--contacts", choices=["off", "on"], nargs="+", default=["off"])
+    # Only the CPU time of one replay per (contacts, dt): "time DT_MS CONTACTS CPU_MS_PER_S"
+    # lines, for the bench's head-to-head timing beside climb's (no reference run).
+    ap.add_argument("--time-only", action="store_true")
     a = ap.parse_args()
     # MuJoCo's warnings (a blow-up at a coarse dt) as comment lines, not mixed into a row.
     mujoco.set_mju_user_warning(lambda msg: print(f"# mujoco warning: {msg.strip()}", flush=True))
@@ -255,7 +258,12 @@ def main():
     if climb["contacts"]["self_collision"]:
         print("# climb's scene has self-contact on; the MuJoCo model has none")
     for mode in a.contacts:
-        table(climb, a, mode == "on")
+        if a.time_only:
+            for dt in a.dt:
+                _, _, cpu, _, duration, _, _, _ = run(climb, dt, a.sample, mode == "on")
+                print(f"time {dt * 1000:g} {int(mode == 'on')} {1000 * cpu / duration:.3f}")
+        else:
+            table(climb, a, mode == "on")
     return 0
 
 

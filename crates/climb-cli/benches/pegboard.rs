@@ -31,7 +31,11 @@
 //! friction 0.5; MuJoCo's soft contact model, not rapier's). The last line: climb/MuJoCo CPU
 //! ms per simulated second, each at its cheapest setting whose CoG stays within `ACCURACY_M`
 //! (0.1 mm) of its own dt = 0.25 ms run (and on the wall), MuJoCo with contacts on (the
-//! contacts-off ratio beside it). Asserts nothing.
+//! contacts-off ratio beside it). The ratio it leads with is timed head to head: the two
+//! cheapest settings run again, one climb replay then one MuJoCo replay per round
+//! (`HEAD_TO_HEAD_ROUNDS`, or `REPEATS` if more), and the median of the rounds' ratios is
+//! quoted, since the machine's speed drifts between the minutes the tables take; the tables'
+//! ratio stands beside it. Asserts nothing.
 //!
 //! `cargo bench -p climb-cli --bench pegboard [-- REPEATS]` (default 1; the climb lasts ~39
 //! simulated seconds, the reference about a minute of CPU); `CLIMB_BENCH_KEEP=1` keeps the
@@ -326,13 +330,29 @@ fn main() {
                     ms(dt),
                     servo_name(integration)
                 ),
+                setting: Setting::Climb {
+                    dt,
+                    iterations,
+                    integration,
+                },
                 cpu_ms_per_s: 1000.0 * r.cpu_s / r.sim_s,
                 dev_m: deviation(&r.cog, &reference.cog).filter(|_| !r.fell),
             });
         }
     }
     let mujoco = mujoco(&root, &world, &robot, &plan, repeats);
-    last_line(&rows, mujoco.as_deref());
+    let paired = mujoco.as_ref().and_then(|m| {
+        head_to_head(
+            &world,
+            &robot,
+            &plan,
+            cheapest(&rows)?,
+            cheapest_mujoco(&m.rows, true)?,
+            m,
+            repeats.max(HEAD_TO_HEAD_ROUNDS),
+        )
+    });
+    last_line(&rows, mujoco.as_ref().map(|m| &m.rows[..]), paired);
 }
 
 /// A step in ms, to the µs (0.714 for 5/7 ms).
@@ -348,12 +368,37 @@ fn servo_name(integration: ServoIntegration) -> &'static str {
 }
 
 /// One row of a simulator's table, for the last line.
+#[derive(Clone)]
 struct Row {
     label: String,
+    /// What to run again for the head-to-head timing.
+    setting: Setting,
     cpu_ms_per_s: f64,
     /// CoG deviation from the simulator's own dt = 0.25 ms run, m (`None`: the runs ended apart,
     /// or the robot fell / left the wall).
     dev_m: Option<f64>,
+}
+
+/// A row's simulator and setting.
+#[derive(Clone, Copy)]
+enum Setting {
+    Climb {
+        dt: f64,
+        iterations: usize,
+        integration: ServoIntegration,
+    },
+    Mujoco {
+        dt: f64,
+        contacts: bool,
+    },
+}
+
+/// What the head-to-head timing needs to run MuJoCo again: the script, its input and version.
+struct MujocoSide {
+    rows: Vec<Row>,
+    script: PathBuf,
+    input: serde_json::Value,
+    version: String,
 }
 
 /// The climb as `mujoco_climb.py` takes it (JSON), from a replay at the scene's dt logged step
@@ -437,7 +482,7 @@ fn mujoco(
     robot: &climb_robot::ClimbingRobot,
     plan: &climb_plan::Plan,
     repeats: usize,
-) -> Option<Vec<Row>> {
+) -> Option<MujocoSide> {
     let version = climb_sim::mujoco::python_mujoco_version()?;
     let dt = world.sim.dt_s;
     let (_, steps, out, model) =
@@ -473,13 +518,8 @@ fn mujoco(
     .map(|a| a.to_string())
     .collect();
     args.extend(MUJOCO_DTS.iter().map(|d| d.to_string()));
-    let text = climb_sim::mujoco::run_script(
-        "pegboard",
-        &version,
-        &script,
-        &mujoco_input(world, &model, &steps, &out),
-        &args,
-    )?;
+    let input = mujoco_input(world, &model, &steps, &out);
+    let text = climb_sim::mujoco::run_script("pegboard", &version, &script, &input, &args)?;
     let mut rows = Vec::new();
     for line in text.lines() {
         println!("{line}");
@@ -498,12 +538,21 @@ fn mujoco(
                     v[0],
                     if v[9] == 1.0 { "on" } else { "off" }
                 ),
+                setting: Setting::Mujoco {
+                    dt: v[0] / 1000.0,
+                    contacts: v[9] == 1.0,
+                },
                 cpu_ms_per_s: v[2],
                 dev_m: (v[8] == 1.0).then_some(v[3] / 1000.0),
             });
         }
     }
-    Some(rows)
+    Some(MujocoSide {
+        rows,
+        script,
+        input,
+        version,
+    })
 }
 
 /// The cheapest row within `ACCURACY_M` of its reference.
@@ -513,42 +562,140 @@ fn cheapest(rows: &[Row]) -> Option<&Row> {
         .min_by(|a, b| a.cpu_ms_per_s.total_cmp(&b.cpu_ms_per_s))
 }
 
-/// The last line: climb against MuJoCo with contacts on (climb's replay touches the board),
-/// the contacts-off figure beside it.
-fn last_line(climb: &[Row], mujoco: Option<&[Row]>) {
-    let acc = ACCURACY_M * 1000.0;
-    let with = |on: bool| -> Vec<Row> {
-        mujoco
-            .unwrap_or_default()
-            .iter()
-            .filter(|r| {
-                r.label
-                    .ends_with(if on { "contacts on" } else { "contacts off" })
-            })
-            .map(|r| Row {
-                label: r.label.clone(),
-                cpu_ms_per_s: r.cpu_ms_per_s,
-                dev_m: r.dev_m,
-            })
-            .collect()
+/// MuJoCo's rows with contacts on (or off), for the cheapest within `ACCURACY_M`.
+fn mujoco_rows(rows: &[Row], contacts: bool) -> Vec<Row> {
+    rows.iter()
+        .filter(|r| matches!(r.setting, Setting::Mujoco { contacts: c, .. } if c == contacts))
+        .cloned()
+        .collect()
+}
+
+fn cheapest_mujoco(rows: &[Row], contacts: bool) -> Option<Row> {
+    cheapest(&mujoco_rows(rows, contacts)).cloned()
+}
+
+/// The paired timing of the two cheapest settings (climb's, MuJoCo's with contacts on):
+/// per round, one climb replay and then one MuJoCo replay, back to back.
+struct Paired {
+    rounds: usize,
+    climb_ms: f64,
+    mujoco_ms: f64,
+    /// Median over the rounds of climb/MuJoCo within a round.
+    ratio: f64,
+}
+
+/// Rounds of the head-to-head timing at least (more when `REPEATS` asks for more). The
+/// machine's speed drifts by up to 1.7× between minutes, and the tables time MuJoCo minutes
+/// after climb; a round times both within seconds of each other, so each round's ratio sees
+/// one machine speed.
+const HEAD_TO_HEAD_ROUNDS: usize = 5;
+
+fn head_to_head(
+    world: &World,
+    robot: &climb_robot::ClimbingRobot,
+    plan: &climb_plan::Plan,
+    climb: &Row,
+    mujoco: Row,
+    side: &MujocoSide,
+    rounds: usize,
+) -> Option<Paired> {
+    let Setting::Climb {
+        dt,
+        iterations,
+        integration,
+    } = climb.setting
+    else {
+        return None;
     };
-    let (on, off) = (with(true), with(false));
+    let Setting::Mujoco {
+        dt: mujoco_dt,
+        contacts,
+    } = mujoco.setting
+    else {
+        return None;
+    };
+    let args: Vec<String> = [
+        "--time-only".to_string(),
+        "--sample".into(),
+        MUJOCO_SAMPLE_S.to_string(),
+        "--contacts".into(),
+        (if contacts { "on" } else { "off" }).into(),
+        "--dt".into(),
+        mujoco_dt.to_string(),
+    ]
+    .into();
+    let (mut climb_ms, mut mujoco_ms, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        let r = replay(world, robot, plan, dt, iterations, false, integration);
+        let c = 1000.0 * r.cpu_s / r.sim_s;
+        let text = climb_sim::mujoco::run_script(
+            "pegboard-paired",
+            &side.version,
+            &side.script,
+            &side.input,
+            &args,
+        )?;
+        let m = text.lines().find_map(|l| {
+            let v: Vec<&str> = l.split_whitespace().collect();
+            match v[..] {
+                ["time", _, _, ms] => ms.parse::<f64>().ok(),
+                _ => None,
+            }
+        })?;
+        println!(
+            "head-to-head: climb {c:.2} ms, MuJoCo {m:.2} ms CPU per simulated s: {:.2}x",
+            c / m
+        );
+        climb_ms.push(c);
+        mujoco_ms.push(m);
+        ratios.push(c / m);
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Some(Paired {
+        rounds,
+        climb_ms: median(climb_ms),
+        mujoco_ms: median(mujoco_ms),
+        ratio: median(ratios),
+    })
+}
+
+/// The last line: climb against MuJoCo with contacts on (climb's replay touches the board),
+/// timed head to head when both ran, the tables' figures and the contacts-off ratio beside it.
+fn last_line(climb: &[Row], mujoco: Option<&[Row]>, paired: Option<Paired>) {
+    let acc = ACCURACY_M * 1000.0;
+    let rows = mujoco.unwrap_or_default();
+    let (on, off) = (mujoco_rows(rows, true), mujoco_rows(rows, false));
     let m = cheapest(&on);
     match (cheapest(climb), m) {
-        (Some(c), Some(m)) => println!(
-            "climb/MuJoCo on the pegboard climb at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.2} ms / {:.2} ms CPU per simulated s = {:.1}x (climb {}; MuJoCo {}, open-loop replay of climb's commands{})",
-            c.cpu_ms_per_s,
-            m.cpu_ms_per_s,
-            c.cpu_ms_per_s / m.cpu_ms_per_s,
-            c.label,
-            m.label,
-            cheapest(&off).map_or(String::new(), |o| format!(
-                "; with contacts off {:.2} ms at {} = {:.1}x",
-                o.cpu_ms_per_s,
-                o.label,
-                c.cpu_ms_per_s / o.cpu_ms_per_s
-            ))
-        ),
+        (Some(c), Some(m)) => {
+            let tables = format!(
+                "{:.2} ms / {:.2} ms = {:.1}x in the tables{}",
+                c.cpu_ms_per_s,
+                m.cpu_ms_per_s,
+                c.cpu_ms_per_s / m.cpu_ms_per_s,
+                cheapest(&off).map_or(String::new(), |o| format!(
+                    "; MuJoCo with contacts off {:.2} ms at {} = {:.1}x",
+                    o.cpu_ms_per_s,
+                    o.label,
+                    c.cpu_ms_per_s / o.cpu_ms_per_s
+                ))
+            );
+            match paired {
+                Some(p) => println!(
+                    "climb/MuJoCo on the pegboard climb at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.1}x, the median of {} head-to-head rounds (medians {:.2} ms / {:.2} ms CPU per simulated s; climb {}; MuJoCo {}, open-loop replay of climb's commands; {tables})",
+                    p.ratio, p.rounds, p.climb_ms, p.mujoco_ms, c.label, m.label
+                ),
+                None => println!(
+                    "climb/MuJoCo on the pegboard climb at equal accuracy (CoG <= {acc} mm of each one's dt 0.25 ms run): {:.1}x (climb {}; MuJoCo {}, open-loop replay of climb's commands; {tables}; no head-to-head timing)",
+                    c.cpu_ms_per_s / m.cpu_ms_per_s,
+                    c.label,
+                    m.label
+                ),
+            }
+        }
         (Some(c), None) => println!(
             "climb at CoG <= {acc} mm: {:.2} ms CPU per simulated s ({}); {}",
             c.cpu_ms_per_s,
