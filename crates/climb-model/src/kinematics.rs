@@ -2,8 +2,11 @@
 //! gravity torques (§4.3 of the dissertation).
 
 use nalgebra::{
-    DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3,
+    DMatrix, DVector, Isometry3, Matrix3, Matrix6, Point3, Translation3, Unit, UnitQuaternion,
+    Vector3, Vector6,
 };
+
+use std::ops::AddAssign;
 
 use crate::error::ModelError;
 use crate::model::{JointKind, LinkId, Model};
@@ -239,7 +242,16 @@ impl Model {
         poses: &[Isometry3<f64>],
         g: &Vector3<f64>,
     ) -> DVector<f64> {
-        let axes = self.joint_axes(poses);
+        self.gravity_torques_with_axes(poses, &self.joint_axes(poses), g)
+    }
+
+    /// [`Model::gravity_torques_from_poses`] with the joint axes already computed.
+    fn gravity_torques_with_axes(
+        &self,
+        poses: &[Isometry3<f64>],
+        axes: &[(Point3<f64>, Vector3<f64>)],
+        g: &Vector3<f64>,
+    ) -> DVector<f64> {
         // Mass and first moment of each subtree, accumulated leaf to root.
         let mut mass = vec![0.0; self.links.len()];
         let mut moment = vec![Vector3::zeros(); self.links.len()];
@@ -280,10 +292,25 @@ impl Model {
         g: &Vector3<f64>,
         contacts: &[(LinkId, Point3<f64>, Vector3<f64>)],
     ) -> DVector<f64> {
-        let mut tau = self.gravity_torques_from_poses(poses, g);
+        let axes = self.joint_axes(poses);
+        let mut tau = self.gravity_torques_with_axes(poses, &axes, g);
+        // Jᵢᵀ fᵢ column by column along the chain of each held link (the other columns of Jᵢ
+        // are zero): the linear part of joint d's column is a × (p − o), or a if prismatic.
         for (link, point_in_link, f) in contacts {
-            let jac = self.jacobian_from_poses(poses, *link, point_in_link);
-            tau -= jac.rows(0, 3).transpose() * f;
+            let p = poses[link.0] * point_in_link;
+            let mut cur = *link;
+            while let Some(jid) = self.links[cur.0].parent_joint {
+                let j = &self.joints[jid.0];
+                if let Some(d) = j.dof {
+                    let (o, a) = axes[d];
+                    let lin = match j.kind {
+                        JointKind::Prismatic => a,
+                        _ => a.cross(&(p - o)),
+                    };
+                    tau[d] -= lin.dot(f);
+                }
+                cur = j.parent;
+            }
         }
         tau
     }
@@ -320,33 +347,200 @@ pub fn distribute_weight(
     cog: &Point3<f64>,
     weight_force: &Vector3<f64>,
 ) -> Vec<Vector3<f64>> {
-    let n = points.len();
-    if n == 0 {
+    assert_eq!(
+        points.len(),
+        weights.len(),
+        "distribute_weight: one weight per grip point"
+    );
+    if points.is_empty() {
         return Vec::new();
     }
-    let mut a = DMatrix::zeros(6, 3 * n);
-    for (i, p) in points.iter().enumerate() {
-        a.fixed_view_mut::<3, 3>(0, 3 * i)
-            .copy_from(&Matrix3::identity());
-        a.fixed_view_mut::<3, 3>(3, 3 * i)
-            .copy_from(&skew(&(p - cog)));
+    // A = [A₁ … Aₙ] with Aᵢ = [I; [rᵢ]ₓ] (6 × 3), rᵢ = pᵢ − c, and W = diag(wᵢ I):
+    // F = W Aᵀ (A W Aᵀ)⁺ B, with A W Aᵀ = Σ wᵢ Aᵢ Aᵢᵀ summed block by block in fixed size
+    // (a 6 × 6 system, whatever the number of grips).
+    let mut awa = Matrix6::zeros();
+    for (p, &w) in points.iter().zip(weights) {
+        let s = skew(&(p - cog));
+        let ws = s * w;
+        awa.fixed_view_mut::<3, 3>(0, 0)
+            .add_assign(Matrix3::identity() * w);
+        awa.fixed_view_mut::<3, 3>(0, 3).add_assign(ws.transpose());
+        awa.fixed_view_mut::<3, 3>(3, 0).add_assign(ws);
+        awa.fixed_view_mut::<3, 3>(3, 3)
+            .add_assign(ws * s.transpose());
     }
-    let mut b = DVector::zeros(6);
+    let mut b = Vector6::zeros();
     b.fixed_rows_mut::<3>(0).copy_from(&(-weight_force));
-    let w = DMatrix::from_diagonal(&DVector::from_iterator(
-        3 * n,
-        weights.iter().flat_map(|&w| [w; 3]),
-    ));
-    let awa = &a * &w * a.transpose();
-    // Relative singular-value cut-off of the pseudo-inverse: far above rounding (1e-16), far
-    // below the smallest genuine singular value of a hang (≈ 1e-4 relative for grips 7 cm apart).
-    const PINV_RCOND: f64 = 1e-9;
-    let scale = awa.abs().max().max(f64::MIN_POSITIVE);
-    let pinv = awa
-        .pseudo_inverse(PINV_RCOND * scale)
-        .unwrap_or_else(|_| DMatrix::zeros(6, 6));
-    let f = &w * a.transpose() * pinv * b;
-    (0..n)
-        .map(|i| Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]))
+    let y = psd_pseudo_solve(&awa, &b);
+    let (y_force, y_moment) = (y.fixed_rows::<3>(0), y.fixed_rows::<3>(3));
+    points
+        .iter()
+        .zip(weights)
+        .map(|(p, &w)| (y_force + skew(&(p - cog)).transpose() * y_moment) * w)
         .collect()
+}
+
+/// Relative eigenvalue cut-off of the pseudo-inverse in [`distribute_weight`]: far above
+/// rounding (1e-16), far below the smallest genuine eigenvalue of a hang (≈ 1e-4 relative for
+/// grips 7 cm apart).
+const PINV_RCOND: f64 = 1e-9;
+
+/// The Cholesky pivots (`Lᵢᵢ²`, relative to the largest entry) above which [`distribute_weight`]
+/// solves by Cholesky instead of the eigen-decomposition. Every pivot of a positive definite
+/// matrix is at least its smallest eigenvalue, so a genuine system (≥ 1e-4 relative, above)
+/// passes; a rank-deficient one (two grips: no moment about the line through them; collinear
+/// grips) leaves a pivot at rounding level (≈ 1e-16) and takes the eigen path. The three
+/// orders of magnitude above [`PINV_RCOND`] keep systems near that cut-off on the eigen path.
+const CHOLESKY_MIN_PIVOT: f64 = 1e-6;
+
+/// `M⁺ b` for a symmetric positive semi-definite `M`: by Cholesky when `M` is clearly
+/// non-singular, else from its eigen-decomposition, eigenvalues at or below
+/// `PINV_RCOND · max |Mᵢⱼ|` taken as zero (the pseudo-inverse's least-squares solution).
+fn psd_pseudo_solve(m: &Matrix6<f64>, b: &Vector6<f64>) -> Vector6<f64> {
+    let scale = m.abs().max().max(f64::MIN_POSITIVE);
+    if let Some(chol) = m.cholesky() {
+        let l = chol.l_dirty();
+        if (0..6).all(|i| l[(i, i)] * l[(i, i)] > CHOLESKY_MIN_PIVOT * scale) {
+            return chol.solve(b);
+        }
+    }
+    let eig = m.symmetric_eigen();
+    let mut y = Vector6::zeros();
+    for (i, &lambda) in eig.eigenvalues.iter().enumerate() {
+        if lambda > PINV_RCOND * scale {
+            let v = eig.eigenvectors.column(i);
+            y += v * (v.dot(b) / lambda);
+        }
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `A` of [`distribute_weight`], dense: 6 × 3n, block `i` = `[I; [pᵢ − c]ₓ]`.
+    fn wrench_matrix(points: &[Point3<f64>], cog: &Point3<f64>) -> DMatrix<f64> {
+        let mut a = DMatrix::zeros(6, 3 * points.len());
+        for (i, p) in points.iter().enumerate() {
+            a.fixed_view_mut::<3, 3>(0, 3 * i)
+                .copy_from(&Matrix3::identity());
+            a.fixed_view_mut::<3, 3>(3, 3 * i)
+                .copy_from(&skew(&(p - cog)));
+        }
+        a
+    }
+
+    /// The dense formulation [`distribute_weight`] replaced: `F = W Aᵀ (A W Aᵀ)⁺ B` with the
+    /// pseudo-inverse from nalgebra's SVD.
+    fn distribute_weight_dense(
+        points: &[Point3<f64>],
+        weights: &[f64],
+        cog: &Point3<f64>,
+        weight_force: &Vector3<f64>,
+    ) -> DVector<f64> {
+        let a = wrench_matrix(points, cog);
+        let mut b = DVector::zeros(6);
+        b.fixed_rows_mut::<3>(0).copy_from(&(-weight_force));
+        let w = DMatrix::from_diagonal(&DVector::from_iterator(
+            3 * points.len(),
+            weights.iter().flat_map(|&w| [w; 3]),
+        ));
+        let awa = &a * &w * a.transpose();
+        let scale = awa.abs().max().max(f64::MIN_POSITIVE);
+        let pinv = awa.pseudo_inverse(PINV_RCOND * scale).unwrap();
+        &w * a.transpose() * pinv * b
+    }
+
+    /// The normal equations `Aᵀ (A F − B) = 0` of the weighted least-squares problem, relative to
+    /// `|A|² |F| + |A| |B|`, where the SVD formulation this solve replaced meets them better:
+    /// rounding leaves ~1e-14. (Where an eigenvalue of `A W Aᵀ` sits near the cut-off both leave
+    /// more, by design: 3e-6 at worst here, against the SVD's 1e-4; on two grips 0.34 m apart,
+    /// one unloaded, the SVD's forces were 0.04 N off numpy's pseudo-inverse, which this solve
+    /// matches to 1e-9 N.)
+    const NORMAL_EQUATION_RESIDUAL: f64 = 1e-10;
+
+    /// Force and moment balance where `A W Aᵀ` is clearly invertible (three or four grips, not
+    /// collinear), N and N·m: rounding leaves ~1e-14.
+    const BALANCE: f64 = 1e-9;
+
+    #[test]
+    fn fixed_size_distribution_solves_the_least_squares_problem() {
+        // A seeded LCG: grips on a board 0.9 m square, the CoG in front of it.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let wf = Vector3::new(0.0, 0.0, -14.8);
+        let mut b = DVector::zeros(6);
+        b.fixed_rows_mut::<3>(0).copy_from(&(-wf));
+        let (mut worst_normal, mut worst_dense, mut compared) = (0.0f64, 0.0f64, 0);
+        for trial in 0..400 {
+            let n = 1 + trial % 4;
+            let mut points: Vec<Point3<f64>> = (0..n)
+                .map(|_| Point3::new(0.9 * uniform(), -0.02, 0.9 * uniform()))
+                .collect();
+            if trial % 7 == 0 && n >= 3 {
+                // Rank-deficient however many grips there are.
+                for k in 2..n {
+                    let s = uniform();
+                    points[k] = points[0] + (points[1] - points[0]) * s;
+                }
+            }
+            let weights: Vec<f64> = (0..n)
+                .map(|_| {
+                    if uniform() < 0.2 {
+                        1e-3
+                    } else {
+                        0.3 + uniform()
+                    }
+                })
+                .collect();
+            let c = Point3::new(0.9 * uniform(), -0.08, 0.9 * uniform());
+            let forces = distribute_weight(&points, &weights, &c, &wf);
+            let f = DVector::from_iterator(3 * n, forces.iter().flat_map(|f| f.iter().copied()));
+            let a = wrench_matrix(&points, &c);
+            let residual = a.transpose() * (&a * &f - &b);
+            let size = a.norm() * a.norm() * f.norm() + a.norm() * b.norm();
+            worst_normal = worst_normal.max(residual.norm() / size);
+            // Never less accurate than the SVD formulation it replaced.
+            let dense = distribute_weight_dense(&points, &weights, &c, &wf);
+            let dense_residual = (a.transpose() * (&a * &dense - &b)).norm() / size;
+            worst_dense = worst_dense.max(dense_residual);
+            assert!(
+                residual.norm() / size <= NORMAL_EQUATION_RESIDUAL + 1.001 * dense_residual,
+                "trial {trial}: {:.3e}, the SVD's {dense_residual:.3e}",
+                residual.norm() / size
+            );
+            let w = DMatrix::from_diagonal(&DVector::from_iterator(
+                3 * n,
+                weights.iter().flat_map(|&w| [w; 3]),
+            ));
+            let awa = &a * w * a.transpose();
+            let invertible = awa.clone().symmetric_eigen().eigenvalues.min()
+                > CHOLESKY_MIN_PIVOT * awa.abs().max();
+            if invertible {
+                let sum: Vector3<f64> = forces.iter().sum();
+                let moment: Vector3<f64> = points
+                    .iter()
+                    .zip(&forces)
+                    .map(|(p, f)| (p - c).cross(f))
+                    .sum();
+                assert!(
+                    (sum + wf).norm() < BALANCE && moment.norm() < BALANCE,
+                    "trial {trial}: force {:.3e} N, moment {:.3e} N m off",
+                    (sum + wf).norm(),
+                    moment.norm()
+                );
+                compared += 1;
+            }
+        }
+        eprintln!(
+            "normal equations: {worst_normal:.3e} at worst; the SVD formulation {worst_dense:.3e}"
+        );
+        assert!(compared > 100, "{compared} full-rank cases");
+    }
 }

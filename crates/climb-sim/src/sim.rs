@@ -177,6 +177,16 @@ pub struct Sim {
     command_log: Option<Vec<LoggedStep>>,
     /// The last step's motor commands (the start-of-step law of the trapezoidal servo force).
     prev_commands: Option<Vec<MotorCommand>>,
+    /// The link poses of the last step's end state, with the joint positions and root pose they
+    /// came from: the next step starts from them unless something moved the robot in between.
+    end_poses: Option<EndPoses>,
+}
+
+/// The link poses of a step's end state and what they were computed from.
+struct EndPoses {
+    q: Vec<f64>,
+    world_from_root: Isometry3<f64>,
+    world_from_links: Vec<Isometry3<f64>>,
 }
 
 /// Refuse a non-finite joint position or velocity after a step: [`SimError::BlowUp`] at `t_s`
@@ -229,6 +239,7 @@ impl Sim {
             events: Vec::new(),
             profile: None,
             inject: None,
+            end_poses: None,
             command_log: None,
             prev_commands: None,
             model,
@@ -394,7 +405,10 @@ impl Sim {
         let dt = m.dt_s;
         let (q, qd) = self.engine.joint_state();
         let base = self.engine.root_pose();
-        let poses = m.model().link_poses(&base, &q)?;
+        let poses = match self.end_poses.take() {
+            Some(end) if end.q == q && end.world_from_root == base => end.world_from_links,
+            _ => m.model().link_poses(&base, &q)?,
+        };
         let gripping: Vec<usize> = (0..4).filter(|&k| self.grips[k].joint.is_some()).collect();
         let commands: Vec<MotorCommand> = self.controller.command(&m, &q, &qd, &poses, &gripping);
         if let Some((d, c)) = commands
@@ -515,6 +529,11 @@ impl Sim {
             self.release_index(k, SimEventKind::Break, Some(why));
         }
         let state = self.state_from(q1, qd1)?;
+        self.end_poses = Some(EndPoses {
+            q: state.q.clone(),
+            world_from_root: state.world_from_root,
+            world_from_links: state.world_from_links.clone(),
+        });
         if let Some(p) = &mut self.profile {
             p.steps += 1;
             p.control_s += (control_done - started).as_secs_f64();
