@@ -544,4 +544,61 @@ mod fallback {
         f.factor(&m, &[Some(1), None, Some(0)]);
         assert!(!f.is_tree());
     }
+
+    #[test]
+    fn the_cached_inverse_is_the_unit_solve_bit_for_bit_and_stale_after_a_refactor() {
+        // A tree of 7 dofs: 0 ← 1 ← 2, 1 ← 3 ← 4, 0 ← 5 ← 6 (parents numbered first), and a
+        // symmetric, diagonally dominant matrix on its pattern (entries off it are ignored).
+        let tree = [None, Some(0), Some(1), Some(1), Some(3), Some(0), Some(5)];
+        let n = tree.len();
+        let ancestors = |k: usize| {
+            let mut a = vec![k];
+            let mut p = tree[k];
+            while let Some(j) = p {
+                a.push(j);
+                p = tree[j];
+            }
+            a
+        };
+        let matrix = |scale: f32| {
+            let mut m = DMatrix::<f32>::zeros(n, n);
+            for k in 0..n {
+                for &j in &ancestors(k)[1..] {
+                    let v = scale * (0.3 + 0.1 * ((k * 7 + j * 3) % 5) as f32);
+                    m[(k, j)] = v;
+                    m[(j, k)] = v;
+                }
+                m[(k, k)] = 4.0 + k as f32;
+            }
+            m
+        };
+        let unit = |d: usize| DVector::from_fn(n, |k, _| if k == d { 1.0f32 } else { 0.0 });
+        let mut f = MassFactor::new();
+        for scale in [1.0, -0.7] {
+            let m = matrix(scale);
+            f.factor(&m, &tree);
+            assert!(f.is_tree());
+            f.compute_inverse();
+            for d in 0..n {
+                let mut solved = unit(d);
+                assert!(f.solve_mut(&mut solved));
+                let mut copied = unit(d);
+                assert!(f.solve_unit_mut(d, &mut copied));
+                assert_eq!(copied, solved, "column {d}");
+                assert!(residual(&m, &copied, &unit(d)) <= SOLVE_REL_TOL);
+            }
+        }
+        // A refactorisation leaves the cache stale until recomputed: the unit solve solves.
+        let m = matrix(0.5);
+        f.factor(&m, &tree);
+        let mut x = unit(4);
+        assert!(f.solve_unit_mut(4, &mut x));
+        assert!(residual(&m, &x, &unit(4)) <= SOLVE_REL_TOL, "{x}");
+        // On the dense path there is no cache: the LU solves.
+        f.factor_dense(&m.as_view());
+        f.compute_inverse();
+        let mut x = unit(2);
+        assert!(f.solve_unit_mut(2, &mut x));
+        assert!(residual(&m, &x, &unit(2)) <= SOLVE_REL_TOL, "{x}");
+    }
 }
