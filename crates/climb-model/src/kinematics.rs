@@ -298,18 +298,15 @@ impl Model {
         // are zero): the linear part of joint d's column is a × (p − o), or a if prismatic.
         for (link, point_in_link, f) in contacts {
             let p = poses[link.0] * point_in_link;
-            let mut cur = *link;
-            while let Some(jid) = self.links[cur.0].parent_joint {
+            for jid in self.chain_to(*link) {
                 let j = &self.joints[jid.0];
-                if let Some(d) = j.dof {
-                    let (o, a) = axes[d];
-                    let lin = match j.kind {
-                        JointKind::Prismatic => a,
-                        _ => a.cross(&(p - o)),
-                    };
-                    tau[d] -= lin.dot(f);
-                }
-                cur = j.parent;
+                let d = j.dof.expect("movable");
+                let (o, a) = axes[d];
+                let lin = match j.kind {
+                    JointKind::Prismatic => a,
+                    _ => a.cross(&(p - o)),
+                };
+                tau[d] -= lin.dot(f);
             }
         }
         tau
@@ -452,8 +449,8 @@ mod tests {
         &w * a.transpose() * pinv * b
     }
 
-    /// The normal equations `Aᵀ (A F − B) = 0` of the weighted least-squares problem, relative to
-    /// `|A|² |F| + |A| |B|`, where the SVD formulation this solve replaced meets them better:
+    /// How far the residual of the normal equations `Aᵀ (A F − B) = 0` (relative to
+    /// `|A|² |F| + |A| |B|`) may exceed that of the SVD formulation this solve replaced:
     /// rounding leaves ~1e-14. (Where an eigenvalue of `A W Aᵀ` sits near the cut-off both leave
     /// more, by design: 3e-6 at worst here, against the SVD's 1e-4; on two grips 0.34 m apart,
     /// one unloaded, the SVD's forces were 0.04 N off numpy's pseudo-inverse, which this solve
