@@ -10,6 +10,8 @@ use climb_render::snapshot::{self, Tolerance};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+mod support;
+
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -33,8 +35,8 @@ fn scratch(name: &str) -> PathBuf {
 fn no_adapter(out: &Output, what: &str) -> bool {
     let err = String::from_utf8_lossy(&out.stderr);
     if !out.status.success() && err.contains("no graphics adapter found") {
-        if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
-            panic!("CI=true and {what} found no adapter: {err}");
+        if support::strict() {
+            panic!("strict (CI or CLIMB_STRICT) and {what} found no adapter: {err}");
         }
         eprintln!("skipped {what}: {err}");
         return true;

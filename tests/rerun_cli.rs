@@ -6,13 +6,15 @@
 //! how to open the recording and the video.
 //!
 //! The check needs `python3` (or `CLIMB_PYTHON`) with `rerun-sdk==0.36.3` and `datafusion`
-//! (see the README): without them the check is skipped, except under CI (`CI=true`),
-//! where it fails. Built only with climb-cli's `rerun` feature (off by default):
-//! `cargo test --release -p climb-cli --features rerun --test rerun_cli`.
+//! : without them the check is skipped, except under CI (`CI=true`) or `CLIMB_STRICT=1`,
+//! where it fails. Built only with climb-cli's `rerun` feature (off by default);
+//! `scripts/test-rerun.sh` installs the SDK and runs it.
 #![cfg(feature = "rerun")]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+mod support;
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -35,10 +37,6 @@ fn climb(args: &[&str]) -> Output {
         .unwrap()
 }
 
-fn under_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| v == "true" || v == "1")
-}
-
 fn python() -> String {
     std::env::var("CLIMB_PYTHON").unwrap_or_else(|_| "python3".into())
 }
@@ -59,7 +57,11 @@ fn python_check(dir: &Path) -> bool {
     {
         Ok(o) => o,
         Err(e) => {
-            assert!(!under_ci(), "CI=true and `{}` cannot run: {e}", python());
+            assert!(
+                !support::strict(),
+                "strict (CI or CLIMB_STRICT) and `{}` cannot run: {e}",
+                python()
+            );
             eprintln!(
                 "skipped the recording check: `{}` cannot run: {e}",
                 python()
@@ -71,9 +73,9 @@ fn python_check(dir: &Path) -> bool {
     let stderr = String::from_utf8_lossy(&out.stderr);
     if out.status.code() == Some(NO_SDK) {
         assert!(
-            !under_ci(),
-            "CI=true and the recording check needs rerun-sdk==0.36.3 and datafusion \
-             (python3 -m pip install rerun-sdk[datafusion]==0.36.3): {stderr}"
+            !support::strict(),
+            "strict (CI or CLIMB_STRICT) and the recording check needs rerun-sdk==0.36.3 and \
+             datafusion (scripts/test-rerun.sh installs them): {stderr}"
         );
         eprintln!("skipped the recording check: {stderr}");
         return false;

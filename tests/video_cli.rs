@@ -10,6 +10,8 @@ use climb_render::image::{self, RgbaImage};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod support;
+
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../..")
@@ -35,9 +37,9 @@ fn have_ffmpeg(what: &str) -> bool {
     if on_path("ffmpeg") && on_path("ffprobe") {
         return true;
     }
-    if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
+    if support::strict() {
         panic!(
-            "CI=true and {what} needs ffmpeg and ffprobe on the PATH (apt-get install -y ffmpeg)"
+            "strict (CI or CLIMB_STRICT) and {what} needs ffmpeg and ffprobe on the PATH (apt-get install -y ffmpeg)"
         );
     }
     eprintln!("skipped {what}: ffmpeg or ffprobe is not on the PATH");
@@ -48,8 +50,8 @@ fn have_ffmpeg(what: &str) -> bool {
 fn no_adapter(out: &Output, what: &str) -> bool {
     let err = String::from_utf8_lossy(&out.stderr);
     if !out.status.success() && err.contains("no graphics adapter found") {
-        if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
-            panic!("CI=true and {what} found no adapter: {err}");
+        if support::strict() {
+            panic!("strict (CI or CLIMB_STRICT) and {what} found no adapter: {err}");
         }
         eprintln!("skipped {what}: {err}");
         return true;

@@ -1,8 +1,9 @@
-"""Shared fixtures of the Python tests (run with `python3 -m pytest tests/python`).
+"""Shared fixtures of the Python tests (`scripts/test.sh` sets them up and runs them).
 
-The tests need the `climb` wheel installed (`pip install ./crates/climb-py`) and the CLI
-(`target/release/climb`, built by `cargo test --workspace --release` or `cargo build --release`).
-Without them the tests are skipped, except under CI=true, where a missing wheel or CLI fails.
+The tests need the `climb` wheel installed and the CLI (`target/release/climb`, built by
+`cargo test --workspace --release` or `cargo build --release`). Run by hand without them, the
+tests are skipped; under `scripts/test.sh` (CLIMB_STRICT=1) or CI (CI=true) a missing wheel
+or CLI fails, with what to install.
 """
 
 import os
@@ -12,17 +13,28 @@ import subprocess
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-IN_CI = os.environ.get("CI", "").lower() in ("true", "1", "yes")
+# A missing prerequisite fails instead of skipping: under CI and under scripts/test.sh.
+STRICT = any(os.environ.get(k, "").lower() in ("true", "1", "yes") for k in ("CI", "CLIMB_STRICT"))
+
+# The test tools themselves: a missing one is an error that says how to get them.
+for _tool in ("numpy", "matplotlib"):
+    try:
+        __import__(_tool)
+    except ImportError as e:  # pragma: no cover - depends on the set-up
+        raise RuntimeError(
+            f"the Python tests need {_tool}: scripts/test.sh installs the test tools into "
+            "target/py-venv (or `pip install -r scripts/requirements-test.txt`)"
+        ) from e
 
 try:
     import climb  # noqa: F401
 
     HAVE_CLIMB = True
 except ImportError as e:  # pragma: no cover - depends on the set-up
-    if IN_CI:
+    if STRICT:
         raise RuntimeError(
-            "CI=true but the Python package `climb` is not importable; "
-            "install it with `pip install ./crates/climb-py`"
+            "strict (CI or CLIMB_STRICT) but the Python package `climb` is not importable; "
+            "scripts/test.sh builds and installs it (or `pip install ./crates/climb-py`)"
         ) from e
     HAVE_CLIMB = False
     collect_ignore_glob = ["test_*.py"]
@@ -33,8 +45,9 @@ def cli_path():
     """The `climb` binary of this checkout."""
     exe = os.environ.get("CLIMB") or str(ROOT / "target" / "release" / "climb")
     if not os.path.exists(exe):
-        if IN_CI:
-            pytest.fail(f"CI=true but the CLI {exe} is missing (cargo build --release)")
+        if STRICT:
+            pytest.fail(f"strict (CI or CLIMB_STRICT) but the CLI {exe} is missing "
+                        "(cargo build --release)")
         pytest.skip(f"the CLI {exe} is not built")
     return exe
 

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from conftest import IN_CI, ROOT
+from conftest import STRICT, ROOT
 
 
 def find_wheel():
@@ -22,7 +22,7 @@ def test_wheel_imports_in_fresh_venv(tmp_path):
     wheel = find_wheel()
     if wheel is None:
         msg = "no wheel: set CLIMB_WHEEL or build one with `maturin build --release -m crates/climb-py/Cargo.toml`"
-        if IN_CI:
+        if STRICT:
             pytest.fail(msg)
         pytest.skip(msg)
     assert "abi3" in os.path.basename(wheel), wheel
