@@ -3,10 +3,14 @@
 
     python examples/python/perturbed_pegboard.py [--runs 8] [--p-move 0.3] [--max-holes 1] [--out out/perturbed]
 
-Each wall is `climb wall pegboard-perturbed` (every hold moved with probability P by up to
-MAX_HOLES grid holes, seeded); each climb is `climb run` as one call (`climb.run_climb`: plan,
-simulate, write the run's files into OUT/seed_N/). Writes OUT/perturbed_pegboard.png: the
-success of each seed and the centre-of-gravity paths on the wall (non-interactive backend).
+Each wall is `climb wall pegboard-perturbed` of the shipped board `scenes/pegboard.toml`
+(every hold moved with probability P by up to MAX_HOLES grid holes, seeded), keeping that
+scene's planning: the contact planner (the default), climbing from the feet on the bottom row,
+row by row, to the right hand on a top-row hold. Each climb is `climb run` as one call
+(`climb.run_climb`: plan, simulate, write the run's files into OUT/seed_N/). Writes
+OUT/perturbed_pegboard.png: the outcome of each seed and the centre-of-gravity paths on the
+wall (non-interactive backend). With the defaults, 7 of the 8 walls are climbed (seed 3 has no
+plan).
 """
 
 import argparse
@@ -28,7 +32,7 @@ def main():
     ap.add_argument("--runs", type=int, default=8, help="number of seeds (walls)")
     ap.add_argument("--p-move", type=float, default=0.3, help="probability a hold moves")
     ap.add_argument("--max-holes", type=int, default=1, help="largest move, grid holes")
-    ap.add_argument("--base", default=str(ROOT / "scenes/pegboard_rhsa.toml"))
+    ap.add_argument("--base", default=str(ROOT / "scenes/pegboard.toml"), help="scene to perturb")
     ap.add_argument("--out", default="out/perturbed")
     a = ap.parse_args()
     out = pathlib.Path(a.out)
