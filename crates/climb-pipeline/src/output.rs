@@ -9,7 +9,7 @@ use climb_robot::Limb;
 use climb_sim::{SimEvent, SimState};
 use serde::Serialize;
 
-use crate::PipelineError;
+use crate::{EncodeError, PipelineError};
 
 /// Write `bytes` to `path` atomically: a temporary file beside it (its folder created), then a
 /// rename, so an interrupted run never leaves a truncated file that looks complete.
@@ -32,9 +32,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
 
 /// Pretty JSON with a final newline.
 pub fn pretty<T: Serialize>(v: &T) -> Result<String, PipelineError> {
-    serde_json::to_string_pretty(v)
-        .map(|s| s + "\n")
-        .map_err(|e| PipelineError::Encode(e.to_string()))
+    let s = serde_json::to_string_pretty(v).map_err(EncodeError::from)?;
+    Ok(s + "\n")
 }
 
 /// The header of `trace.csv`.
@@ -97,7 +96,7 @@ pub fn trace_csv(model: &Model, samples: &[SimState]) -> String {
 pub fn events_jsonl(events: &[SimEvent]) -> Result<String, PipelineError> {
     let mut out = String::new();
     for e in events {
-        out.push_str(&serde_json::to_string(e).map_err(|e| PipelineError::Encode(e.to_string()))?);
+        out.push_str(&serde_json::to_string(e).map_err(EncodeError::from)?);
         out.push('\n');
     }
     Ok(out)

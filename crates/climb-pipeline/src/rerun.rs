@@ -30,7 +30,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::{PipelineError, RerunReport};
+use crate::{PipelineError, RerunError, RerunReport};
 use climb_model::mesh::TriMesh;
 use climb_model::nalgebra::{self, Isometry3, Translation3, Vector3};
 use climb_model::{Model, Shape};
@@ -77,8 +77,12 @@ pub struct RecordingInput<'a> {
     pub plan: Option<&'a Plan>,
 }
 
-fn err(path: &Path, what: impl std::fmt::Display) -> PipelineError {
-    PipelineError::Rerun(format!("{}: {what}", path.display()))
+fn err(path: &Path, source: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> PipelineError {
+    RerunError::Sdk {
+        path: path.to_path_buf(),
+        source: source.into(),
+    }
+    .into()
 }
 
 /// Write the recording of a run to `path` (atomically: a temporary file beside it, then a
@@ -90,7 +94,8 @@ pub fn write_recording(
     let started = Instant::now();
     let samples = input.samples;
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
-        return Err(err(path, "the run has no samples to record"));
+        let path = path.to_path_buf();
+        return Err(RerunError::NoSamples { path }.into());
     };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| PipelineError::Io {

@@ -9,6 +9,7 @@
 //! [`VideoReport`] for the summary, which says why no video was made when `ffmpeg` is missing.
 
 use crate::PipelineError;
+use crate::frames::{frame_at, overlays_at, sample_index};
 use climb_model::Model;
 use climb_render::{BackendPreference, Renderer, RendererOptions, TextOverlay};
 use climb_scene::World;
@@ -34,10 +35,6 @@ pub const X264_PRESET: &str = "ultrafast";
 pub const X264_CRF: u32 = 20;
 /// Frames queued between the renderer and ffmpeg's stdin (each is width × height × 4 bytes).
 const QUEUE_FRAMES: usize = 4;
-/// Most CoG path points drawn on a frame: the same thinning as the snapshots' (`run`), so a
-/// video frame and the snapshot at the same time show the same path.
-pub const PATH_POINTS: usize = 200;
-
 /// What [`write_video`] did, for `summary.json` and the CLI.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct VideoReport {
@@ -70,28 +67,6 @@ pub fn frame_times(duration_s: f64, fps: f64) -> Vec<f64> {
     // 1e-9: a duration that is a whole number of frames keeps its last frame despite rounding.
     let n = (duration_s * fps + 1e-9).floor() as usize + 1;
     (0..n).map(|k| k as f64 / fps).collect()
-}
-
-/// The sample a frame at `t_s` shows: the first at or after it (the snapshots' rule), or the
-/// last one. `samples` must not be empty.
-pub fn sample_index(samples: &[SimState], t_s: f64) -> usize {
-    samples
-        .partition_point(|s| s.t_s < t_s - 1e-9)
-        .min(samples.len().saturating_sub(1))
-}
-
-/// The snapshots' overlays for sample `i`: the CoG and its path so far, thinned to at most
-/// [`PATH_POINTS`] points.
-pub fn overlays_at(samples: &[SimState], i: usize) -> climb_render::Overlays {
-    climb_render::Overlays {
-        cog_m: Some(samples[i].cog),
-        cog_path_m: samples[..=i]
-            .iter()
-            .step_by((i / PATH_POINTS).max(1))
-            .map(|s| s.cog)
-            .collect(),
-        ..Default::default()
-    }
 }
 
 /// `ffmpeg` on the PATH, if any (an executable file named so in one of its folders).
@@ -128,6 +103,51 @@ pub fn video_renderer_options() -> RendererOptions {
     }
 }
 
+/// Why the video could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum VideoError {
+    /// `ffmpeg` was found but could not be started.
+    #[error("cannot start `{}`", ffmpeg.display())]
+    Start {
+        ffmpeg: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// ffmpeg started without its stdin or stderr pipe.
+    #[error("ffmpeg's pipes did not open")]
+    Pipes,
+    /// ffmpeg ran but did not write the video; `said` is what it printed on stderr.
+    #[error(
+        "ffmpeg (`{}`) could not write `{}`: {failure}{}",
+        ffmpeg.display(),
+        path.display(),
+        if said.trim().is_empty() { String::new() } else { format!("; it said: {}", said.trim()) }
+    )]
+    Ffmpeg {
+        ffmpeg: PathBuf,
+        path: PathBuf,
+        failure: FfmpegFailure,
+        said: String,
+    },
+}
+
+/// How an ffmpeg run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FfmpegFailure {
+    #[error("it exited with {0}")]
+    Exit(std::process::ExitStatus),
+    /// Waiting for it failed.
+    #[error("{0}")]
+    Wait(std::io::Error),
+    #[error("writing frames to it: {0}")]
+    Write(std::io::Error),
+    #[error("the frame writer stopped")]
+    WriterStopped,
+    /// It closed its input before the last frame.
+    #[error("it took {taken} of {of} frames")]
+    Frames { taken: usize, of: usize },
+}
+
 /// Render the video of `samples` (the run's sampled states) into `path` (`DIR/climb.mp4`).
 /// Without `ffmpeg` on the PATH nothing is written and the report says so (not an error).
 /// `progress(stage, done, total)` is called once a frame with stage `video`; once `cancel` is
@@ -138,11 +158,10 @@ pub fn write_video(
     samples: &[SimState],
     path: &Path,
     cancel: Option<&climb_sim::CancelFlag>,
-    progress: &mut dyn FnMut(&str, f64, f64),
+    progress: &mut crate::Progress<'_>,
 ) -> Result<VideoReport, PipelineError> {
     let started = Instant::now();
     let fps = scene.outputs.video_fps;
-    let (width, height) = (scene.camera.width_px, scene.camera.height_px);
     let duration = samples.last().map_or(0.0, |s| s.t_s);
     let times = if samples.is_empty() {
         Vec::new()
@@ -153,20 +172,7 @@ pub fn write_video(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| VIDEO_FILE.into());
-    let mut report = VideoReport {
-        file: None,
-        skipped: None,
-        frames: 0,
-        fps,
-        width_px: width,
-        height_px: height,
-        msaa: VIDEO_MSAA,
-        shadows: VIDEO_SHADOWS,
-        adapter: String::new(),
-        wall_time_s: 0.0,
-        frames_per_s: 0.0,
-        s_per_sim_s: 0.0,
-    };
+    let mut report = VideoReport::unwritten(scene);
     let Some(ffmpeg) = find_ffmpeg() else {
         report.skipped = Some(format!(
             "no video: `ffmpeg` is not on the PATH (install it, e.g. `apt-get install -y ffmpeg`, to get {file})"
@@ -177,15 +183,15 @@ pub fn write_video(
         report.skipped = Some("no video: the run has no samples".into());
         return Ok(report);
     }
-    let camera =
-        climb_render::scene_camera(&scene.camera).map_err(|source| PipelineError::Camera {
-            path: scene.scene_path.clone(),
-            source,
-        })?;
+    let frames = VideoFrames {
+        scene,
+        model,
+        samples,
+        camera: crate::frames::scene_camera(scene)?,
+    };
     let mut renderer = Renderer::new(&video_renderer_options())?;
     report.adapter = renderer.adapter().to_string();
     report.msaa = renderer.msaa_samples();
-    let mut text = TextOverlay::new(height);
 
     let io = |source| PipelineError::Io {
         path: path.to_path_buf(),
@@ -195,122 +201,184 @@ pub fn write_video(
         std::fs::create_dir_all(dir).map_err(io)?;
     }
     let tmp = path.with_file_name(format!(".{file}.tmp{}", std::process::id()));
-    let mut child = Command::new(&ffmpeg)
-        .args(ffmpeg_args(width, height, fps))
-        .arg(&tmp)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .map_err(|e| PipelineError::Video(format!("cannot start `{}`: {e}", ffmpeg.display())))?;
-    let (Some(stdin), Some(mut stderr)) = (child.stdin.take(), child.stderr.take()) else {
-        let _ = child.kill();
-        return Err(PipelineError::Video("ffmpeg's pipes did not open".into()));
-    };
-    // ffmpeg's messages, read while it runs so a full stderr pipe never stalls it.
-    let errors = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = stderr.read_to_string(&mut s);
-        s
-    });
-    // The writer: frames from the queue into ffmpeg's stdin, so the next frame renders while
-    // ffmpeg reads and encodes this one. Dropping stdin at the end tells ffmpeg to finish.
-    let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(QUEUE_FRAMES);
-    let writer = std::thread::spawn(move || -> std::io::Result<()> {
-        let mut stdin = stdin;
-        for frame in receive {
-            stdin.write_all(&frame)?;
-        }
-        stdin.flush()
-    });
-
-    let wall = climb_render::scene_wall(scene);
-    let mut rendered: Result<(), PipelineError> = Ok(());
-    for (k, t) in times.iter().enumerate() {
-        progress("video", k as f64, times.len() as f64);
-        if let Err(e) = crate::output::check_cancel(cancel, *t) {
-            rendered = Err(e);
-            break;
-        }
-        let i = sample_index(samples, *t);
-        let state = &samples[i];
-        let frame = climb_render::Frame {
-            camera: camera.clone(),
-            wall: Some(wall.clone()),
-            robot: Some(climb_render::RobotView {
-                model,
-                world_from_link: &state.world_from_links,
-            }),
-            floor: true,
-            overlays: overlays_at(samples, i),
-        };
-        let mut img = match renderer.render(&frame) {
-            Ok(img) => img,
-            Err(e) => {
-                rendered = Err(e.into());
-                break;
-            }
-        };
-        text.draw(&mut img, &climb_render::time_stamp(state.t_s));
-        if send.send(img.into_raw()).is_err() {
-            // The writer stopped: ffmpeg closed its input (its error says why).
-            break;
-        }
-        report.frames += 1;
-    }
-    drop(send);
-    let written = writer.join();
-    if rendered.is_err() {
-        let _ = child.kill();
-    }
-    let status = child.wait();
-    let messages = errors.join().unwrap_or_default();
-    let fail = |why: String| {
+    let (width, height) = (report.width_px, report.height_px);
+    let encoder = Encoder::start(&ffmpeg, &tmp, width, height, fps)?;
+    let rendered = frames.render(&mut renderer, &times, &encoder, cancel, progress);
+    let (finished, said) = encoder.finish(rendered.is_err());
+    let failed = |failure| {
         let _ = std::fs::remove_file(&tmp);
-        PipelineError::Video(format!(
-            "ffmpeg (`{}`) could not write `{}`: {why}{}",
-            ffmpeg.display(),
-            path.display(),
-            if messages.trim().is_empty() {
-                String::new()
-            } else {
-                format!("; it said: {}", messages.trim())
-            }
-        ))
+        VideoError::Ffmpeg {
+            ffmpeg: ffmpeg.clone(),
+            path: path.to_path_buf(),
+            failure,
+            said: said.clone(),
+        }
     };
-    if let Err(e) = rendered {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    match status {
-        Ok(s) if s.success() => {}
-        Ok(s) => return Err(fail(format!("it exited with {s}"))),
-        Err(e) => return Err(fail(e.to_string())),
-    }
-    match written {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(fail(format!("writing frames to it: {e}"))),
-        Err(_) => return Err(fail("the frame writer stopped".into())),
-    }
-    if report.frames != times.len() {
-        return Err(fail(format!(
-            "it took {} of {} frames",
-            report.frames,
-            times.len()
-        )));
+    let taken = match rendered {
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+        Ok(taken) => taken,
+    };
+    finished.map_err(failed)?;
+    if taken != times.len() {
+        let of = times.len();
+        return Err(failed(FfmpegFailure::Frames { taken, of }).into());
     }
     std::fs::rename(&tmp, path).map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        PipelineError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        io(source)
     })?;
     report.file = Some(file);
+    report.frames = taken;
     report.wall_time_s = started.elapsed().as_secs_f64();
     report.frames_per_s = report.frames as f64 / report.wall_time_s.max(1e-9);
     report.s_per_sim_s = report.wall_time_s / duration.max(1e-9);
     Ok(report)
+}
+
+impl VideoReport {
+    /// The report of a video of `scene` before anything is rendered.
+    fn unwritten(scene: &World) -> VideoReport {
+        VideoReport {
+            file: None,
+            skipped: None,
+            frames: 0,
+            fps: scene.outputs.video_fps,
+            width_px: scene.camera.width_px,
+            height_px: scene.camera.height_px,
+            msaa: VIDEO_MSAA,
+            shadows: VIDEO_SHADOWS,
+            adapter: String::new(),
+            wall_time_s: 0.0,
+            frames_per_s: 0.0,
+            s_per_sim_s: 0.0,
+        }
+    }
+}
+
+/// What the video's frames show: the run's sampled states in the scene, seen by its camera.
+struct VideoFrames<'a> {
+    scene: &'a World,
+    model: &'a Model,
+    samples: &'a [SimState],
+    camera: climb_render::Pinhole,
+}
+
+impl VideoFrames<'_> {
+    /// Render the frame at each of `times` (time-stamped) and queue it for the encoder, until
+    /// the encoder closes its input. Returns the frames queued.
+    fn render(
+        &self,
+        renderer: &mut Renderer,
+        times: &[f64],
+        encoder: &Encoder,
+        cancel: Option<&climb_sim::CancelFlag>,
+        progress: &mut crate::Progress<'_>,
+    ) -> Result<usize, PipelineError> {
+        let mut text = TextOverlay::new(self.scene.camera.height_px);
+        let mut queued = 0;
+        for (k, t) in times.iter().enumerate() {
+            progress(crate::Stage::Video, k as f64, times.len() as f64);
+            crate::output::check_cancel(cancel, *t)?;
+            let i = sample_index(self.samples, *t);
+            let state = &self.samples[i];
+            let overlays = overlays_at(self.samples, i);
+            let frame = frame_at(self.scene, &self.camera, self.model, state, overlays);
+            let mut img = renderer.render(&frame)?;
+            text.draw(&mut img, &climb_render::time_stamp(state.t_s));
+            if encoder.send.send(img.into_raw()).is_err() {
+                // The writer stopped: ffmpeg closed its input (its error says why).
+                break;
+            }
+            queued += 1;
+        }
+        Ok(queued)
+    }
+}
+
+/// An ffmpeg process encoding raw frames into a file: frames go through a short queue to a
+/// writer thread feeding its stdin, so the next frame renders while ffmpeg encodes this one;
+/// its stderr is read while it runs so a full pipe never stalls it.
+struct Encoder {
+    child: std::process::Child,
+    send: std::sync::mpsc::SyncSender<Vec<u8>>,
+    writer: std::thread::JoinHandle<std::io::Result<()>>,
+    errors: std::thread::JoinHandle<String>,
+}
+
+impl Encoder {
+    /// Start `ffmpeg` writing `out` from `width` × `height` RGBA frames at `fps`.
+    fn start(
+        ffmpeg: &Path,
+        out: &Path,
+        width: u32,
+        height: u32,
+        fps: f64,
+    ) -> Result<Encoder, VideoError> {
+        let mut child = Command::new(ffmpeg)
+            .args(ffmpeg_args(width, height, fps))
+            .arg(out)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|source| VideoError::Start {
+                ffmpeg: ffmpeg.to_path_buf(),
+                source,
+            })?;
+        let (Some(stdin), Some(mut stderr)) = (child.stdin.take(), child.stderr.take()) else {
+            let _ = child.kill();
+            return Err(VideoError::Pipes);
+        };
+        let errors = std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = stderr.read_to_string(&mut s);
+            s
+        });
+        let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(QUEUE_FRAMES);
+        // Dropping stdin at the end tells ffmpeg to finish.
+        let writer = std::thread::spawn(move || -> std::io::Result<()> {
+            let mut stdin = stdin;
+            for frame in receive {
+                stdin.write_all(&frame)?;
+            }
+            stdin.flush()
+        });
+        Ok(Encoder {
+            child,
+            send,
+            writer,
+            errors,
+        })
+    }
+
+    /// Close ffmpeg's input (killing it first when `kill`) and wait for it: whether it wrote
+    /// the file, and what it printed.
+    fn finish(self, kill: bool) -> (Result<(), FfmpegFailure>, String) {
+        let Encoder {
+            mut child,
+            send,
+            writer,
+            errors,
+        } = self;
+        drop(send);
+        let written = writer.join();
+        if kill {
+            let _ = child.kill();
+        }
+        let status = child.wait();
+        let said = errors.join().unwrap_or_default();
+        let result = match (status, written) {
+            (Ok(s), _) if !s.success() => Err(FfmpegFailure::Exit(s)),
+            (Err(e), _) => Err(FfmpegFailure::Wait(e)),
+            (Ok(_), Ok(Ok(()))) => Ok(()),
+            (Ok(_), Ok(Err(e))) => Err(FfmpegFailure::Write(e)),
+            (Ok(_), Err(_)) => Err(FfmpegFailure::WriterStopped),
+        };
+        (result, said)
+    }
 }
 
 /// ffmpeg's arguments before the output name: raw RGBA frames on stdin, H.264 in MP4 out

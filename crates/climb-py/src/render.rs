@@ -38,7 +38,7 @@ fn backend(name: &str) -> PyResult<BackendPreference> {
 struct Drawn {
     links: Vec<Isometry3<f64>>,
     cog: Point3<f64>,
-    forces: Vec<(String, [f64; 3])>,
+    forces: Vec<GripForce>,
 }
 
 /// Render a frame of a world with the scene's ``[camera]`` (or ``width_px`` × ``height_px``):
@@ -75,88 +75,18 @@ pub fn render_frame<'py>(
     }
     let robot = py.detach(|| climb_pipeline::load_robot(&w).py_err())?;
     let model = robot.model();
-    let drawn = match state {
-        Some(s) if s.cast::<PyState>().is_ok() => {
-            let st = s.cast::<PyState>()?.get();
-            if st.s.world_from_links.len() != model.links.len() {
-                return Err(value_error(format!(
-                    "`state`: {} link poses, the world's robot has {} links",
-                    st.s.world_from_links.len(),
-                    model.links.len()
-                )));
-            }
-            Drawn {
-                links: st.s.world_from_links.clone(),
-                cog: st.s.cog,
-                forces: st
-                    .s
-                    .grips
-                    .iter()
-                    .filter(|g| g.active)
-                    .filter_map(|g| g.hold.clone().map(|h| (h, g.force_n)))
-                    .collect(),
-            }
-        }
-        other => {
-            let rs = match other {
-                Some(s) => s
-                    .cast::<PyRobotState>()
-                    .map_err(|_| {
-                        value_error(format!(
-                            "`state`: expected a climb.State, a climb.RobotState or None, got {}",
-                            convert::short_repr(s)
-                        ))
-                    })?
-                    .get()
-                    .state
-                    .clone(),
-                None => py.detach(|| w.start_state(&robot)).py_err()?,
-            };
-            if rs.q.len() != model.dof() {
-                return Err(value_error(format!(
-                    "`state`: q_rad has {} values, the robot has {} movable joints",
-                    rs.q.len(),
-                    model.dof()
-                )));
-            }
-            let links = model.link_poses(&rs.world_from_root, &rs.q).py_err()?;
-            let cog = model.center_of_mass_from_poses(&links).py_err()?;
-            Drawn {
-                links,
-                cog,
-                forces: Vec::new(),
-            }
-        }
-    };
+    let drawn = drawn(py, &w, &robot, state)?;
     let mut cam = w.camera.clone();
     cam.width_px = width_px.unwrap_or(cam.width_px);
     cam.height_px = height_px.unwrap_or(cam.height_px);
     let camera = climb_render::scene_camera(&cam).py_err()?;
-    let mut overlays = Overlays::default();
-    if cog {
-        overlays.cog_m = Some(drawn.cog);
-    }
-    if forces {
-        for (h, f) in &drawn.forces {
-            if let Some(hold) = w.holds.get(h) {
-                overlays.grip_forces.push(GripForce {
-                    at_m: hold.world_m,
-                    force_n: (*f).into(),
-                });
-            }
-        }
-    }
+    let overlays = Overlays {
+        cog_m: cog.then_some(drawn.cog),
+        grip_forces: if forces { drawn.forces } else { Vec::new() },
+        ..Default::default()
+    };
     let img = py.detach(|| {
-        let frame = Frame {
-            camera,
-            wall: Some(climb_render::scene_wall(&w)),
-            robot: Some(RobotView {
-                model,
-                world_from_link: &drawn.links,
-            }),
-            floor: true,
-            overlays,
-        };
+        let frame = climb_pipeline::frames::robot_frame(&w, &camera, model, &drawn.links, overlays);
         let mut renderer = Renderer::new(&RendererOptions {
             backend,
             msaa_samples: msaa,
@@ -174,6 +104,62 @@ pub fn render_frame<'py>(
     let arr = Array3::from_shape_vec((ht, wd, 3), rgb)
         .map_err(|e| RenderError::new_err(format!("cannot read the rendered image back: {e}")))?;
     Ok(arr.into_pyarray(py))
+}
+
+/// What ``render_frame`` draws of the robot at ``state``: a simulator ``State`` as it is (its
+/// grip forces too), a ``RobotState`` or the scene's start through forward kinematics.
+fn drawn(
+    py: Python<'_>,
+    w: &climb_scene::World,
+    robot: &climb_robot::ClimbingRobot,
+    state: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Drawn> {
+    let model = robot.model();
+    if let Some(s) = state
+        && let Ok(st) = s.cast::<PyState>()
+    {
+        let st = st.get();
+        if st.s.world_from_links.len() != model.links.len() {
+            return Err(value_error(format!(
+                "`state`: {} link poses, the world's robot has {} links",
+                st.s.world_from_links.len(),
+                model.links.len()
+            )));
+        }
+        return Ok(Drawn {
+            links: st.s.world_from_links.clone(),
+            cog: st.s.cog,
+            forces: climb_pipeline::frames::grip_forces(w, &st.s),
+        });
+    }
+    let rs = match state {
+        Some(s) => s
+            .cast::<PyRobotState>()
+            .map_err(|_| {
+                value_error(format!(
+                    "`state`: expected a climb.State, a climb.RobotState or None, got {}",
+                    convert::short_repr(s)
+                ))
+            })?
+            .get()
+            .state
+            .clone(),
+        None => py.detach(|| w.start_state(robot)).py_err()?,
+    };
+    if rs.q.len() != model.dof() {
+        return Err(value_error(format!(
+            "`state`: q_rad has {} values, the robot has {} movable joints",
+            rs.q.len(),
+            model.dof()
+        )));
+    }
+    let links = model.link_poses(&rs.world_from_root, &rs.q).py_err()?;
+    let cog = model.center_of_mass_from_poses(&links).py_err()?;
+    Ok(Drawn {
+        links,
+        cog,
+        forces: Vec::new(),
+    })
 }
 
 /// The simulated Kinect's depth image of the world (``climb depth``): 640 × 480 readings in

@@ -1,13 +1,11 @@
 //! `climb render SCENE [--time T] --out FILE.png`: an off-screen frame of the scene at time T:
-//! the simulator (`climb_sim::run_scene`, as `climb run` runs it) is run to T and its last
+//! the simulator (`climb_pipeline::frames::scene_run_to`) is run to T and its last
 //! trace sample drawn (at T = 0 the initial stance: the robot hung on `robot.start_holds`, or
 //! at `robot.base_position_m`). The adapter used is printed on stderr.
 
 use anyhow::Context;
 
-use climb_render::{
-    BackendPreference, Frame, GripForce, Overlays, Renderer, RendererOptions, RobotView,
-};
+use climb_render::{BackendPreference, Overlays, Renderer, RendererOptions};
 use climb_scene::World;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -76,25 +74,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .as_deref()
         .map(climb_scene::trajectory::Trajectory::from_file)
         .transpose()?;
-    // As climb_sim::run_world, with Ctrl-C stopping the simulation (exit 130).
-    let out = (|| {
-        let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())?.shared();
-        let start = world.start_state(&robot)?;
-        let options = climb_sim::RunOptions {
-            duration_s: Some(args.time),
-            default_duration_s: world.sim.duration_s,
-            trace_rate_hz: world.outputs.trace_rate_hz,
-            cancel: Some(crate::interrupt::install()),
-        };
-        climb_sim::run(
-            &sim_model,
-            &start,
-            trajectory.as_ref(),
-            &options,
-            &world.name,
-            &mut |_, _| {},
-        )
-    })()
+    // Ctrl-C stops the simulation (exit 130).
+    let cancel = Some(crate::interrupt::install());
+    let out = climb_pipeline::frames::scene_run_to(
+        &world,
+        &robot,
+        trajectory.as_ref(),
+        args.time,
+        cancel,
+    )
     .with_context(|| {
         format!(
             "simulating `{}` to t = {} s",
@@ -122,25 +110,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         overlays.cog_path_m = out.samples.iter().map(|s| s.cog).collect();
     }
     if args.forces {
-        for g in state.grips.iter().filter(|g| g.active) {
-            if let Some(h) = g.hold.as_ref().and_then(|h| world.holds.get(h)) {
-                overlays.grip_forces.push(GripForce {
-                    at_m: h.world_m,
-                    force_n: g.force_n.into(),
-                });
-            }
-        }
+        overlays.grip_forces = climb_pipeline::frames::grip_forces(&world, state);
     }
-    let frame = Frame {
-        camera,
-        wall: Some(climb_render::scene_wall(&world)),
-        robot: Some(RobotView {
-            model,
-            world_from_link: &state.world_from_links,
-        }),
-        floor: true,
-        overlays,
-    };
+    let frame = climb_pipeline::frame_at(&world, &camera, model, state, overlays);
     let mut renderer = Renderer::new(&RendererOptions {
         backend: args.backend,
         msaa_samples: args.msaa,

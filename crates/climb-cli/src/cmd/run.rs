@@ -12,7 +12,7 @@
 //! in only at the end (`climb_pipeline::output::RunDir`).
 
 use anyhow::Context;
-use climb_pipeline::{ClimbOptions, Outcome};
+use climb_pipeline::{ClimbOptions, Outcome, Stage};
 use climb_scene::Equilibrium;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -52,59 +52,12 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // Frames and the Kinect render through wgpu: keep Mesa's device-select layer quiet.
     super::render::quiet_device_select();
-    if let Some(d) = args.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        anyhow::bail!("--duration {d}: must be a positive number of seconds");
-    }
-    let trajectory = args
-        .trajectory
-        .as_deref()
-        .map(climb_scene::trajectory::Trajectory::from_file)
-        .transpose()?;
-    let options = ClimbOptions {
-        out_dir: args.out.clone(),
-        trajectory,
-        duration_s: args.duration,
-        no_frames: args.no_frames,
-        no_video: args.no_video,
-        rerun: args.rerun,
-        test: args.equilibrium.as_deref().map(|e| {
-            if e == "spatial" {
-                Equilibrium::Spatial
-            } else {
-                Equilibrium::Paper
-            }
-        }),
-        cancel: Some(crate::interrupt::install()),
-    };
-
-    // A progress bar appears only once the run has taken more than a second.
-    let started = Instant::now();
-    let mut bar: Option<indicatif::ProgressBar> = None;
-    let mut progress = |stage: &str, done: f64, total: f64| {
-        if bar.is_none() && started.elapsed() > Duration::from_secs(1) {
-            let b = indicatif::ProgressBar::new(1000);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {msg}, {elapsed} elapsed")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            bar = Some(b);
-        }
-        if let Some(b) = &bar {
-            b.set_position((1000.0 * done / total.max(1e-9)).round() as u64);
-            b.set_message(match stage {
-                "simulating" => format!("simulating {done:.2}/{total:.2} s"),
-                "rendering" => format!("rendering frame {}/{}", done as usize + 1, total as usize),
-                "video" => format!("video frame {}/{}", done as usize + 1, total as usize),
-                other => other.to_string(),
-            });
-        }
-    };
-    let result = climb_pipeline::run(&args.scene, &options, &mut progress);
-    if let Some(b) = bar.take() {
-        b.finish_and_clear();
-    }
+    let options = climb_options(&args)?;
+    let mut bar = Bar::new();
+    let result = climb_pipeline::run(&args.scene, &options, &mut |stage, done, total| {
+        bar.show(stage, done, total)
+    });
+    bar.finish();
     let climb = result.with_context(|| {
         format!(
             "climb run `{}`: nothing written to `{}` (an earlier run there is unchanged)",
@@ -120,29 +73,115 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         };
         return Err(anyhow::Error::new(Failure(why)));
     };
-    let s = &out.summary;
-    let c = &climb.summary;
-    if let Some(v) = &c.video {
-        match &v.skipped {
-            Some(why) => eprintln!("warning: {why}"),
-            None => eprintln!(
-                "video      {} frames at {} fps in {:.2} s ({:.1} frames/s, {:.3} s per simulated s; MSAA {}x, shadows {}, {})",
-                v.frames,
-                v.fps,
-                v.wall_time_s,
-                v.frames_per_s,
-                v.s_per_sim_s,
-                v.msaa,
-                if v.shadows { "on" } else { "off" },
-                v.adapter
-            ),
-        }
+    if let Some(v) = &climb.summary.video {
+        print_video(v);
     }
     if let Outcome::Fell(m) = &climb.outcome {
         return Err(anyhow::Error::new(Failure(format!(
             "{m}; outputs in `{dir}`"
         ))));
     }
+    print_ok(&out.summary, &climb.summary, &dir.to_string());
+    if let Outcome::MissedTop(m) = &climb.outcome {
+        return Err(anyhow::Error::new(Failure(m.clone())));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The pipeline's options from the command line (the trajectory read, the duration checked).
+fn climb_options(args: &Args) -> anyhow::Result<ClimbOptions> {
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        anyhow::bail!("--duration {d}: must be a positive number of seconds");
+    }
+    let trajectory = args
+        .trajectory
+        .as_deref()
+        .map(climb_scene::trajectory::Trajectory::from_file)
+        .transpose()?;
+    Ok(ClimbOptions {
+        out_dir: args.out.clone(),
+        trajectory,
+        duration_s: args.duration,
+        no_frames: args.no_frames,
+        no_video: args.no_video,
+        rerun: args.rerun,
+        test: args.equilibrium.as_deref().map(|e| {
+            if e == "spatial" {
+                Equilibrium::Spatial
+            } else {
+                Equilibrium::Paper
+            }
+        }),
+        cancel: Some(crate::interrupt::install()),
+    })
+}
+
+/// The progress bar: it appears only once the run has taken more than a second.
+struct Bar {
+    started: Instant,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Bar {
+    fn new() -> Bar {
+        Bar {
+            started: Instant::now(),
+            bar: None,
+        }
+    }
+
+    /// Show `done` of `total` in `stage`.
+    fn show(&mut self, stage: Stage, done: f64, total: f64) {
+        if self.bar.is_none() && self.started.elapsed() > Duration::from_secs(1) {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {msg}, {elapsed} elapsed")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            self.bar = Some(b);
+        }
+        if let Some(b) = &self.bar {
+            b.set_position((1000.0 * done / total.max(1e-9)).round() as u64);
+            b.set_message(match stage {
+                Stage::Simulating => format!("simulating {done:.2}/{total:.2} s"),
+                Stage::Rendering => {
+                    format!("rendering frame {}/{}", done as usize + 1, total as usize)
+                }
+                Stage::Video => format!("video frame {}/{}", done as usize + 1, total as usize),
+                other => other.to_string(),
+            });
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// The video's line on stderr: what it cost, or why it was skipped.
+fn print_video(v: &climb_pipeline::video::VideoReport) {
+    match &v.skipped {
+        Some(why) => eprintln!("warning: {why}"),
+        None => eprintln!(
+            "video      {} frames at {} fps in {:.2} s ({:.1} frames/s, {:.3} s per simulated s; MSAA {}x, shadows {}, {})",
+            v.frames,
+            v.fps,
+            v.wall_time_s,
+            v.frames_per_s,
+            v.s_per_sim_s,
+            v.msaa,
+            if v.shadows { "on" } else { "off" },
+            v.adapter
+        ),
+    }
+}
+
+/// The route and the run's figures on stdout.
+fn print_ok(s: &climb_sim::RunSummary, c: &climb_pipeline::ClimbSummary, dir: &str) {
     let grips: Vec<String> = s
         .final_grips
         .iter()
@@ -171,8 +210,4 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         c.frames.len(),
         c.timings.total_s,
     );
-    if let Outcome::MissedTop(m) = &climb.outcome {
-        return Err(anyhow::Error::new(Failure(m.clone())));
-    }
-    Ok(ExitCode::SUCCESS)
 }

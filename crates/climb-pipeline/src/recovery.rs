@@ -1,0 +1,284 @@
+//! The simulation of a prepared run, and the recovery loop: a missed or broken grip re-planned
+//! from the simulated state.
+
+use crate::PipelineError;
+use crate::prepare::Prepared;
+use climb_plan::contact::Hold;
+use climb_plan::replan::{ReplanStart, Replanned};
+use climb_robot::{ClimbingRobot, Limb};
+use climb_scene::World;
+use climb_scene::trajectory::{Interpolation, Trajectory, Waypoint};
+use climb_sim::{HoldBreak, Replayer, RunRecord, SimEvent, SimEventKind, SimModel, Stop};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Most re-plans of one run: each is a search of the wall (up to about a second on a 3 m
+/// wall); more than this many faults in one climb means the plan's model of the wall is wrong.
+pub const MAX_REPLANS: usize = 8;
+
+/// A simulated run and what its recovery did.
+pub(crate) struct Simulated {
+    pub run: RunRecord,
+    /// Why recovery stopped, if it did.
+    pub recovery_failed: Option<String>,
+    /// Wall time spent re-planning, s.
+    pub replanning_s: f64,
+}
+
+/// The simulation of a prepared run. Open loop (the dissertation's, `planning.recovery =
+/// false`, or a run that was not planned): the trajectory replayed as it is. Closed loop (a
+/// planned climb with `planning.recovery`): whenever a grip is missed or breaks, the holds
+/// still held and the current pose become the start of a new plan to the top
+/// (`climb_plan::replan`), replayed from the current time; a `replan` event records the
+/// reason, the new stance and route, or why no re-plan exists (the robot then holds still for
+/// `SETTLE_AFTER_S` and the run ends). The scene's hold faults act in both.
+pub(crate) fn simulate(
+    world: &World,
+    robot: &ClimbingRobot,
+    sim_model: &Arc<SimModel>,
+    prepared: &Prepared,
+    run_options: &climb_sim::RunOptions,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<Simulated, PipelineError> {
+    let mut replayer = Replayer::new(
+        sim_model,
+        &prepared.start,
+        prepared.trajectory.as_ref(),
+        run_options,
+        &world.name,
+    )?;
+    replayer.set_breaks(hold_breaks(world))?;
+    let recover = prepared.plan.is_some() && world.planning.recovery;
+    let mut recovery = Recovery {
+        world,
+        robot,
+        sim_model,
+        belief: believed_holds(world),
+        replans: 0,
+        failed: None,
+        replanning_s: 0.0,
+    };
+    loop {
+        let stop = replayer.advance(recover && recovery.failed.is_none(), progress)?;
+        let Stop::Trigger(trigger) = stop else {
+            break;
+        };
+        recovery.respond(&mut replayer, &trigger)?;
+    }
+    Ok(Simulated {
+        run: replayer.finish(),
+        recovery_failed: recovery.failed,
+        replanning_s: recovery.replanning_s,
+    })
+}
+
+/// The scene's `[[simulation.faults]]` that break a hold off the wall.
+fn hold_breaks(world: &World) -> Vec<HoldBreak> {
+    world
+        .sim
+        .faults
+        .iter()
+        .filter_map(|f| {
+            f.breaks_at_s.map(|at_s| HoldBreak {
+                hold: f.hold.clone(),
+                at_s,
+            })
+        })
+        .collect()
+}
+
+/// The planner's belief of the wall: the holds it planned on (belief errors included).
+fn believed_holds(world: &World) -> Vec<Hold> {
+    world
+        .believed()
+        .holds
+        .all()
+        .iter()
+        .map(|h| Hold {
+            id: h.id.clone(),
+            p: h.world_m,
+        })
+        .collect()
+}
+
+/// The state of the recovery loop across the triggers of one run.
+struct Recovery<'a> {
+    world: &'a World,
+    robot: &'a ClimbingRobot,
+    sim_model: &'a Arc<SimModel>,
+    /// Where the planner believes the holds are (a missed ring moves to where it was felt).
+    belief: Vec<Hold>,
+    replans: usize,
+    failed: Option<String>,
+    replanning_s: f64,
+}
+
+impl Recovery<'_> {
+    /// Answer a trigger (a missed or broken grip): a re-plan from the simulated state, or the
+    /// reason there is none (the robot then holds its pose).
+    fn respond(
+        &mut self,
+        replayer: &mut Replayer,
+        trigger: &SimEvent,
+    ) -> Result<(), PipelineError> {
+        let reason = self.reason(trigger);
+        if self.replans >= MAX_REPLANS {
+            let why = format!("{MAX_REPLANS} re-plans already (MAX_REPLANS)");
+            self.failed = Some(self.give_up(replayer, trigger, &reason, why)?);
+            return Ok(());
+        }
+        let broken = replayer.broken_holds().to_vec();
+        let holds: Vec<Hold> = self
+            .belief
+            .iter()
+            .filter(|h| !broken.contains(&h.id))
+            .cloned()
+            .collect();
+        let start = self.replan_start(replayer, trigger);
+        let t = Instant::now();
+        let r = climb_plan::replan::replan_world(self.robot.model(), self.world, &holds, &start)?;
+        self.replanning_s += t.elapsed().as_secs_f64();
+        match r {
+            Ok(r) => {
+                self.replans += 1;
+                let event = replan_event(trigger, &reason, &start, &r, t.elapsed().as_secs_f64());
+                replayer.replan(event, &r.trajectory)?;
+            }
+            Err(no) => {
+                self.failed = Some(self.give_up(replayer, trigger, &reason, no.0)?);
+            }
+        }
+        Ok(())
+    }
+
+    /// What happened, for the `replan` event; a missed ring has been felt, so the planner now
+    /// has it where it is.
+    fn reason(&mut self, trigger: &SimEvent) -> String {
+        let limb = trigger.limb.map(|l| l.name()).unwrap_or("a limb");
+        let hold = trigger.hold.clone().unwrap_or_default();
+        let mut reason = match trigger.kind {
+            SimEventKind::GripMissed => format!("the {limb} missed {hold}"),
+            _ => format!("the {limb}'s grip on {hold} broke"),
+        };
+        if trigger.kind == SimEventKind::GripMissed
+            && let (Some(b), Some(p)) = (
+                self.belief.iter_mut().find(|b| b.id == hold),
+                self.sim_model.holds.get(&hold),
+            )
+        {
+            let err = (b.p - p).norm();
+            if err > 1e-9 {
+                reason.push_str(&format!(
+                    " (re-detected {:.1} mm from where it was planned)",
+                    err * 1000.0
+                ));
+            }
+            b.p = *p;
+        }
+        reason
+    }
+
+    /// The start of a re-plan: the simulated state, its held grips, and the missed hold.
+    fn replan_start(&self, replayer: &Replayer, trigger: &SimEvent) -> ReplanStart {
+        let state = replayer.state();
+        ReplanStart {
+            t_s: replayer.time(),
+            grips: std::array::from_fn(|k| {
+                state.grips[k]
+                    .active
+                    .then(|| state.grips[k].hold.clone())
+                    .flatten()
+            }),
+            world_from_root: state.world_from_root,
+            q: state.q.clone(),
+            target: (trigger.kind == SimEventKind::GripMissed)
+                .then(|| trigger.hold.clone().unwrap_or_default()),
+            top_row: self.world.top_row(),
+        }
+    }
+
+    /// Record that no re-plan exists and hold the pose reached until the run ends; returns the
+    /// summary's `recovery_failed`.
+    fn give_up(
+        &self,
+        replayer: &mut Replayer,
+        trigger: &SimEvent,
+        reason: &str,
+        why: String,
+    ) -> Result<String, PipelineError> {
+        let now = replayer.time();
+        let q = replayer.state().q;
+        replayer.record(SimEvent {
+            t_s: now,
+            kind: SimEventKind::Replan,
+            limb: trigger.limb,
+            hold: trigger.hold.clone(),
+            detail: Some(format!("{reason}: no re-plan: {why}")),
+        });
+        replayer.replace_trajectory(&Trajectory {
+            joints: self
+                .robot
+                .model()
+                .dof_names()
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            interpolation: Interpolation::Linear,
+            waypoints: vec![Waypoint { t_s: now, q_rad: q }],
+            events: Vec::new(),
+            source: None,
+        })?;
+        Ok(format!(
+            "no re-plan from the simulated state at t = {now:.3} s after {reason}: {why}"
+        ))
+    }
+}
+
+/// The `replan` event of a re-plan found in `planned_s` of wall time.
+fn replan_event(
+    trigger: &SimEvent,
+    reason: &str,
+    start: &ReplanStart,
+    r: &Replanned,
+    planned_s: f64,
+) -> SimEvent {
+    let stance = r
+        .stance
+        .iter()
+        .map(|(l, h)| format!("{l} {h}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let regrip = r
+        .regrip
+        .as_ref()
+        .map(|(l, h)| format!("the {l} takes {h}, then "))
+        .unwrap_or_default();
+    SimEvent {
+        t_s: start.t_s,
+        kind: SimEventKind::Replan,
+        limb: trigger.limb,
+        hold: r.regrip.as_ref().map(|(_, h)| h.clone()),
+        detail: Some(format!(
+            "{reason}: re-planned from the simulated state ({}): {regrip}stance {stance}; route {} ({} limb moves, planned in {:.2} s)",
+            start_grips_text(&start.grips),
+            r.route.join(" → "),
+            r.limb_moves,
+            planned_s
+        )),
+    }
+}
+
+/// "l_hand H3, r_hand free, …" for a re-plan's event.
+fn start_grips_text(grips: &[Option<String>; 4]) -> String {
+    Limb::ALL
+        .iter()
+        .map(|l| {
+            format!(
+                "{} {}",
+                l.name(),
+                grips[l.index()].as_deref().unwrap_or("free")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}

@@ -1,0 +1,273 @@
+//! The climb's summary (`summary.json`, beside the simulator's fields), the files written from
+//! a run, and how the climb ended.
+
+use crate::prepare::{Prepared, holds_source_name};
+use crate::{PipelineError, output, video, write_atomic};
+use climb_model::Model;
+use climb_plan::Plan;
+use climb_report::{CogTrace, PlotContext};
+use climb_robot::Limb;
+use climb_scene::World;
+use climb_sim::{RunRecord, SimEventKind};
+use serde::Serialize;
+use std::path::Path;
+
+/// Wall time of each stage, s.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Timings {
+    pub holds_s: f64,
+    pub planning_s: f64,
+    pub simulation_s: f64,
+    pub rendering_s: f64,
+    pub writing_s: f64,
+    pub total_s: f64,
+}
+
+/// The extra summary of a planned climb, written beside the simulator's fields.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClimbSummary {
+    /// Whether the right hand ends on a top-row hold, gripping, with no fall.
+    pub reached_top: bool,
+    /// The right-hand holds of the route, in order (empty when nothing was planned).
+    pub route: Vec<String>,
+    /// Every hold gripped at some time, sorted by number.
+    pub holds_used: Vec<String>,
+    /// Number of limb moves (grips made after t = 0).
+    pub limb_moves: usize,
+    /// Whether the climb was planned (no trajectory and no start holds in the scene).
+    pub planned: bool,
+    /// Where the planner's holds came from: `scene` or `kinect`.
+    pub holds_source: String,
+    /// Holds the planner saw (after detection, when from the Kinect).
+    pub holds_seen: usize,
+    /// Top-row holds (the row nearest the top edge).
+    pub top_row: Vec<String>,
+    pub frames: Vec<String>,
+    pub timings: Timings,
+    /// The video (`climb.mp4`): what was written and what it cost, or why it was skipped.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub video: Option<video::VideoReport>,
+    /// Why recovery stopped (a missed or broken grip with no re-plan from the simulated
+    /// state, or [`MAX_REPLANS`](crate::MAX_REPLANS) reached); absent when it never had to
+    /// stop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recovery_failed: Option<String>,
+    /// The Rerun recording (`climb.rrd`), when one was written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rerun: Option<RerunReport>,
+}
+
+/// What the Rerun recording (`climb.rrd`) holds and cost: `summary.json`'s `rerun`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RerunReport {
+    /// The file, relative to the run's folder.
+    pub file: String,
+    /// Samples on the time line `sim_time` (the rows of `trace.csv`).
+    pub samples: usize,
+    /// First and last simulated time on the time line, s.
+    pub t_start_s: f64,
+    pub t_end_s: f64,
+    pub bytes: u64,
+    /// Wall time of logging and writing, s.
+    pub wall_time_s: f64,
+}
+
+/// How a climb ended: the outcome a script acts on (exit 0 or 1), not an error.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// The run finished on the wall (and a planned climb reached a top-row hold).
+    Done,
+    /// The planner found no route or no stance sequence: nothing was simulated.
+    NoPlan(String),
+    /// The robot fell.
+    Fell(String),
+    /// A planned climb ended without a hand on a top-row hold.
+    MissedTop(String),
+}
+
+/// The result of a climb.
+pub struct Climb {
+    pub outcome: Outcome,
+    /// The simulation (absent when there was no plan).
+    pub run: Option<RunRecord>,
+    pub summary: ClimbSummary,
+    /// The plan, when the climb was planned.
+    pub plan: Option<Plan>,
+    /// Whether this run was planned (so reaching the top is its goal).
+    pub planned: bool,
+}
+
+/// A run's summary: the simulator's fields, then the climb's.
+#[derive(Serialize)]
+struct FullSummary<'a> {
+    #[serde(flatten)]
+    sim: &'a climb_sim::RunSummary,
+    #[serde(flatten)]
+    climb: &'a ClimbSummary,
+}
+
+/// The climb of a wall with no plan: nothing was simulated.
+pub(crate) fn no_plan(world: &World, timings: Timings, why: String) -> Climb {
+    let summary = ClimbSummary {
+        reached_top: false,
+        route: Vec::new(),
+        holds_used: Vec::new(),
+        limb_moves: 0,
+        planned: true,
+        holds_source: holds_source_name(world.planning.holds_from).into(),
+        holds_seen: world.holds.len(),
+        top_row: world.top_row(),
+        frames: Vec::new(),
+        timings,
+        video: None,
+        recovery_failed: None,
+        rerun: None,
+    };
+    Climb {
+        outcome: Outcome::NoPlan(why),
+        run: None,
+        summary,
+        plan: None,
+        planned: true,
+    }
+}
+
+/// The climb's summary of a simulated run: the holds used, the moves made, whether a hand
+/// ended on the top row. The video, the Rerun recording and the frames are left empty.
+pub(crate) fn climb_summary(
+    world: &World,
+    prepared: &Prepared,
+    out: &RunRecord,
+    timings: Timings,
+    recovery_failed: Option<String>,
+) -> ClimbSummary {
+    let top = world.top_row();
+    let mut used: std::collections::BTreeSet<String> =
+        prepared.start.grips.iter().flatten().cloned().collect();
+    let mut limb_moves = 0;
+    for e in &out.events {
+        if e.kind == SimEventKind::Grip && e.t_s > 0.0 {
+            if let Some(h) = &e.hold {
+                used.insert(h.clone());
+            }
+            limb_moves += 1;
+        }
+    }
+    let mut holds_used: Vec<String> = used.into_iter().collect();
+    holds_used.sort_by_key(|h| climb_scene::hold_number(h));
+    let hand_on_top = [Limb::LHand, Limb::RHand].iter().find_map(|l| {
+        out.summary
+            .final_grips
+            .get(l.name())
+            .filter(|h| top.contains(h))
+            .cloned()
+    });
+    let route = prepared
+        .plan
+        .as_ref()
+        .map(|p| p.route.clone())
+        .unwrap_or_default();
+    ClimbSummary {
+        reached_top: !out.summary.fell && hand_on_top.is_some(),
+        route,
+        holds_used,
+        limb_moves,
+        planned: prepared.plan.is_some(),
+        holds_source: holds_source_name(prepared.holds_source).into(),
+        holds_seen: prepared.holds_seen,
+        top_row: top,
+        frames: Vec::new(),
+        timings,
+        video: None,
+        recovery_failed,
+        rerun: None,
+    }
+}
+
+/// Write `cog.png` (when the scene asks for it), `trace.csv` and `events.jsonl` of a run.
+pub(crate) fn write_run_files(
+    world: &World,
+    model: &Model,
+    out: &RunRecord,
+    summary: &ClimbSummary,
+    dir: &Path,
+) -> Result<(), PipelineError> {
+    if world.outputs.cog_plot {
+        let trace = CogTrace {
+            t_s: out.samples.iter().map(|s| s.t_s).collect(),
+            cog_m: out.samples.iter().map(|s| s.cog.coords.into()).collect(),
+        };
+        let title = format!(
+            "{}: centre of gravity",
+            if world.name.is_empty() {
+                "scene"
+            } else {
+                &world.name
+            }
+        );
+        // Highlight the route's right-hand holds, or for an unplanned run every hold used.
+        let highlight = if summary.route.is_empty() {
+            &summary.holds_used
+        } else {
+            &summary.route
+        };
+        let ctx = PlotContext {
+            title: &title,
+            wall: &world.wall,
+            holds: world.holds.all(),
+            highlight,
+        };
+        let png = climb_report::cog_plot_png(&trace, &ctx, &dir.join("cog.png"))?;
+        write_atomic(&dir.join("cog.png"), &png)?;
+    }
+    write_atomic(
+        &dir.join("trace.csv"),
+        output::trace_csv(model, &out.samples).as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join("events.jsonl"),
+        output::events_jsonl(&out.events)?.as_bytes(),
+    )
+}
+
+/// Write `summary.json`: the simulator's fields, then the climb's.
+pub(crate) fn write_summary(
+    sim: &climb_sim::RunSummary,
+    climb: &ClimbSummary,
+    dir: &Path,
+) -> Result<(), PipelineError> {
+    let full = FullSummary { sim, climb };
+    write_atomic(&dir.join("summary.json"), output::pretty(&full)?.as_bytes())
+}
+
+/// How a simulated climb ended.
+pub(crate) fn outcome(sim: &climb_sim::RunSummary, climb: &ClimbSummary) -> Outcome {
+    let hand = |limb: &str| {
+        sim.final_grips
+            .get(limb)
+            .map(String::as_str)
+            .unwrap_or("nothing")
+            .to_string()
+    };
+    if sim.fell {
+        Outcome::Fell(format!(
+            "the robot fell at t = {:.3} s ({})",
+            sim.sim_time_s,
+            sim.fall_reason.as_deref().unwrap_or("fall")
+        ))
+    } else if climb.planned && !climb.reached_top {
+        Outcome::MissedTop(format!(
+            "{}no hand reached a top-row hold ({}); the hands end on {} and {}",
+            climb
+                .recovery_failed
+                .as_ref()
+                .map(|r| format!("{r}; "))
+                .unwrap_or_default(),
+            climb.top_row.join(", "),
+            hand("l_hand"),
+            hand("r_hand"),
+        ))
+    } else {
+        Outcome::Done
+    }
+}
