@@ -59,6 +59,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     for w in &model.warnings {
         eprintln!("warning: {w}");
     }
+    let r = report(&model, args.strict)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    print_table(&r, &args);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The summary of a loaded model: mass, CoG and height at the zero pose, and its joints.
+fn report(model: &Model, strict: bool) -> anyhow::Result<Report> {
     let base = Isometry3::identity();
     let q = model.zero_q();
     let com = if model.total_mass() > 0.0 {
@@ -71,7 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let bounds = |set: GeometrySet, what: &str| -> anyhow::Result<_> {
         match model.geometry_bounds(&base, &q, set) {
             Ok(b) => Ok(b),
-            Err(e) if !args.strict => {
+            Err(e) if !strict => {
                 eprintln!("warning: {what} geometry not measured: {e}");
                 Ok(None)
             }
@@ -107,7 +118,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             }
         })
         .collect();
-    let r = Report {
+    Ok(Report {
         name: model.name.clone(),
         dof: model.dof(),
         links: model.links.len(),
@@ -116,11 +127,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         height_m,
         height_from,
         joints,
-    };
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
-        return Ok(ExitCode::SUCCESS);
-    }
+    })
+}
+
+/// The summary as a table.
+fn print_table(r: &Report, args: &Args) {
+    let com = r.com_m;
     println!("robot      {}  ({})", r.name, args.urdf.display());
     println!("links      {}", r.links);
     println!("dof        {}", r.dof);
@@ -158,5 +170,4 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if fixed > 0 {
         println!("(and {fixed} fixed joints)");
     }
-    Ok(ExitCode::SUCCESS)
 }

@@ -43,36 +43,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         None => world.planning.equilibrium,
     };
     let (global, map, route) = climb_plan::global_plan(&world, &robot)?;
-    let name = |i: usize| world.holds.all()[map.v[i].hold].id.clone();
-    let v_name = |i: usize| format!("V{}={}", i + 1, name(i));
-    println!(
-        "scene      {} ({} holds)",
-        args.scene.display(),
-        world.holds.len()
-    );
-    println!(
-        "reach      arm {:.1} mm, leg {:.1} mm (from the model, × {}); scan step {} mm, {} scan points",
-        global.body.arm_reach_mm,
-        global.body.leg_reach_mm,
-        rhsa::REACH_MARGIN,
-        world.planning.scan_step_m * 1000.0,
-        map.scan_points
-    );
-    println!(
-        "RHSA       {} right-hand reachable holds, St = [{}], Fi = [{}], max cost {}",
-        map.v.len(),
-        map.start
-            .iter()
-            .map(|&i| v_name(i))
-            .collect::<Vec<_>>()
-            .join(", "),
-        map.finals
-            .iter()
-            .map(|&i| v_name(i))
-            .collect::<Vec<_>>()
-            .join(", "),
-        map.max_cost
-    );
+    print_roadmap(&args, &world, &global, &map);
+    let v_name = |i: usize| vertex_name(&world, &map, i);
     let rhsa_only = world.planning.planner == climb_scene::Planner::Rhsa || args.global_only;
     match &route {
         Some(route) => println!(
@@ -113,6 +85,62 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Ok(p) => p,
         Err(no) => return Err(anyhow::Error::new(Failure(no.to_string()))),
     };
+    print_local(&plan, equilibrium);
+    // The motion `climb run` replays for this scene.
+    if let Some(p) = &args.trajectory {
+        crate::cmd::write_atomic(
+            p,
+            climb_pipeline::output::pretty(&plan.trajectory)?.as_bytes(),
+        )?;
+    }
+    if let Some(p) = &args.out {
+        crate::cmd::write_atomic(p, climb_pipeline::output::plan_json(&plan)?.as_bytes())
+            .with_context(|| format!("writing the plan to `{}`", p.display()))?;
+        println!("wrote      {}", p.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `V3=H12`: RHSA's vertex `i` and its hold.
+fn vertex_name(world: &World, map: &rhsa::Roadmap, i: usize) -> String {
+    format!("V{}={}", i + 1, world.holds.all()[map.v[i].hold].id)
+}
+
+/// The scene, the reach and RHSA's roadmap.
+fn print_roadmap(args: &Args, world: &World, global: &climb_plan::GlobalPlan, map: &rhsa::Roadmap) {
+    let v_name = |i: usize| vertex_name(world, map, i);
+    println!(
+        "scene      {} ({} holds)",
+        args.scene.display(),
+        world.holds.len()
+    );
+    println!(
+        "reach      arm {:.1} mm, leg {:.1} mm (from the model, × {}); scan step {} mm, {} scan points",
+        global.body.arm_reach_mm,
+        global.body.leg_reach_mm,
+        rhsa::REACH_MARGIN,
+        world.planning.scan_step_m * 1000.0,
+        map.scan_points
+    );
+    println!(
+        "RHSA       {} right-hand reachable holds, St = [{}], Fi = [{}], max cost {}",
+        map.v.len(),
+        map.start
+            .iter()
+            .map(|&i| v_name(i))
+            .collect::<Vec<_>>()
+            .join(", "),
+        map.finals
+            .iter()
+            .map(|&i| v_name(i))
+            .collect::<Vec<_>>()
+            .join(", "),
+        map.max_cost
+    );
+}
+
+/// The local planner's family groups and stances.
+fn print_local(plan: &climb_plan::Plan, equilibrium: Equilibrium) {
     println!("family groups (LH, RH; LF, RF), one limb move each:");
     for c in &plan.family_groups {
         let h = |l: Limb| c.get(&l).map(String::as_str).unwrap_or("-");
@@ -146,17 +174,4 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         },
         plan.local_ms
     );
-    // The motion `climb run` replays for this scene.
-    if let Some(p) = &args.trajectory {
-        crate::cmd::write_atomic(
-            p,
-            climb_pipeline::output::pretty(&plan.trajectory)?.as_bytes(),
-        )?;
-    }
-    if let Some(p) = &args.out {
-        crate::cmd::write_atomic(p, climb_pipeline::output::plan_json(&plan)?.as_bytes())
-            .with_context(|| format!("writing the plan to `{}`", p.display()))?;
-        println!("wrote      {}", p.display());
-    }
-    Ok(ExitCode::SUCCESS)
 }
