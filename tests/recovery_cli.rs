@@ -124,6 +124,41 @@ fn assert_continuous_trace(dir: &Path) {
     }
 }
 
+/// What was executed is written: `plan.json` lists every re-plan (its route, as the `replan`
+/// event gives it, and its stances) after the first plan's fields, and the summary's route is
+/// the executed one, ending with the last re-plan's route instead of the first plan's.
+fn assert_executed_plan_is_written(r: &Run, replans: &[&Value]) {
+    let plan: Value =
+        serde_json::from_str(&std::fs::read_to_string(r.dir.join("plan.json")).unwrap()).unwrap();
+    let holds = |v: &Value| -> Vec<String> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|h| h.as_str().unwrap().to_string())
+            .collect()
+    };
+    let written = plan["replans"]
+        .as_array()
+        .expect("plan.json lists the re-plans");
+    assert_eq!(written.len(), replans.len());
+    for (w, e) in written.iter().zip(replans) {
+        assert_eq!(w["t_s"], e["t_s"]);
+        let route = holds(&w["route"]).join(" → ");
+        let detail = e["detail"].as_str().unwrap();
+        assert!(
+            detail.contains(&format!("route {route} (")),
+            "{route}: {detail}"
+        );
+        assert!(!w["stances"].as_array().unwrap().is_empty());
+    }
+    let last = holds(&written.last().unwrap()["route"]);
+    let route = holds(&r.summary["route"]);
+    assert!(
+        route.ends_with(&last),
+        "{route:?} does not end with {last:?}"
+    );
+}
+
 fn reached_top(r: &Run) -> bool {
     r.summary["reached_top"] == true
 }
@@ -163,6 +198,7 @@ fn a_hold_breaking_off_is_recovered_from_and_the_open_loop_falls() {
     );
     assert_eq!(of_kind(&r.events, "grip_missed").len(), 0);
     assert_continuous_trace(&r.dir);
+    assert_executed_plan_is_written(&r, &replans);
 
     // The dissertation's open loop goes on with the old plan and falls.
     let scene = ladder(&d, &format!("{fault}\n[planning]\nrecovery = false\n"));
@@ -201,6 +237,7 @@ fn misplaced_top_holds_are_re_detected_after_the_missed_grip() {
     let last_grip = grips.last().unwrap();
     assert!(["H1", "H3"].contains(&last_grip["hold"].as_str().unwrap()));
     assert_continuous_trace(&r.dir);
+    assert_executed_plan_is_written(&r, &replans);
 
     let scene = ladder(&d, &format!("{fault}\n[planning]\nrecovery = false\n"));
     let off = run(&scene, &d.join("off"));

@@ -24,7 +24,7 @@ pub use error::{EncodeError, PipelineError, RerunError};
 pub use frames::{frame_at, snapshot_times};
 pub use output::write_atomic;
 pub use prepare::{Prepared, kinect_holds, prepare};
-pub use recovery::MAX_REPLANS;
+pub use recovery::{MAX_REPLANS, Replan};
 pub use summary::{Climb, ClimbSummary, Outcome, RerunReport, Timings};
 
 /// Options of a climb.
@@ -182,13 +182,13 @@ fn run_staged(
         Ok(p) => p,
         Err(NoPlan(why)) => return Ok(summary::no_plan(world, timings, why)),
     };
-    if let Some(plan) = &prepared.plan {
-        write_plan(plan, dir)?;
-    }
     let sim_started = Instant::now();
     let sim = simulate(world, &robot, &prepared, options, progress)?;
     timings.planning_s += sim.replanning_s;
     timings.simulation_s = sim_started.elapsed().as_secs_f64() - sim.replanning_s;
+    if let Some(plan) = &prepared.plan {
+        write_plan(plan, &sim.replans, dir)?;
+    }
     let out = sim.run;
 
     let t = Instant::now();
@@ -203,7 +203,8 @@ fn run_staged(
         progress,
     )?;
     timings.rendering_s = t.elapsed().as_secs_f64();
-    let mut summary = summary::climb_summary(world, &prepared, &out, timings, sim.recovery_failed);
+    let mut summary = summary::climb_summary(world, &prepared, &out, &sim.replans, timings);
+    summary.recovery_failed = sim.recovery_failed;
     summary.frames = frames;
     summary.video = (world.outputs.video && !options.no_video)
         .then(|| {
@@ -234,12 +235,15 @@ fn run_staged(
         run: Some(out),
         summary,
         plan: prepared.plan,
+        replans: sim.replans,
     })
 }
 
-/// Write `plan.json` and `trajectory.json` of a planned climb.
-fn write_plan(plan: &Plan, dir: &Path) -> Result<(), PipelineError> {
-    write_atomic(&dir.join("plan.json"), output::plan_json(plan)?.as_bytes())?;
+/// Write `plan.json` (the plan, and the re-plans replayed) and `trajectory.json` (the plan's)
+/// of a planned climb.
+fn write_plan(plan: &Plan, replans: &[Replan], dir: &Path) -> Result<(), PipelineError> {
+    let json = output::executed_plan_json(plan, replans)?;
+    write_atomic(&dir.join("plan.json"), json.as_bytes())?;
     write_atomic(
         &dir.join("trajectory.json"),
         output::pretty(&plan.trajectory)?.as_bytes(),

@@ -9,7 +9,7 @@ use climb_robot::Limb;
 use climb_sim::{SimEvent, SimState};
 use serde::Serialize;
 
-use crate::{EncodeError, PipelineError};
+use crate::{EncodeError, PipelineError, Replan};
 
 /// Write `bytes` to `path` atomically: a temporary file beside it (its folder created), then a
 /// rename, so an interrupted run never leaves a truncated file that looks complete.
@@ -105,6 +105,25 @@ pub fn events_jsonl(events: &[SimEvent]) -> Result<String, PipelineError> {
 /// `plan.json` of a plan (the same schema from `climb plan` and `climb run`).
 pub fn plan_json(plan: &climb_plan::Plan) -> Result<String, PipelineError> {
     pretty(plan)
+}
+
+/// `plan.json` of a climb: [`plan_json`] of its plan, and after re-plans the plan's fields
+/// followed by `replans`, every re-plan replayed in order ([`Replan`]).
+pub fn executed_plan_json(
+    plan: &climb_plan::Plan,
+    replans: &[Replan],
+) -> Result<String, PipelineError> {
+    /// The plan and the re-plans that took over from it.
+    #[derive(Serialize)]
+    struct Executed<'a> {
+        #[serde(flatten)]
+        plan: &'a climb_plan::Plan,
+        replans: &'a [Replan],
+    }
+    if replans.is_empty() {
+        return plan_json(plan);
+    }
+    pretty(&Executed { plan, replans })
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -9,6 +9,8 @@ use climb_robot::{ClimbingRobot, Limb};
 use climb_scene::World;
 use climb_scene::trajectory::{Interpolation, Trajectory, Waypoint};
 use climb_sim::{HoldBreak, Replayer, RunRecord, SimEvent, SimEventKind, SimModel, Stop};
+use serde::Serialize;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -23,6 +25,30 @@ pub(crate) struct Simulated {
     pub recovery_failed: Option<String>,
     /// Wall time spent re-planning, s.
     pub replanning_s: f64,
+    /// The re-plans replayed, in order.
+    pub replans: Vec<Replan>,
+}
+
+/// A re-plan that was replayed: one of `plan.json`'s `replans`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Replan {
+    /// Simulated time the re-plan took over, s.
+    pub t_s: f64,
+    /// What made it: the missed or broken grip.
+    pub reason: String,
+    /// The holds held when it was made, limb → hold (free limbs absent).
+    pub start_grips: BTreeMap<String, String>,
+    /// The free limb's new hold, when three contacts were held: `[limb, hold]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub regrip: Option<(String, String)>,
+    /// The four-contact stance it climbs from, limb → hold.
+    pub stance: BTreeMap<String, String>,
+    /// The right hand's holds of the re-plan, in order.
+    pub route: Vec<String>,
+    /// Limb moves of the re-plan (the re-grip included).
+    pub limb_moves: usize,
+    /// The contact planner's stances from the four-contact stance on.
+    pub stances: Vec<climb_plan::contact::PlannedStance>,
 }
 
 /// The simulation of a prepared run. Open loop (the dissertation's, `planning.recovery =
@@ -54,7 +80,7 @@ pub(crate) fn simulate(
         robot,
         sim_model,
         belief: believed_holds(world),
-        replans: 0,
+        replans: Vec::new(),
         failed: None,
         replanning_s: 0.0,
     };
@@ -69,6 +95,7 @@ pub(crate) fn simulate(
         run: replayer.finish(),
         recovery_failed: recovery.failed,
         replanning_s: recovery.replanning_s,
+        replans: recovery.replans,
     })
 }
 
@@ -108,7 +135,7 @@ struct Recovery<'a> {
     sim_model: &'a Arc<SimModel>,
     /// Where the planner believes the holds are (a missed ring moves to where it was felt).
     belief: Vec<Hold>,
-    replans: usize,
+    replans: Vec<Replan>,
     failed: Option<String>,
     replanning_s: f64,
 }
@@ -122,7 +149,7 @@ impl Recovery<'_> {
         trigger: &SimEvent,
     ) -> Result<(), PipelineError> {
         let reason = self.reason(trigger);
-        if self.replans >= MAX_REPLANS {
+        if self.replans.len() >= MAX_REPLANS {
             let why = format!("{MAX_REPLANS} re-plans already (MAX_REPLANS)");
             self.failed = Some(self.give_up(replayer, trigger, &reason, why)?);
             return Ok(());
@@ -140,9 +167,23 @@ impl Recovery<'_> {
         self.replanning_s += t.elapsed().as_secs_f64();
         match r {
             Ok(r) => {
-                self.replans += 1;
                 let event = replan_event(trigger, &reason, &start, &r, t.elapsed().as_secs_f64());
                 replayer.replan(event, &r.trajectory)?;
+                self.replans.push(Replan {
+                    t_s: start.t_s,
+                    reason,
+                    start_grips: Limb::ALL
+                        .iter()
+                        .filter_map(|l| {
+                            Some((l.name().to_string(), start.grips[l.index()].clone()?))
+                        })
+                        .collect(),
+                    regrip: r.regrip,
+                    stance: r.stance,
+                    route: r.route,
+                    limb_moves: r.limb_moves,
+                    stances: r.plan.stances,
+                });
             }
             Err(no) => {
                 self.failed = Some(self.give_up(replayer, trigger, &reason, no.0)?);

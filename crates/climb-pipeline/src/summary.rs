@@ -2,7 +2,7 @@
 //! a run, and how the climb ended.
 
 use crate::prepare::{Prepared, holds_source_name};
-use crate::{PipelineError, output, video, write_atomic};
+use crate::{PipelineError, Replan, output, video, write_atomic};
 use climb_model::Model;
 use climb_plan::Plan;
 use climb_report::{CogTrace, PlotContext};
@@ -28,7 +28,9 @@ pub struct Timings {
 pub struct ClimbSummary {
     /// Whether the right hand ends on a top-row hold, gripping, with no fall.
     pub reached_top: bool,
-    /// The right-hand holds of the route, in order (empty when nothing was planned).
+    /// The right-hand holds of the route as executed, in order: the plan's, or after re-plans
+    /// the right hand's holds up to the last re-plan (its start hold and each grip it made),
+    /// then that re-plan's route (empty when nothing was planned).
     pub route: Vec<String>,
     /// Every hold gripped at some time, sorted by number.
     pub holds_used: Vec<String>,
@@ -93,6 +95,8 @@ pub struct Climb {
     pub summary: ClimbSummary,
     /// The plan, when the climb was planned.
     pub plan: Option<Plan>,
+    /// The re-plans replayed after the plan, in order.
+    pub replans: Vec<Replan>,
     /// Whether this run was planned (so reaching the top is its goal).
     pub planned: bool,
 }
@@ -128,18 +132,20 @@ pub(crate) fn no_plan(world: &World, timings: Timings, why: String) -> Climb {
         run: None,
         summary,
         plan: None,
+        replans: Vec::new(),
         planned: true,
     }
 }
 
-/// The climb's summary of a simulated run: the holds used, the moves made, whether a hand
-/// ended on the top row. The video, the Rerun recording and the frames are left empty.
+/// The climb's summary of a simulated run: the route executed, the holds used, the moves
+/// made, whether a hand ended on the top row. The video, the Rerun recording, the frames and
+/// `recovery_failed` are left empty.
 pub(crate) fn climb_summary(
     world: &World,
     prepared: &Prepared,
     out: &RunRecord,
+    replans: &[Replan],
     timings: Timings,
-    recovery_failed: Option<String>,
 ) -> ClimbSummary {
     let top = world.top_row();
     let mut used: std::collections::BTreeSet<String> =
@@ -162,14 +168,9 @@ pub(crate) fn climb_summary(
             .filter(|h| top.contains(h))
             .cloned()
     });
-    let route = prepared
-        .plan
-        .as_ref()
-        .map(|p| p.route.clone())
-        .unwrap_or_default();
     ClimbSummary {
         reached_top: !out.summary.fell && hand_on_top.is_some(),
-        route,
+        route: executed_route(prepared, out, replans),
         holds_used,
         limb_moves,
         planned: prepared.plan.is_some(),
@@ -179,9 +180,39 @@ pub(crate) fn climb_summary(
         frames: Vec::new(),
         timings,
         video: None,
-        recovery_failed,
+        recovery_failed: None,
         rerun: None,
     }
+}
+
+/// The summary's `route`: the plan's, or after re-plans the right hand's holds up to the last
+/// re-plan (its start hold, then each grip it made), then that re-plan's route; a hold
+/// repeated at once is listed once.
+fn executed_route(prepared: &Prepared, out: &RunRecord, replans: &[Replan]) -> Vec<String> {
+    let Some(plan) = &prepared.plan else {
+        return Vec::new();
+    };
+    let Some(last) = replans.last() else {
+        return plan.route.clone();
+    };
+    let grips = out.events.iter().filter(|e| {
+        e.kind == SimEventKind::Grip
+            && e.limb == Some(Limb::RHand)
+            && e.t_s > 0.0
+            && e.t_s <= last.t_s
+    });
+    let mut route: Vec<String> = Vec::new();
+    let start = prepared.start.grips[Limb::RHand.index()].clone();
+    for h in start
+        .into_iter()
+        .chain(grips.filter_map(|e| e.hold.clone()))
+        .chain(last.route.iter().cloned())
+    {
+        if route.last() != Some(&h) {
+            route.push(h);
+        }
+    }
+    route
 }
 
 /// Write `cog.png` (when the scene asks for it), `trace.csv` and `events.jsonl` of a run.
