@@ -9,11 +9,11 @@ use climb_report::{CogTrace, PlotContext};
 use climb_robot::Limb;
 use climb_scene::World;
 use climb_sim::{RunRecord, SimEventKind};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Wall time of each stage, s.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Timings {
     pub holds_s: f64,
     pub planning_s: f64,
@@ -23,8 +23,9 @@ pub struct Timings {
     pub total_s: f64,
 }
 
-/// The extra summary of a planned climb, written beside the simulator's fields.
-#[derive(Debug, Clone, Serialize)]
+/// The extra summary of a planned climb, written beside the simulator's fields (read back
+/// from a whole `summary.json`, whose other keys are the simulator's).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClimbSummary {
     /// Whether the right hand ends on a top-row hold, gripping, with no fall.
     pub reached_top: bool,
@@ -60,7 +61,7 @@ pub struct ClimbSummary {
 }
 
 /// What the Rerun recording (`climb.rrd`) holds and cost: `summary.json`'s `rerun`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RerunReport {
     /// The file, relative to the run's folder.
     pub file: String,
@@ -300,5 +301,70 @@ pub(crate) fn outcome(sim: &climb_sim::RunSummary, climb: &ClimbSummary) -> Outc
         ))
     } else {
         Outcome::Done
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary() -> ClimbSummary {
+        ClimbSummary {
+            reached_top: true,
+            route: vec!["H14".into(), "H10".into(), "H3".into()],
+            holds_used: vec!["H3".into(), "H10".into(), "H14".into()],
+            limb_moves: 7,
+            planned: true,
+            holds_source: "scene".into(),
+            holds_seen: 20,
+            top_row: vec!["H1".into(), "H3".into()],
+            frames: vec!["frames/frame_0000_t000.000s.png".into()],
+            timings: Timings {
+                holds_s: 0.0,
+                planning_s: 0.25,
+                simulation_s: 3.5,
+                rendering_s: 0.125,
+                writing_s: 0.0625,
+                total_s: 4.0,
+            },
+            video: Some(video::VideoReport {
+                file: None,
+                skipped: Some("no video: `ffmpeg` is not on the PATH".into()),
+                frames: 0,
+                fps: 30.0,
+                width_px: 640,
+                height_px: 480,
+                msaa: 1,
+                shadows: true,
+                adapter: String::new(),
+                wall_time_s: 0.0,
+                frames_per_s: 0.0,
+                s_per_sim_s: 0.0,
+            }),
+            recovery_failed: None,
+            rerun: Some(RerunReport {
+                file: "climb.rrd".into(),
+                samples: 100,
+                t_start_s: 0.0,
+                t_end_s: 1.0,
+                bytes: 4096,
+                wall_time_s: 0.5,
+            }),
+        }
+    }
+
+    #[test]
+    fn the_climb_summary_reads_back_from_summary_json() {
+        let s = summary();
+        let json = output::pretty(&s).unwrap();
+        let back: ClimbSummary = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(output::pretty(&back).unwrap(), json);
+        // A whole `summary.json`: the simulator's keys beside the climb's are skipped.
+        let mut full: serde_json::Value = serde_json::from_str(&json).unwrap();
+        full["sim_time_s"] = 12.5.into();
+        full["final_grips"] = serde_json::json!({ "r_hand": "H3" });
+        let back: ClimbSummary = serde_json::from_value(full).unwrap();
+        assert_eq!(back, s);
     }
 }

@@ -14,7 +14,7 @@ use climb_model::Model;
 use climb_render::{BackendPreference, Renderer, RendererOptions, TextOverlay};
 use climb_scene::World;
 use climb_sim::SimState;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -36,7 +36,7 @@ pub const X264_CRF: u32 = 20;
 /// Frames queued between the renderer and ffmpeg's stdin (each is width × height × 4 bytes).
 const QUEUE_FRAMES: usize = 4;
 /// What [`write_video`] did, for `summary.json` and the CLI.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct VideoReport {
     /// The file written (relative to the output folder), or `None` when skipped.
     pub file: Option<String>,
