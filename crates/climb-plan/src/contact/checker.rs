@@ -1,0 +1,623 @@
+//! Stance feasibility: the robot's IK over the holds and the contact tests of a pose.
+
+use climb_model::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use climb_model::{LinkId, Model, Shape, ik};
+use std::cell::RefCell;
+
+use super::outcome::{Check, ContactError, FailedTest};
+use super::rules::{ContactRules, HOOK_SLIP_N, Hold, LIMBS, Stance};
+
+/// The posture the stance search is pulled toward: the robot's hang posture
+/// ([`climb_robot::khr3hv::HANG_POSTURE`], the one the simulator's start and the motion
+/// generation use). The servos hold it with little torque.
+pub use climb_robot::khr3hv::HANG_POSTURE as PREFERRED_POSTURE;
+
+/// Limb frames reach their targets within this distance, m: the simulator's own stance
+/// tolerance (`climb_sim::stance::STANCE_TOLERANCE_M`), so the start pose is used as is.
+pub const IK_TOL_M: f64 = 1e-5;
+/// Iteration caps of the fixed-base IK: along a move (seeded by the last sample) and for a
+/// stance's base seeds (from the posture; a reachable stance converges in a few tens).
+pub const IK_ITERATIONS: usize = 200;
+pub const STANCE_IK_ITERATIONS: usize = 60;
+
+/// Base seeds of a stance's free-base IK, tried in order: pelvis distance in front of the
+/// rings' plane and height offset from where the posture puts it, m. Near the wall first: the
+/// hooks' pull then points up, and the shoulders and hips carry less torque.
+pub const STANCE_SEEDS_M: [(f64, f64); 25] = [
+    (0.04, 0.0),
+    (0.04, -0.02),
+    (0.04, 0.02),
+    (0.04, -0.04),
+    (0.04, 0.04),
+    (0.05, 0.0),
+    (0.05, -0.02),
+    (0.05, 0.02),
+    (0.05, -0.04),
+    (0.05, 0.04),
+    (0.06, 0.0),
+    (0.06, -0.02),
+    (0.06, 0.02),
+    (0.06, -0.04),
+    (0.06, 0.04),
+    (0.075, 0.0),
+    (0.075, -0.02),
+    (0.075, 0.02),
+    (0.075, -0.04),
+    (0.075, 0.04),
+    (0.09, 0.0),
+    (0.09, -0.02),
+    (0.09, 0.02),
+    (0.09, -0.04),
+    (0.09, 0.04),
+];
+
+/// The lower hand stays at least this far above the higher foot, m: below it the hands sit
+/// at or under the shoulders, where the hooks' pull loads the shoulder servos past their
+/// line (1.3 N·m with the hands 140 mm over the feet, 0.4 N·m at 350 mm) and a hand backing
+/// off its ring comes within the arm's shortest reach of its shoulder.
+pub const MIN_HAND_FOOT_SPAN_M: f64 = 0.25;
+
+/// The lower hand's least height above the higher foot in the search's second pass, m, run
+/// when no climb keeps [`MIN_HAND_FOOT_SPAN_M`]: on sparse random walls (CI seeds 3 and 10)
+/// the next foot holds lie a few mm inside that span. Only the second pass uses it, since
+/// climbs through such stances execute less reliably (with it in a single pass, one random
+/// wall and one staggered ladder that plan at the full span took plans whose grips missed
+/// their rings in the simulator, the body twisting 0.3 rad about the vertical while a foot
+/// swung); the stance, torque and clearance tests still judge each stance in full.
+pub const RELAXED_HAND_FOOT_SPAN_M: f64 = 0.21;
+
+/// Sideways offsets of a stance's base seeds from the holds' centroid, m, tried in order
+/// (a wall's holds need not sit symmetric about the body).
+pub const STANCE_SIDE_M: [f64; 3] = [0.0, -0.025, 0.025];
+
+/// A stance is given up after this many base seeds reached the holds but failed the contact
+/// tests (the rest rarely pass when these did not).
+pub const STANCE_MAX_TESTED: usize = 8;
+
+/// Smallest singular value the position Jacobian (its own joints) of a limb being unloaded
+/// for its release may have, m/rad. On a random wall (seed 3) a foot released from a nearly
+/// stretched leg (0.0097 m/rad) set the three remaining grips chattering in the simulator
+/// (a hook pulled out of its cone within 0.2 s); the released limbs of the climbs that
+/// executed stayed above 0.017 m/rad.
+pub const MIN_LIMB_SIGMA_M: f64 = 0.014;
+
+/// Base orientations of a stance's seeds, (roll, pitch, yaw) in the robot frame (x toward the
+/// wall, y left, z up), rad, tried in order; tilted ones give up sooner
+/// ([`TILT_MAX_TESTED`]). Only the upright, wall-facing base is listed: pitched (±0.15,
+/// 0.25 rad), rolled and yawed bases, and postures with the elbows or knees turned out, were
+/// tried on the generated walls and dropped. They found stances on two more random walls,
+/// but three of the climbs through them broke a hook in the simulator (the hands squeezed
+/// 8–12 N sideways during a swing, a load the planner's weight split does not see), where
+/// the same walls climbed through upright stances.
+pub const STANCE_TILTS_RAD: [[f64; 3]; 1] = [[0.0, 0.0, 0.0]];
+
+/// A stance pose failing the clearance test is moved out from the wall by its depth plus
+/// this, m, and solved again, up to [`CLEARANCE_REPAIRS`] times.
+pub const CLEARANCE_REPAIR_M: f64 = 0.002;
+pub const CLEARANCE_REPAIRS: usize = 2;
+/// How many poses that failed the clearance test are kept for repair, first found first.
+pub const CLEARANCE_REPAIR_POSES: usize = 4;
+
+/// Tilted orientations ([`STANCE_TILTS_RAD`] after the first) give up after this many of their
+/// seeds reached the holds but failed the contact tests.
+pub const TILT_MAX_TESTED: usize = 3;
+
+/// Iteration cap of the free-base whole-body IK tried when no seeded base passes: the base's
+/// six coordinates and the joints solved together, from the best seed.
+pub const FREE_BASE_IK_ITERATIONS: usize = 150;
+
+/// A solved whole-body pose.
+#[derive(Debug, Clone)]
+pub struct Pose {
+    pub base: Isometry3<f64>,
+    pub q: Vec<f64>,
+}
+
+/// The outcome of the contact tests of a pose.
+#[derive(Debug, Clone)]
+pub struct Verdict {
+    pub forces_n: Vec<[f64; 3]>,
+    pub torque_ratio: f64,
+}
+
+/// The robot, the holds and the rules: IK and the contact tests.
+pub struct Checker<'a> {
+    pub model: &'a Model,
+    pub holds: &'a [Hold],
+    pub rules: ContactRules,
+    pub(super) frames: [LinkId; 4],
+    engaging: Vec<LinkId>,
+    locked: Vec<usize>,
+    pub(super) posture: Vec<f64>,
+    /// Posture limb frames relative to the root (facing the wall), for base seeds.
+    frame_offsets: [Vector3<f64>; 4],
+    /// Shoulder and hip points relative to the root, and reaches, m.
+    pub joint_offsets: [Vector3<f64>; 4],
+    pub reach_m: [f64; 4],
+    pub stance_checks: RefCell<usize>,
+    /// Iteration cap of [`Checker::solve_fixed`] (lower while searching stance seeds).
+    ik_iterations: std::cell::Cell<usize>,
+}
+
+/// The simulator's gravity-compensation force split: weighted least-norm contact forces that
+/// carry the weight with no moment about the centre of mass (one implementation, shared with
+/// `climb_sim`'s controller).
+pub use climb_model::kinematics::distribute_weight;
+
+/// A contact held during a check: limb index and its load share (0 = being unloaded).
+pub type Held = (usize, f64);
+
+impl<'a> Checker<'a> {
+    pub fn new(
+        model: &'a Model,
+        holds: &'a [Hold],
+        rules: ContactRules,
+    ) -> Result<Checker<'a>, ContactError> {
+        let mut frames = [LinkId(0); 4];
+        for (i, l) in climb_robot::Limb::ALL.iter().enumerate() {
+            frames[i] = model.link_id(l.frame_link())?;
+        }
+        let engaging = frames
+            .iter()
+            .filter_map(|&l| model.parent_link(l))
+            .collect();
+        let locked = ["neck_yaw", "waist_yaw"]
+            .iter()
+            .filter_map(|n| model.dof_index(n).ok())
+            .collect();
+        let mut posture = model.zero_q();
+        for (name, v) in PREFERRED_POSTURE {
+            if let Ok(d) = model.dof_index(name) {
+                posture[d] = v;
+            }
+        }
+        let root =
+            Isometry3::from_parts(Translation3::identity(), climb_robot::stance::facing_wall());
+        let poses = model.link_poses(&root, &posture)?;
+        let frame_offsets = frames.map(|f| poses[f.0].translation.vector);
+        let zero = model.link_poses(&root, &model.zero_q())?;
+        let at = |n: &str| -> Result<Vector3<f64>, ContactError> {
+            Ok(zero[model.link_id(n)?.0].translation.vector)
+        };
+        let joint_offsets = [
+            at("l_shoulder_link")?,
+            at("r_shoulder_link")?,
+            at("l_thigh_link")?,
+            at("r_thigh_link")?,
+        ];
+        let mut reach_m = [0.0; 4];
+        for i in 0..4 {
+            reach_m[i] = (zero[frames[i].0].translation.vector - joint_offsets[i]).norm();
+        }
+        Ok(Checker {
+            model,
+            holds,
+            rules,
+            frames,
+            engaging,
+            locked,
+            posture,
+            frame_offsets,
+            joint_offsets,
+            reach_m,
+            stance_checks: RefCell::new(0),
+            ik_iterations: std::cell::Cell::new(IK_ITERATIONS),
+        })
+    }
+
+    pub(super) fn hold(&self, h: usize) -> Point3<f64> {
+        self.holds[h].p
+    }
+
+    /// The contact tests of a pose (see the module docs) with the `held` limbs on their rings.
+    pub fn test(&self, pose: &Pose, held: &[Held]) -> Result<Verdict, Check> {
+        let r = &self.rules;
+        let poses = self
+            .model
+            .link_poses(&pose.base, &pose.q)
+            .map_err(|e| Check {
+                test: FailedTest::Reach,
+                detail: e.to_string(),
+            })?;
+        // Clearance of the links that do not grip.
+        if let Some((depth, i)) = self.deepest_link(&poses)
+            && depth >= 0.0
+        {
+            return Err(Check {
+                test: FailedTest::Clearance,
+                detail: format!(
+                    "link `{}` {:.1} mm into the wall face",
+                    self.model.links[i].name,
+                    depth * 1000.0
+                ),
+            });
+        }
+        let com = self
+            .model
+            .center_of_mass_from_poses(&poses)
+            .map_err(|e| Check {
+                test: FailedTest::Reach,
+                detail: e.to_string(),
+            })?;
+        let points: Vec<Point3<f64>> = held
+            .iter()
+            .map(|&(l, _)| poses[self.frames[l].0] * Point3::origin())
+            .collect();
+        let weights: Vec<f64> = held
+            .iter()
+            .map(|&(l, s)| {
+                let w = if l < 2 { r.hand_weight } else { r.foot_weight };
+                (s * w).max(1e-3)
+            })
+            .collect();
+        let weight = r.gravity_m_s2 * self.model.total_mass();
+        let forces = distribute_weight(&points, &weights, &com, &weight);
+        for (&(l, _), f) in held.iter().zip(&forces) {
+            let mag = f.norm();
+            if mag > r.grip_force_max_n {
+                return Err(Check {
+                    test: FailedTest::GripForce,
+                    detail: format!(
+                        "{} carries {mag:.1} N (limit {:.1} N)",
+                        LIMBS[l], r.grip_force_max_n
+                    ),
+                });
+            }
+            if l < 2 {
+                // The simulator's rule (`hook_excess` over 0.5 N lets go) with the narrower
+                // cone and a fifth of its slip allowance.
+                let theta = (f.z / mag.max(1e-12)).clamp(-1.0, 1.0).acos();
+                let excess = if theta > r.hook_cone_rad {
+                    mag * (theta - r.hook_cone_rad)
+                        .min(std::f64::consts::FRAC_PI_2)
+                        .sin()
+                } else {
+                    0.0
+                };
+                if excess > HOOK_SLIP_N {
+                    return Err(Check {
+                        test: FailedTest::Balance,
+                        detail: format!(
+                            "{} hook force {mag:.2} N at {:.0}° from up (cone {:.0}°)",
+                            LIMBS[l],
+                            theta.to_degrees(),
+                            r.hook_cone_rad.to_degrees()
+                        ),
+                    });
+                }
+            } else if let Some(mu) = r.foot_mu {
+                let ft = f.x.hypot(f.y);
+                if f.z < 0.0 || ft > mu * f.z + 0.05 {
+                    return Err(Check {
+                        test: FailedTest::Balance,
+                        detail: format!(
+                            "{} force ({:.2}, {:.2}, {:.2}) N outside its friction cone",
+                            LIMBS[l], f.x, f.y, f.z
+                        ),
+                    });
+                }
+            }
+        }
+        let mut tau = self
+            .model
+            .gravity_torques_from_poses(&poses, &r.gravity_m_s2);
+        for (&(l, share), f) in held.iter().zip(&forces) {
+            let jac = self
+                .model
+                .jacobian_from_poses(&poses, self.frames[l], &Point3::origin());
+            let j3 = jac.rows(0, 3);
+            // A limb being unloaded for its release near a singular (stretched) posture.
+            let sigma = if share < 1.0 {
+                j3.clone_owned().svd(false, false).singular_values.min()
+            } else {
+                f64::INFINITY
+            };
+            if sigma < MIN_LIMB_SIGMA_M {
+                return Err(Check {
+                    test: FailedTest::Reach,
+                    detail: format!(
+                        "{} near a singular posture (smallest singular value {:.4} m/rad, needs {:.4})",
+                        LIMBS[l], sigma, MIN_LIMB_SIGMA_M
+                    ),
+                });
+            }
+            tau -= j3.transpose() * f;
+        }
+        let tmax = r.torque_max_nm();
+        let (j, worst) =
+            tau.iter().enumerate().fold(
+                (0, 0.0f64),
+                |a, (j, t)| if t.abs() > a.1 { (j, t.abs()) } else { a },
+            );
+        if worst > tmax {
+            return Err(Check {
+                test: FailedTest::Torque,
+                detail: format!(
+                    "joint `{}` needs {worst:.3} N·m (limit {tmax:.3} N·m)",
+                    self.model.dof_names()[j]
+                ),
+            });
+        }
+        Ok(Verdict {
+            forces_n: forces.iter().map(|f| [f.x, f.y, f.z]).collect(),
+            torque_ratio: worst / tmax,
+        })
+    }
+
+    fn targets(&self, pts: &[(usize, Point3<f64>)]) -> Vec<ik::StanceTarget> {
+        pts.iter()
+            .map(|&(l, p)| ik::StanceTarget {
+                link: self.frames[l],
+                point_in_link: Point3::origin(),
+                world_target: p,
+            })
+            .collect()
+    }
+
+    /// Joint angles putting the limbs on `pts` with the base fixed at `base`, from `seed`,
+    /// pulled toward `pref`.
+    pub fn solve_fixed(
+        &self,
+        base: &Isometry3<f64>,
+        pts: &[(usize, Point3<f64>)],
+        seed: &[f64],
+        pref: &[f64],
+    ) -> Option<Vec<f64>> {
+        let req = ik::StanceRequest {
+            targets: self.targets(pts),
+            world_from_root_seed: *base,
+            q_seed: seed.to_vec(),
+            q_preferred: pref.to_vec(),
+            locked_dofs: self.locked.clone(),
+            free_base: false,
+            tolerance_m: IK_TOL_M,
+            max_iterations: self.ik_iterations.get(),
+        };
+        ik::solve_stance(self.model, &req).ok().map(|s| s.q)
+    }
+
+    /// [`Checker::solve_fixed`] with the short iteration cap (candidate poses).
+    pub(super) fn solve_quick(
+        &self,
+        base: &Isometry3<f64>,
+        pts: &[(usize, Point3<f64>)],
+        seed: &[f64],
+        pref: &[f64],
+    ) -> Option<Vec<f64>> {
+        self.ik_iterations.set(STANCE_IK_ITERATIONS);
+        let q = self.solve_fixed(base, pts, seed, pref);
+        self.ik_iterations.set(IK_ITERATIONS);
+        q
+    }
+
+    /// The whole-body pose of a four-contact stance: the base at seeds in front of the holds
+    /// (skipping seeds out of a limb's reach), the limbs solved there, the first pose that
+    /// passes the contact tests (all four loaded).
+    pub fn stance_pose(&self, s: &Stance) -> Result<(Pose, Verdict), Check> {
+        *self.stance_checks.borrow_mut() += 1;
+        let pts: Vec<(usize, Point3<f64>)> = (0..4).map(|l| (l, self.hold(s[l]))).collect();
+        // The base where the posture's limb frames best match the holds.
+        let mut c = Vector3::zeros();
+        for (l, p) in &pts {
+            c += p.coords - self.frame_offsets[*l];
+        }
+        c /= 4.0;
+        let mut last = Check {
+            test: FailedTest::Reach,
+            detail: "no base pose puts the four limbs on their holds".into(),
+        };
+        let wall_y = -self.rules.standoff_m;
+        let facing = climb_robot::stance::facing_wall();
+        let all4: [Held; 4] = [(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)];
+        // The seed nearest the wall that the reach discs allow, for the free-base fallback.
+        let mut first_seed: Option<Isometry3<f64>> = None;
+        let mut clearance_failed: Vec<Pose> = Vec::new();
+        for (k, tilt) in STANCE_TILTS_RAD.iter().enumerate() {
+            let posture = &self.posture;
+            let rot = facing * UnitQuaternion::from_euler_angles(tilt[0], tilt[1], tilt[2]);
+            let turn = rot * facing.inverse();
+            let offsets = self.joint_offsets.map(|o| turn * o);
+            let cap = if k == 0 {
+                STANCE_MAX_TESTED
+            } else {
+                TILT_MAX_TESTED
+            };
+            let mut tested = 0;
+            let seeds = STANCE_SIDE_M
+                .iter()
+                .flat_map(|&dx| STANCE_SEEDS_M.iter().map(move |&(y, z)| (dx, y, z)));
+            for (dx, off_y, dz) in seeds {
+                let mut seed = c;
+                seed.x += dx;
+                seed.y = wall_y - off_y;
+                seed.z += dz;
+                // Out of a limb's reach from this base: no IK needed.
+                if pts
+                    .iter()
+                    .any(|(l, p)| (p.coords - seed - offsets[*l]).norm() > self.reach_m[*l])
+                {
+                    continue;
+                }
+                let base = Isometry3::from_parts(Translation3::from(seed), rot);
+                first_seed.get_or_insert(base);
+                self.ik_iterations.set(STANCE_IK_ITERATIONS);
+                let q = self.solve_fixed(&base, &pts, posture, posture);
+                self.ik_iterations.set(IK_ITERATIONS);
+                let Some(q) = q else {
+                    continue;
+                };
+                let pose = Pose { base, q };
+                match self.test(&pose, &all4) {
+                    Ok(v) => return Ok((pose, v)),
+                    Err(e) => {
+                        if e.test == FailedTest::Clearance
+                            && clearance_failed.len() < CLEARANCE_REPAIR_POSES
+                        {
+                            clearance_failed.push(pose);
+                        }
+                        tested += 1;
+                        if last.test == FailedTest::Reach {
+                            last = e
+                        }
+                        if tested >= cap {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        // No seeded base passed: the poses that failed only by touching the wall, moved out.
+        for pose in &clearance_failed {
+            if let Some(p2) = self.repair_clearance(pose, &pts)
+                && let Ok(v) = self.test(&p2, &all4)
+            {
+                return Ok((p2, v));
+            }
+        }
+        // No seeded base passed: the base solved with the joints (six more unknowns), from
+        // the first seed in reach, then tested as any other pose.
+        if let Some(seed) = first_seed {
+            let req = ik::StanceRequest {
+                targets: self.targets(&pts),
+                world_from_root_seed: seed,
+                q_seed: self.posture.clone(),
+                q_preferred: self.posture.clone(),
+                locked_dofs: self.locked.clone(),
+                free_base: true,
+                tolerance_m: IK_TOL_M,
+                max_iterations: FREE_BASE_IK_ITERATIONS,
+            };
+            if let Ok(st) = ik::solve_stance(self.model, &req) {
+                let mut pose = Pose {
+                    base: st.world_from_root,
+                    q: st.q,
+                };
+                if let Some(p2) = self.repair_clearance(&pose, &pts) {
+                    pose = p2;
+                }
+                match self.test(&pose, &all4) {
+                    Ok(v) => return Ok((pose, v)),
+                    Err(e) => {
+                        if last.test == FailedTest::Reach {
+                            last = e
+                        }
+                    }
+                }
+            }
+        }
+        Err(last)
+    }
+
+    /// Cheap geometric test of a stance: distinct holds, hands above feet, left and right not
+    /// crossed, and one pelvis position (on a 1 cm grid) inside all four reach discs.
+    pub fn prefilter(&self, s: &Stance) -> bool {
+        self.prefilter_span(s, MIN_HAND_FOOT_SPAN_M)
+    }
+
+    /// [`Checker::prefilter`] with the lower hand at least `span` m above the higher foot.
+    pub fn prefilter_span(&self, s: &Stance, span: f64) -> bool {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                if s[i] == s[j] {
+                    return false;
+                }
+            }
+        }
+        let p: Vec<Point3<f64>> = s.iter().map(|&h| self.hold(h)).collect();
+        let min_hand = p[0].z.min(p[1].z);
+        let max_foot = p[2].z.max(p[3].z);
+        if min_hand < max_foot + span {
+            return false;
+        }
+        if p[0].x > p[1].x - 0.02 || p[2].x > p[3].x - 0.02 {
+            return false;
+        }
+        // Pelvis candidates: in the wall plane (x, z), the limb root offsets from the root.
+        let c = (0..4)
+            .map(|l| p[l].coords - self.joint_offsets[l])
+            .sum::<Vector3<f64>>()
+            / 4.0;
+        let reach = |l: usize, x: f64, z: f64| {
+            let o = self.joint_offsets[l];
+            let dx = p[l].x - (x + o.x);
+            let dz = p[l].z - (z + o.z);
+            dx * dx + dz * dz <= (self.reach_m[l] * 0.98).powi(2)
+        };
+        for ix in -10..=10 {
+            for iz in -10..=10 {
+                let (x, z) = (c.x + ix as f64 * 0.01, c.z + iz as f64 * 0.01);
+                if (0..4).all(|l| reach(l, x, z)) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+impl Checker<'_> {
+    /// How far the deepest corner of a link that does not grip comes into the clearance
+    /// margin in front of the wall face, m (≤ 0: clear).
+    pub fn wall_depth_m(&self, pose: &Pose) -> f64 {
+        let Ok(poses) = self.model.link_poses(&pose.base, &pose.q) else {
+            return f64::INFINITY;
+        };
+        self.deepest_link(&poses)
+            .map_or(f64::NEG_INFINITY, |(depth, _)| depth)
+    }
+
+    /// The deepest box corner of a link that does not grip, measured into the clearance
+    /// margin in front of the wall face (m, ≤ 0: clear), and that link's index.
+    fn deepest_link(&self, poses: &[Isometry3<f64>]) -> Option<(f64, usize)> {
+        let mut deepest: Option<(f64, usize)> = None;
+        for (i, link) in self.model.links.iter().enumerate() {
+            if self.engaging.contains(&LinkId(i)) {
+                continue;
+            }
+            for g in &link.collisions {
+                let Shape::Box { size_m } = g.shape else {
+                    continue;
+                };
+                let t = poses[i] * g.link_from_geometry;
+                for k in 0..8 {
+                    let c = Point3::new(
+                        if k & 1 == 0 { -0.5 } else { 0.5 } * size_m.x,
+                        if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
+                        if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
+                    );
+                    let depth = (t * c).y + self.rules.wall_clearance_m;
+                    if deepest.is_none_or(|(d, _)| depth > d) {
+                        deepest = Some((depth, i));
+                    }
+                }
+            }
+        }
+        deepest
+    }
+
+    /// A pose whose links come into the wall's clearance margin, repaired: the base moved
+    /// straight out from the wall by the depth plus [`CLEARANCE_REPAIR_M`] and the limbs
+    /// solved again there (at most [`CLEARANCE_REPAIRS`] times).
+    fn repair_clearance(&self, pose: &Pose, pts: &[(usize, Point3<f64>)]) -> Option<Pose> {
+        let mut pose = pose.clone();
+        for _ in 0..CLEARANCE_REPAIRS {
+            let d = self.wall_depth_m(&pose);
+            if d < 0.0 {
+                return Some(pose);
+            }
+            let mut base = pose.base;
+            base.translation.vector.y -= d + CLEARANCE_REPAIR_M;
+            let q = self.solve_quick(&base, pts, &pose.q, &pose.q)?;
+            pose = Pose { base, q };
+        }
+        (self.wall_depth_m(&pose) < 0.0).then_some(pose)
+    }
+
+    /// World position of a limb frame in a pose.
+    pub fn frame_point(&self, pose: &Pose, limb: usize) -> Point3<f64> {
+        self.model
+            .link_poses(&pose.base, &pose.q)
+            .map(|p| p[self.frames[limb].0] * Point3::origin())
+            .unwrap_or_else(|_| Point3::origin())
+    }
+}

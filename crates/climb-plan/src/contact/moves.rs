@@ -1,0 +1,652 @@
+//! Move feasibility: the motion of one limb from one stance to the next, generated and
+//! checked at every sample.
+
+use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
+
+use super::checker::{Checker, Held, IK_TOL_M, Pose};
+use super::outcome::{Blocked, Check, FailedTest};
+use super::rules::{LIMBS, Stance};
+
+/// Where a free limb goes from its ring before swinging (and comes from onto the new one),
+/// tried in order: (out from the wall, up), m. Straight out by the ring radius (12 mm) plus
+/// the hook first; a foot folded under the hip goes up and out.
+pub const BACK_OFF_M: [(f64, f64); 3] = [(0.025, 0.0), (0.02, 0.012), (0.015, 0.018)];
+/// A swinging limb's frame keeps this far in front of the rings' centre plane, m (ring
+/// radius 12 mm plus its 2.5 mm wire).
+pub const SWING_CLEAR_M: f64 = 0.008;
+/// The swing's midpoint: (extra distance off the wall, distance out to the limb's side), m,
+/// tried in order.
+pub const SWING_MIDS_M: [(f64, f64); 5] = [
+    (0.01, 0.0),
+    (0.01, 0.04),
+    (0.0, 0.07),
+    (0.02, 0.07),
+    (0.0, 0.1),
+];
+/// Samples of a phase are at most this far apart along the free limb's path, m, and in any
+/// joint, rad.
+pub const SAMPLE_STEP_M: f64 = 0.02;
+pub const SAMPLE_STEP_RAD: f64 = 0.15;
+/// Largest change of a joint between two samples of a phase, rad: the samples step
+/// [`SAMPLE_STEP_RAD`] along the seed line, [`ease`]'s steepest slope (1.5) makes that
+/// 0.225 rad; more is a jump to another IK branch with the same limb frames.
+pub const MAX_SAMPLE_JUMP_RAD: f64 = 2.0 * SAMPLE_STEP_RAD;
+/// How far the limb frames may leave their points on the joint-space line between two
+/// poses a phase joins ([`Checker::joins`]), m: the 1.8 mm the grips of executed climbs
+/// engaged off their rings (see [`GRIP_DWELL_S`]), rounded down.
+pub const JOIN_TOL_M: f64 = 0.001;
+/// Joint-space step of [`MoveBuilder::rejoin`], rad: a third of [`SAMPLE_STEP_RAD`], so the
+/// limb frames leave their points by well under [`JOIN_TOL_M`] between projections.
+pub const REJOIN_STEP_RAD: f64 = 0.05;
+/// Waypoints are at most this far apart in time, s.
+pub const MAX_WAYPOINT_DT_S: f64 = 0.1;
+/// Shortest duration of a moving phase, s (the servos lag their setpoints under load).
+pub const MIN_PHASE_S: f64 = 0.4;
+/// Time the free limb waits on its new ring before the grip event, s. The simulator anchors a
+/// grip where the limb is when it engages, so a limb still short of its ring stays off
+/// centre and the body carries the offset into every later move. On a perturbed pegboard
+/// (seed 7) after a fast swing the hand was still 13.3, 7.9 and 6.2 mm short of the ring
+/// 0.3, 0.1 and 0 s before a 0.3 s dwell ended (joint errors decaying from 0.015 to
+/// 0.007 rad, a time constant of about 0.3 s); the offsets of the later grips added up
+/// to a 16.1 mm miss (capture radius 15 mm). With three time constants (and the slower
+/// approach, [`APPROACH_MIN_S`]) the grips of that climb engaged 0.0–1.8 mm off their rings.
+pub const GRIP_DWELL_S: f64 = 0.9;
+/// Shortest duration of the approach onto the new ring, s: twice [`MIN_PHASE_S`], so that
+/// the last millimetres come in slowly and the servos end it with little lag (see
+/// [`GRIP_DWELL_S`]).
+pub const APPROACH_MIN_S: f64 = 0.8;
+/// Margin on the simulator's load ramps, s.
+pub const RAMP_MARGIN_S: f64 = 0.1;
+
+/// Offsets (toward the wall, up) of the base tried for the shift and reach poses, m: nearer
+/// the wall the hooks pull more nearly straight up and the one-hand hang costs less torque.
+pub const BASE_NUDGES_M: [(f64, f64); 7] = [
+    (0.0, 0.0),
+    (0.01, 0.0),
+    (0.02, 0.0),
+    (0.0, 0.02),
+    (0.0, -0.02),
+    (0.01, 0.02),
+    (0.01, -0.02),
+];
+
+/// A sample of a move: time step from the previous one, pose, contacts held.
+#[derive(Debug, Clone)]
+pub(super) struct Sample {
+    pub(super) dt: f64,
+    pub(super) q: Vec<f64>,
+}
+
+/// A checked move: samples (relative times) and its events (relative time, kind).
+#[derive(Debug, Clone)]
+pub struct Move {
+    pub(super) samples: Vec<Sample>,
+    pub(super) release_t: f64,
+    pub(super) grip_t: f64,
+    pub(super) duration: f64,
+}
+
+impl Move {
+    /// The move's joint targets: (time step from the previous sample, q), s and rad, from
+    /// its start pose (not included).
+    pub fn samples(&self) -> impl Iterator<Item = (f64, &[f64])> {
+        self.samples.iter().map(|s| (s.dt, s.q.as_slice()))
+    }
+
+    /// When the moving limb is released and grips its new hold, from the move's start, s.
+    pub fn release_t_s(&self) -> f64 {
+        self.release_t
+    }
+
+    pub fn grip_t_s(&self) -> f64 {
+        self.grip_t
+    }
+
+    /// Length of the move, s.
+    pub fn duration_s(&self) -> f64 {
+        self.duration
+    }
+}
+
+fn ease(s: f64) -> f64 {
+    0.5 - 0.5 * (std::f64::consts::PI * s).cos()
+}
+
+fn lerp_base(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(a.translation.vector.lerp(&b.translation.vector, s)),
+        a.rotation.slerp(&b.rotation, s),
+    )
+}
+
+fn lerp_q(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x + (y - x) * s).collect()
+}
+
+pub(super) fn max_dq(a: &[f64], b: &[f64]) -> f64 {
+    max_dq_at(a, b).1
+}
+
+/// The joint that differs most between `a` and `b`, and by how much, rad.
+fn max_dq_at(a: &[f64], b: &[f64]) -> (usize, f64) {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .enumerate()
+        .fold((0, 0.0), |m, d| if d.1 > m.1 { d } else { m })
+}
+
+struct MoveBuilder<'c, 'a> {
+    c: &'c Checker<'a>,
+    limb: usize,
+    hold: String,
+    base: Isometry3<f64>,
+    q: Vec<f64>,
+    t: f64,
+    samples: Vec<Sample>,
+    /// A limb moving free in joint space (no target) during the phase.
+    free: Option<usize>,
+    /// Shortest duration of the next phases, s ([`MIN_PHASE_S`] but for the approach). A
+    /// longer phase is not sampled more densely: its waypoints between the checked samples
+    /// are interpolated (the checks cost planning time).
+    min_phase_s: f64,
+}
+
+impl MoveBuilder<'_, '_> {
+    fn fail(&self, phase: &str, e: Check) -> Blocked {
+        Blocked {
+            limb: LIMBS[self.limb].into(),
+            hold: self.hold.clone(),
+            phase: phase.into(),
+            test: e.test,
+            detail: e.detail,
+        }
+    }
+
+    /// A phase: the base goes to `base_end`, the joints from the current pose toward
+    /// `q_end` (the seed), the limbs re-solved on `pts(s)` at every sample, the `held`
+    /// contacts tested.
+    #[allow(clippy::too_many_arguments)]
+    fn phase(
+        &mut self,
+        phase: &str,
+        base_end: Isometry3<f64>,
+        q_end: &[f64],
+        path_len_m: f64,
+        pts: &dyn Fn(f64) -> Vec<(usize, Point3<f64>)>,
+        held: &[Held],
+    ) -> Result<(), Blocked> {
+        let (b0, q0) = (self.base, self.q.clone());
+        let n = ((path_len_m / SAMPLE_STEP_M).ceil() as usize)
+            .max((max_dq(&q0, q_end) / SAMPLE_STEP_RAD).ceil() as usize)
+            .max((MIN_PHASE_S / MAX_WAYPOINT_DT_S).ceil() as usize);
+        let speed = self.c.rules.speed_rad_s();
+        for k in 1..=n {
+            let s = ease(k as f64 / n as f64);
+            let base = lerp_base(&b0, &base_end, s);
+            let seed = lerp_q(&q0, q_end, s);
+            // The phase ends on `q_end` itself when the joint-space line from the last sample
+            // keeps the limbs on their holds ([`Checker::joins`]); another IK branch with
+            // the same limb frames is not jumped to: the line between two branches leaves
+            // the holds.
+            let q = if k == n
+                && max_dq(&seed, q_end) == 0.0
+                && self.c.test_ik(&base, &pts(s), q_end)
+                && self.c.joins((&self.base, &self.q), (&base, q_end), &pts(s))
+            {
+                q_end.to_vec()
+            } else {
+                let p = pts(s);
+                self.c
+                    .solve_fixed(&base, &p, &self.q, &seed)
+                    .or_else(|| self.c.solve_fixed(&base, &p, &seed, &seed))
+                    .or_else(|| self.c.solve_fixed(&base, &p, &self.c.posture, &self.q))
+                    .ok_or_else(|| {
+                        self.fail(
+                            phase,
+                            Check {
+                                test: FailedTest::Reach,
+                                detail: format!(
+                                    "IK fails at {:.0} % of the phase ({} to {:.3?}, base at {:.3?})",
+                                    s * 100.0,
+                                    LIMBS[self.limb],
+                                    p.last().map(|x| x.1.coords.as_slice().to_vec()),
+                                    base.translation.vector.as_slice()
+                                ),
+                            },
+                        )
+                    })?
+            };
+            // A sample on another IK branch than the last one: the servos would cross
+            // between them on the joint-space line, which leaves the held rings.
+            let (j, jump) = max_dq_at(&q, &self.q);
+            if jump > MAX_SAMPLE_JUMP_RAD {
+                return Err(self.fail(
+                    phase,
+                    Check {
+                        test: FailedTest::Reach,
+                        detail: format!(
+                            "the IK jumps {jump:.2} rad at `{}` at {:.0} % of the phase (another branch)",
+                            self.c.model.dof_names()[j],
+                            s * 100.0
+                        ),
+                    },
+                ));
+            }
+            let pose = Pose { base, q };
+            if let Some(l) = self.free {
+                let y = self.c.frame_point(&pose, l).y;
+                let limit = -self.c.rules.standoff_m - SWING_CLEAR_M;
+                if y > limit {
+                    return Err(self.fail(
+                        phase,
+                        Check {
+                            test: FailedTest::Clearance,
+                            detail: format!(
+                                "{} passes {:.1} mm from the rings' plane (needs {:.1} mm)",
+                                LIMBS[l],
+                                (-self.c.rules.standoff_m - y) * 1000.0,
+                                SWING_CLEAR_M * 1000.0
+                            ),
+                        },
+                    ));
+                }
+            }
+            self.c.test(&pose, held).map_err(|e| self.fail(phase, e))?;
+            let dt = (self.min_phase_s / n as f64).max(max_dq(&self.q, &pose.q) / speed);
+            self.t += dt;
+            // Waypoints at most MAX_WAYPOINT_DT_S apart (on the linear segment replayed).
+            let parts = (dt / MAX_WAYPOINT_DT_S - 1e-9).ceil().max(1.0) as usize;
+            for j in 1..=parts {
+                self.samples.push(Sample {
+                    dt: dt / parts as f64,
+                    q: lerp_q(&self.q, &pose.q, j as f64 / parts as f64),
+                });
+            }
+            self.base = base;
+            self.q = pose.q;
+        }
+        Ok(())
+    }
+
+    /// From the current pose to `q_end` with the limbs kept on `pts` at the current base (a
+    /// walk in the IK's null space, e.g. the elbow's swivel): joint-space steps of at most
+    /// [`REJOIN_STEP_RAD`], each projected back onto the holds by the IK from its own
+    /// point on the line, the `held` contacts tested; fails where a projection jumps.
+    fn rejoin(
+        &mut self,
+        phase: &str,
+        q_end: &[f64],
+        pts: &[(usize, Point3<f64>)],
+        held: &[Held],
+    ) -> Result<(), Blocked> {
+        let q0 = self.q.clone();
+        let n = (max_dq(&q0, q_end) / REJOIN_STEP_RAD).ceil() as usize;
+        let speed = self.c.rules.speed_rad_s();
+        for k in 1..=n {
+            let line = lerp_q(&q0, q_end, k as f64 / n as f64);
+            let q = if k == n {
+                Some(q_end.to_vec())
+            } else {
+                self.c.solve_fixed(&self.base, pts, &line, &line)
+            };
+            let q = q
+                .filter(|q| max_dq(q, &self.q) <= 2.0 * REJOIN_STEP_RAD)
+                .ok_or_else(|| {
+                    self.fail(
+                        phase,
+                        Check {
+                            test: FailedTest::Reach,
+                            detail: format!(
+                                "the limbs cannot turn into the stance's pose ({:.2} rad away) on their holds",
+                                max_dq(&q0, q_end)
+                            ),
+                        },
+                    )
+                })?;
+            let pose = Pose { base: self.base, q };
+            self.c.test(&pose, held).map_err(|e| self.fail(phase, e))?;
+            let dt = (max_dq(&self.q, &pose.q) / speed).max(MAX_WAYPOINT_DT_S / 4.0);
+            self.t += dt;
+            self.samples.push(Sample {
+                dt,
+                q: pose.q.clone(),
+            });
+            self.q = pose.q;
+        }
+        Ok(())
+    }
+
+    fn hold_still(&mut self, dur: f64) {
+        let n = (dur / MAX_WAYPOINT_DT_S).ceil().max(1.0) as usize;
+        for _ in 0..n {
+            self.t += dur / n as f64;
+            self.samples.push(Sample {
+                dt: dur / n as f64,
+                q: self.q.clone(),
+            });
+        }
+    }
+}
+
+impl Checker<'_> {
+    /// The hover pose of `limb` off the ring at `at`: the first [`BACK_OFF_M`] offset the
+    /// limbs reach with `stay` held and the contact tests pass on `held`.
+    fn hover(
+        &self,
+        base: &Isometry3<f64>,
+        stay: &[(usize, Point3<f64>)],
+        limb: usize,
+        at: Point3<f64>,
+        q: &[f64],
+        held: &[Held],
+    ) -> Result<(Vector3<f64>, Vec<f64>), Check> {
+        let mut last = Check {
+            test: FailedTest::Reach,
+            detail: format!("{} cannot back off its ring", LIMBS[limb]),
+        };
+        for (out, up) in BACK_OFF_M {
+            let d = Vector3::new(0.0, -out, up);
+            let mut pts = stay.to_vec();
+            pts.push((limb, at + d));
+            let Some(q2) = self.solve_quick(base, &pts, q, q) else {
+                continue;
+            };
+            match self.test(
+                &Pose {
+                    base: *base,
+                    q: q2.clone(),
+                },
+                held,
+            ) {
+                Ok(_) => return Ok((d, q2)),
+                Err(e) => last = e,
+            }
+        }
+        Err(last)
+    }
+
+    /// Whether the servos can go from pose `a` to pose `b` (base, joints; `b` solving `pts`,
+    /// `a` the phase's last sample, which solved points as near) on the joint-space line, the
+    /// base moving with it: no joint moves more than [`MAX_SAMPLE_JUMP_RAD`] and the limb
+    /// frames stay within [`JOIN_TOL_M`] of `pts` along it.
+    fn joins(
+        &self,
+        a: (&Isometry3<f64>, &[f64]),
+        b: (&Isometry3<f64>, &[f64]),
+        pts: &[(usize, Point3<f64>)],
+    ) -> bool {
+        max_dq(a.1, b.1) <= MAX_SAMPLE_JUMP_RAD
+            && [0.25, 0.5, 0.75].iter().all(|&s| {
+                let q = lerp_q(a.1, b.1, s);
+                let base = lerp_base(a.0, b.0, s);
+                self.model.link_poses(&base, &q).is_ok_and(|poses| {
+                    pts.iter().all(|(l, p)| {
+                        (poses[self.frames[*l].0] * Point3::origin() - p).norm() <= JOIN_TOL_M
+                    })
+                })
+            })
+    }
+
+    fn test_ik(&self, base: &Isometry3<f64>, pts: &[(usize, Point3<f64>)], q: &[f64]) -> bool {
+        let Ok(poses) = self.model.link_poses(base, q) else {
+            return false;
+        };
+        pts.iter()
+            .all(|(l, p)| (poses[self.frames[*l].0] * Point3::origin() - p).norm() <= IK_TOL_M)
+    }
+
+    /// The move of one limb from stance `a` (pose `pa`) to stance `b` (pose `pb`), checked
+    /// at every sample.
+    pub fn plan_move(&self, a: &Stance, pa: &Pose, b: &Stance, pb: &Pose) -> Result<Move, Blocked> {
+        let limb = (0..4).find(|&l| a[l] != b[l]).expect("stances differ");
+        let others: Vec<usize> = (0..4).filter(|&l| l != limb).collect();
+        let (old, new) = (self.hold(a[limb]), self.hold(b[limb]));
+        let stay: Vec<(usize, Point3<f64>)> =
+            others.iter().map(|&l| (l, self.hold(a[l]))).collect();
+        let with = |p: Point3<f64>| {
+            let mut v = stay.clone();
+            v.push((limb, p));
+            v
+        };
+        let all4: Vec<Held> = (0..4).map(|l| (l, 1.0)).collect();
+        let three: Vec<Held> = (0..4)
+            .map(|l| (l, if l == limb { 0.0 } else { 1.0 }))
+            .collect();
+        let half: Vec<Held> = (0..4)
+            .map(|l| (l, if l == limb { 0.5 } else { 1.0 }))
+            .collect();
+        let held3: Vec<Held> = others.iter().map(|&l| (l, 1.0)).collect();
+        let mut mb = MoveBuilder {
+            c: self,
+            limb,
+            hold: self.holds[b[limb]].id.clone(),
+            base: pa.base,
+            q: pa.q.clone(),
+            t: 0.0,
+            samples: Vec::new(),
+            free: None,
+            min_phase_s: MIN_PHASE_S,
+        };
+        let fail = |phase: &str, test: FailedTest, detail: String| Blocked {
+            limb: LIMBS[limb].into(),
+            hold: self.holds[b[limb]].id.clone(),
+            phase: phase.into(),
+            test,
+            detail,
+        };
+        // 1. The shift pose: a base from which the three others carry the body.
+        let ba = pa.base.translation.vector;
+        let bb = pb.base.translation.vector;
+        let stay_c = stay.iter().map(|(_, p)| p.coords).sum::<Vector3<f64>>() / 3.0;
+        let mut toward = stay_c - ba;
+        toward.y = 0.0;
+        toward.z = 0.0;
+        let mut cands: Vec<Vector3<f64>> = Vec::new();
+        for (dy, dz) in BASE_NUDGES_M {
+            for f in [0.0, 0.3, 0.6] {
+                cands.push(ba + toward * f + Vector3::new(0.0, dy, dz));
+            }
+            cands.push(ba + (bb - ba) * 0.5 + Vector3::new(0.0, dy, dz));
+        }
+        let mut last = Check {
+            test: FailedTest::Reach,
+            detail: "no shift pose".into(),
+        };
+        let mut shift = None;
+        for cand in cands {
+            let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
+            let Some(q) = self.solve_quick(&base, &with(old), &pa.q, &pa.q) else {
+                if last.test == FailedTest::Reach {
+                    last.detail = "the four limbs cannot stay on their holds".into();
+                }
+                continue;
+            };
+            let pose = Pose { base, q };
+            // Unloaded on its ring, and free just off it.
+            let r = self
+                .test(&pose, &three)
+                .and_then(|_| self.test(&pose, &half))
+                .and_then(|_| self.hover(&pose.base, &stay, limb, old, &pose.q, &held3));
+            match r {
+                Ok(h) => {
+                    shift = Some((pose, h));
+                    break;
+                }
+                // The first candidate that reached its holds tells why (the later ones are
+                // farther from the stance pose).
+                Err(e) if last.test == FailedTest::Reach => last = e,
+                Err(_) => {}
+            }
+        }
+        let (shift, (back_old, off_old)) =
+            shift.ok_or_else(|| fail("shift", last.test, last.detail.clone()))?;
+        // 2. The reach pose: the limb on its new ring, unloaded.
+        let bs = shift.base.translation.vector;
+        let mut last = Check {
+            test: FailedTest::Reach,
+            detail: "no reach pose".into(),
+        };
+        let mut reach = None;
+        let mut cands = Vec::new();
+        for (dy, dz) in BASE_NUDGES_M {
+            for f in [0.0, 0.5, 1.0] {
+                cands.push((f, Vector3::new(0.0, dy, dz)));
+            }
+        }
+        for (f, nudge) in cands {
+            let base = Isometry3::from_parts(
+                Translation3::from(bs + (bb - bs) * f + nudge),
+                pa.base.rotation.slerp(&pb.base.rotation, f),
+            );
+            let seed = lerp_q(&shift.q, &pb.q, 0.5 + 0.5 * f);
+            let Some(q) = self.solve_quick(&base, &with(new), &seed, &seed) else {
+                continue;
+            };
+            let pose = Pose { base, q };
+            let r = self
+                .test(&pose, &three)
+                .and_then(|_| self.test(&pose, &half))
+                .and_then(|_| self.hover(&pose.base, &stay, limb, new, &pose.q, &held3));
+            match r {
+                Ok(h) => {
+                    reach = Some((pose, h));
+                    break;
+                }
+                Err(e) if last.test == FailedTest::Reach => last = e,
+                Err(_) => {}
+            }
+        }
+        let (reach, (back_new, off_new)) =
+            reach.ok_or_else(|| fail("approach", last.test, last.detail.clone()))?;
+        // Shift (four contacts loaded), then unload while still.
+        mb.phase("shift", shift.base, &shift.q, 0.0, &|_| with(old), &all4)?;
+        mb.hold_still(self.rules.load_ramp_s + RAMP_MARGIN_S);
+        let release_t = mb.t;
+        // Back off, swing, approach (three contacts).
+        mb.phase(
+            "back off",
+            shift.base,
+            &off_old,
+            back_old.norm(),
+            &|s| with(old + back_old * s),
+            &held3,
+        )?;
+        // The swing: the free limb's joints interpolated between the two hover poses (its
+        // frame checked to stay off the rings' plane), the three others re-solved.
+        // The swing: through a midpoint off the wall, first straight in Cartesian space (the
+        // midpoint also tried out to the limb's side, so the hand passes beside the shoulder),
+        // else with the free limb's joints interpolated; the three others re-solved.
+        let mid_base = lerp_base(&shift.base, &reach.base, 0.5);
+        let (p0, p1) = (old + back_old, new + back_new);
+        let mid_p = Point3::from(p0.coords.lerp(&p1.coords, 0.5));
+        let side = if LIMBS[limb].starts_with('l') {
+            -1.0
+        } else {
+            1.0
+        };
+        let snap = (mb.base, mb.q.clone(), mb.t, mb.samples.len());
+        let mut last = None;
+        let mut done = false;
+        for (out, lateral) in SWING_MIDS_M {
+            let m = mid_p + Vector3::new(side * lateral, -out, 0.0);
+            let seg = |a: Point3<f64>, b: Point3<f64>| {
+                let stay = stay.clone();
+                move |s: f64| {
+                    let mut v = stay.clone();
+                    v.push((limb, a + (b - a) * s));
+                    v
+                }
+            };
+            let Some(qm) = self.solve_fixed(
+                &mid_base,
+                &with(m),
+                &off_old,
+                &lerp_q(&off_old, &off_new, 0.5),
+            ) else {
+                continue;
+            };
+            let r = mb
+                .phase("swing", mid_base, &qm, (m - p0).norm(), &seg(p0, m), &held3)
+                .and_then(|_| {
+                    mb.phase(
+                        "swing",
+                        reach.base,
+                        &off_new,
+                        (p1 - m).norm(),
+                        &seg(m, p1),
+                        &held3,
+                    )
+                });
+            match r {
+                Ok(()) => {
+                    done = true;
+                    break;
+                }
+                Err(e) => {
+                    last.get_or_insert(e);
+                    mb.base = snap.0;
+                    mb.q = snap.1.clone();
+                    mb.t = snap.2;
+                    mb.samples.truncate(snap.3);
+                }
+            }
+        }
+        if !done {
+            let mid_seed = lerp_q(&off_old, &off_new, 0.5);
+            mb.free = Some(limb);
+            let half_len = 0.5 * (new - old).norm();
+            let r = mb
+                .phase(
+                    "swing",
+                    mid_base,
+                    &mid_seed,
+                    half_len,
+                    &|_| stay.clone(),
+                    &held3,
+                )
+                .and_then(|_| {
+                    mb.phase(
+                        "swing",
+                        reach.base,
+                        &off_new,
+                        half_len,
+                        &|_| stay.clone(),
+                        &held3,
+                    )
+                });
+            mb.free = None;
+            if let Err(e) = r {
+                return Err(last.unwrap_or(e));
+            }
+        }
+        mb.min_phase_s = APPROACH_MIN_S;
+        mb.phase(
+            "approach",
+            reach.base,
+            &reach.q,
+            back_new.norm(),
+            &|s| with(new + back_new * (1.0 - s)),
+            &held3,
+        )?;
+        mb.min_phase_s = MIN_PHASE_S;
+        mb.hold_still(GRIP_DWELL_S);
+        let grip_t = mb.t;
+        mb.hold_still(self.rules.load_ramp_s.max(self.rules.hook_seat_s) + RAMP_MARGIN_S);
+        // Settle onto the target stance's pose (four contacts loaded).
+        let all_new: Vec<(usize, Point3<f64>)> = (0..4).map(|l| (l, self.hold(b[l]))).collect();
+        mb.phase("settle", pb.base, &pb.q, 0.0, &|_| all_new.clone(), &all4)?;
+        // The next move starts from the stance's pose: the settle ends on it, walked to on
+        // the holds, not jumped to (on a perturbed pegboard, seed 31, a settle ended with the
+        // right arm raised by its shoulder roll, the stance's pose by its pitch: the servos
+        // crossed the 2.3 rad between them on the joint-space line and tore the hand off its
+        // ring).
+        mb.rejoin("settle", &pb.q, &all_new, &all4)?;
+        Ok(Move {
+            duration: mb.t,
+            samples: mb.samples,
+            release_t,
+            grip_t,
+        })
+    }
+}
