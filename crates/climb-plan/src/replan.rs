@@ -345,16 +345,43 @@ fn regrip(
     ))))
 }
 
-/// [`replan`] on a world's rules and hole pitch (as `contact::plan_world` plans).
+/// [`replan`] under a world's rules and search settings, the ones `contact::plan_world`
+/// plans with.
 pub fn replan_world(
     model: &Model,
     world: &climb_scene::World,
     holds: &[Hold],
     start: &ReplanStart,
 ) -> Result<Result<Replanned, NoReplan>, PlanError> {
-    let sp = SearchParams {
-        hole_pitch_m: world.wall.hole_pitch_m,
-        ..SearchParams::default()
-    };
-    replan(model, holds, &contact::rules_of_world(world), &sp, start)
+    let (rules, sp) = world_settings(world);
+    replan(model, holds, &rules, &sp, start)
+}
+
+/// The contact rules and search settings a re-plan of `world` uses: the first plan's.
+fn world_settings(world: &climb_scene::World) -> (ContactRules, SearchParams) {
+    (
+        contact::rules_of_world(world),
+        SearchParams::from_world(world),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_replan_searches_under_the_first_plans_settings() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut scene = climb_scene::Scene::from_file(root.join("scenes/pegboard.toml")).unwrap();
+        scene.planning.max_rise_mm = 80.0;
+        scene.planning.right_hand_goal = true;
+        let world = climb_scene::World::from_scene(&scene);
+        let first = SearchParams::from_world(&world);
+        assert_eq!(first.max_rise_m, Some(0.08));
+        assert!(first.right_hand_goal);
+        assert_eq!(first.hole_pitch_m, world.wall.hole_pitch_m);
+        let (rules, sp) = world_settings(&world);
+        assert_eq!(sp, first);
+        assert_eq!(rules, contact::rules_of_world(&world));
+    }
 }

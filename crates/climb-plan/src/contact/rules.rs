@@ -167,6 +167,20 @@ impl Default for SearchParams {
     }
 }
 
+impl SearchParams {
+    /// The search settings of a validated world: its hole pitch, rise limit and goal
+    /// (`planning.max_rise_mm`, `planning.right_hand_goal`), the rest the defaults. The first
+    /// plan and every re-plan of a world search with these.
+    pub fn from_world(world: &climb_scene::World) -> SearchParams {
+        SearchParams {
+            hole_pitch_m: world.wall.hole_pitch_m,
+            max_rise_m: world.planning.max_rise_m,
+            right_hand_goal: world.planning.right_hand_goal,
+            ..SearchParams::default()
+        }
+    }
+}
+
 /// The holds of a scene as the contact planner sees them.
 pub fn scene_holds(scene: &Scene) -> Vec<Hold> {
     scene

@@ -45,25 +45,18 @@ pub fn plan_world(model: &Model, world: &climb_scene::World) -> Result<ContactPl
             p: h.world_m,
         })
         .collect();
-    let sp = SearchParams {
-        hole_pitch_m: world.wall.hole_pitch_m,
-        max_rise_m: world.planning.max_rise_m,
-        right_hand_goal: world.planning.right_hand_goal,
-        ..SearchParams::default()
-    };
-    plan(model, &holds, &rules_of_world(world), &sp)
+    plan(
+        model,
+        &holds,
+        &rules_of_world(world),
+        &SearchParams::from_world(world),
+    )
 }
 
 /// Plan a climb on a scene's holds with the scene's rules.
 pub fn plan_scene(model: &Model, scene: &Scene) -> Result<ContactPlan, ContactError> {
     let holds = scene_holds(scene);
-    let sp = SearchParams {
-        hole_pitch_m: scene.wall.hole_pitch_mm / 1000.0,
-        max_rise_m: (scene.planning.max_rise_mm > 0.0)
-            .then_some(scene.planning.max_rise_mm / 1000.0),
-        right_hand_goal: scene.planning.right_hand_goal,
-        ..SearchParams::default()
-    };
+    let sp = SearchParams::from_world(&climb_scene::World::from_scene(scene));
     plan(model, &holds, &ContactRules::from_scene(scene), &sp)
 }
 
