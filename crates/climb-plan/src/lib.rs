@@ -23,6 +23,53 @@ use climb_scene::{Equilibrium, Motion, Planner, World};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+/// A linear trajectory over every joint of `model`, in model order.
+pub(crate) fn linear_trajectory(
+    model: &climb_model::Model,
+    waypoints: Vec<climb_scene::trajectory::Waypoint>,
+    events: Vec<climb_scene::trajectory::Event>,
+) -> Trajectory {
+    Trajectory {
+        joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
+        interpolation: climb_scene::trajectory::Interpolation::Linear,
+        waypoints,
+        events,
+        source: None,
+    }
+}
+
+/// The eight world corners of every box collision shape of `model`'s links at link `poses`,
+/// each with its link's index, the links in `skip` left out.
+pub(crate) fn box_corners<'a>(
+    model: &'a climb_model::Model,
+    poses: &'a [climb_model::nalgebra::Isometry3<f64>],
+    skip: &'a [climb_model::LinkId],
+) -> impl Iterator<Item = (usize, climb_model::nalgebra::Point3<f64>)> + 'a {
+    use climb_model::nalgebra::Point3;
+    let boxes = model
+        .links
+        .iter()
+        .enumerate()
+        .filter(move |(i, _)| !skip.contains(&climb_model::LinkId(*i)))
+        .flat_map(|(i, link)| {
+            link.collisions.iter().filter_map(move |g| match g.shape {
+                climb_model::Shape::Box { size_m } => Some((i, g.link_from_geometry, size_m)),
+                _ => None,
+            })
+        });
+    boxes.flat_map(move |(i, link_from_geometry, size_m)| {
+        let t = poses[i] * link_from_geometry;
+        (0..8).map(move |k| {
+            let c = Point3::new(
+                if k & 1 == 0 { -0.5 } else { 0.5 } * size_m.x,
+                if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
+                if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
+            );
+            (i, t * c)
+        })
+    })
+}
+
 /// The world's holds as RHSA sees them: ids and wall mm (the dissertation's units).
 pub fn wall_holds(world: &World) -> Vec<rhsa::WallHold> {
     world

@@ -156,49 +156,8 @@ fn from_stance(
             start.top_row.join(", ")
         ))));
     }
-    let t0 = start.t_s;
-    let mut waypoints = vec![Waypoint {
-        t_s: round_us(t0),
-        q_rad: start.q.clone(),
-    }];
-    let mut events = Vec::new();
-    let mut t = t0;
-    let mut regrip = None;
-    let mut moves = plan.stances.len().saturating_sub(1);
-    match lead {
-        Some(lead) => {
-            for (dt, q) in &lead.samples {
-                t += dt;
-                waypoints.push(Waypoint {
-                    t_s: round_us(t),
-                    q_rad: q.clone(),
-                });
-            }
-            events.push(Event {
-                t_s: round_us(t0 + lead.grip_t_s),
-                kind: EventKind::Grip,
-                limb: LIMBS[lead.limb].into(),
-                hold: Some(holds[s[lead.limb]].id.clone()),
-            });
-            regrip = Some((LIMBS[lead.limb].to_string(), holds[s[lead.limb]].id.clone()));
-            moves += 1;
-        }
-        None => {
-            // Blend onto the stance's pose at the planner's joint speed.
-            let first = &plan.trajectory.waypoints[0].q_rad;
-            let dq = start
-                .q
-                .iter()
-                .zip(first)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            t += (dq / rules.speed_rad_s()).max(BLEND_MIN_S);
-            waypoints.push(Waypoint {
-                t_s: round_us(t),
-                q_rad: first.clone(),
-            });
-        }
-    }
+    let (mut waypoints, mut events, t, regrip) = lead_in(start, holds, rules, &s, lead, &plan);
+    let moves = plan.stances.len().saturating_sub(1) + usize::from(regrip.is_some());
     let last = waypoints.last().map_or(t, |w| w.t_s);
     for w in &plan.trajectory.waypoints {
         let tw = round_us(t + w.t_s);
@@ -223,9 +182,7 @@ fn from_stance(
             route.push(h.clone());
         }
     }
-    let stance = (0..4)
-        .map(|l| (LIMBS[l].to_string(), holds[s[l]].id.clone()))
-        .collect();
+    let stance = contact::hold_ids(holds, &s);
     Ok(Ok(Replanned {
         trajectory: Trajectory {
             joints: plan.trajectory.joints.clone(),
@@ -240,6 +197,64 @@ fn from_stance(
         limb_moves: moves,
         plan,
     }))
+}
+
+/// A lead-in's waypoints and events, the time the plan starts at, and the re-grip.
+type LeadIn = (Vec<Waypoint>, Vec<Event>, f64, Option<(String, String)>);
+
+/// The motion from the state onto the new plan's start: the re-grip move `lead` when there
+/// is one, else a blend onto the plan's first pose at its joint speed. Its waypoints and
+/// events in simulated time, the time the plan starts at, and the re-grip (limb, hold).
+fn lead_in(
+    start: &ReplanStart,
+    holds: &[Hold],
+    rules: &ContactRules,
+    s: &Stance,
+    lead: Option<Lead>,
+    plan: &ContactPlan,
+) -> LeadIn {
+    let t0 = start.t_s;
+    let mut waypoints = vec![Waypoint {
+        t_s: round_us(t0),
+        q_rad: start.q.clone(),
+    }];
+    let mut events = Vec::new();
+    let mut t = t0;
+    let mut regrip = None;
+    match lead {
+        Some(lead) => {
+            for (dt, q) in &lead.samples {
+                t += dt;
+                waypoints.push(Waypoint {
+                    t_s: round_us(t),
+                    q_rad: q.clone(),
+                });
+            }
+            events.push(Event {
+                t_s: round_us(t0 + lead.grip_t_s),
+                kind: EventKind::Grip,
+                limb: LIMBS[lead.limb].into(),
+                hold: Some(holds[s[lead.limb]].id.clone()),
+            });
+            regrip = Some((LIMBS[lead.limb].to_string(), holds[s[lead.limb]].id.clone()));
+        }
+        None => {
+            // Blend onto the stance's pose at the planner's joint speed.
+            let first = &plan.trajectory.waypoints[0].q_rad;
+            let dq = start
+                .q
+                .iter()
+                .zip(first)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            t += (dq / rules.speed_rad_s()).max(BLEND_MIN_S);
+            waypoints.push(Waypoint {
+                t_s: round_us(t),
+                q_rad: first.clone(),
+            });
+        }
+    }
+    (waypoints, events, t, regrip)
 }
 
 /// A checked move of the free limb onto a hold, before the new plan.

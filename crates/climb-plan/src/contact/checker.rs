@@ -1,7 +1,7 @@
 //! Stance feasibility: the robot's IK over the holds and the contact tests of a pose.
 
 use climb_model::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use climb_model::{LinkId, Model, Shape, ik};
+use climb_model::{LinkId, Model, ik};
 use std::cell::RefCell;
 
 use super::outcome::{Check, ContactError, FailedTest};
@@ -252,7 +252,19 @@ impl<'a> Checker<'a> {
             .collect();
         let weight = r.gravity_m_s2 * self.model.total_mass();
         let forces = distribute_weight(&points, &weights, &com, &weight);
-        for (&(l, _), f) in held.iter().zip(&forces) {
+        self.check_forces(held, &forces)?;
+        let torque_ratio = self.check_torques(&poses, held, &forces)?;
+        Ok(Verdict {
+            forces_n: forces.iter().map(|f| [f.x, f.y, f.z]).collect(),
+            torque_ratio,
+        })
+    }
+
+    /// The force tests of the `held` contacts' planned `forces`: every grip below the force
+    /// limit, every hook's force inside its cone, every foot's inside its friction cone.
+    fn check_forces(&self, held: &[Held], forces: &[Vector3<f64>]) -> Result<(), Check> {
+        let r = &self.rules;
+        for (&(l, _), f) in held.iter().zip(forces) {
             let mag = f.norm();
             if mag > r.grip_force_max_n {
                 return Err(Check {
@@ -298,13 +310,26 @@ impl<'a> Checker<'a> {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The servo torques `τ = G − ΣJᵀf` of a pose (link `poses`) with the `held` contacts'
+    /// `forces`, tested against the torque–speed line's margin and, for a limb being
+    /// unloaded, its distance from a singular posture; the largest torque over its limit.
+    fn check_torques(
+        &self,
+        poses: &[Isometry3<f64>],
+        held: &[Held],
+        forces: &[Vector3<f64>],
+    ) -> Result<f64, Check> {
+        let r = &self.rules;
         let mut tau = self
             .model
-            .gravity_torques_from_poses(&poses, &r.gravity_m_s2);
-        for (&(l, share), f) in held.iter().zip(&forces) {
+            .gravity_torques_from_poses(poses, &r.gravity_m_s2);
+        for (&(l, share), f) in held.iter().zip(forces) {
             let jac = self
                 .model
-                .jacobian_from_poses(&poses, self.frames[l], &Point3::origin());
+                .jacobian_from_poses(poses, self.frames[l], &Point3::origin());
             let j3 = jac.rows(0, 3);
             // A limb being unloaded for its release near a singular (stretched) posture.
             let sigma = if share < 1.0 {
@@ -338,10 +363,7 @@ impl<'a> Checker<'a> {
                 ),
             });
         }
-        Ok(Verdict {
-            forces_n: forces.iter().map(|f| [f.x, f.y, f.z]).collect(),
-            torque_ratio: worst / tmax,
-        })
+        Ok(worst / tmax)
     }
 
     fn targets(&self, pts: &[(usize, Point3<f64>)]) -> Vec<ik::StanceTarget> {
@@ -363,17 +385,31 @@ impl<'a> Checker<'a> {
         seed: &[f64],
         pref: &[f64],
     ) -> Option<Vec<f64>> {
-        let req = ik::StanceRequest {
+        let req = self.request(base, pts, seed, pref, false, self.ik_iterations.get());
+        ik::solve_stance(self.model, &req).ok().map(|s| s.q)
+    }
+
+    /// The IK request putting the limbs on `pts` from base `base` and joint angles `seed`,
+    /// pulled toward `pref`, the base fixed or free.
+    fn request(
+        &self,
+        base: &Isometry3<f64>,
+        pts: &[(usize, Point3<f64>)],
+        seed: &[f64],
+        pref: &[f64],
+        free_base: bool,
+        max_iterations: usize,
+    ) -> ik::StanceRequest {
+        ik::StanceRequest {
             targets: self.targets(pts),
             world_from_root_seed: *base,
             q_seed: seed.to_vec(),
             q_preferred: pref.to_vec(),
             locked_dofs: self.locked.clone(),
-            free_base: false,
+            free_base,
             tolerance_m: IK_TOL_M,
-            max_iterations: self.ik_iterations.get(),
-        };
-        ik::solve_stance(self.model, &req).ok().map(|s| s.q)
+            max_iterations,
+        }
     }
 
     /// [`Checker::solve_fixed`] with the short iteration cap (candidate poses).
@@ -477,35 +513,35 @@ impl<'a> Checker<'a> {
         // No seeded base passed: the base solved with the joints (six more unknowns), from
         // the first seed in reach, then tested as any other pose.
         if let Some(seed) = first_seed {
-            let req = ik::StanceRequest {
-                targets: self.targets(&pts),
-                world_from_root_seed: seed,
-                q_seed: self.posture.clone(),
-                q_preferred: self.posture.clone(),
-                locked_dofs: self.locked.clone(),
-                free_base: true,
-                tolerance_m: IK_TOL_M,
-                max_iterations: FREE_BASE_IK_ITERATIONS,
-            };
-            if let Ok(st) = ik::solve_stance(self.model, &req) {
-                let mut pose = Pose {
-                    base: st.world_from_root,
-                    q: st.q,
-                };
-                if let Some(p2) = self.repair_clearance(&pose, &pts) {
-                    pose = p2;
-                }
-                match self.test(&pose, &all4) {
-                    Ok(v) => return Ok((pose, v)),
-                    Err(e) => {
-                        if last.test == FailedTest::Reach {
-                            last = e
-                        }
-                    }
-                }
+            match self.free_base_stance(seed, &pts) {
+                Some(Ok(found)) => return Ok(found),
+                Some(Err(e)) if last.test == FailedTest::Reach => last = e,
+                _ => {}
             }
         }
         Err(last)
+    }
+
+    /// A stance's pose with the base solved with the joints (six more unknowns) from `seed`,
+    /// moved out of the wall if it touches it, and its contact tests (all four loaded);
+    /// `None` when the IK fails.
+    fn free_base_stance(
+        &self,
+        seed: Isometry3<f64>,
+        pts: &[(usize, Point3<f64>)],
+    ) -> Option<Result<(Pose, Verdict), Check>> {
+        let (posture, n) = (&self.posture, FREE_BASE_IK_ITERATIONS);
+        let req = self.request(&seed, pts, posture, posture, true, n);
+        let st = ik::solve_stance(self.model, &req).ok()?;
+        let mut pose = Pose {
+            base: st.world_from_root,
+            q: st.q,
+        };
+        if let Some(p2) = self.repair_clearance(&pose, pts) {
+            pose = p2;
+        }
+        let all4: [Held; 4] = [(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)];
+        Some(self.test(&pose, &all4).map(|v| (pose, v)))
     }
 
     /// Cheap geometric test of a stance: distinct holds, hands above feet, left and right not
@@ -570,26 +606,10 @@ impl Checker<'_> {
     /// margin in front of the wall face (m, ≤ 0: clear), and that link's index.
     fn deepest_link(&self, poses: &[Isometry3<f64>]) -> Option<(f64, usize)> {
         let mut deepest: Option<(f64, usize)> = None;
-        for (i, link) in self.model.links.iter().enumerate() {
-            if self.engaging.contains(&LinkId(i)) {
-                continue;
-            }
-            for g in &link.collisions {
-                let Shape::Box { size_m } = g.shape else {
-                    continue;
-                };
-                let t = poses[i] * g.link_from_geometry;
-                for k in 0..8 {
-                    let c = Point3::new(
-                        if k & 1 == 0 { -0.5 } else { 0.5 } * size_m.x,
-                        if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
-                        if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
-                    );
-                    let depth = (t * c).y + self.rules.wall_clearance_m;
-                    if deepest.is_none_or(|(d, _)| depth > d) {
-                        deepest = Some((depth, i));
-                    }
-                }
+        for (i, c) in crate::box_corners(self.model, poses, &self.engaging) {
+            let depth = c.y + self.rules.wall_clearance_m;
+            if deepest.is_none_or(|(d, _)| depth > d) {
+                deepest = Some((depth, i));
             }
         }
         deepest

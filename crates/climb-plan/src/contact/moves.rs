@@ -234,24 +234,7 @@ impl MoveBuilder<'_, '_> {
                 ));
             }
             let pose = Pose { base, q };
-            if let Some(l) = self.free {
-                let y = self.c.frame_point(&pose, l).y;
-                let limit = -self.c.rules.standoff_m - SWING_CLEAR_M;
-                if y > limit {
-                    return Err(self.fail(
-                        phase,
-                        Check {
-                            test: FailedTest::Clearance,
-                            detail: format!(
-                                "{} passes {:.1} mm from the rings' plane (needs {:.1} mm)",
-                                LIMBS[l],
-                                (-self.c.rules.standoff_m - y) * 1000.0,
-                                SWING_CLEAR_M * 1000.0
-                            ),
-                        },
-                    ));
-                }
-            }
+            self.check_swing_clear(phase, &pose)?;
             self.c.test(&pose, held).map_err(|e| self.fail(phase, e))?;
             let dt = (self.min_phase_s / n as f64).max(max_dq(&self.q, &pose.q) / speed);
             self.t += dt;
@@ -315,6 +298,91 @@ impl MoveBuilder<'_, '_> {
             self.q = pose.q;
         }
         Ok(())
+    }
+
+    /// The free limb, if one moves free, keeps [`SWING_CLEAR_M`] in front of the rings'
+    /// plane at `pose`.
+    fn check_swing_clear(&self, phase: &str, pose: &Pose) -> Result<(), Blocked> {
+        let Some(l) = self.free else {
+            return Ok(());
+        };
+        let y = self.c.frame_point(pose, l).y;
+        let limit = -self.c.rules.standoff_m - SWING_CLEAR_M;
+        if y > limit {
+            return Err(self.fail(
+                phase,
+                Check {
+                    test: FailedTest::Clearance,
+                    detail: format!(
+                        "{} passes {:.1} mm from the rings' plane (needs {:.1} mm)",
+                        LIMBS[l],
+                        (-self.c.rules.standoff_m - y) * 1000.0,
+                        SWING_CLEAR_M * 1000.0
+                    ),
+                },
+            ));
+        }
+        Ok(())
+    }
+
+    /// The swing from the shift's hover pose to the reach's: through a midpoint off the wall,
+    /// first straight in Cartesian space (the midpoint also tried out to the limb's side, so
+    /// the hand passes beside the shoulder), else with the free limb's joints interpolated
+    /// (its frame checked to stay off the rings' plane); the three others re-solved.
+    fn swing(&mut self, ml: &MovingLimb, from: &Unloaded, to: &Unloaded) -> Result<(), Blocked> {
+        let mid_base = lerp_base(&from.pose.base, &to.pose.base, 0.5);
+        let (p0, p1) = (from.ring + from.back, to.ring + to.back);
+        let mid_p = Point3::from(p0.coords.lerp(&p1.coords, 0.5));
+        let side = if LIMBS[ml.limb].starts_with('l') {
+            -1.0
+        } else {
+            1.0
+        };
+        let snap = (self.base, self.q.clone(), self.t, self.samples.len());
+        let mut last = None;
+        for (out, lateral) in SWING_MIDS_M {
+            let m = mid_p + Vector3::new(side * lateral, -out, 0.0);
+            let mid_seed = lerp_q(&from.off, &to.off, 0.5);
+            let Some(qm) = self
+                .c
+                .solve_fixed(&mid_base, &ml.with(m), &from.off, &mid_seed)
+            else {
+                continue;
+            };
+            let (d0, d1) = ((m - p0).norm(), (p1 - m).norm());
+            let r = self
+                .phase(
+                    "swing",
+                    mid_base,
+                    &qm,
+                    d0,
+                    &|s| ml.with(p0 + (m - p0) * s),
+                    &ml.held3,
+                )
+                .and_then(|_| {
+                    let seg = |s: f64| ml.with(m + (p1 - m) * s);
+                    self.phase("swing", to.pose.base, &to.off, d1, &seg, &ml.held3)
+                });
+            match r {
+                Ok(()) => return Ok(()),
+                Err(e) => {
+                    last.get_or_insert(e);
+                    self.base = snap.0;
+                    self.q = snap.1.clone();
+                    self.t = snap.2;
+                    self.samples.truncate(snap.3);
+                }
+            }
+        }
+        let mid_seed = lerp_q(&from.off, &to.off, 0.5);
+        self.free = Some(ml.limb);
+        let half_len = 0.5 * (to.ring - from.ring).norm();
+        let stay = |_: f64| ml.stay.clone();
+        let r = self
+            .phase("swing", mid_base, &mid_seed, half_len, &stay, &ml.held3)
+            .and_then(|_| self.phase("swing", to.pose.base, &to.off, half_len, &stay, &ml.held3));
+        self.free = None;
+        r.map_err(|e| last.unwrap_or(e))
     }
 
     fn hold_still(&mut self, dur: f64) {
@@ -400,23 +468,9 @@ impl Checker<'_> {
     /// at every sample.
     pub fn plan_move(&self, a: &Stance, pa: &Pose, b: &Stance, pb: &Pose) -> Result<Move, Blocked> {
         let limb = (0..4).find(|&l| a[l] != b[l]).expect("stances differ");
-        let others: Vec<usize> = (0..4).filter(|&l| l != limb).collect();
+        let ml = MovingLimb::new(self, a, limb);
         let (old, new) = (self.hold(a[limb]), self.hold(b[limb]));
-        let stay: Vec<(usize, Point3<f64>)> =
-            others.iter().map(|&l| (l, self.hold(a[l]))).collect();
-        let with = |p: Point3<f64>| {
-            let mut v = stay.clone();
-            v.push((limb, p));
-            v
-        };
         let all4: Vec<Held> = (0..4).map(|l| (l, 1.0)).collect();
-        let three: Vec<Held> = (0..4)
-            .map(|l| (l, if l == limb { 0.0 } else { 1.0 }))
-            .collect();
-        let half: Vec<Held> = (0..4)
-            .map(|l| (l, if l == limb { 0.5 } else { 1.0 }))
-            .collect();
-        let held3: Vec<Held> = others.iter().map(|&l| (l, 1.0)).collect();
         let mut mb = MoveBuilder {
             c: self,
             limb,
@@ -428,206 +482,40 @@ impl Checker<'_> {
             free: None,
             min_phase_s: MIN_PHASE_S,
         };
-        let fail = |phase: &str, test: FailedTest, detail: String| Blocked {
-            limb: LIMBS[limb].into(),
-            hold: self.holds[b[limb]].id.clone(),
-            phase: phase.into(),
-            test,
-            detail,
-        };
         // 1. The shift pose: a base from which the three others carry the body.
-        let ba = pa.base.translation.vector;
-        let bb = pb.base.translation.vector;
-        let stay_c = stay.iter().map(|(_, p)| p.coords).sum::<Vector3<f64>>() / 3.0;
-        let mut toward = stay_c - ba;
-        toward.y = 0.0;
-        toward.z = 0.0;
-        let mut cands: Vec<Vector3<f64>> = Vec::new();
-        for (dy, dz) in BASE_NUDGES_M {
-            for f in [0.0, 0.3, 0.6] {
-                cands.push(ba + toward * f + Vector3::new(0.0, dy, dz));
-            }
-            cands.push(ba + (bb - ba) * 0.5 + Vector3::new(0.0, dy, dz));
-        }
-        let mut last = Check {
-            test: FailedTest::Reach,
-            detail: "no shift pose".into(),
-        };
-        let mut shift = None;
-        for cand in cands {
-            let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
-            let Some(q) = self.solve_quick(&base, &with(old), &pa.q, &pa.q) else {
-                if last.test == FailedTest::Reach {
-                    last.detail = "the four limbs cannot stay on their holds".into();
-                }
-                continue;
-            };
-            let pose = Pose { base, q };
-            // Unloaded on its ring, and free just off it.
-            let r = self
-                .test(&pose, &three)
-                .and_then(|_| self.test(&pose, &half))
-                .and_then(|_| self.hover(&pose.base, &stay, limb, old, &pose.q, &held3));
-            match r {
-                Ok(h) => {
-                    shift = Some((pose, h));
-                    break;
-                }
-                // The first candidate that reached its holds tells why (the later ones are
-                // farther from the stance pose).
-                Err(e) if last.test == FailedTest::Reach => last = e,
-                Err(_) => {}
-            }
-        }
-        let (shift, (back_old, off_old)) =
-            shift.ok_or_else(|| fail("shift", last.test, last.detail.clone()))?;
+        let shift = self
+            .shift_pose(&ml, pa, pb, old)
+            .map_err(|e| mb.fail("shift", e))?;
         // 2. The reach pose: the limb on its new ring, unloaded.
-        let bs = shift.base.translation.vector;
-        let mut last = Check {
-            test: FailedTest::Reach,
-            detail: "no reach pose".into(),
-        };
-        let mut reach = None;
-        let mut cands = Vec::new();
-        for (dy, dz) in BASE_NUDGES_M {
-            for f in [0.0, 0.5, 1.0] {
-                cands.push((f, Vector3::new(0.0, dy, dz)));
-            }
-        }
-        for (f, nudge) in cands {
-            let base = Isometry3::from_parts(
-                Translation3::from(bs + (bb - bs) * f + nudge),
-                pa.base.rotation.slerp(&pb.base.rotation, f),
-            );
-            let seed = lerp_q(&shift.q, &pb.q, 0.5 + 0.5 * f);
-            let Some(q) = self.solve_quick(&base, &with(new), &seed, &seed) else {
-                continue;
-            };
-            let pose = Pose { base, q };
-            let r = self
-                .test(&pose, &three)
-                .and_then(|_| self.test(&pose, &half))
-                .and_then(|_| self.hover(&pose.base, &stay, limb, new, &pose.q, &held3));
-            match r {
-                Ok(h) => {
-                    reach = Some((pose, h));
-                    break;
-                }
-                Err(e) if last.test == FailedTest::Reach => last = e,
-                Err(_) => {}
-            }
-        }
-        let (reach, (back_new, off_new)) =
-            reach.ok_or_else(|| fail("approach", last.test, last.detail.clone()))?;
+        let reach = self
+            .reach_pose(&ml, pa, pb, &shift.pose, new)
+            .map_err(|e| mb.fail("approach", e))?;
         // Shift (four contacts loaded), then unload while still.
-        mb.phase("shift", shift.base, &shift.q, 0.0, &|_| with(old), &all4)?;
+        let (sb, back_old) = (shift.pose.base, shift.back);
+        mb.phase("shift", sb, &shift.pose.q, 0.0, &|_| ml.with(old), &all4)?;
         mb.hold_still(self.rules.load_ramp_s + RAMP_MARGIN_S);
         let release_t = mb.t;
         // Back off, swing, approach (three contacts).
+        let off_old = &shift.off;
+        let len = back_old.norm();
         mb.phase(
             "back off",
-            shift.base,
-            &off_old,
-            back_old.norm(),
-            &|s| with(old + back_old * s),
-            &held3,
+            sb,
+            off_old,
+            len,
+            &|s| ml.with(old + back_old * s),
+            &ml.held3,
         )?;
-        // The swing: the free limb's joints interpolated between the two hover poses (its
-        // frame checked to stay off the rings' plane), the three others re-solved.
-        // The swing: through a midpoint off the wall, first straight in Cartesian space (the
-        // midpoint also tried out to the limb's side, so the hand passes beside the shoulder),
-        // else with the free limb's joints interpolated; the three others re-solved.
-        let mid_base = lerp_base(&shift.base, &reach.base, 0.5);
-        let (p0, p1) = (old + back_old, new + back_new);
-        let mid_p = Point3::from(p0.coords.lerp(&p1.coords, 0.5));
-        let side = if LIMBS[limb].starts_with('l') {
-            -1.0
-        } else {
-            1.0
-        };
-        let snap = (mb.base, mb.q.clone(), mb.t, mb.samples.len());
-        let mut last = None;
-        let mut done = false;
-        for (out, lateral) in SWING_MIDS_M {
-            let m = mid_p + Vector3::new(side * lateral, -out, 0.0);
-            let seg = |a: Point3<f64>, b: Point3<f64>| {
-                let stay = stay.clone();
-                move |s: f64| {
-                    let mut v = stay.clone();
-                    v.push((limb, a + (b - a) * s));
-                    v
-                }
-            };
-            let Some(qm) = self.solve_fixed(
-                &mid_base,
-                &with(m),
-                &off_old,
-                &lerp_q(&off_old, &off_new, 0.5),
-            ) else {
-                continue;
-            };
-            let r = mb
-                .phase("swing", mid_base, &qm, (m - p0).norm(), &seg(p0, m), &held3)
-                .and_then(|_| {
-                    mb.phase(
-                        "swing",
-                        reach.base,
-                        &off_new,
-                        (p1 - m).norm(),
-                        &seg(m, p1),
-                        &held3,
-                    )
-                });
-            match r {
-                Ok(()) => {
-                    done = true;
-                    break;
-                }
-                Err(e) => {
-                    last.get_or_insert(e);
-                    mb.base = snap.0;
-                    mb.q = snap.1.clone();
-                    mb.t = snap.2;
-                    mb.samples.truncate(snap.3);
-                }
-            }
-        }
-        if !done {
-            let mid_seed = lerp_q(&off_old, &off_new, 0.5);
-            mb.free = Some(limb);
-            let half_len = 0.5 * (new - old).norm();
-            let r = mb
-                .phase(
-                    "swing",
-                    mid_base,
-                    &mid_seed,
-                    half_len,
-                    &|_| stay.clone(),
-                    &held3,
-                )
-                .and_then(|_| {
-                    mb.phase(
-                        "swing",
-                        reach.base,
-                        &off_new,
-                        half_len,
-                        &|_| stay.clone(),
-                        &held3,
-                    )
-                });
-            mb.free = None;
-            if let Err(e) = r {
-                return Err(last.unwrap_or(e));
-            }
-        }
+        mb.swing(&ml, &shift, &reach)?;
         mb.min_phase_s = APPROACH_MIN_S;
+        let back_new = reach.back;
         mb.phase(
             "approach",
-            reach.base,
-            &reach.q,
+            reach.pose.base,
+            &reach.pose.q,
             back_new.norm(),
-            &|s| with(new + back_new * (1.0 - s)),
-            &held3,
+            &|s| ml.with(new + back_new * (1.0 - s)),
+            &ml.held3,
         )?;
         mb.min_phase_s = MIN_PHASE_S;
         mb.hold_still(GRIP_DWELL_S);
@@ -649,4 +537,160 @@ impl Checker<'_> {
             grip_t,
         })
     }
+
+    /// The shift pose of a move: the first base (nudged from the stance's, toward the three
+    /// staying holds, or halfway to the next stance's) from which the limb on `old` can be
+    /// unloaded and backed off.
+    fn shift_pose(
+        &self,
+        ml: &MovingLimb,
+        pa: &Pose,
+        pb: &Pose,
+        old: Point3<f64>,
+    ) -> Result<Unloaded, Check> {
+        let ba = pa.base.translation.vector;
+        let bb = pb.base.translation.vector;
+        let stay_c = ml.stay.iter().map(|(_, p)| p.coords).sum::<Vector3<f64>>() / 3.0;
+        let mut toward = stay_c - ba;
+        toward.y = 0.0;
+        toward.z = 0.0;
+        let mut cands: Vec<Vector3<f64>> = Vec::new();
+        for (dy, dz) in BASE_NUDGES_M {
+            for f in [0.0, 0.3, 0.6] {
+                cands.push(ba + toward * f + Vector3::new(0.0, dy, dz));
+            }
+            cands.push(ba + (bb - ba) * 0.5 + Vector3::new(0.0, dy, dz));
+        }
+        let cands = cands.into_iter().map(|cand| {
+            let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
+            (base, pa.q.clone())
+        });
+        let last = Check {
+            test: FailedTest::Reach,
+            detail: "no shift pose".into(),
+        };
+        let no_ik = Some("the four limbs cannot stay on their holds");
+        self.first_unloaded(ml, cands, old, last, no_ik)
+    }
+
+    /// The reach pose of a move: the limb on its new ring at `new`, unloaded, the base nudged
+    /// from the shift's on the way to the next stance's.
+    fn reach_pose(
+        &self,
+        ml: &MovingLimb,
+        pa: &Pose,
+        pb: &Pose,
+        shift: &Pose,
+        new: Point3<f64>,
+    ) -> Result<Unloaded, Check> {
+        let bs = shift.base.translation.vector;
+        let bb = pb.base.translation.vector;
+        let mut cands = Vec::new();
+        for (dy, dz) in BASE_NUDGES_M {
+            for f in [0.0, 0.5, 1.0] {
+                cands.push((f, Vector3::new(0.0, dy, dz)));
+            }
+        }
+        let cands = cands.into_iter().map(|(f, nudge)| {
+            let base = Isometry3::from_parts(
+                Translation3::from(bs + (bb - bs) * f + nudge),
+                pa.base.rotation.slerp(&pb.base.rotation, f),
+            );
+            (base, lerp_q(&shift.q, &pb.q, 0.5 + 0.5 * f))
+        });
+        let last = Check {
+            test: FailedTest::Reach,
+            detail: "no reach pose".into(),
+        };
+        self.first_unloaded(ml, cands, new, last, None)
+    }
+
+    /// The first candidate (base, IK seed) whose pose puts the moving limb on its ring at
+    /// `ring` with the three others on theirs, unloads it there and backs it off; else the
+    /// failure of the first candidate that reached its holds (the later ones are farther
+    /// from the stance pose), `last` when none did (its detail `no_ik` when set and an IK
+    /// failed).
+    fn first_unloaded(
+        &self,
+        ml: &MovingLimb,
+        cands: impl Iterator<Item = (Isometry3<f64>, Vec<f64>)>,
+        ring: Point3<f64>,
+        mut last: Check,
+        no_ik: Option<&str>,
+    ) -> Result<Unloaded, Check> {
+        for (base, seed) in cands {
+            let Some(q) = self.solve_quick(&base, &ml.with(ring), &seed, &seed) else {
+                if let Some(d) = no_ik
+                    && last.test == FailedTest::Reach
+                {
+                    last.detail = d.into();
+                }
+                continue;
+            };
+            let pose = Pose { base, q };
+            // Unloaded on its ring, and free just off it.
+            let r = self
+                .test(&pose, &ml.three)
+                .and_then(|_| self.test(&pose, &ml.half))
+                .and_then(|_| self.hover(&pose.base, &ml.stay, ml.limb, ring, &pose.q, &ml.held3));
+            match r {
+                Ok((back, off)) => {
+                    return Ok(Unloaded {
+                        pose,
+                        ring,
+                        back,
+                        off,
+                    });
+                }
+                Err(e) if last.test == FailedTest::Reach => last = e,
+                Err(_) => {}
+            }
+        }
+        Err(last)
+    }
+}
+
+/// The limb a move frees, the three others' holds, and the contacts its checks hold.
+struct MovingLimb {
+    limb: usize,
+    /// The three others on their holds.
+    stay: Vec<(usize, Point3<f64>)>,
+    /// All four held, the moving limb unloaded; and half loaded.
+    three: Vec<Held>,
+    half: Vec<Held>,
+    /// The three others only.
+    held3: Vec<Held>,
+}
+
+impl MovingLimb {
+    fn new(c: &Checker, a: &Stance, limb: usize) -> MovingLimb {
+        let others: Vec<usize> = (0..4).filter(|&l| l != limb).collect();
+        MovingLimb {
+            limb,
+            stay: others.iter().map(|&l| (l, c.hold(a[l]))).collect(),
+            three: (0..4)
+                .map(|l| (l, if l == limb { 0.0 } else { 1.0 }))
+                .collect(),
+            half: (0..4)
+                .map(|l| (l, if l == limb { 0.5 } else { 1.0 }))
+                .collect(),
+            held3: others.iter().map(|&l| (l, 1.0)).collect(),
+        }
+    }
+
+    /// The three others' holds and the moving limb at `p`.
+    fn with(&self, p: Point3<f64>) -> Vec<(usize, Point3<f64>)> {
+        let mut v = self.stay.clone();
+        v.push((self.limb, p));
+        v
+    }
+}
+
+/// A pose with the moving limb unloaded on its ring, and its hover off the ring: the offset
+/// from the ring and the joint angles there.
+struct Unloaded {
+    pose: Pose,
+    ring: Point3<f64>,
+    back: Vector3<f64>,
+    off: Vec<f64>,
 }

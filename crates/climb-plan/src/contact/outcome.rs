@@ -2,14 +2,14 @@
 //! a found path of stances into the plan.
 
 use climb_model::Model;
-use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
+use climb_scene::trajectory::{Event, EventKind, Trajectory, Waypoint};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 
 use super::checker::{Pose, Verdict};
 use super::moves::{MAX_WAYPOINT_DT_S, Move};
-use super::rules::{Hold, LIMBS, Stance};
+use super::rules::{Hold, LIMBS, Stance, hold_ids};
 use crate::PlanError;
 
 /// Which test stopped a stance or a move.
@@ -183,11 +183,7 @@ pub(super) fn assemble(
     started: std::time::Instant,
 ) -> Result<ContactPlan, ContactError> {
     let get = |s: &Stance| stances[s].as_ref().expect("path stances are feasible");
-    let ids = |s: &Stance| -> BTreeMap<String, String> {
-        (0..4)
-            .map(|l| (LIMBS[l].to_string(), holds[s[l]].id.clone()))
-            .collect()
-    };
+    let ids = |s: &Stance| hold_ids(holds, s);
     let (p0, v0) = get(&path[0]);
     let mut t = 0.0;
     let mut waypoints = vec![Waypoint {
@@ -261,13 +257,7 @@ pub(super) fn assemble(
     Ok(ContactPlan {
         start,
         stances: out,
-        trajectory: Trajectory {
-            joints: names.iter().map(|s| s.to_string()).collect(),
-            interpolation: Interpolation::Linear,
-            waypoints,
-            events,
-            source: None,
-        },
+        trajectory: crate::linear_trajectory(model, waypoints, events),
         expanded,
         stance_checks,
         move_checks,

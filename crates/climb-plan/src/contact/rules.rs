@@ -2,6 +2,7 @@
 
 use climb_model::nalgebra::{Point3, Vector3};
 use climb_scene::Scene;
+use std::collections::BTreeMap;
 
 /// Limb names in the order of a [`Stance`].
 pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
@@ -179,6 +180,13 @@ impl SearchParams {
             ..SearchParams::default()
         }
     }
+}
+
+/// The hold ids of a stance, by limb name.
+pub fn hold_ids(holds: &[Hold], s: &Stance) -> BTreeMap<String, String> {
+    (0..4)
+        .map(|l| (LIMBS[l].to_string(), holds[s[l]].id.clone()))
+        .collect()
 }
 
 /// The holds of a scene as the contact planner sees them.

@@ -10,7 +10,7 @@ use super::checker::{Checker, MIN_HAND_FOOT_SPAN_M, Pose, RELAXED_HAND_FOOT_SPAN
 use super::moves::Move;
 use super::outcome::{Blocked, Check, ContactError, ContactFailure, ContactPlan, assemble};
 use super::rules::{
-    ContactRules, Hold, LIMBS, SearchParams, Stance, rules_of_world, scene_holds, top_row,
+    ContactRules, Hold, LIMBS, SearchParams, Stance, hold_ids, rules_of_world, scene_holds, top_row,
 };
 use crate::PlanError;
 
@@ -86,91 +86,210 @@ pub fn plan_from(
         );
     }
     let c = Checker::new(model, holds, rules.clone())?;
-    let z: Vec<f64> = holds.iter().map(|h| h.p.z).collect();
-    let top: Vec<usize> = top_row(&z, sp.hole_pitch_m);
-    let top_z = z.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let is_goal = |s: &Stance| top.contains(&s[1]) || (!sp.right_hand_goal && top.contains(&s[0]));
-    let hand_z = |s: &Stance| {
-        if sp.right_hand_goal {
-            z[s[1]]
-        } else {
-            z[s[0]].max(z[s[1]])
-        }
+    let mut search = Search::new(&c, holds, sp);
+    let start = search.start(given_start)?;
+    // Weighted A* with lazy stance and move checks, first with the hands at least
+    // MIN_HAND_FOOT_SPAN_M above the feet, then (if that finds no climb) with the relaxed
+    // span; the checks made in the first pass are kept for the second.
+    let mut pass = search.pass(start, MIN_HAND_FOOT_SPAN_M);
+    if pass.goal.is_none() && pass.span_pruned {
+        pass = search.pass(start, RELAXED_HAND_FOOT_SPAN_M);
+    }
+    let stance_checks = *c.stance_checks.borrow();
+    if search.debug {
+        eprintln!(
+            "contact planner: {:.3} s in stance checks, {:.3} s in move checks, {:.3} s in all",
+            search.stance_time,
+            search.move_time,
+            started.elapsed().as_secs_f64()
+        );
+    }
+    let Some(goal) = pass.goal else {
+        return Err(search.no_climb(pass));
     };
-    let gain = sp.climb_per_move_m;
-    let heur = |s: &Stance| ((top_z - 0.5 * sp.hole_pitch_m - hand_z(s)).max(0.0)) / gain;
+    // The path, start to goal.
+    let mut path = vec![goal];
+    while let Some(p) = pass.closed[path.last().unwrap()].1 {
+        path.push(p);
+    }
+    path.reverse();
+    assemble(
+        model,
+        holds,
+        &path,
+        &search.stances,
+        &search.moves,
+        pass.expanded,
+        stance_checks,
+        search.move_checks,
+        started,
+    )
+}
 
-    let mut stances: HashMap<Stance, Result<(Pose, Verdict), Check>> = HashMap::new();
-    let mut moves: HashMap<(Stance, Stance), Result<Move, Blocked>> = HashMap::new();
-    let mut move_checks = 0;
-    let stance_time = std::cell::Cell::new(0.0);
-    let stance_of = |s: &Stance, stances: &mut HashMap<Stance, Result<(Pose, Verdict), Check>>| {
-        stances
+/// The goal (a hand on the top row) and the height heuristic over the holds' heights.
+struct Goal {
+    /// Hold heights, m.
+    z: Vec<f64>,
+    top: Vec<usize>,
+    top_z: f64,
+    right_hand: bool,
+    hole_pitch_m: f64,
+    climb_per_move_m: f64,
+}
+
+impl Goal {
+    fn new(holds: &[Hold], sp: &SearchParams) -> Goal {
+        let z: Vec<f64> = holds.iter().map(|h| h.p.z).collect();
+        Goal {
+            top: top_row(&z, sp.hole_pitch_m),
+            top_z: z.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            z,
+            right_hand: sp.right_hand_goal,
+            hole_pitch_m: sp.hole_pitch_m,
+            climb_per_move_m: sp.climb_per_move_m,
+        }
+    }
+
+    fn reached(&self, s: &Stance) -> bool {
+        self.top.contains(&s[1]) || (!self.right_hand && self.top.contains(&s[0]))
+    }
+
+    /// Height of the hand the goal counts (the right one, or the higher), m.
+    fn hand_z(&self, s: &Stance) -> f64 {
+        if self.right_hand {
+            self.z[s[1]]
+        } else {
+            self.z[s[0]].max(self.z[s[1]])
+        }
+    }
+
+    /// Limb moves still needed, estimated from the hand's height below the top row.
+    fn heur(&self, s: &Stance) -> f64 {
+        ((self.top_z - 0.5 * self.hole_pitch_m - self.hand_z(s)).max(0.0)) / self.climb_per_move_m
+    }
+}
+
+/// The search: its checker, goal and the caches of stance and move checks (each run once).
+struct Search<'c, 'a> {
+    c: &'c Checker<'a>,
+    holds: &'c [Hold],
+    sp: &'c SearchParams,
+    goal: Goal,
+    stances: HashMap<Stance, Result<(Pose, Verdict), Check>>,
+    moves: HashMap<(Stance, Stance), Result<Move, Blocked>>,
+    move_checks: usize,
+    stance_time: f64,
+    move_time: f64,
+    /// `CLIMB_CONTACT_DEBUG` set: every failed check and the timings go to stderr.
+    debug: bool,
+}
+
+/// What one pass of the weighted A* found.
+struct Pass {
+    /// Expanded stances: cost from the start and parent.
+    closed: HashMap<Stance, (f64, Option<Stance>)>,
+    expanded: usize,
+    /// The highest counted hand reached, m, and its stance.
+    best: (f64, Stance),
+    /// Per parent, the failed move to the highest target.
+    best_block: HashMap<Stance, Blocked>,
+    goal: Option<Stance>,
+    failures: BTreeMap<String, usize>,
+    /// Whether the span kept out a neighbour the relaxed span lets in (else a second pass
+    /// would search the same graph again).
+    span_pruned: bool,
+}
+
+impl<'c, 'a> Search<'c, 'a> {
+    fn new(c: &'c Checker<'a>, holds: &'c [Hold], sp: &'c SearchParams) -> Self {
+        Search {
+            c,
+            holds,
+            sp,
+            goal: Goal::new(holds, sp),
+            stances: HashMap::new(),
+            moves: HashMap::new(),
+            move_checks: 0,
+            stance_time: 0.0,
+            move_time: 0.0,
+            debug: std::env::var_os("CLIMB_CONTACT_DEBUG").is_some(),
+        }
+    }
+
+    /// The stance check of `s`, run once.
+    fn stance(&mut self, s: &Stance) -> Result<(Pose, Verdict), Check> {
+        let (c, time) = (self.c, &mut self.stance_time);
+        self.stances
             .entry(*s)
             .or_insert_with(|| {
                 let t = std::time::Instant::now();
                 let r = c.stance_pose(s);
-                stance_time.set(stance_time.get() + t.elapsed().as_secs_f64());
+                *time += t.elapsed().as_secs_f64();
                 r
             })
             .clone()
-    };
-    let mut move_time = 0.0;
+    }
 
-    // Start stances: feet on the lowest holds, hands on the lowest holds they reach.
-    let mut order: Vec<usize> = (0..holds.len()).collect();
-    order.sort_by(|&a, &b| {
-        z[a].total_cmp(&z[b])
-            .then(holds[a].p.x.total_cmp(&holds[b].p.x))
-    });
-    let mut starts: Vec<Stance> = Vec::new();
-    let low: Vec<usize> = order.iter().copied().take(12).collect();
-    let mut foot_pairs: Vec<(f64, usize, usize)> = Vec::new();
-    for &lf in &low {
-        for &rf in &low {
-            let (pl, pr) = (holds[lf].p, holds[rf].p);
-            let dx = pr.x - pl.x;
-            if (0.03..=0.16).contains(&dx) && (pl.z - pr.z).abs() < 0.05 {
-                foot_pairs.push((pl.z + pr.z + 0.2 * (dx - 0.07).abs(), lf, rf));
+    /// What blocks the step from stance `par` to `node`: its stance check, then the move
+    /// check (run once); `None` when both pass.
+    fn blocked(&mut self, par: Stance, node: Stance) -> Option<Blocked> {
+        let st = self.stance(&node);
+        let limb = (0..4).find(|&l| par[l] != node[l]).unwrap_or(0);
+        match st {
+            Err(e) => Some(Blocked {
+                limb: LIMBS[limb].into(),
+                hold: self.holds[node[limb]].id.clone(),
+                phase: "stance".into(),
+                test: e.test,
+                detail: e.detail,
+            }),
+            Ok((pb, _)) => {
+                let pa = self.stances[&par]
+                    .as_ref()
+                    .expect("parent feasible")
+                    .0
+                    .clone();
+                let (c, checks, time) = (self.c, &mut self.move_checks, &mut self.move_time);
+                let m = self.moves.entry((par, node)).or_insert_with(|| {
+                    *checks += 1;
+                    let t = std::time::Instant::now();
+                    let r = c.plan_move(&par, &pa, &node, &pb);
+                    *time += t.elapsed().as_secs_f64();
+                    r
+                });
+                m.as_ref().err().cloned()
             }
         }
     }
-    foot_pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut start_fail = None;
-    if let Some(s) = given_start {
-        foot_pairs.clear();
-        match stance_of(&s, &mut stances) {
-            Ok(_) => starts.push(s),
-            Err(e) => start_fail = Some(e),
-        }
-    }
-    'feet: for &(_, lf, rf) in foot_pairs.iter().take(4) {
-        let mut hand_pairs: Vec<(f64, usize, usize)> = Vec::new();
-        for &lh in &order {
-            for &rh in &order {
+
+    /// The start stance: `given` when its stance check passes, else feet on the lowest holds
+    /// and hands on the lowest holds they reach.
+    fn start(&mut self, given: Option<Stance>) -> Result<Stance, ContactError> {
+        let order = self.by_height();
+        let mut start_fail = None;
+        let foot_pairs = match given {
+            Some(s) => match self.stance(&s) {
+                Ok(_) => return Ok(s),
+                Err(e) => {
+                    start_fail = Some(e);
+                    Vec::new()
+                }
+            },
+            None => self.foot_pairs(&order),
+        };
+        for &(lf, rf) in foot_pairs.iter().take(4) {
+            for (lh, rh) in self.hand_pairs(&order, lf, rf) {
                 let s = [lh, rh, lf, rf];
-                if c.prefilter(&s) {
-                    hand_pairs.push((z[lh] + z[rh], lh, rh));
+                match self.stance(&s) {
+                    Ok(_) => return Ok(s),
+                    Err(e) => start_fail = Some(e),
                 }
             }
         }
-        hand_pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for &(_, lh, rh) in hand_pairs.iter().take(12) {
-            let s = [lh, rh, lf, rf];
-            match stance_of(&s, &mut stances) {
-                Ok(_) => {
-                    starts.push(s);
-                    break 'feet;
-                }
-                Err(e) => start_fail = Some(e),
-            }
-        }
-    }
-    let Some(&start) = starts.first() else {
-        return Err(ContactError::NoPlan(Box::new(ContactFailure {
+        Err(ContactError::NoPlan(Box::new(ContactFailure {
             highest: None,
             highest_hand_z_m: f64::NAN,
-            top_z_m: top_z,
+            top_z_m: self.goal.top_z,
             blocked: None,
             expanded: 0,
             failures: BTreeMap::new(),
@@ -180,174 +299,180 @@ pub fn plan_from(
                     .map(|e| format!(" (last: {} test, {})", e.test, e.detail))
                     .unwrap_or_default()
             ),
-        })));
-    };
+        })))
+    }
 
-    // Weighted A* with lazy stance and move checks, first with the hands at least
-    // MIN_HAND_FOOT_SPAN_M above the feet, then (if that finds no climb) with the relaxed
-    // span; the checks made in the first pass are kept for the second.
-    let mut closed: HashMap<Stance, (f64, Option<Stance>)> = HashMap::new();
-    let mut expanded = 0;
-    let mut best: (f64, Stance) = (hand_z(&start), start);
-    let mut best_block: HashMap<Stance, Blocked> = HashMap::new();
-    let mut goal = None;
-    let mut failures: BTreeMap<String, usize> = BTreeMap::new();
-    let debug = std::env::var_os("CLIMB_CONTACT_DEBUG").is_some();
-    // Whether the span kept out a neighbour the relaxed span lets in (else a second pass
-    // would search the same graph again).
-    let mut span_pruned = false;
-    for move_span in [MIN_HAND_FOOT_SPAN_M, RELAXED_HAND_FOOT_SPAN_M] {
+    /// Hold indices from the lowest up (left first at one height).
+    fn by_height(&self) -> Vec<usize> {
+        let (z, holds) = (&self.goal.z, self.holds);
+        let mut order: Vec<usize> = (0..holds.len()).collect();
+        order.sort_by(|&a, &b| {
+            z[a].total_cmp(&z[b])
+                .then(holds[a].p.x.total_cmp(&holds[b].p.x))
+        });
+        order
+    }
+
+    /// Start foot holds (left, right) among the twelve lowest, level and a stride apart,
+    /// lowest and nearest a 70 mm stride first.
+    fn foot_pairs(&self, order: &[usize]) -> Vec<(usize, usize)> {
+        let holds = self.holds;
+        let low: Vec<usize> = order.iter().copied().take(12).collect();
+        let mut foot_pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for &lf in &low {
+            for &rf in &low {
+                let (pl, pr) = (holds[lf].p, holds[rf].p);
+                let dx = pr.x - pl.x;
+                if (0.03..=0.16).contains(&dx) && (pl.z - pr.z).abs() < 0.05 {
+                    foot_pairs.push((pl.z + pr.z + 0.2 * (dx - 0.07).abs(), lf, rf));
+                }
+            }
+        }
+        foot_pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        foot_pairs.into_iter().map(|(_, l, r)| (l, r)).collect()
+    }
+
+    /// The twelve lowest hand holds (left, right) over feet `lf`, `rf` that pass the
+    /// prefilter.
+    fn hand_pairs(&self, order: &[usize], lf: usize, rf: usize) -> Vec<(usize, usize)> {
+        let z = &self.goal.z;
+        let mut hand_pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for &lh in order {
+            for &rh in order {
+                let s = [lh, rh, lf, rf];
+                if self.c.prefilter(&s) {
+                    hand_pairs.push((z[lh] + z[rh], lh, rh));
+                }
+            }
+        }
+        hand_pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        hand_pairs
+            .into_iter()
+            .take(12)
+            .map(|(_, l, r)| (l, r))
+            .collect()
+    }
+
+    /// One pass of the weighted A* from `start`, the hands at least `move_span` above the feet.
+    fn pass(&mut self, start: Stance, move_span: f64) -> Pass {
+        let mut p = Pass {
+            closed: HashMap::new(),
+            expanded: 0,
+            best: (self.goal.hand_z(&start), start),
+            best_block: HashMap::new(),
+            goal: None,
+            failures: BTreeMap::new(),
+            span_pruned: false,
+        };
         let mut open = BinaryHeap::new();
-        closed.clear();
-        best_block.clear();
-        failures.clear();
-        expanded = 0;
-        best = (hand_z(&start), start);
         open.push(Open {
-            f: sp.heuristic_weight * heur(&start),
+            f: self.sp.heuristic_weight * self.goal.heur(&start),
             g: 0.0,
             node: start,
             parent: None,
         });
         while let Some(o) = open.pop() {
-            if closed.contains_key(&o.node) {
+            if p.closed.contains_key(&o.node) {
                 continue;
             }
             // Lazy checks: the stance, then the move from its parent.
-            if let Some(par) = o.parent {
-                let st = stance_of(&o.node, &mut stances);
-                let limb = (0..4).find(|&l| par[l] != o.node[l]).unwrap_or(0);
-                let blocked = match st {
-                    Err(e) => Some(Blocked {
-                        limb: LIMBS[limb].into(),
-                        hold: holds[o.node[limb]].id.clone(),
-                        phase: "stance".into(),
-                        test: e.test,
-                        detail: e.detail,
-                    }),
-                    Ok((pb, _)) => {
-                        let pa = stances[&par].as_ref().expect("parent feasible").0.clone();
-                        let m = moves.entry((par, o.node)).or_insert_with(|| {
-                            move_checks += 1;
-                            let t = std::time::Instant::now();
-                            let r = c.plan_move(&par, &pa, &o.node, &pb);
-                            move_time += t.elapsed().as_secs_f64();
-                            r
-                        });
-                        m.as_ref().err().cloned()
-                    }
-                };
-                if let Some(b) = blocked {
-                    *failures
-                        .entry(format!("{}: {}", b.phase, b.test))
-                        .or_insert(0) += 1;
-                    if debug {
-                        eprintln!(
-                            "{:?} -> {:?}: {} {} {}: {}",
-                            par, o.node, b.limb, b.phase, b.test, b.detail
-                        );
-                    }
-                    // Keep the most promising failure (the highest target) per parent.
-                    let e = best_block.entry(par).or_insert_with(|| b.clone());
-                    let hz = |id: &str| holds.iter().find(|h| h.id == id).map_or(0.0, |h| h.p.z);
-                    if hz(&b.hold) > hz(&e.hold) {
-                        *e = b;
-                    }
+            if let Some(par) = o.parent
+                && let Some(b) = self.blocked(par, o.node)
+            {
+                self.note_failure(&mut p, par, o.node, b);
+                continue;
+            }
+            p.closed.insert(o.node, (o.g, o.parent));
+            p.expanded += 1;
+            if self.goal.hand_z(&o.node) > p.best.0 {
+                p.best = (self.goal.hand_z(&o.node), o.node);
+            }
+            if self.goal.reached(&o.node) {
+                p.goal = Some(o.node);
+                break;
+            }
+            if p.expanded >= self.sp.max_expansions {
+                break;
+            }
+            self.push_neighbours(&o, &mut p, &mut open, move_span);
+        }
+        p
+    }
+
+    /// Counts a failed check and keeps, per parent, the one with the highest target.
+    fn note_failure(&self, p: &mut Pass, par: Stance, node: Stance, b: Blocked) {
+        *p.failures
+            .entry(format!("{}: {}", b.phase, b.test))
+            .or_insert(0) += 1;
+        if self.debug {
+            eprintln!(
+                "{:?} -> {:?}: {} {} {}: {}",
+                par, node, b.limb, b.phase, b.test, b.detail
+            );
+        }
+        let e = p.best_block.entry(par).or_insert_with(|| b.clone());
+        let hz = |id: &str| {
+            self.holds
+                .iter()
+                .find(|h| h.id == id)
+                .map_or(0.0, |h| h.p.z)
+        };
+        if hz(&b.hold) > hz(&e.hold) {
+            *e = b;
+        }
+    }
+
+    /// Pushes the neighbours of `o`: one limb to another hold nearby, geometric prefilter
+    /// only.
+    fn push_neighbours(&self, o: &Open, p: &mut Pass, open: &mut BinaryHeap<Open>, span: f64) {
+        let sp = self.sp;
+        for l in 0..4 {
+            let cur = self.holds[o.node[l]].p;
+            for (h, hold) in self.holds.iter().enumerate() {
+                if h == o.node[l] {
                     continue;
                 }
-            }
-            closed.insert(o.node, (o.g, o.parent));
-            expanded += 1;
-            if hand_z(&o.node) > best.0 {
-                best = (hand_z(&o.node), o.node);
-            }
-            if is_goal(&o.node) {
-                goal = Some(o.node);
-                break;
-            }
-            if expanded >= sp.max_expansions {
-                break;
-            }
-            // Neighbours: one limb to another hold nearby, geometric prefilter only.
-            for l in 0..4 {
-                let cur = holds[o.node[l]].p;
-                for (h, hold) in holds.iter().enumerate() {
-                    if h == o.node[l] {
-                        continue;
-                    }
-                    let d = (hold.p - cur).norm();
-                    if d > sp.max_move_m || sp.max_rise_m.is_some_and(|r| hold.p.z - cur.z > r) {
-                        continue;
-                    }
-                    let mut n = o.node;
-                    n[l] = h;
-                    if closed.contains_key(&n) {
-                        continue;
-                    }
-                    if !c.prefilter_span(&n, move_span) {
-                        span_pruned |= move_span > RELAXED_HAND_FOOT_SPAN_M
-                            && c.prefilter_span(&n, RELAXED_HAND_FOOT_SPAN_M);
-                        continue;
-                    }
-                    // Cost: one move, plus a little for its length and for going down.
-                    let down = (cur.z - hold.p.z).max(0.0);
-                    let g = o.g + 1.0 + d + 2.0 * down;
-                    open.push(Open {
-                        f: g + sp.heuristic_weight * heur(&n),
-                        g,
-                        node: n,
-                        parent: Some(o.node),
-                    });
+                let d = (hold.p - cur).norm();
+                if d > sp.max_move_m || sp.max_rise_m.is_some_and(|r| hold.p.z - cur.z > r) {
+                    continue;
                 }
+                let mut n = o.node;
+                n[l] = h;
+                if p.closed.contains_key(&n) {
+                    continue;
+                }
+                if !self.c.prefilter_span(&n, span) {
+                    p.span_pruned |= span > RELAXED_HAND_FOOT_SPAN_M
+                        && self.c.prefilter_span(&n, RELAXED_HAND_FOOT_SPAN_M);
+                    continue;
+                }
+                // Cost: one move, plus a little for its length and for going down.
+                let down = (cur.z - hold.p.z).max(0.0);
+                let g = o.g + 1.0 + d + 2.0 * down;
+                open.push(Open {
+                    f: g + sp.heuristic_weight * self.goal.heur(&n),
+                    g,
+                    node: n,
+                    parent: Some(o.node),
+                });
             }
         }
-        if goal.is_some() || !span_pruned {
-            break;
-        }
     }
-    let stance_checks = *c.stance_checks.borrow();
-    if std::env::var_os("CLIMB_CONTACT_DEBUG").is_some() {
-        eprintln!(
-            "contact planner: {:.3} s in stance checks, {move_time:.3} s in move checks, {:.3} s in all",
-            stance_time.get(),
-            started.elapsed().as_secs_f64()
-        );
-    }
-    let Some(goal) = goal else {
-        let ids = |s: &Stance| -> BTreeMap<String, String> {
-            (0..4)
-                .map(|l| (LIMBS[l].to_string(), holds[s[l]].id.clone()))
-                .collect()
-        };
-        return Err(ContactError::NoPlan(Box::new(ContactFailure {
-            highest: Some(ids(&best.1)),
-            highest_hand_z_m: best.0,
-            top_z_m: top_z,
-            blocked: best_block.get(&best.1).cloned(),
-            expanded,
-            failures,
-            note: if expanded >= sp.max_expansions {
-                format!("search limit of {} stances reached", sp.max_expansions)
+
+    /// The failure of a search that reached no goal: the highest stance and what blocked it.
+    fn no_climb(&self, p: Pass) -> ContactError {
+        ContactError::NoPlan(Box::new(ContactFailure {
+            highest: Some(hold_ids(self.holds, &p.best.1)),
+            highest_hand_z_m: p.best.0,
+            top_z_m: self.goal.top_z,
+            blocked: p.best_block.get(&p.best.1).cloned(),
+            expanded: p.expanded,
+            failures: p.failures,
+            note: if p.expanded >= self.sp.max_expansions {
+                format!("search limit of {} stances reached", self.sp.max_expansions)
             } else {
                 "every reachable stance was tried".into()
             },
-        })));
-    };
-    // The path, start to goal.
-    let mut path = vec![goal];
-    while let Some(p) = closed[path.last().unwrap()].1 {
-        path.push(p);
+        }))
     }
-    path.reverse();
-    assemble(
-        model,
-        holds,
-        &path,
-        &stances,
-        &moves,
-        expanded,
-        stance_checks,
-        move_checks,
-        started,
-    )
 }
