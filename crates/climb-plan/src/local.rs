@@ -28,7 +28,7 @@ use climb_model::{
     nalgebra::{Isometry3, Point3, Translation3, Vector3},
 };
 use climb_robot::{ClimbingRobot, Limb, khr3hv};
-use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
+use climb_scene::trajectory::{Event, EventKind, Trajectory, Waypoint};
 use climb_scene::{Equilibrium, WallGeometry};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
@@ -300,28 +300,7 @@ impl Solver<'_> {
             .iter()
             .filter_map(|&l| self.model.parent_link(l))
             .collect();
-        for (i, link) in self.model.links.iter().enumerate() {
-            if engaging.contains(&LinkId(i)) {
-                continue;
-            }
-            for g in &link.collisions {
-                let climb_model::Shape::Box { size_m } = g.shape else {
-                    continue;
-                };
-                let t = poses[i] * g.link_from_geometry;
-                for k in 0..8 {
-                    let c = Point3::new(
-                        if k & 1 == 0 { -0.5 } else { 0.5 } * size_m.x,
-                        if k & 2 == 0 { -0.5 } else { 0.5 } * size_m.y,
-                        if k & 4 == 0 { -0.5 } else { 0.5 } * size_m.z,
-                    );
-                    if (t * c).y >= -WALL_CLEARANCE_M {
-                        return false;
-                    }
-                }
-            }
-        }
-        true
+        !crate::box_corners(self.model, &poses, &engaging).any(|(_, c)| c.y >= -WALL_CLEARANCE_M)
     }
 
     fn hold_world(&self, h: usize) -> Point3<f64> {
@@ -497,6 +476,36 @@ impl Solver<'_> {
     }
 }
 
+/// A stance of the local plan: phase, limbs carrying load, configuration, free limb, pose.
+type Placed = (Phase, usize, Config, Option<usize>, Pose);
+
+/// The equilibrium tests' error when a limb move finds no stance.
+fn no_stance(what: String) -> PlanError {
+    PlanError::arg("local planner", what, "no balanced, reachable stance found")
+}
+
+/// Hold ids of a configuration by limb.
+fn config_ids(holds: &[WallHold], c: &Config) -> BTreeMap<Limb, String> {
+    Limb::ALL
+        .iter()
+        .zip(c)
+        .map(|(l, h)| (*l, holds[*h].id.clone()))
+        .collect()
+}
+
+/// Every limb of `c` loaded on its hold.
+fn loaded_all(c: &Config) -> Vec<(usize, usize)> {
+    (0..4).map(|l| (l, c[l])).collect()
+}
+
+/// Largest joint difference between `a` and `b`, rad.
+fn max_dq(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 /// Plan the stances and the trajectory along `route`.
 pub fn plan(
     robot: &ClimbingRobot,
@@ -506,27 +515,7 @@ pub fn plan(
     route: &Route,
     p: &LocalParams,
 ) -> Result<LocalPlan, PlanError> {
-    let model = robot.model();
-    let limb_links = Limb::ALL.map(|l| robot.frame(l));
-    let posture = khr3hv::reach_posture(model);
-    let limbs: Vec<ik::Chain> = Limb::ALL
-        .iter()
-        .map(|l| robot.chain(*l))
-        .collect::<Result<_, _>>()?;
-    let zero = model.link_poses(&Isometry3::identity(), &model.zero_q())?;
-    let pelvis_from_root = limbs
-        .iter()
-        .map(|l| zero[model.root().0].inverse() * zero[l.root.0])
-        .collect();
-    let s = Solver {
-        model,
-        limbs,
-        pelvis_from_root,
-        holds,
-        p,
-        limb_links,
-        posture: posture.clone(),
-    };
+    let s = Solver::new(robot, holds, p)?;
     // Lazily checked 4-contact stances, memoised by configuration.
     let mut memo: std::collections::HashMap<Config, bool> = std::collections::HashMap::new();
     let configs = config_sequence(map, holds, rp, route, &mut |c: &Config, b: [f64; 2]| {
@@ -537,245 +526,321 @@ pub fn plan(
             s.solve_quick(b, &targets, &loaded, &s.posture).is_some()
         })
     })?;
-    let ids = |c: &Config| -> BTreeMap<Limb, String> {
-        Limb::ALL
-            .iter()
-            .zip(c)
-            .map(|(l, h)| (*l, holds[*h].id.clone()))
-            .collect()
-    };
-    let all = |c: &Config| -> Vec<(usize, Point3<f64>)> {
-        (0..4).map(|l| (l, s.hold_world(c[l]))).collect()
-    };
-    let loaded_all = |c: &Config| -> Vec<(usize, usize)> { (0..4).map(|l| (l, c[l])).collect() };
-    let mut stances: Vec<(Phase, usize, Config, Option<usize>, Pose)> = Vec::new();
-    let fail =
-        |what: String| PlanError::arg("local planner", what, "no balanced, reachable stance found");
-
     let (c0, b0) = configs[0];
     let hang = s
-        .solve(b0, &all(&c0), &loaded_all(&c0), &posture)
-        .ok_or_else(|| fail(format!("start {:?}", ids(&c0))))?;
+        .solve(b0, &s.all(&c0), &loaded_all(&c0), &s.posture)
+        .ok_or_else(|| no_stance(format!("start {:?}", config_ids(holds, &c0))))?;
     let mut body = b0;
-    stances.push((Phase::Hang, 4, c0, None, hang));
+    let mut stances: Vec<Placed> = vec![(Phase::Hang, 4, c0, None, hang)];
     for w in configs.windows(2) {
-        let ((ca, _), (cb, bb)) = (w[0], w[1]);
+        let last_q = stances.last().unwrap().4.q.clone();
+        let (four, end) = s.limb_move(w[0].0, w[1], body, &last_q)?;
+        body = end;
+        stances.extend(four);
+    }
+    let (waypoints, events, records) = s.timed(&stances, &c0);
+    Ok(LocalPlan {
+        configs: configs.iter().map(|(c, _)| config_ids(holds, c)).collect(),
+        stances: records,
+        trajectory: crate::linear_trajectory(robot.model(), waypoints, events),
+    })
+}
+
+impl<'a> Solver<'a> {
+    /// The solver of a robot on `holds` with the local planner's settings.
+    fn new(
+        robot: &'a ClimbingRobot,
+        holds: &'a [WallHold],
+        p: &'a LocalParams,
+    ) -> Result<Solver<'a>, PlanError> {
+        let model = robot.model();
+        let limb_links = Limb::ALL.map(|l| robot.frame(l));
+        let posture = khr3hv::reach_posture(model);
+        let limbs: Vec<ik::Chain> = Limb::ALL
+            .iter()
+            .map(|l| robot.chain(*l))
+            .collect::<Result<_, _>>()?;
+        let zero = model.link_poses(&Isometry3::identity(), &model.zero_q())?;
+        let pelvis_from_root = limbs
+            .iter()
+            .map(|l| zero[model.root().0].inverse() * zero[l.root.0])
+            .collect();
+        Ok(Solver {
+            model,
+            limbs,
+            pelvis_from_root,
+            holds,
+            p,
+            limb_links,
+            posture,
+        })
+    }
+}
+
+impl Solver<'_> {
+    /// Every limb of `c` on its hold, as IK targets.
+    fn all(&self, c: &Config) -> Vec<(usize, Point3<f64>)> {
+        (0..4).map(|l| (l, self.hold_world(c[l]))).collect()
+    }
+
+    /// The first body point from `from` toward `to` (at `fractions` of the way) where the
+    /// limbs solve on `targets` with the `loaded` limbs balancing, and its pose.
+    fn solve_toward(
+        &self,
+        (from, to): ([f64; 2], [f64; 2]),
+        fractions: &[f64],
+        targets: &[(usize, Point3<f64>)],
+        loaded: &[(usize, usize)],
+        seed: &[f64],
+    ) -> Option<(Pose, [f64; 2])> {
+        fractions.iter().find_map(|&f| {
+            let b = [
+                from[0] + (to[0] - from[0]) * f,
+                from[1] + (to[1] - from[1]) * f,
+            ];
+            self.solve(b, targets, loaded, seed).map(|pose| (pose, b))
+        })
+    }
+
+    /// The four stances of the limb move from configuration `ca` to `cb` (body point `bb`),
+    /// from body point `body` and joint angles `last_q`: shift, swing, reach and settle; and
+    /// the body point it ends at.
+    fn limb_move(
+        &self,
+        ca: Config,
+        (cb, bb): (Config, [f64; 2]),
+        body: [f64; 2],
+        last_q: &[f64],
+    ) -> Result<([Placed; 4], [f64; 2]), PlanError> {
+        let holds = self.holds;
         let limb = (0..4)
             .find(|&l| ca[l] != cb[l])
             .expect("consecutive configs differ in one limb");
         let others: Vec<(usize, usize)> =
             (0..4).filter(|&l| l != limb).map(|l| (l, ca[l])).collect();
-        let last_q = stances.last().unwrap().4.q.clone();
         // Shift: all four still on their holds, the three others carry the load. Try body
         // points from the current one toward the next group's.
-        let mut shift = None;
-        let mut shift_body = body;
-        for f in [0.0, 0.25, 0.5, 0.75, 1.0] {
-            let b = [
-                body[0] + (bb[0] - body[0]) * f,
-                body[1] + (bb[1] - body[1]) * f,
-            ];
-            if let Some(pose) = s.solve(b, &all(&ca), &others, &last_q) {
-                shift = Some(pose);
-                shift_body = b;
-                break;
-            }
-        }
-        let shift = shift.ok_or_else(|| {
-            fail(format!(
-                "shift before moving {} from {}",
-                Limb::ALL[limb],
-                holds[ca[limb]].id
-            ))
-        })?;
+        let (shift, shift_body) = self
+            .solve_toward(
+                (body, bb),
+                &[0.0, 0.25, 0.5, 0.75, 1.0],
+                &self.all(&ca),
+                &others,
+                last_q,
+            )
+            .ok_or_else(|| {
+                no_stance(format!(
+                    "shift before moving {} from {}",
+                    Limb::ALL[limb],
+                    holds[ca[limb]].id
+                ))
+            })?;
         // Reach: the limb on its new hold, unloaded; the body where the shift left it, else
         // moved toward the new group's point while the three hold on.
-        let mut reach = None;
-        let mut reach_body = shift_body;
-        for f in [0.0, 0.5, 1.0] {
-            let b = [
-                shift_body[0] + (bb[0] - shift_body[0]) * f,
-                shift_body[1] + (bb[1] - shift_body[1]) * f,
-            ];
-            if let Some(pose) = s.solve(b, &all(&cb), &others, &shift.q) {
-                reach = Some(pose);
-                reach_body = b;
-                break;
-            }
-        }
-        let reach = reach.ok_or_else(|| {
-            fail(format!(
-                "{} reaching {}",
-                Limb::ALL[limb],
-                holds[cb[limb]].id
-            ))
-        })?;
-        // Swing: halfway between the holds and lifted off the wall; the body halfway too.
-        let (pa, pb) = (s.hold_world(ca[limb]), s.hold_world(cb[limb]));
+        let (reach, reach_body) = self
+            .solve_toward(
+                (shift_body, bb),
+                &[0.0, 0.5, 1.0],
+                &self.all(&cb),
+                &others,
+                &shift.q,
+            )
+            .ok_or_else(|| {
+                no_stance(format!(
+                    "{} reaching {}",
+                    Limb::ALL[limb],
+                    holds[cb[limb]].id
+                ))
+            })?;
+        let swing = self
+            .swing(
+                &ca,
+                &cb,
+                limb,
+                &others,
+                (&shift, shift_body),
+                (&reach, reach_body),
+            )
+            .ok_or_else(|| {
+                no_stance(format!(
+                    "{} swinging to {}",
+                    Limb::ALL[limb],
+                    holds[cb[limb]].id
+                ))
+            })?;
+        // Settle on all four at the new group's point; else stay where the reach left the
+        // body, tested again with the four contacts.
+        let settle = self
+            .solve(bb, &self.all(&cb), &loaded_all(&cb), &reach.q)
+            .or_else(|| self.test(reach.base, reach.q.clone(), &loaded_all(&cb)))
+            .ok_or_else(|| no_stance(format!("settling on {:?}", config_ids(holds, &cb))))?;
+        let end = if settle.base == reach.base {
+            reach_body
+        } else {
+            bb
+        };
+        let four = [
+            (Phase::Shift, 3, ca, Some(limb), shift),
+            (Phase::Swing, 3, ca, Some(limb), swing),
+            (Phase::Reach, 3, cb, Some(limb), reach),
+            (Phase::Settle, 4, cb, Some(limb), settle),
+        ];
+        Ok((four, end))
+    }
+
+    /// The swing stance: the free limb halfway between its holds and lifted off the wall, the
+    /// body halfway too; else the joint-space midpoint of shift and reach, checked for
+    /// balance.
+    fn swing(
+        &self,
+        ca: &Config,
+        cb: &Config,
+        limb: usize,
+        others: &[(usize, usize)],
+        (shift, shift_body): (&Pose, [f64; 2]),
+        (reach, reach_body): (&Pose, [f64; 2]),
+    ) -> Option<Pose> {
+        let (pa, pb) = (self.hold_world(ca[limb]), self.hold_world(cb[limb]));
         let mid =
             Point3::from((pa.coords + pb.coords) / 2.0) + Vector3::new(0.0, -SWING_LIFT_M, 0.0);
-        let mut targets: Vec<(usize, Point3<f64>)> =
-            others.iter().map(|&(l, h)| (l, s.hold_world(h))).collect();
+        let mut targets: Vec<(usize, Point3<f64>)> = others
+            .iter()
+            .map(|&(l, h)| (l, self.hold_world(h)))
+            .collect();
         targets.push((limb, mid));
         let mid_body = [
             (shift_body[0] + reach_body[0]) / 2.0,
             (shift_body[1] + reach_body[1]) / 2.0,
         ];
-        let swing = s.solve(mid_body, &targets, &others, &shift.q).or_else(|| {
-            // Fall back to the joint-space midpoint of shift and reach (checked for balance).
-            let q: Vec<f64> = shift
-                .q
-                .iter()
-                .zip(&reach.q)
-                .map(|(a, b)| (a + b) / 2.0)
-                .collect();
-            let base = Isometry3::from_parts(
-                Translation3::from(
-                    (shift.base.translation.vector + reach.base.translation.vector) / 2.0,
-                ),
-                shift.base.rotation,
-            );
-            s.test(base, q, &others)
-        });
-        let swing = swing.ok_or_else(|| {
-            fail(format!(
-                "{} swinging to {}",
-                Limb::ALL[limb],
-                holds[cb[limb]].id
-            ))
-        })?;
-        // Settle on all four at the new group's point.
-        // Settle on all four at the new group's point; else stay where the reach left the
-        // body, tested again with the four contacts.
-        let settle = s
-            .solve(bb, &all(&cb), &loaded_all(&cb), &reach.q)
-            .or_else(|| s.test(reach.base, reach.q.clone(), &loaded_all(&cb)))
-            .ok_or_else(|| fail(format!("settling on {:?}", ids(&cb))))?;
-        body = if settle.base == reach.base {
-            reach_body
-        } else {
-            bb
-        };
-        stances.push((Phase::Shift, 3, ca, Some(limb), shift));
-        stances.push((Phase::Swing, 3, ca, Some(limb), swing));
-        stances.push((Phase::Reach, 3, cb, Some(limb), reach));
-        stances.push((Phase::Settle, 4, cb, Some(limb), settle));
+        self.solve(mid_body, &targets, others, &shift.q)
+            .or_else(|| {
+                // Fall back to the joint-space midpoint of shift and reach (checked for balance).
+                let q: Vec<f64> = shift
+                    .q
+                    .iter()
+                    .zip(&reach.q)
+                    .map(|(a, b)| (a + b) / 2.0)
+                    .collect();
+                let base = Isometry3::from_parts(
+                    Translation3::from(
+                        (shift.base.translation.vector + reach.base.translation.vector) / 2.0,
+                    ),
+                    shift.base.rotation,
+                );
+                self.test(base, q, others)
+            })
     }
 
-    // Timing and events.
-    let speed = SPEED_FRACTION * p.speed_max_rad_s;
-    let mut t = 0.0;
-    let mut waypoints = Vec::new();
-    let mut events: Vec<Event> = (0..4)
-        .map(|l| Event {
-            t_s: 0.0,
-            kind: EventKind::Grip,
-            limb: Limb::ALL[l].name().into(),
-            hold: Some(holds[c0[l]].id.clone()),
-        })
-        .collect();
-    let mut records = Vec::new();
-    // Which limbs are on a hold at a stance: all but the free limb during its swing.
-    let attached =
-        |phase: Phase, free: Option<usize>, l: usize| phase != Phase::Swing || free != Some(l);
-    let max_dq = |a: &[f64], b: &[f64]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
-    };
-    for (i, (phase, contacts, cfg, free, pose)) in stances.iter().enumerate() {
-        if i > 0 {
-            // A midway waypoint: the base halfway, the limbs that stay on the same hold
-            // re-solved there (so they do not drift off their rings), the rest interpolated.
-            let (pphase, _, pcfg, pfree, prev) = &stances[i - 1];
-            let base = Isometry3::from_parts(
-                Translation3::from(
-                    (prev.base.translation.vector + pose.base.translation.vector) / 2.0,
-                ),
-                prev.base.rotation.slerp(&pose.base.rotation, 0.5),
-            );
-            let mut q_mid: Vec<f64> = prev
-                .q
-                .iter()
-                .zip(&pose.q)
-                .map(|(a, b)| (a + b) / 2.0)
-                .collect();
-            let held: Vec<(usize, Point3<f64>)> = (0..4)
-                .filter(|&l| {
-                    attached(*pphase, *pfree, l) && attached(*phase, *free, l) && pcfg[l] == cfg[l]
-                })
-                .map(|l| (l, s.hold_world(cfg[l])))
-                .collect();
-            if let Some(q) = s.limbs_ik(&base, &held, &q_mid) {
-                q_mid = q;
-            }
-            let half = p.move_duration_s / 4.0;
-            t += half.max(max_dq(&prev.q, &q_mid) / speed);
-            waypoints.push(Waypoint {
-                t_s: t,
-                q_rad: q_mid.clone(),
-            });
-            t += half.max(max_dq(&q_mid, &pose.q) / speed);
-        }
-        match phase {
-            Phase::Swing => {
-                // Released when the swing starts, i.e. at the shift waypoint.
-                let t_release = records.last().map(|r: &StanceRecord| r.t_s).unwrap_or(0.0);
-                events.push(Event {
-                    t_s: t_release,
-                    kind: EventKind::Release,
-                    limb: Limb::ALL[free.unwrap()].name().into(),
-                    hold: None,
-                });
-            }
-            Phase::Reach => {
-                // Arrive, dwell so the servos settle onto the ring, then grip.
+    /// The timed waypoints, the grip and release events and the records of the stances
+    /// (`c0` the start configuration, gripped at 0 s).
+    fn timed(
+        &self,
+        stances: &[Placed],
+        c0: &Config,
+    ) -> (Vec<Waypoint>, Vec<Event>, Vec<StanceRecord>) {
+        let (holds, p) = (self.holds, self.p);
+        let speed = SPEED_FRACTION * p.speed_max_rad_s;
+        let mut t = 0.0;
+        let mut waypoints = Vec::new();
+        let mut events: Vec<Event> = (0..4)
+            .map(|l| Event {
+                t_s: 0.0,
+                kind: EventKind::Grip,
+                limb: Limb::ALL[l].name().into(),
+                hold: Some(holds[c0[l]].id.clone()),
+            })
+            .collect();
+        let mut records = Vec::new();
+        for (i, (phase, contacts, cfg, free, pose)) in stances.iter().enumerate() {
+            if i > 0 {
+                let prev = &stances[i - 1].4;
+                let q_mid = self.midway(&stances[i - 1], &stances[i]);
+                let half = p.move_duration_s / 4.0;
+                t += half.max(max_dq(&prev.q, &q_mid) / speed);
                 waypoints.push(Waypoint {
                     t_s: t,
-                    q_rad: pose.q.clone(),
+                    q_rad: q_mid.clone(),
                 });
-                t += GRIP_DWELL_S;
-                events.push(Event {
-                    t_s: t,
-                    kind: EventKind::Grip,
-                    limb: Limb::ALL[free.unwrap()].name().into(),
-                    hold: Some(holds[cfg[free.unwrap()]].id.clone()),
-                });
+                t += half.max(max_dq(&q_mid, &pose.q) / speed);
             }
-            _ => {}
+            match phase {
+                Phase::Swing => {
+                    // Released when the swing starts, i.e. at the shift waypoint.
+                    let t_release = records.last().map(|r: &StanceRecord| r.t_s).unwrap_or(0.0);
+                    events.push(Event {
+                        t_s: t_release,
+                        kind: EventKind::Release,
+                        limb: Limb::ALL[free.unwrap()].name().into(),
+                        hold: None,
+                    });
+                }
+                Phase::Reach => {
+                    // Arrive, dwell so the servos settle onto the ring, then grip.
+                    waypoints.push(Waypoint {
+                        t_s: t,
+                        q_rad: pose.q.clone(),
+                    });
+                    t += GRIP_DWELL_S;
+                    events.push(Event {
+                        t_s: t,
+                        kind: EventKind::Grip,
+                        limb: Limb::ALL[free.unwrap()].name().into(),
+                        hold: Some(holds[cfg[free.unwrap()]].id.clone()),
+                    });
+                }
+                _ => {}
+            }
+            waypoints.push(Waypoint {
+                t_s: t,
+                q_rad: pose.q.clone(),
+            });
+            let r = pose.base.rotation.coords;
+            records.push(StanceRecord {
+                phase: *phase,
+                contacts: *contacts,
+                holds: config_ids(holds, cfg),
+                free_limb: free.map(|l| Limb::ALL[l]),
+                t_s: t,
+                base_position_m: pose.base.translation.vector.into(),
+                base_quaternion_xyzw: [r.x, r.y, r.z, r.w],
+                q_rad: pose.q.clone(),
+                com_m: pose.com.coords.into(),
+                paper: pose.paper.clone(),
+                spatial: pose.spatial.clone(),
+            });
         }
-        waypoints.push(Waypoint {
-            t_s: t,
-            q_rad: pose.q.clone(),
-        });
-        let r = pose.base.rotation.coords;
-        records.push(StanceRecord {
-            phase: *phase,
-            contacts: *contacts,
-            holds: ids(cfg),
-            free_limb: free.map(|l| Limb::ALL[l]),
-            t_s: t,
-            base_position_m: pose.base.translation.vector.into(),
-            base_quaternion_xyzw: [r.x, r.y, r.z, r.w],
-            q_rad: pose.q.clone(),
-            com_m: pose.com.coords.into(),
-            paper: pose.paper.clone(),
-            spatial: pose.spatial.clone(),
-        });
+        (waypoints, events, records)
     }
-    let trajectory = Trajectory {
-        joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
-        interpolation: Interpolation::Linear,
-        waypoints,
-        events,
-        source: None,
-    };
-    Ok(LocalPlan {
-        configs: configs.iter().map(|(c, _)| ids(c)).collect(),
-        stances: records,
-        trajectory,
-    })
+
+    /// The joint angles of the midway waypoint between two stances: the base halfway, the
+    /// limbs that stay on the same hold re-solved there (so they do not drift off their
+    /// rings), the rest interpolated.
+    fn midway(&self, (pphase, _, pcfg, pfree, prev): &Placed, cur: &Placed) -> Vec<f64> {
+        let (phase, _, cfg, free, pose) = cur;
+        // Which limbs are on a hold at a stance: all but the free limb during its swing.
+        let attached =
+            |phase: Phase, free: Option<usize>, l: usize| phase != Phase::Swing || free != Some(l);
+        let base = Isometry3::from_parts(
+            Translation3::from((prev.base.translation.vector + pose.base.translation.vector) / 2.0),
+            prev.base.rotation.slerp(&pose.base.rotation, 0.5),
+        );
+        let mut q_mid: Vec<f64> = prev
+            .q
+            .iter()
+            .zip(&pose.q)
+            .map(|(a, b)| (a + b) / 2.0)
+            .collect();
+        let held: Vec<(usize, Point3<f64>)> = (0..4)
+            .filter(|&l| {
+                attached(*pphase, *pfree, l) && attached(*phase, *free, l) && pcfg[l] == cfg[l]
+            })
+            .map(|l| (l, self.hold_world(cfg[l])))
+            .collect();
+        if let Some(q) = self.limbs_ik(&base, &held, &q_mid) {
+            q_mid = q;
+        }
+        q_mid
+    }
 }
 
 #[cfg(test)]

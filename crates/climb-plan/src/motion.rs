@@ -502,12 +502,6 @@ fn consistent_paper(
         q: s.q,
         grips: Limb::ALL.map(|l| start_holds.get(&l).cloned()),
     };
-    let trajectory = Trajectory {
-        joints: model.dof_names().iter().map(|s| s.to_string()).collect(),
-        interpolation: Interpolation::Linear,
-        waypoints,
-        events,
-        source: None,
-    };
+    let trajectory = crate::linear_trajectory(model, waypoints, events);
     Ok((start, trajectory))
 }
