@@ -39,7 +39,8 @@ pub struct ContactRules {
     /// Links that do not grip keep this far in front of the wall face y = 0, m.
     pub wall_clearance_m: f64,
     /// The simulator's load ramp before a release and after a grip (`LOAD_RAMP_S`) and the
-    /// hook seating time (`HOOK_SEAT_S`), s.
+    /// hook seating time ([`climb_scene::world::HOOK_SEAT_S`], the value the simulator
+    /// reads), s.
     pub load_ramp_s: f64,
     pub hook_seat_s: f64,
     /// Ring centres' distance in front of the wall face, m.
@@ -62,7 +63,7 @@ impl Default for ContactRules {
             foot_weight: 0.25,
             wall_clearance_m: 0.003,
             load_ramp_s: 0.5,
-            hook_seat_s: 0.3,
+            hook_seat_s: climb_scene::world::HOOK_SEAT_S,
             standoff_m: 0.02,
             gravity_m_s2: Vector3::new(0.0, 0.0, -9.80665),
         }
