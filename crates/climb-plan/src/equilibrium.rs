@@ -16,7 +16,7 @@
 
 use climb_model::{
     Model,
-    nalgebra::{Isometry3, Point3, Vector3},
+    nalgebra::{DMatrix, DVector, Isometry3, Point3, Vector3},
 };
 use serde::{Deserialize, Serialize};
 
@@ -136,6 +136,103 @@ pub struct Contact {
     pub point_in_link: Point3<f64>,
 }
 
+/// The SOCP's constraint rows (dense, over the contact forces and the torque ratio `t`) and
+/// right-hand sides, cone by cone.
+struct Rows {
+    /// Unknowns: three force components per contact, then `t`.
+    nv: usize,
+    rows: Vec<Vec<f64>>,
+    b: Vec<f64>,
+}
+
+impl Rows {
+    /// The zero cone's rows: the `k` contact forces carry the weight with no moment about
+    /// the centre of mass.
+    fn balance(
+        &mut self,
+        points: &[Point3<f64>],
+        com: &Point3<f64>,
+        mass: f64,
+        gravity: &Vector3<f64>,
+        k: usize,
+    ) {
+        // Force balance Σ f = −m g, moment balance Σ (p − c) × f = 0 (zero cone).
+        for axis in 0..3 {
+            let mut r = vec![0.0; self.nv];
+            for i in 0..k {
+                r[3 * i + axis] = 1.0;
+            }
+            self.rows.push(r);
+            self.b.push(-mass * gravity[axis]);
+        }
+        for axis in 0..3 {
+            let mut r = vec![0.0; self.nv];
+            for (i, p) in points.iter().enumerate() {
+                let d = p - com;
+                // (d × f)_axis as a row in f.
+                let cross = match axis {
+                    0 => [0.0, -d.z, d.y],
+                    1 => [d.z, 0.0, -d.x],
+                    _ => [-d.y, d.x, 0.0],
+                };
+                r[3 * i..3 * i + 3].copy_from_slice(&cross);
+            }
+            self.rows.push(r);
+            self.b.push(0.0);
+        }
+    }
+
+    /// The non-negative cone's rows: every one of the `n` joint torques within `t` times the
+    /// limit.
+    fn torque_limits(
+        &mut self,
+        jacs: &[DMatrix<f64>],
+        g_tau: &DVector<f64>,
+        tau_max_nm: f64,
+        n: usize,
+    ) {
+        // Torque limits: ±(G − Σ Jᵀ f) ≤ t τ_max (non-negative cone).
+        for j in 0..n {
+            for sign in [1.0, -1.0] {
+                let mut r = vec![0.0; self.nv];
+                for (i, jac) in jacs.iter().enumerate() {
+                    for a in 0..3 {
+                        r[3 * i + a] = sign * jac[(a, j)];
+                    }
+                }
+                r[self.nv - 1] = -tau_max_nm;
+                self.rows.push(r);
+                self.b.push(sign * g_tau[j]);
+            }
+        }
+    }
+
+    /// The second-order cones' rows: each contact's friction cone.
+    fn friction_cones(&mut self, contacts: &[Contact], cones: &Cones) {
+        // Friction cones: (μ f·n, f·t1, f·t2) in the second-order cone, as s = −A f.
+        for c in contacts {
+            let (axis, mu) = match c.kind {
+                ContactKind::Hook => (cones.hook_axis.normalize(), cones.hook_mu),
+                ContactKind::Foot => (Vector3::from(FOOT_AXIS), cones.foot_mu),
+            };
+            let t1 = axis
+                .cross(&Vector3::x())
+                .try_normalize(1e-9)
+                .unwrap_or_else(|| axis.cross(&Vector3::y()).normalize());
+            let t2 = axis.cross(&t1);
+            let i = contacts.iter().position(|x| std::ptr::eq(x, c)).unwrap();
+            for v in [axis * mu, t1, t2] {
+                let mut r = vec![0.0; self.nv];
+                for a in 0..3 {
+                    r[3 * i + a] = -v[a];
+                }
+                self.rows.push(r);
+                self.b.push(0.0);
+            }
+        }
+    }
+}
+
 /// The 3-D quasi-static test (see the module docs). `tau_max_nm` bounds every joint.
 pub fn spatial(
     model: &Model,
@@ -166,67 +263,15 @@ pub fn spatial(
         .map(|c| model.jacobian(world_from_root, q, c.link, &c.point_in_link))
         .collect::<Result<_, _>>()?;
     // Rows as dense vectors of length nv; turned into CSC at the end.
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    let mut b: Vec<f64> = Vec::new();
-    // Force balance Σ f = −m g, moment balance Σ (p − c) × f = 0 (zero cone).
-    for axis in 0..3 {
-        let mut r = vec![0.0; nv];
-        for i in 0..k {
-            r[3 * i + axis] = 1.0;
-        }
-        rows.push(r);
-        b.push(-mass * gravity[axis]);
-    }
-    for axis in 0..3 {
-        let mut r = vec![0.0; nv];
-        for (i, p) in points.iter().enumerate() {
-            let d = p - com;
-            // (d × f)_axis as a row in f.
-            let cross = match axis {
-                0 => [0.0, -d.z, d.y],
-                1 => [d.z, 0.0, -d.x],
-                _ => [-d.y, d.x, 0.0],
-            };
-            r[3 * i..3 * i + 3].copy_from_slice(&cross);
-        }
-        rows.push(r);
-        b.push(0.0);
-    }
-    // Torque limits: ±(G − Σ Jᵀ f) ≤ t τ_max (non-negative cone).
-    for j in 0..n {
-        for sign in [1.0, -1.0] {
-            let mut r = vec![0.0; nv];
-            for (i, jac) in jacs.iter().enumerate() {
-                for a in 0..3 {
-                    r[3 * i + a] = sign * jac[(a, j)];
-                }
-            }
-            r[nv - 1] = -tau_max_nm;
-            rows.push(r);
-            b.push(sign * g_tau[j]);
-        }
-    }
-    // Friction cones: (μ f·n, f·t1, f·t2) in the second-order cone, as s = −A f.
-    for c in contacts {
-        let (axis, mu) = match c.kind {
-            ContactKind::Hook => (cones.hook_axis.normalize(), cones.hook_mu),
-            ContactKind::Foot => (Vector3::from(FOOT_AXIS), cones.foot_mu),
-        };
-        let t1 = axis
-            .cross(&Vector3::x())
-            .try_normalize(1e-9)
-            .unwrap_or_else(|| axis.cross(&Vector3::y()).normalize());
-        let t2 = axis.cross(&t1);
-        let i = contacts.iter().position(|x| std::ptr::eq(x, c)).unwrap();
-        for v in [axis * mu, t1, t2] {
-            let mut r = vec![0.0; nv];
-            for a in 0..3 {
-                r[3 * i + a] = -v[a];
-            }
-            rows.push(r);
-            b.push(0.0);
-        }
-    }
+    let mut rows = Rows {
+        nv,
+        rows: Vec::new(),
+        b: Vec::new(),
+    };
+    rows.balance(&points, &com, mass, gravity, k);
+    rows.torque_limits(&jacs, &g_tau, tau_max_nm, n);
+    rows.friction_cones(contacts, cones);
+    let Rows { rows, b, .. } = rows;
     let mut cones = vec![
         SupportedConeT::ZeroConeT(6),
         SupportedConeT::NonnegativeConeT(2 * n),

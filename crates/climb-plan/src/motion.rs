@@ -175,6 +175,139 @@ impl Builder<'_> {
             hold,
         });
     }
+    /// One limb move of the whole-body motion, from configuration `from` to `to` (none when
+    /// they hold the same holds): shift, release, back off, cross, in, grip, settle.
+    fn limb_move(
+        &mut self,
+        from: &BTreeMap<Limb, String>,
+        to: &BTreeMap<Limb, String>,
+    ) -> Result<(), Stop> {
+        let Some(limb) = (0..4).find(|&l| from.get(&Limb::ALL[l]) != to.get(&Limb::ALL[l])) else {
+            return Ok(());
+        };
+        let at = |c: &BTreeMap<Limb, String>, l: usize| -> Result<Point3<f64>, Stop> {
+            let id = c.get(&Limb::ALL[l]).ok_or_else(|| {
+                Stop::Error(PlanError::arg(
+                    "plan",
+                    Limb::ALL[l],
+                    "a plan configuration lacks this limb",
+                ))
+            })?;
+            self.hold(id)
+        };
+        let mut stay = Vec::new();
+        for l in (0..4).filter(|&l| l != limb) {
+            stay.push((l, at(from, l)?));
+        }
+        let (old, new) = (at(from, limb)?, at(to, limb)?);
+        let new_id = to[&Limb::ALL[limb]].clone();
+        let what = format!(
+            "shifting before {} lets go of {}",
+            Limb::ALL[limb],
+            from[&Limb::ALL[limb]]
+        );
+        self.shift(&stay, limb, old, &what)?;
+        let t_release = self.t;
+        self.event(t_release, EventKind::Release, limb, None);
+        self.carry(&stay, limb, (old, new), &new_id)?;
+        self.grip_and_settle(&stay, limb, new, new_id)
+    }
+
+    /// Shift the pelvis toward the three holds that stay (`stay`; four grips, `limb` on
+    /// `old`, base pinned).
+    fn shift(
+        &mut self,
+        stay: &[(usize, Point3<f64>)],
+        limb: usize,
+        old: Point3<f64>,
+        what: &str,
+    ) -> Result<(), Stop> {
+        let centroid = stay.iter().map(|(_, p)| p.coords).sum::<Vector3<f64>>() / 3.0;
+        let b0 = self.base;
+        let mut d = centroid - b0.translation.vector;
+        d.y = 0.0;
+        let d = d * SHIFT_FRACTION;
+        let d = if d.norm() > SHIFT_MAX_M {
+            d * (SHIFT_MAX_M / d.norm())
+        } else {
+            d
+        };
+        let n = (SHIFT_S / STEP_S).round() as usize;
+        let mut four = stay.to_vec();
+        four.push((limb, old));
+        for k in 1..=n {
+            let seed = Isometry3::from_parts(
+                Translation3::from(b0.translation.vector + d * ease(k as f64 / n as f64)),
+                b0.rotation,
+            );
+            self.step(&four, seed, false, SHIFT_S / n as f64, what)?;
+        }
+        Ok(())
+    }
+
+    /// Back off, cross, in: the free limb's frame follows the path from `old` to `new`,
+    /// three grips held.
+    fn carry(
+        &mut self,
+        stay: &[(usize, Point3<f64>)],
+        limb: usize,
+        (old, new): (Point3<f64>, Point3<f64>),
+        new_id: &str,
+    ) -> Result<(), Stop> {
+        let back = Vector3::new(0.0, -BACK_OFF_M, 0.0);
+        for (a, z, dur) in [
+            (old, old + back, BACK_OFF_S),
+            (old + back, new + back, CROSS_S),
+            (new + back, new, IN_S),
+        ] {
+            let n = (dur / STEP_S).round().max(1.0) as usize;
+            for k in 1..=n {
+                let p = a + (z - a) * ease(k as f64 / n as f64);
+                let mut pts = stay.to_vec();
+                pts.push((limb, p));
+                let seed = self.base;
+                self.step(
+                    &pts,
+                    seed,
+                    true,
+                    dur / n as f64,
+                    &format!("{} moving to {new_id}", Limb::ALL[limb]),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Grip `new_id` at `new`, then settle back toward the preferred posture on four grips.
+    fn grip_and_settle(
+        &mut self,
+        stay: &[(usize, Point3<f64>)],
+        limb: usize,
+        new: Point3<f64>,
+        new_id: String,
+    ) -> Result<(), Stop> {
+        self.event(
+            self.t + GRIP_AFTER_S,
+            EventKind::Grip,
+            limb,
+            Some(new_id.clone()),
+        );
+        self.hold_still(GRIP_AFTER_S + 0.3);
+        let mut four = stay.to_vec();
+        four.push((limb, new));
+        let n = (SETTLE_S / STEP_S).round() as usize;
+        for _ in 0..n {
+            let seed = self.base;
+            self.step(
+                &four,
+                seed,
+                true,
+                SETTLE_S / n as f64,
+                &format!("settling on {new_id}"),
+            )?;
+        }
+        Ok(())
+    }
 }
 
 fn round_us(t: f64) -> f64 {
@@ -239,102 +372,7 @@ fn whole_body(
     };
     b.hold_still(0.5);
     for w in configs.windows(2) {
-        let (from, to) = (&w[0], &w[1]);
-        let Some(limb) = (0..4).find(|&l| from.get(&Limb::ALL[l]) != to.get(&Limb::ALL[l])) else {
-            continue;
-        };
-        let at = |c: &BTreeMap<Limb, String>, l: usize| -> Result<Point3<f64>, Stop> {
-            let id = c.get(&Limb::ALL[l]).ok_or_else(|| {
-                Stop::Error(PlanError::arg(
-                    "plan",
-                    Limb::ALL[l],
-                    "a plan configuration lacks this limb",
-                ))
-            })?;
-            b.hold(id)
-        };
-        let mut stay = Vec::new();
-        for l in (0..4).filter(|&l| l != limb) {
-            stay.push((l, at(from, l)?));
-        }
-        let (old, new) = (at(from, limb)?, at(to, limb)?);
-        let new_id = to[&Limb::ALL[limb]].clone();
-        // 1. Shift the pelvis toward the three holds that stay (four grips, base pinned).
-        let centroid = stay.iter().map(|(_, p)| p.coords).sum::<Vector3<f64>>() / 3.0;
-        let b0 = b.base;
-        let mut d = centroid - b0.translation.vector;
-        d.y = 0.0;
-        let d = d * SHIFT_FRACTION;
-        let d = if d.norm() > SHIFT_MAX_M {
-            d * (SHIFT_MAX_M / d.norm())
-        } else {
-            d
-        };
-        let n = (SHIFT_S / STEP_S).round() as usize;
-        let mut four = stay.clone();
-        four.push((limb, old));
-        for k in 1..=n {
-            let seed = Isometry3::from_parts(
-                Translation3::from(b0.translation.vector + d * ease(k as f64 / n as f64)),
-                b0.rotation,
-            );
-            b.step(
-                &four,
-                seed,
-                false,
-                SHIFT_S / n as f64,
-                &format!(
-                    "shifting before {} lets go of {}",
-                    Limb::ALL[limb],
-                    from[&Limb::ALL[limb]]
-                ),
-            )?;
-        }
-        let t_release = b.t;
-        b.event(t_release, EventKind::Release, limb, None);
-        // 2. Back off, cross, in: the free limb's frame follows the path, three grips held.
-        let back = Vector3::new(0.0, -BACK_OFF_M, 0.0);
-        for (a, z, dur) in [
-            (old, old + back, BACK_OFF_S),
-            (old + back, new + back, CROSS_S),
-            (new + back, new, IN_S),
-        ] {
-            let n = (dur / STEP_S).round().max(1.0) as usize;
-            for k in 1..=n {
-                let p = a + (z - a) * ease(k as f64 / n as f64);
-                let mut pts = stay.clone();
-                pts.push((limb, p));
-                let seed = b.base;
-                b.step(
-                    &pts,
-                    seed,
-                    true,
-                    dur / n as f64,
-                    &format!("{} moving to {new_id}", Limb::ALL[limb]),
-                )?;
-            }
-        }
-        // 3. Grip, then settle back toward the preferred posture on four grips.
-        b.event(
-            b.t + GRIP_AFTER_S,
-            EventKind::Grip,
-            limb,
-            Some(new_id.clone()),
-        );
-        b.hold_still(GRIP_AFTER_S + 0.3);
-        let mut four = stay.clone();
-        four.push((limb, new));
-        let n = (SETTLE_S / STEP_S).round() as usize;
-        for _ in 0..n {
-            let seed = b.base;
-            b.step(
-                &four,
-                seed,
-                true,
-                SETTLE_S / n as f64,
-                &format!("settling on {new_id}"),
-            )?;
-        }
+        b.limb_move(&w[0], &w[1])?;
     }
     b.hold_still(1.0);
     let trajectory = Trajectory {
@@ -345,6 +383,85 @@ fn whole_body(
         source: None,
     };
     Ok((start, trajectory))
+}
+
+/// The root pose of a planned stance.
+fn stance_base(s: &crate::local::StanceRecord) -> Isometry3<f64> {
+    let [x, y, z, w] = s.base_quaternion_xyzw;
+    let rot = climb_model::nalgebra::UnitQuaternion::from_quaternion(
+        climb_model::nalgebra::Quaternion::new(w, x, y, z),
+    );
+    Isometry3::from_parts(Translation3::from(Vector3::from(s.base_position_m)), rot)
+}
+
+/// A sample of the consistent paper motion at time `t`: the whole-body stance on `targets`,
+/// the base free near `base`, pulled toward `q_lin` (at the loose tolerance if the tight one
+/// fails).
+fn solve_sample(
+    model: &Model,
+    targets: Vec<StanceTarget>,
+    base: Isometry3<f64>,
+    q_lin: &[f64],
+    locked: &[usize],
+    t: f64,
+) -> Result<Vec<f64>, Stop> {
+    let req = StanceRequest {
+        targets,
+        world_from_root_seed: base,
+        q_seed: q_lin.to_vec(),
+        q_preferred: q_lin.to_vec(),
+        locked_dofs: locked.to_vec(),
+        free_base: true,
+        tolerance_m: STANCE_TOL_M,
+        max_iterations: 300,
+    };
+    let st = ik::solve_stance(model, &req)
+        .or_else(|_| {
+            ik::solve_stance(
+                model,
+                &StanceRequest {
+                    tolerance_m: LOOSE_TOL_M,
+                    ..req.clone()
+                },
+            )
+        })
+        .map_err(|e| no_plan(format!("consistent paper motion at t = {t:.2} s: {e}")))?;
+    Ok(st.q)
+}
+
+/// Where a paper-motion plan starts: its first stance's holds (`start_holds`), root pose and
+/// joint angles, polished by the stance solver.
+fn plan_start(
+    robot: &ClimbingRobot,
+    holds: &BTreeMap<String, Point3<f64>>,
+    start_holds: &BTreeMap<Limb, String>,
+    first: &crate::local::StanceRecord,
+) -> Result<RobotState, Stop> {
+    // Start where the plan starts: its first stance's holds, root pose and joint angles,
+    // polished by the stance solver to its tolerance (the plan's IK stops at 0.1 mm).
+    let mut hang = HangRequest::new(
+        start_holds
+            .iter()
+            .map(|(l, h)| {
+                holds
+                    .get(h)
+                    .map(|p| (*l, *p))
+                    .ok_or_else(|| Stop::Error(PlanError::arg("plan", h, "unknown hold")))
+            })
+            .collect::<Result<_, _>>()?,
+        first.q_rad.clone(),
+    );
+    let first_pose = stance_base(first);
+    hang.base_rotation = first_pose.rotation;
+    hang.base_seed = Some(first_pose.translation.vector);
+    let s = climb_robot::hang(robot, &hang)
+        .map_err(|e| no_plan(format!("the plan's first stance: {e}")))?;
+    let start = RobotState {
+        world_from_root: s.world_from_root,
+        q: s.q,
+        grips: Limb::ALL.map(|l| start_holds.get(&l).cloned()),
+    };
+    Ok(start)
 }
 
 /// Spacing of the re-solved waypoints of [`consistent_paper_trajectory`], s.
@@ -390,13 +507,6 @@ fn consistent_paper(
         }
         hold
     };
-    let pose_of = |s: &crate::local::StanceRecord| {
-        let [x, y, z, w] = s.base_quaternion_xyzw;
-        let rot = climb_model::nalgebra::UnitQuaternion::from_quaternion(
-            climb_model::nalgebra::Quaternion::new(w, x, y, z),
-        );
-        Isometry3::from_parts(Translation3::from(Vector3::from(s.base_position_m)), rot)
-    };
     let stances = &plan.stances;
     let first = stances
         .first()
@@ -412,7 +522,7 @@ fn consistent_paper(
         if span <= 1e-9 {
             continue;
         }
-        let (ga, gb) = (pose_of(a), pose_of(b));
+        let (ga, gb) = (stance_base(a), stance_base(b));
         let n = (span / CONSISTENT_STEP_S).ceil().max(1.0) as usize;
         for k in 1..=n {
             let s = k as f64 / n as f64;
@@ -442,28 +552,7 @@ fn consistent_paper(
                     world_target: p,
                 });
             }
-            let req = StanceRequest {
-                targets,
-                world_from_root_seed: base,
-                q_seed: q_lin.clone(),
-                q_preferred: q_lin.clone(),
-                locked_dofs: locked.clone(),
-                free_base: true,
-                tolerance_m: STANCE_TOL_M,
-                max_iterations: 300,
-            };
-            let st = ik::solve_stance(model, &req)
-                .or_else(|_| {
-                    ik::solve_stance(
-                        model,
-                        &StanceRequest {
-                            tolerance_m: LOOSE_TOL_M,
-                            ..req.clone()
-                        },
-                    )
-                })
-                .map_err(|e| no_plan(format!("consistent paper motion at t = {t:.2} s: {e}")))?;
-            q = st.q;
+            q = solve_sample(model, targets, base, &q_lin, &locked, t)?;
             waypoints.push(Waypoint {
                 t_s: round_us(t),
                 q_rad: q.clone(),
@@ -478,30 +567,7 @@ fn consistent_paper(
             q_rad: q,
         });
     }
-    // Start where the plan starts: its first stance's holds, root pose and joint angles,
-    // polished by the stance solver to its tolerance (the plan's IK stops at 0.1 mm).
-    let mut hang = HangRequest::new(
-        start_holds
-            .iter()
-            .map(|(l, h)| {
-                holds
-                    .get(h)
-                    .map(|p| (*l, *p))
-                    .ok_or_else(|| Stop::Error(PlanError::arg("plan", h, "unknown hold")))
-            })
-            .collect::<Result<_, _>>()?,
-        first.q_rad.clone(),
-    );
-    let first_pose = pose_of(first);
-    hang.base_rotation = first_pose.rotation;
-    hang.base_seed = Some(first_pose.translation.vector);
-    let s = climb_robot::hang(robot, &hang)
-        .map_err(|e| no_plan(format!("the plan's first stance: {e}")))?;
-    let start = RobotState {
-        world_from_root: s.world_from_root,
-        q: s.q,
-        grips: Limb::ALL.map(|l| start_holds.get(&l).cloned()),
-    };
+    let start = plan_start(robot, &holds, &start_holds, first)?;
     let trajectory = crate::linear_trajectory(model, waypoints, events);
     Ok((start, trajectory))
 }

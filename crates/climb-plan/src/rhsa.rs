@@ -292,7 +292,6 @@ impl Buckets {
 /// point always has both properties (both neighbours come earlier in the scan and the
 /// quadruple was not valid there), so the result is that of enumerating every product at
 /// every S — a test checks it — without the repetition.
-#[allow(clippy::needless_range_loop)]
 pub fn scan(holds: &[WallHold], p: &RhsaParams) -> Result<Roadmap, PlanError> {
     if !(p.scan_step_mm.is_finite() && p.scan_step_mm > 0.0) {
         return Err(PlanError::arg(
@@ -311,6 +310,36 @@ pub fn scan(holds: &[WallHold], p: &RhsaParams) -> Result<Roadmap, PlanError> {
     if holds.len() >= 1 << 16 {
         return Err(PlanError::arg("holds", holds.len(), "at most 65535 holds"));
     }
+    let (mut quads, found_at, scan_points) = scan_quadruples(holds, p);
+    quads.sort_unstable();
+    quads.dedup();
+    let (v, order) = right_hand_holds(holds, &quads, &found_at);
+    let first_row = order.iter().map(|&h| found_at[h].unwrap().1).min();
+    let start: Vec<usize> = (0..v.len())
+        .filter(|&i| Some(found_at[v[i].hold].unwrap().1) == first_row)
+        .collect();
+    let finals: Vec<usize> = (0..v.len())
+        .filter(|&i| holds[v[i].hold].y_mm <= p.top_margin_mm)
+        .collect();
+    let (adjacency, max_cost) = roadmap_edges(&v, quads.len());
+    Ok(Roadmap {
+        v,
+        start,
+        finals,
+        adjacency,
+        max_cost,
+        scan_points,
+    })
+}
+
+/// Algorithm 1's scan: the quadruples (RH, LH, LF, RF hold indices packed by 16 bits)
+/// valid at some scan point, each hold's first scan (index, row), and the number of scan
+/// points.
+#[allow(clippy::needless_range_loop, clippy::type_complexity)]
+fn scan_quadruples(
+    holds: &[WallHold],
+    p: &RhsaParams,
+) -> (Vec<u64>, Vec<Option<(usize, usize)>>, usize) {
     let buckets = Buckets::new(holds, p.body.arm_reach_mm.max(p.body.leg_reach_mm));
     let nx = (p.width_mm / p.scan_step_mm).floor() as usize + 1;
     let ny = (p.height_mm / p.scan_step_mm).floor() as usize + 1;
@@ -383,11 +412,19 @@ pub fn scan(holds: &[WallHold], p: &RhsaParams) -> Result<Roadmap, PlanError> {
             scan_index += 1;
         }
     }
-    quads.sort_unstable();
-    quads.dedup();
+    (quads, found_at, nx * ny)
+}
+
+/// The right-hand reachable holds in discovery order with their family groups, sorted, and
+/// that order.
+fn right_hand_holds(
+    holds: &[WallHold],
+    quads: &[u64],
+    found_at: &[Option<(usize, usize)>],
+) -> (Vec<Rhrh>, Vec<usize>) {
     // Family groups per right-hand hold, sorted.
     let mut groups: Vec<Vec<FamilyGroup>> = vec![Vec::new(); holds.len()];
-    for &q in &quads {
+    for &q in quads {
         let f = |i: u32| ((q >> (16 * i)) & 0xffff) as usize;
         groups[f(0)].push(FamilyGroup {
             lh: f(1),
@@ -408,16 +445,16 @@ pub fn scan(holds: &[WallHold], p: &RhsaParams) -> Result<Roadmap, PlanError> {
             Rhrh { hold: h, groups: g }
         })
         .collect();
-    let first_row = order.iter().map(|&h| found_at[h].unwrap().1).min();
-    let start: Vec<usize> = (0..v.len())
-        .filter(|&i| Some(found_at[v[i].hold].unwrap().1) == first_row)
-        .collect();
-    let finals: Vec<usize> = (0..v.len())
-        .filter(|&i| holds[v[i].hold].y_mm <= p.top_margin_mm)
-        .collect();
+    (v, order)
+}
+
+/// Algorithm 2: the roadmap's edges (cost = number of shared family groups) per node, and
+/// the largest cost. `n_groups`: the family groups in all, for the pair list's capacity.
+#[allow(clippy::needless_range_loop)]
+fn roadmap_edges(v: &[Rhrh], n_groups: usize) -> (Vec<Vec<(usize, u32)>>, u32) {
     // Algorithm 2: cost = number of shared family groups. Sorting (group, RHRH) pairs puts
     // the RHRHs sharing a group side by side; a dense matrix counts the pairs.
-    let mut by_group: Vec<(u64, u32)> = Vec::with_capacity(quads.len());
+    let mut by_group: Vec<(u64, u32)> = Vec::with_capacity(n_groups);
     for (i, r) in v.iter().enumerate() {
         by_group.extend(r.groups.iter().map(|g| {
             (
@@ -458,14 +495,7 @@ pub fn scan(holds: &[WallHold], p: &RhsaParams) -> Result<Roadmap, PlanError> {
     for a in &mut adjacency {
         a.sort_unstable();
     }
-    Ok(Roadmap {
-        v,
-        start,
-        finals,
-        adjacency,
-        max_cost,
-        scan_points: nx * ny,
-    })
+    (adjacency, max_cost)
 }
 
 /// Record the quadruples valid at one scan point whose limbs named in `only` take holds from
