@@ -635,6 +635,13 @@ impl Solver<'_> {
                     holds[ca[limb]].id
                 ))
             })?;
+        let to_new = |doing: &str| {
+            no_stance(format!(
+                "{} {doing} {}",
+                Limb::ALL[limb],
+                holds[cb[limb]].id
+            ))
+        };
         // Reach: the limb on its new hold, unloaded; the body where the shift left it, else
         // moved toward the new group's point while the three hold on.
         let (reach, reach_body) = self
@@ -645,13 +652,7 @@ impl Solver<'_> {
                 &others,
                 &shift.q,
             )
-            .ok_or_else(|| {
-                no_stance(format!(
-                    "{} reaching {}",
-                    Limb::ALL[limb],
-                    holds[cb[limb]].id
-                ))
-            })?;
+            .ok_or_else(|| to_new("reaching"))?;
         let swing = self
             .swing(
                 &ca,
@@ -661,13 +662,7 @@ impl Solver<'_> {
                 (&shift, shift_body),
                 (&reach, reach_body),
             )
-            .ok_or_else(|| {
-                no_stance(format!(
-                    "{} swinging to {}",
-                    Limb::ALL[limb],
-                    holds[cb[limb]].id
-                ))
-            })?;
+            .ok_or_else(|| to_new("swinging to"))?;
         // Settle on all four at the new group's point; else stay where the reach left the
         // body, tested again with the four contacts.
         let settle = self
