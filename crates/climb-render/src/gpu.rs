@@ -163,13 +163,7 @@ pub struct Renderer {
     bg_light: wgpu::BindGroup,
     bg_shadow: wgpu::BindGroup,
     shadow_view: wgpu::TextureView,
-    /// Pipelines as (for meshes of trusted winding, back faces culled; for the others).
-    lit: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    /// For the floor, which receives no shadows (see `render`).
-    lit_unshadowed: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    overlay: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    shadow: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    range: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    pipelines: Pipelines,
     meshes: HashMap<MeshKey, GpuMesh>,
     instances: wgpu::Buffer,
     instance_capacity: usize,
@@ -203,46 +197,10 @@ fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
     ]
 }
 
-impl Renderer {
-    /// Open an adapter as `options.backend` asks and build the pipelines.
-    pub fn new(options: &RendererOptions) -> Result<Renderer, RenderError> {
-        pollster::block_on(Renderer::new_async(options))
-    }
-
-    async fn new_async(options: &RendererOptions) -> Result<Renderer, RenderError> {
-        let order: &[wgpu::Backends] = match options.backend {
-            BackendPreference::Auto => &[wgpu::Backends::VULKAN, wgpu::Backends::GL],
-            BackendPreference::Vulkan => &[wgpu::Backends::VULKAN],
-            BackendPreference::Gl => &[wgpu::Backends::GL],
-        };
-        let mut tried = Vec::new();
-        let mut chosen = None;
-        for &backends in order {
-            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-            desc.backends = backends;
-            // Validation layers off: they are slow on CPU adapters and this crate's use is fixed.
-            desc.flags = wgpu::InstanceFlags::empty();
-            let instance = wgpu::Instance::new(desc);
-            let mut adapters = instance.enumerate_adapters(backends).await;
-            // Prefer real GPUs, then CPU rasterisers.
-            adapters.sort_by_key(|a| match a.get_info().device_type {
-                wgpu::DeviceType::DiscreteGpu => 0,
-                wgpu::DeviceType::IntegratedGpu => 1,
-                wgpu::DeviceType::VirtualGpu => 2,
-                wgpu::DeviceType::Cpu => 3,
-                wgpu::DeviceType::Other => 4,
-            });
-            tried.push(format!("{backends:?}: {} adapter(s)", adapters.len()));
-            if let Some(a) = adapters.into_iter().next() {
-                chosen = Some(a);
-                break;
-            }
-        }
-        let adapter = chosen.ok_or_else(|| RenderError::NoAdapter {
-            tried: tried.join("; "),
-        })?;
-        let info = adapter.get_info();
-        let summary = AdapterSummary {
+impl AdapterSummary {
+    /// The summary of an adapter's info.
+    fn of(info: &wgpu::AdapterInfo) -> AdapterSummary {
+        AdapterSummary {
             name: info.name.clone(),
             backend: format!("{:?}", info.backend),
             device_type: format!("{:?}", info.device_type),
@@ -252,45 +210,98 @@ impl Renderer {
                 .copied()
                 .collect::<Vec<_>>()
                 .join(" "),
-        };
-        let (device, queue) = adapter
-            .request_device(&wgpu::DeviceDescriptor {
-                label: Some("climb-render"),
-                required_features: wgpu::Features::empty(),
-                required_limits: wgpu::Limits::downlevel_defaults()
-                    .using_resolution(adapter.limits()),
-                ..Default::default()
-            })
-            .await
-            .map_err(|e| RenderError::Device {
-                adapter: summary.to_string(),
-                message: e.to_string(),
-            })?;
+        }
+    }
+}
 
-        let want = options.msaa_samples.max(1);
-        let supported = |f: wgpu::TextureFormat| {
-            adapter
-                .get_texture_format_features(f)
-                .flags
-                .sample_count_supported(want)
-        };
-        let samples = if want > 1 && supported(COLOR_FORMAT) && supported(DEPTH_FORMAT) {
-            want
-        } else {
-            1
-        };
-
-        // wgpu reports validation errors to a handler that panics by default: catch them in
-        // scopes and return them as errors instead (and only log any that escape a scope).
-        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
-            eprintln!("climb-render: wgpu error outside a checked scope: {e}");
-        }));
-        let setup_scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("climb-render shader"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+/// The first adapter of the backends `preference` allows, tried in order; real GPUs before
+/// CPU rasterisers.
+async fn choose_adapter(preference: BackendPreference) -> Result<wgpu::Adapter, RenderError> {
+    let order: &[wgpu::Backends] = match preference {
+        BackendPreference::Auto => &[wgpu::Backends::VULKAN, wgpu::Backends::GL],
+        BackendPreference::Vulkan => &[wgpu::Backends::VULKAN],
+        BackendPreference::Gl => &[wgpu::Backends::GL],
+    };
+    let mut tried = Vec::new();
+    for &backends in order {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        // Validation layers off: they are slow on CPU adapters and this crate's use is fixed.
+        desc.flags = wgpu::InstanceFlags::empty();
+        let instance = wgpu::Instance::new(desc);
+        let mut adapters = instance.enumerate_adapters(backends).await;
+        adapters.sort_by_key(|a| match a.get_info().device_type {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Cpu => 3,
+            wgpu::DeviceType::Other => 4,
         });
-        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        tried.push(format!("{backends:?}: {} adapter(s)", adapters.len()));
+        if let Some(a) = adapters.into_iter().next() {
+            return Ok(a);
+        }
+    }
+    Err(RenderError::NoAdapter {
+        tried: tried.join("; "),
+    })
+}
+
+/// The device and queue of `adapter`, with the downlevel limits at the adapter's resolution.
+async fn open_device(
+    adapter: &wgpu::Adapter,
+    summary: &AdapterSummary,
+) -> Result<(wgpu::Device, wgpu::Queue), RenderError> {
+    adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            label: Some("climb-render"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| RenderError::Device {
+            adapter: summary.to_string(),
+            message: e.to_string(),
+        })
+}
+
+/// `want` samples where the adapter can multisample both the colour and the depth format,
+/// else 1.
+fn sample_count(adapter: &wgpu::Adapter, want: u32) -> u32 {
+    let want = want.max(1);
+    let supported = |f: wgpu::TextureFormat| {
+        adapter
+            .get_texture_format_features(f)
+            .flags
+            .sample_count_supported(want)
+    };
+    if want > 1 && supported(COLOR_FORMAT) && supported(DEPTH_FORMAT) {
+        want
+    } else {
+        1
+    }
+}
+
+/// The instance buffer, room for `capacity` instances.
+fn instance_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("instances"),
+        size: (capacity * std::mem::size_of::<InstanceRaw>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// The bind group layouts: the globals of a pass, and the shadow map with its sampler.
+struct Layouts {
+    globals: wgpu::BindGroupLayout,
+    shadow: wgpu::BindGroupLayout,
+}
+
+impl Layouts {
+    fn new(device: &wgpu::Device) -> Layouts {
+        let globals = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("globals"),
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
@@ -303,7 +314,7 @@ impl Renderer {
                 count: None,
             }],
         });
-        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        let shadow = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow map"),
             entries: &[
                 wgpu::BindGroupLayoutEntry {
@@ -324,11 +335,32 @@ impl Renderer {
                 },
             ],
         });
-        let globals_size = std::mem::size_of::<Globals>() as u64;
+        Layouts { globals, shadow }
+    }
+}
+
+/// The uniform buffers and the shadow map, with the bind groups that show them to the shaders.
+struct Bindings {
+    /// Globals of the camera's passes.
+    globals_main: wgpu::Buffer,
+    /// Globals of the shadow pass (the light's clip transform as the camera's).
+    globals_light: wgpu::Buffer,
+    bg_main: wgpu::BindGroup,
+    bg_light: wgpu::BindGroup,
+    bg_shadow: wgpu::BindGroup,
+    shadow_view: wgpu::TextureView,
+    /// Shadow-map edge, texels.
+    shadow_px: u32,
+}
+
+impl Bindings {
+    /// The buffers and a shadow map of `shadow_map_px` texels a side (clamped to 256 and the
+    /// device's largest texture).
+    fn new(device: &wgpu::Device, layouts: &Layouts, shadow_map_px: u32) -> Bindings {
         let make_globals = |label| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: globals_size,
+                size: std::mem::size_of::<Globals>() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
@@ -338,7 +370,7 @@ impl Renderer {
         let bind_globals = |buf: &wgpu::Buffer| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("globals"),
-                layout: &globals_layout,
+                layout: &layouts.globals,
                 entries: &[wgpu::BindGroupEntry {
                     binding: 0,
                     resource: buf.as_entire_binding(),
@@ -348,9 +380,7 @@ impl Renderer {
         let bg_main = bind_globals(&globals_main);
         let bg_light = bind_globals(&globals_light);
 
-        let shadow_px = options
-            .shadow_map_px
-            .clamp(256, device.limits().max_texture_dimension_2d);
+        let shadow_px = shadow_map_px.clamp(256, device.limits().max_texture_dimension_2d);
         let shadow_tex = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
             size: wgpu::Extent3d {
@@ -377,7 +407,7 @@ impl Renderer {
         });
         let bg_shadow = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow map"),
-            layout: &shadow_layout,
+            layout: &layouts.shadow,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -389,143 +419,205 @@ impl Renderer {
                 },
             ],
         });
+        Bindings {
+            globals_main,
+            globals_light,
+            bg_main,
+            bg_light,
+            bg_shadow,
+            shadow_view,
+            shadow_px,
+        }
+    }
+}
 
+/// Two builds of one pipeline: for meshes of trusted winding (back faces culled), and for the
+/// others.
+type PipelinePair = (wgpu::RenderPipeline, wgpu::RenderPipeline);
+
+/// The renderer's pipelines.
+struct Pipelines {
+    /// The robot and the board, shadowed where shadows are on.
+    lit: PipelinePair,
+    /// For the floor, which receives no shadows (see `Renderer::render`).
+    lit_unshadowed: PipelinePair,
+    /// Overlays, drawn over everything.
+    overlay: PipelinePair,
+    /// The light's depth-only pass into the shadow map.
+    shadow: PipelinePair,
+    /// The depth camera's range pass.
+    range: PipelinePair,
+}
+
+/// What sets one of the renderer's pipelines apart from the others.
+#[derive(Clone, Copy)]
+struct PipelineSpec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    /// The fragment entry point and its target's format; `None` for a depth-only pass.
+    fragment: Option<(&'a str, wgpu::TextureFormat)>,
+    depth_write: bool,
+    depth_compare: wgpu::CompareFunction,
+    samples: u32,
+}
+
+impl Pipelines {
+    fn new(
+        device: &wgpu::Device,
+        shader: &wgpu::ShaderModule,
+        layouts: &Layouts,
+        samples: u32,
+        shadows: bool,
+    ) -> Pipelines {
         let layout_lit = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("lit"),
-            bind_group_layouts: &[Some(&globals_layout), Some(&shadow_layout)],
+            bind_group_layouts: &[Some(&layouts.globals), Some(&layouts.shadow)],
             immediate_size: 0,
         });
         let layout_plain = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("plain"),
-            bind_group_layouts: &[Some(&globals_layout)],
+            bind_group_layouts: &[Some(&layouts.globals)],
             immediate_size: 0,
         });
-        let buffers = vertex_layouts();
-        let buffers: Vec<Option<wgpu::VertexBufferLayout>> =
-            buffers.into_iter().map(Some).collect();
-        let pipeline = |cull: Option<wgpu::Face>,
-                        label: &str,
-                        layout: &wgpu::PipelineLayout,
-                        fs: Option<(&str, wgpu::TextureFormat)>,
-                        depth_write: bool,
-                        compare: wgpu::CompareFunction,
-                        samples: u32,
-                        bias: wgpu::DepthBiasState| {
-            let targets = fs.map(|(_, f)| [Some(wgpu::ColorTargetState::from(f))]);
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: cull,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(compare),
-                    stencil: Default::default(),
-                    bias,
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: samples,
-                    ..Default::default()
-                },
-                fragment: fs.map(|(entry, _)| wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: targets.as_ref().map(|t| t.as_slice()).unwrap_or(&[]),
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        // The camera's lit passes: depth tested and written, multisampled.
+        let lit = |label, entry| PipelineSpec {
+            label,
+            layout: &layout_lit,
+            fragment: Some((entry, COLOR_FORMAT)),
+            depth_write: true,
+            depth_compare: wgpu::CompareFunction::Less,
+            samples,
         };
-        let no_bias = wgpu::DepthBiasState::default();
-        let both = |f: &dyn Fn(Option<wgpu::Face>) -> wgpu::RenderPipeline| {
-            (f(Some(wgpu::Face::Back)), f(None))
+        // The light's pass into the shadow map: depth only, single-sampled.
+        let depth_only = PipelineSpec {
+            label: "shadow",
+            layout: &layout_plain,
+            fragment: None,
+            depth_write: true,
+            depth_compare: wgpu::CompareFunction::Less,
+            samples: 1,
         };
-        let lit_unshadowed = both(&|c| {
-            pipeline(
-                c,
-                "lit unshadowed",
-                &layout_lit,
-                Some(("fs_lit_unshadowed", COLOR_FORMAT)),
-                true,
-                wgpu::CompareFunction::Less,
-                samples,
-                no_bias,
-            )
-        });
-        let lit = both(&|c| {
-            pipeline(
-                c,
+        let pair = |spec: PipelineSpec| pipeline_pair(device, shader, &spec);
+        Pipelines {
+            lit_unshadowed: pair(lit("lit unshadowed", "fs_lit_unshadowed")),
+            lit: pair(lit(
                 "lit",
-                &layout_lit,
-                Some((
-                    if options.shadows {
-                        "fs_lit"
-                    } else {
-                        "fs_lit_unshadowed"
-                    },
-                    COLOR_FORMAT,
-                )),
-                true,
-                wgpu::CompareFunction::Less,
-                samples,
-                no_bias,
-            )
-        });
-        let overlay = both(&|c| {
-            pipeline(
-                c,
-                "overlay",
-                &layout_lit,
-                Some(("fs_overlay", COLOR_FORMAT)),
-                false,
-                wgpu::CompareFunction::Always,
-                samples,
-                no_bias,
-            )
-        });
-        let shadow = both(&|c| {
-            pipeline(
-                c,
-                "shadow",
-                &layout_plain,
-                None,
-                true,
-                wgpu::CompareFunction::Less,
-                1,
-                no_bias,
-            )
-        });
-        let range = both(&|c| {
-            pipeline(
-                c,
-                "depth camera",
-                &layout_plain,
-                Some(("fs_depth", RANGE_FORMAT)),
-                true,
-                wgpu::CompareFunction::Less,
-                1,
-                no_bias,
-            )
-        });
+                if shadows {
+                    "fs_lit"
+                } else {
+                    "fs_lit_unshadowed"
+                },
+            )),
+            overlay: pair(PipelineSpec {
+                depth_write: false,
+                depth_compare: wgpu::CompareFunction::Always,
+                ..lit("overlay", "fs_overlay")
+            }),
+            shadow: pair(depth_only),
+            range: pair(PipelineSpec {
+                label: "depth camera",
+                fragment: Some(("fs_depth", RANGE_FORMAT)),
+                ..depth_only
+            }),
+        }
+    }
+}
 
-        let instance_capacity = 256;
-        let instances = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("instances"),
-            size: (instance_capacity * std::mem::size_of::<InstanceRaw>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+/// `spec` built with back faces culled and without culling.
+fn pipeline_pair(
+    device: &wgpu::Device,
+    shader: &wgpu::ShaderModule,
+    spec: &PipelineSpec,
+) -> PipelinePair {
+    (
+        render_pipeline(device, shader, spec, Some(wgpu::Face::Back)),
+        render_pipeline(device, shader, spec, None),
+    )
+}
+
+/// One triangle-list pipeline over the mesh and instance buffers.
+fn render_pipeline(
+    device: &wgpu::Device,
+    shader: &wgpu::ShaderModule,
+    spec: &PipelineSpec,
+    cull: Option<wgpu::Face>,
+) -> wgpu::RenderPipeline {
+    let buffers: Vec<Option<wgpu::VertexBufferLayout>> =
+        vertex_layouts().into_iter().map(Some).collect();
+    let targets = spec
+        .fragment
+        .map(|(_, f)| [Some(wgpu::ColorTargetState::from(f))]);
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: cull,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(spec.depth_write),
+            depth_compare: Some(spec.depth_compare),
+            stencil: Default::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: spec.samples,
+            ..Default::default()
+        },
+        fragment: spec.fragment.map(|(entry, _)| wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets: targets.as_ref().map(|t| t.as_slice()).unwrap_or(&[]),
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+impl Renderer {
+    /// Open an adapter as `options.backend` asks and build the pipelines.
+    pub fn new(options: &RendererOptions) -> Result<Renderer, RenderError> {
+        pollster::block_on(Renderer::new_async(options))
+    }
+
+    async fn new_async(options: &RendererOptions) -> Result<Renderer, RenderError> {
+        let adapter = choose_adapter(options.backend).await?;
+        let summary = AdapterSummary::of(&adapter.get_info());
+        let (device, queue) = open_device(&adapter, &summary).await?;
+        let samples = sample_count(&adapter, options.msaa_samples);
+
+        // wgpu reports validation errors to a handler that panics by default: catch them in
+        // scopes and return them as errors instead (and only log any that escape a scope).
+        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
+            eprintln!("climb-render: wgpu error outside a checked scope: {e}");
+        }));
+        let setup_scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("climb-render shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
         });
+        let layouts = Layouts::new(&device);
+        let Bindings {
+            globals_main,
+            globals_light,
+            bg_main,
+            bg_light,
+            bg_shadow,
+            shadow_view,
+            shadow_px,
+        } = Bindings::new(&device, &layouts, options.shadow_map_px);
+        let pipelines = Pipelines::new(&device, &shader, &layouts, samples, options.shadows);
+        let instance_capacity = 256;
+        let instances = instance_buffer(&device, instance_capacity);
 
         if let Some(e) = setup_scope.pop().await {
             return Err(RenderError::Gpu(format!("setting up on {summary}: {e}")));
@@ -543,11 +635,7 @@ impl Renderer {
             bg_light,
             bg_shadow,
             shadow_view,
-            lit,
-            lit_unshadowed,
-            overlay,
-            shadow,
-            range,
+            pipelines,
             meshes: HashMap::new(),
             instances,
             instance_capacity,
@@ -639,12 +727,7 @@ impl Renderer {
         }
         if raw.len() > self.instance_capacity {
             self.instance_capacity = raw.len().next_power_of_two();
-            self.instances = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("instances"),
-                size: (self.instance_capacity * std::mem::size_of::<InstanceRaw>()) as u64,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+            self.instances = instance_buffer(&self.device, self.instance_capacity);
         }
         if !raw.is_empty() {
             self.queue
@@ -656,7 +739,7 @@ impl Renderer {
     fn draw<'p>(
         &'p self,
         pass: &mut wgpu::RenderPass<'p>,
-        pipelines: &'p (wgpu::RenderPipeline, wgpu::RenderPipeline),
+        pipelines: &'p PipelinePair,
         ranges: &[(MeshKey, u32, u32)],
     ) {
         pass.set_vertex_buffer(1, self.instances.slice(..));
@@ -874,7 +957,7 @@ impl Renderer {
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_light, &[]);
-            self.draw(&mut pass, &self.shadow, &ranges[0]);
+            self.draw(&mut pass, &self.pipelines.shadow, &ranges[0]);
         }
         {
             let (view, resolve) = match &t.color_msaa {
@@ -913,10 +996,10 @@ impl Renderer {
             });
             pass.set_bind_group(0, &self.bg_main, &[]);
             pass.set_bind_group(1, &self.bg_shadow, &[]);
-            self.draw(&mut pass, &self.lit, &ranges[0]);
-            self.draw(&mut pass, &self.lit, &ranges[1]);
-            self.draw(&mut pass, &self.lit_unshadowed, &ranges[2]);
-            self.draw(&mut pass, &self.overlay, &ranges[3]);
+            self.draw(&mut pass, &self.pipelines.lit, &ranges[0]);
+            self.draw(&mut pass, &self.pipelines.lit, &ranges[1]);
+            self.draw(&mut pass, &self.pipelines.lit_unshadowed, &ranges[2]);
+            self.draw(&mut pass, &self.pipelines.overlay, &ranges[3]);
         }
         let bytes = self.read_back(enc, &t.color, &t.readback, w, h)?;
         image::RgbaImage::from_raw(w, h, bytes)
@@ -960,7 +1043,7 @@ impl Renderer {
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_main, &[]);
-            self.draw(&mut pass, &self.range, &ranges[0]);
+            self.draw(&mut pass, &self.pipelines.range, &ranges[0]);
         }
         let bytes = self.read_back(enc, &t.range, &t.readback, w, h)?;
         Ok(bytes
