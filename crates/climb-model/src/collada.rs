@@ -39,11 +39,8 @@ fn numbers<T: std::str::FromStr>(e: &Element, what: &str) -> Result<Vec<T>, Stri
         .collect()
 }
 
-/// Positions of every `<geometry>` by id, as triangles of points in the geometry's frame.
-fn geometry_triangles(geom: &Element) -> Result<Vec<[Point3<f64>; 3]>, String> {
-    let Some(mesh) = kid(geom, "mesh") else {
-        return Ok(Vec::new());
-    };
+/// Each `<source>` of a mesh with a `<float_array>`, by id: its numbers and their stride.
+fn float_sources(mesh: &Element) -> Result<HashMap<String, (Vec<f64>, usize)>, String> {
     let mut sources: HashMap<String, (Vec<f64>, usize)> = HashMap::new();
     for s in kids(mesh, "source") {
         let Some(arr) = kid(s, "float_array") else {
@@ -59,7 +56,12 @@ fn geometry_triangles(geom: &Element) -> Result<Vec<[Point3<f64>; 3]>, String> {
             (numbers(arr, "float_array")?, stride),
         );
     }
-    // <vertices id=…><input semantic="POSITION" source="#…"/></vertices>
+    Ok(sources)
+}
+
+/// The position source of each `<vertices>` by id:
+/// `<vertices id=…><input semantic="POSITION" source="#…"/></vertices>`.
+fn position_sources(mesh: &Element) -> HashMap<String, String> {
     let mut vertices: HashMap<String, String> = HashMap::new();
     for v in kids(mesh, "vertices") {
         for i in kids(v, "input") {
@@ -74,6 +76,16 @@ fn geometry_triangles(geom: &Element) -> Result<Vec<[Point3<f64>; 3]>, String> {
             }
         }
     }
+    vertices
+}
+
+/// Positions of every `<geometry>` by id, as triangles of points in the geometry's frame.
+fn geometry_triangles(geom: &Element) -> Result<Vec<[Point3<f64>; 3]>, String> {
+    let Some(mesh) = kid(geom, "mesh") else {
+        return Ok(Vec::new());
+    };
+    let sources = float_sources(mesh)?;
+    let vertices = position_sources(mesh);
     let mut out = Vec::new();
     for prim in mesh.children.iter().filter_map(|c| match c {
         Xml::ElementNode(k)

@@ -406,6 +406,33 @@ impl Default for DlsOptions {
     }
 }
 
+/// The damping λ of a Levenberg–Marquardt loop: halved after an accepted step (down to
+/// `floor`), multiplied by `grow` after a rejected one; the loop gives up past `cap`.
+struct Damping {
+    lambda: f64,
+    floor: f64,
+    grow: f64,
+    cap: f64,
+}
+
+impl Damping {
+    /// λ²I of `rows` rows, the term added to JJᵀ.
+    fn of(&self, rows: usize) -> DMatrix<f64> {
+        DMatrix::identity(rows, rows) * self.lambda * self.lambda
+    }
+
+    /// Damp less after an accepted step.
+    fn accept(&mut self) {
+        self.lambda = (self.lambda * 0.5).max(self.floor);
+    }
+
+    /// Damp more after a rejected step; true once λ is past the cap (give up).
+    fn reject(&mut self) -> bool {
+        self.lambda *= self.grow;
+        self.lambda > self.cap
+    }
+}
+
 /// Pose error (position; rotation vector) from `current` to `target`.
 fn pose_error(current: &Isometry3<f64>, target: &Isometry3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let dp = target.translation.vector - current.translation.vector;
@@ -431,14 +458,19 @@ pub fn dls(limb: &Chain, target: &Target, seed: &[f64], opts: &DlsOptions) -> (V
     };
     let mut a: Vec<f64> = seed.to_vec();
     let mut e = error(&a);
-    let mut lambda = opts.damping;
+    let mut damping = Damping {
+        lambda: opts.damping,
+        floor: 1e-9,
+        grow: 4.0,
+        cap: 10.0,
+    };
     for _ in 0..opts.max_iterations {
         if e.amax() < opts.tolerance {
             break;
         }
         let rows = e.len();
         let jac = limb.jacobian(&a).rows(0, rows).into_owned();
-        let jjt = &jac * jac.transpose() + DMatrix::identity(rows, rows) * lambda * lambda;
+        let jjt = &jac * jac.transpose() + damping.of(rows);
         let Some(step) = jjt.lu().solve(&e) else {
             break;
         };
@@ -454,12 +486,9 @@ pub fn dls(limb: &Chain, target: &Target, seed: &[f64], opts: &DlsOptions) -> (V
         if e2.amax() < e.amax() {
             a = trial;
             e = e2;
-            lambda = (lambda * 0.5).max(1e-9);
-        } else {
-            lambda *= 4.0;
-            if lambda > 10.0 {
-                break;
-            }
+            damping.accept();
+        } else if damping.reject() {
+            break;
         }
     }
     let err = e.amax();
@@ -512,9 +541,7 @@ const POSTURE_TASK_UNTIL_M: f64 = 1e-4;
 /// limits are enforced by clamping. Fails when the targets are not reached within tolerance.
 pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelError> {
     model.check_q(&req.q_seed)?;
-    let n = model.dof();
     let nb = if req.free_base { 6 } else { 0 };
-    let cols = nb + n;
     let limits = model.position_limits();
     let q_pref = if req.q_preferred.is_empty() {
         req.q_seed.clone()
@@ -538,51 +565,27 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
         Ok((e, poses))
     };
     let (mut e, mut poses) = residual(&base, &q)?;
-    let mut lambda = 1e-2;
+    let mut damping = Damping {
+        lambda: 1e-2,
+        floor: 1e-6,
+        grow: 3.0,
+        cap: 1e3,
+    };
     let mut it = 0;
     while it < req.max_iterations {
-        let err = (0..req.targets.len())
-            .map(|k| e.fixed_rows::<3>(3 * k).norm())
-            .fold(0.0, f64::max);
+        let err = largest_target_error(&e);
         if err < req.tolerance_m {
             break;
         }
         it += 1;
-        let mut jac = DMatrix::zeros(rows, cols);
-        let o = base.translation.vector;
-        for (k, t) in req.targets.iter().enumerate() {
-            let p = poses[t.link.0] * t.point_in_link;
-            if req.free_base {
-                jac.fixed_view_mut::<3, 3>(3 * k, 0)
-                    .copy_from(&Matrix3::identity());
-                jac.fixed_view_mut::<3, 3>(3 * k, 3)
-                    .copy_from(&(-skew(&(p.coords - o))));
-            }
-            let jl = model.jacobian_from_poses(&poses, t.link, &t.point_in_link);
-            jac.view_mut((3 * k, nb), (3, n)).copy_from(&jl.rows(0, 3));
-        }
-        for &d in &req.locked_dofs {
-            jac.column_mut(nb + d).fill(0.0);
-        }
+        let jac = stance_jacobian(model, req, &poses, &base);
         // Primary: damped pseudo-inverse step; secondary: posture in the null space.
-        let jjt = &jac * jac.transpose() + DMatrix::identity(rows, rows) * lambda * lambda;
+        let jjt = &jac * jac.transpose() + damping.of(rows);
         let Some(lu_step) = jjt.clone().lu().solve(&e) else {
             break;
         };
         let mut dx = jac.transpose() * lu_step;
-        let mut pref = DVector::zeros(cols);
-        for i in 0..n {
-            if !req.locked_dofs.contains(&i) {
-                pref[nb + i] = 0.1 * (q_pref[i] - q[i]);
-            }
-        }
-        if req.free_base {
-            // Keep the root near its seed pose (upright, facing the wall, off it).
-            let dp = req.world_from_root_seed.translation.vector - base.translation.vector;
-            let dr = (req.world_from_root_seed.rotation * base.rotation.inverse()).scaled_axis();
-            pref.fixed_rows_mut::<3>(0).copy_from(&(0.1 * dp));
-            pref.fixed_rows_mut::<3>(3).copy_from(&(0.1 * dr));
-        }
+        let pref = posture_pull(req, &q_pref, &q, &base);
         // The posture task only shapes the approach: near the targets it is dropped so that the
         // damped step (not an exact null-space projection) can converge to the tolerance.
         let posture = (err > POSTURE_TASK_UNTIL_M)
@@ -601,7 +604,7 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
                 rot * base.rotation,
             );
         }
-        let q2: Vec<f64> = (0..n)
+        let q2: Vec<f64> = (0..q.len())
             .map(|i| (q[i] + dx[nb + i]).clamp(limits[i].0, limits[i].1))
             .collect();
         let (e2, poses2) = residual(&base2, &q2)?;
@@ -610,17 +613,12 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
             q = q2;
             e = e2;
             poses = poses2;
-            lambda = (lambda * 0.5).max(1e-6);
-        } else {
-            lambda *= 3.0;
-            if lambda > 1e3 {
-                break;
-            }
+            damping.accept();
+        } else if damping.reject() {
+            break;
         }
     }
-    let max_error_m = (0..req.targets.len())
-        .map(|k| e.fixed_rows::<3>(3 * k).norm())
-        .fold(0.0, f64::max);
+    let max_error_m = largest_target_error(&e);
     if max_error_m > req.tolerance_m {
         return Err(ModelError::Kinematics(format!(
             "stance not reachable: a limb frame stays {:.3e} m from its target after {it} iterations",
@@ -633,4 +631,65 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
         max_error_m,
         iterations: it,
     })
+}
+
+/// The largest target distance in a stance residual (3 rows per target), m.
+fn largest_target_error(e: &DVector<f64>) -> f64 {
+    (0..e.len() / 3)
+        .map(|k| e.fixed_rows::<3>(3 * k).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The targets' point Jacobian (3 rows per target) over the base's twist, where it is free,
+/// and the joints; locked DOFs' columns are zero.
+fn stance_jacobian(
+    model: &Model,
+    req: &StanceRequest,
+    poses: &[Isometry3<f64>],
+    base: &Isometry3<f64>,
+) -> DMatrix<f64> {
+    let n = model.dof();
+    let nb = if req.free_base { 6 } else { 0 };
+    let mut jac = DMatrix::zeros(3 * req.targets.len(), nb + n);
+    let o = base.translation.vector;
+    for (k, t) in req.targets.iter().enumerate() {
+        let p = poses[t.link.0] * t.point_in_link;
+        if req.free_base {
+            jac.fixed_view_mut::<3, 3>(3 * k, 0)
+                .copy_from(&Matrix3::identity());
+            jac.fixed_view_mut::<3, 3>(3 * k, 3)
+                .copy_from(&(-skew(&(p.coords - o))));
+        }
+        let jl = model.jacobian_from_poses(poses, t.link, &t.point_in_link);
+        jac.view_mut((3 * k, nb), (3, n)).copy_from(&jl.rows(0, 3));
+    }
+    for &d in &req.locked_dofs {
+        jac.column_mut(nb + d).fill(0.0);
+    }
+    jac
+}
+
+/// The secondary task's step: the unlocked joints toward the preferred posture, and a free
+/// base toward its seed pose (upright, facing the wall, off it).
+fn posture_pull(
+    req: &StanceRequest,
+    q_pref: &[f64],
+    q: &[f64],
+    base: &Isometry3<f64>,
+) -> DVector<f64> {
+    let n = q.len();
+    let nb = if req.free_base { 6 } else { 0 };
+    let mut pref = DVector::zeros(nb + n);
+    for i in 0..n {
+        if !req.locked_dofs.contains(&i) {
+            pref[nb + i] = 0.1 * (q_pref[i] - q[i]);
+        }
+    }
+    if req.free_base {
+        let dp = req.world_from_root_seed.translation.vector - base.translation.vector;
+        let dr = (req.world_from_root_seed.rotation * base.rotation.inverse()).scaled_axis();
+        pref.fixed_rows_mut::<3>(0).copy_from(&(0.1 * dp));
+        pref.fixed_rows_mut::<3>(3).copy_from(&(0.1 * dr));
+    }
+    pref
 }
