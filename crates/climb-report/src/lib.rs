@@ -249,6 +249,15 @@ fn plot_err(path: &Path, e: impl fmt::Display) -> ReportError {
     }
 }
 
+/// Size of the CoG plot, pixels, and the width of its left panel (the coordinates over time).
+const PLOT_PX: (u32, u32) = (1280, 560);
+const PLOT_LEFT_PX: u32 = 760;
+
+/// The plot's drawing area and the error its drawing returns.
+type Area<'b> =
+    plotters::drawing::DrawingArea<plotters::backend::BitMapBackend<'b>, plotters::coord::Shift>;
+type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
+
 /// Draw the CoG plot as PNG bytes: on the left x, y, z of the CoG against time; on the right
 /// the wall (mm, as the climber sees it) with its holds and the CoG path projected onto it.
 pub fn cog_plot_png(
@@ -256,154 +265,156 @@ pub fn cog_plot_png(
     ctx: &PlotContext,
     path_for_errors: &Path,
 ) -> Result<Vec<u8>, ReportError> {
-    use plotters::prelude::*;
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    let (w, h) = (1280u32, 560u32);
-    let mut buf = vec![0u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        let root = root
-            .titled(ctx.title, ("sans-serif", 22))
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        let (left, right) = root.split_horizontally(760);
-        // Left: the three coordinates over time, relative to their start so all fit one axis.
-        let t_end = trace.t_s.last().copied().unwrap_or(1.0).max(1e-3);
-        let start = trace.cog_m.first().copied().unwrap_or([0.0; 3]);
-        let rel: Vec<[f64; 3]> = trace
-            .cog_m
-            .iter()
-            .map(|c| {
-                [
-                    (c[0] - start[0]) * 1e3,
-                    (c[1] - start[1]) * 1e3,
-                    (c[2] - start[2]) * 1e3,
-                ]
-            })
-            .collect();
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for c in &rel {
-            for v in c {
-                lo = lo.min(*v);
-                hi = hi.max(*v);
-            }
-        }
-        if !lo.is_finite() {
-            (lo, hi) = (-1.0, 1.0);
-        }
-        let pad = ((hi - lo) * 0.08).max(0.5);
-        let mut chart = ChartBuilder::on(&left)
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc("CoG change from start (mm)")
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        let colors = [
-            RGBColor(200, 40, 40),
-            RGBColor(40, 140, 40),
-            RGBColor(40, 70, 200),
-        ];
-        for (k, name) in ["x (along the wall)", "y (away from the wall: −)", "z (up)"]
-            .iter()
-            .enumerate()
-        {
-            let color = colors[k];
-            chart
-                .draw_series(LineSeries::new(
-                    trace.t_s.iter().zip(&rel).map(|(t, c)| (*t, c[k])),
-                    color.stroke_width(2),
-                ))
-                .map_err(|e| plot_err(path_for_errors, e))?
-                .label(*name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        // Right: the wall in wall coordinates (mm from the top-left corner, y down).
-        let wall = ctx.wall;
-        let (width_mm, height_mm) = (wall.width_m * 1e3, wall.height_m * 1e3);
-        let mut board = ChartBuilder::on(&right)
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..width_mm, height_mm..0.0)
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        board
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x on the wall (mm)")
-            .y_desc("y on the wall, down (mm)")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        board
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, 0.0), (width_mm, height_mm)],
-                RGBColor(222, 196, 150).filled(),
-            )))
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        for hold in ctx.holds {
-            let on_route = ctx.highlight.contains(&hold.id);
-            let style = if on_route {
-                RGBColor(220, 60, 20).filled()
-            } else {
-                RGBColor(90, 90, 100).filled()
-            };
-            board
-                .draw_series(std::iter::once(Circle::new(
-                    (hold.wall_mm[0], hold.wall_mm[1]),
-                    if on_route { 6 } else { 4 },
-                    style,
-                )))
-                .map_err(|e| plot_err(path_for_errors, e))?;
-            board
-                .draw_series(std::iter::once(Text::new(
-                    hold.id.clone(),
-                    (hold.wall_mm[0] + 9.0, hold.wall_mm[1] - 6.0),
-                    ("sans-serif", 11),
-                )))
-                .map_err(|e| plot_err(path_for_errors, e))?;
-        }
-        let path: Vec<(f64, f64)> = trace
-            .cog_m
-            .iter()
-            .map(|c| (c[0] * 1e3, (wall.top_m() - c[2]) * 1e3))
-            .collect();
-        board
-            .draw_series(LineSeries::new(
-                path.clone(),
-                RGBColor(30, 60, 200).stroke_width(3),
-            ))
-            .map_err(|e| plot_err(path_for_errors, e))?;
-        if let (Some(a), Some(b)) = (path.first(), path.last()) {
-            board
-                .draw_series([
-                    Circle::new(*a, 5, GREEN.filled()),
-                    Circle::new(*b, 5, BLUE.filled()),
-                ])
-                .map_err(|e| plot_err(path_for_errors, e))?;
-        }
-        root.present().map_err(|e| plot_err(path_for_errors, e))?;
-    }
+    let (w, h) = PLOT_PX;
+    let buf = draw_cog_plot(trace, ctx).map_err(|e| plot_err(path_for_errors, e))?;
     let img = image::RgbImage::from_raw(w, h, buf)
         .ok_or_else(|| plot_err(path_for_errors, "plot buffer has the wrong size"))?;
     let mut png = std::io::Cursor::new(Vec::new());
     img.write_to(&mut png, image::ImageFormat::Png)
         .map_err(|e| plot_err(path_for_errors, e))?;
     Ok(png.into_inner())
+}
+
+/// The CoG plot as RGB pixels, [`PLOT_PX`] in size.
+fn draw_cog_plot(trace: &CogTrace, ctx: &PlotContext) -> DrawResult<Vec<u8>> {
+    use plotters::prelude::*;
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let (w, h) = PLOT_PX;
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(ctx.title, ("sans-serif", 22))?;
+        let (left, right) = root.split_horizontally(PLOT_LEFT_PX);
+        draw_coordinates(&left, trace)?;
+        draw_wall(&right, trace, ctx)?;
+        root.present()?;
+    }
+    Ok(buf)
+}
+
+/// The left panel: the three coordinates over time, relative to their start so all fit one
+/// axis.
+fn draw_coordinates(area: &Area, trace: &CogTrace) -> DrawResult<()> {
+    use plotters::prelude::*;
+    let t_end = trace.t_s.last().copied().unwrap_or(1.0).max(1e-3);
+    let start = trace.cog_m.first().copied().unwrap_or([0.0; 3]);
+    let rel: Vec<[f64; 3]> = trace
+        .cog_m
+        .iter()
+        .map(|c| {
+            [
+                (c[0] - start[0]) * 1e3,
+                (c[1] - start[1]) * 1e3,
+                (c[2] - start[2]) * 1e3,
+            ]
+        })
+        .collect();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for c in &rel {
+        for v in c {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(0.5);
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("CoG change from start (mm)")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    let colors = [
+        RGBColor(200, 40, 40),
+        RGBColor(40, 140, 40),
+        RGBColor(40, 70, 200),
+    ];
+    for (k, name) in ["x (along the wall)", "y (away from the wall: −)", "z (up)"]
+        .iter()
+        .enumerate()
+    {
+        let color = colors[k];
+        chart
+            .draw_series(LineSeries::new(
+                trace.t_s.iter().zip(&rel).map(|(t, c)| (*t, c[k])),
+                color.stroke_width(2),
+            ))?
+            .label(*name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}
+
+/// The right panel: the wall in wall coordinates (mm from the top-left corner, y down), its
+/// holds, and the CoG path from its start (green) to its end (blue).
+fn draw_wall(area: &Area, trace: &CogTrace, ctx: &PlotContext) -> DrawResult<()> {
+    use plotters::prelude::*;
+    let wall = ctx.wall;
+    let (width_mm, height_mm) = (wall.width_m * 1e3, wall.height_m * 1e3);
+    let mut board = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..width_mm, height_mm..0.0)?;
+    board
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x on the wall (mm)")
+        .y_desc("y on the wall, down (mm)")
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    board.draw_series(std::iter::once(Rectangle::new(
+        [(0.0, 0.0), (width_mm, height_mm)],
+        RGBColor(222, 196, 150).filled(),
+    )))?;
+    for hold in ctx.holds {
+        let on_route = ctx.highlight.contains(&hold.id);
+        let style = if on_route {
+            RGBColor(220, 60, 20).filled()
+        } else {
+            RGBColor(90, 90, 100).filled()
+        };
+        board.draw_series(std::iter::once(Circle::new(
+            (hold.wall_mm[0], hold.wall_mm[1]),
+            if on_route { 6 } else { 4 },
+            style,
+        )))?;
+        board.draw_series(std::iter::once(Text::new(
+            hold.id.clone(),
+            (hold.wall_mm[0] + 9.0, hold.wall_mm[1] - 6.0),
+            ("sans-serif", 11),
+        )))?;
+    }
+    let path: Vec<(f64, f64)> = trace
+        .cog_m
+        .iter()
+        .map(|c| (c[0] * 1e3, (wall.top_m() - c[2]) * 1e3))
+        .collect();
+    board.draw_series(LineSeries::new(
+        path.clone(),
+        RGBColor(30, 60, 200).stroke_width(3),
+    ))?;
+    if let (Some(a), Some(b)) = (path.first(), path.last()) {
+        board.draw_series([
+            Circle::new(*a, 5, GREEN.filled()),
+            Circle::new(*b, 5, BLUE.filled()),
+        ])?;
+    }
+    Ok(())
 }

@@ -65,8 +65,22 @@ fn divergence_is_located_and_sized() {
     assert!(!compare(&golden, &synthetic(60, None), tol).passed());
 }
 
+/// Columns of `img` (left of `below_x`) holding a pixel within 6 per channel of `rgb`.
+fn columns_of(img: &image::RgbImage, rgb: [u8; 3], below_x: u32) -> Vec<u32> {
+    (0..below_x.min(img.width()))
+        .filter(|&x| {
+            (0..img.height()).any(|y| {
+                let p = img.get_pixel(x, y).0;
+                (0..3).all(|c| p[c].abs_diff(rgb[c]) <= 6)
+            })
+        })
+        .collect()
+}
+
+/// The plot shows what it should: 1280 × 560 pixels, mostly drawn on, the x coordinate's
+/// trace (red) across the left panel's time axis, and the CoG path (blue) on the wall panel.
 #[test]
-fn cog_plot_is_a_png() {
+fn cog_plot_shows_the_trace() {
     let world = climb_scene::World::from_file(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pegboard_rhsa.toml"),
     )
@@ -79,10 +93,41 @@ fn cog_plot_is_a_png() {
     };
     let png =
         climb_report::cog_plot_png(&synthetic(300, None), &ctx, Path::new("cog.png")).unwrap();
-    assert_eq!(&png[1..4], b"PNG");
     std::fs::write(
         PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_plot_test.png"),
-        png,
+        &png,
     )
     .unwrap();
+    let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
+        .expect("the plot decodes as PNG")
+        .to_rgb8();
+    assert_eq!(img.dimensions(), (1280, 560));
+    let drawn = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    let share = drawn as f64 / (1280.0 * 560.0);
+    assert!(
+        share > 0.2,
+        "only {:.1} % of the plot is drawn on",
+        100.0 * share
+    );
+    // The time axis takes the left panel (760 px) less its margins and the y labels (88 px):
+    // the trace runs from t = 0 to the end, so its columns span nearly all of that.
+    let red = columns_of(&img, [200, 40, 40], 760);
+    let span = red.last().unwrap_or(&0) - red.first().unwrap_or(&0);
+    assert!(
+        span >= 640,
+        "the x trace spans {span} px of the 672 px time axis ({} columns)",
+        red.len()
+    );
+    // The legend's translucent box pales the trace where it passes under it (about 200 px).
+    assert!(
+        red.len() >= 480,
+        "the x trace shows in {} columns",
+        red.len()
+    );
+    // On the wall panel the CoG path (3 px wide, 30 mm of travel) is drawn.
+    let blue = columns_of(&img, [30, 60, 200], 1280);
+    assert!(
+        blue.iter().any(|&x| x > 760),
+        "no CoG path on the wall panel"
+    );
 }
