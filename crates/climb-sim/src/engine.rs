@@ -97,84 +97,290 @@ const ROBOT_GROUP: Group = Group::GROUP_1;
 const BOARD_GROUP: Group = Group::GROUP_2;
 const RING_GROUP: Group = Group::GROUP_3;
 
+/// rapier's integration parameters of `m`: its step and substeps, `m.options`' PGS
+/// iterations, and the patch's block solve unless pristine rapier is asked for.
+fn integration_parameters(m: &SimModel) -> Result<IntegrationParameters, SimError> {
+    let mut params = IntegrationParameters {
+        dt: m.dt_s as f32,
+        num_solver_iterations: m.substeps,
+        // Slop and prediction distances scale with this: the robot is 0.4 m tall.
+        length_unit: 0.2,
+        ..IntegrationParameters::default()
+    };
+    params.warmstart_joints = true;
+    if m.options.pgs_iterations == 0 {
+        return Err(SimError::BadInput {
+            path: m.model().name.clone().into(),
+            key: "SimOptions.pgs_iterations".into(),
+            value: "0".into(),
+            message: "the solver needs at least one PGS iteration per substep".into(),
+        });
+    }
+    params.num_internal_pgs_iterations = m.options.pgs_iterations;
+    // The patch's exact block solve of the multibody's motor, limit and grip rows
+    // (vendor/README.md); pristine rapier sweeps them with PGS.
+    params.multibody_block_solve = !m.options.pristine_rapier;
+    Ok(params)
+}
+
+/// The wall as one fixed body: the board behind the face y = 0, rings in front of it.
+fn insert_wall(
+    m: &SimModel,
+    bodies: &mut RigidBodySet,
+    colliders: &mut ColliderSet,
+) -> RigidBodyHandle {
+    let wall = bodies.insert(RigidBodyBuilder::fixed());
+    let w = &m.wall;
+    let (bw, bh, bt) = (w.width_m, w.height_m, w.thickness_m);
+    let board = ColliderBuilder::cuboid((bw / 2.0) as f32, (bt / 2.0) as f32, (bh / 2.0) as f32)
+        .translation(Vector::new(
+            (bw / 2.0) as f32,
+            (bt / 2.0) as f32,
+            (w.bottom_m + bh / 2.0) as f32,
+        ))
+        .collision_groups(InteractionGroups::new(
+            BOARD_GROUP,
+            ROBOT_GROUP,
+            InteractionTestMode::And,
+        ))
+        .friction(0.5);
+    colliders.insert_with_parent(board, wall, bodies);
+    let ring_r = w.ring_radius_m;
+    let wire_r = w.wire_radius_m;
+    for c in m.holds.values().copied() {
+        // The ring stands in the vertical plane normal to the wall (x = const).
+        let seg_half = ring_r * (std::f64::consts::PI / RING_SEGMENTS as f64).tan();
+        for k in 0..RING_SEGMENTS {
+            let a = std::f64::consts::TAU * (k as f64 + 0.5) / RING_SEGMENTS as f64;
+            let centre = c + Vector3::new(0.0, ring_r * a.cos(), ring_r * a.sin());
+            let tangent = Vector3::new(0.0, -a.sin(), a.cos());
+            let rot = UnitQuaternion::rotation_between(&Vector3::y(), &tangent)
+                .unwrap_or_else(UnitQuaternion::identity);
+            let seg = ColliderBuilder::capsule_y(seg_half as f32, wire_r as f32)
+                .position(to_pose(&Isometry3::from_parts(
+                    Translation3::from(centre.coords),
+                    rot,
+                )))
+                .collision_groups(InteractionGroups::new(
+                    RING_GROUP,
+                    Group::NONE,
+                    InteractionTestMode::And,
+                ));
+            colliders.insert_with_parent(seg, wall, bodies);
+        }
+    }
+    wall
+}
+
+/// A rigid body for each link that is not merged into its parent, at `poses`, with the
+/// link's mass properties; the root is fixed with `fixed_base`.
+fn insert_link_bodies(
+    m: &SimModel,
+    poses: &[Isometry3<f64>],
+    bodies: &mut RigidBodySet,
+) -> Vec<Option<RigidBodyHandle>> {
+    let model = m.model();
+    let mut link_bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links.len()];
+    for (i, link) in model.links.iter().enumerate() {
+        if m.merged_into[i].0 != LinkId(i) {
+            continue;
+        }
+        let is_root = i == model.root().0;
+        let builder = if is_root && m.options.fixed_base {
+            RigidBodyBuilder::fixed()
+        } else {
+            RigidBodyBuilder::dynamic()
+        };
+        let h = bodies.insert(
+            builder
+                .pose(to_pose(&poses[i]))
+                .additional_mass_properties(mass_properties(&link.inertial))
+                .can_sleep(false),
+        );
+        link_bodies[i] = Some(h);
+    }
+    link_bodies
+}
+
+/// A link's mass, centre of mass and inertia in rapier's `f32` terms.
+fn mass_properties(inertial: &climb_model::Inertial) -> MassProperties {
+    let mut mprops_inertia = nalgebra::Matrix3::<f32>::zeros();
+    for r in 0..3 {
+        for c in 0..3 {
+            mprops_inertia[(r, c)] = inertial.inertia_kg_m2[(r, c)] as f32;
+        }
+    }
+    let inertia = Matrix::from_cols_array(&[
+        mprops_inertia[(0, 0)],
+        mprops_inertia[(1, 0)],
+        mprops_inertia[(2, 0)],
+        mprops_inertia[(0, 1)],
+        mprops_inertia[(1, 1)],
+        mprops_inertia[(2, 1)],
+        mprops_inertia[(0, 2)],
+        mprops_inertia[(1, 2)],
+        mprops_inertia[(2, 2)],
+    ]);
+    MassProperties::with_inertia_matrix(
+        f32v(&inertial.com_in_link.coords),
+        inertial.mass_kg as f32,
+        inertia,
+    )
+}
+
+/// Collision shapes of the links that can touch the board (meshes skipped); the limbs'
+/// engaging links (forearm with the hook, foot) are left out: their contact with the ring is
+/// the grip.
+fn insert_link_colliders(
+    m: &SimModel,
+    link_bodies: &[Option<RigidBodyHandle>],
+    robot_filter: Group,
+    bodies: &mut RigidBodySet,
+    colliders: &mut ColliderSet,
+) {
+    let engaging: Vec<LinkId> = m.limb_frames.iter().map(|f| f.link).collect();
+    for (i, link) in m.model().links.iter().enumerate() {
+        let target = m.merged_into[i];
+        if engaging.contains(&target.0) {
+            continue;
+        }
+        let Some(h) = link_bodies[target.0.0] else {
+            continue;
+        };
+        for g in &link.collisions {
+            let Some((builder, pose)) = collider_of(&g.shape, target.1 * g.link_from_geometry)
+            else {
+                continue;
+            };
+            let builder = builder
+                .position(to_pose(&pose))
+                .density(0.0)
+                .friction(0.5)
+                .collision_groups(InteractionGroups::new(
+                    ROBOT_GROUP,
+                    robot_filter,
+                    InteractionTestMode::And,
+                ));
+            colliders.insert_with_parent(builder, h, bodies);
+        }
+    }
+}
+
+/// The collider of a URDF shape at `pose` in its body, and its pose in parry's axes; `None`
+/// for a mesh.
+fn collider_of(shape: &Shape, pose: Isometry3<f64>) -> Option<(ColliderBuilder, Isometry3<f64>)> {
+    // URDF cylinders run along z, parry's along y: turn y onto z.
+    let y_to_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
+    Some(match shape {
+        Shape::Box { size_m } => (
+            ColliderBuilder::cuboid(
+                (size_m.x / 2.0) as f32,
+                (size_m.y / 2.0) as f32,
+                (size_m.z / 2.0) as f32,
+            ),
+            pose,
+        ),
+        Shape::Sphere { radius_m } => (ColliderBuilder::ball(*radius_m as f32), pose),
+        Shape::Cylinder { radius_m, length_m } => (
+            ColliderBuilder::cylinder((length_m / 2.0) as f32, *radius_m as f32),
+            pose * y_to_z,
+        ),
+        Shape::Capsule { radius_m, length_m } => (
+            ColliderBuilder::capsule_z((length_m / 2.0) as f32, *radius_m as f32),
+            pose,
+        ),
+        Shape::Mesh { .. } => return None,
+    })
+}
+
+/// The multibody: one revolute joint per DOF, inserted in the model's (parent-first) joint
+/// order, so the construction is the same on every run. Returns each DOF's multibody link.
+fn insert_joints(
+    m: &SimModel,
+    link_bodies: &[Option<RigidBodyHandle>],
+    multibody_joints: &mut MultibodyJointSet,
+) -> Result<Vec<usize>, SimError> {
+    let model = m.model();
+    let mut joint_handles = Vec::with_capacity(model.dof());
+    for &jid in &model.dof_joints {
+        let j = model.joint(jid);
+        let (parent, parent_off) = m.merged_into[j.parent.0];
+        let parent_body = link_bodies[parent.0].expect("movable joints join bodies");
+        let child_body = link_bodies[j.child.0].expect("a movable joint's child has a body");
+        let align = x_onto(&j.axis.into_inner());
+        let frame1 = parent_off
+            * j.parent_from_joint
+            * Isometry3::from_parts(Translation3::identity(), align);
+        let frame2 = Isometry3::from_parts(Translation3::identity(), align);
+        let mut data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_frame1(to_pose(&frame1))
+            .local_frame2(to_pose(&frame2))
+            .contacts_enabled(false)
+            .build();
+        if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+            data.set_limits(
+                JointAxis::AngX,
+                [j.limits.lower as f32, j.limits.upper as f32],
+            );
+        }
+        data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+        let handle = multibody_joints
+            .insert(parent_body, child_body, data, true)
+            .ok_or_else(|| SimError::BadInput {
+                path: model.name.clone().into(),
+                key: "robot.urdf".into(),
+                value: j.name.clone(),
+                message: "this joint would close a kinematic loop; the robot must be a tree".into(),
+            })?;
+        joint_handles.push(handle);
+    }
+    Ok(joint_handles
+        .iter()
+        .map(|h| multibody_joints.get(*h).expect("joint exists").1)
+        .collect())
+}
+
+/// Put the multibody at its root body's pose with `start`'s joint angles, and give each DOF
+/// its servo's damping and armature.
+fn pose_multibody(
+    m: &SimModel,
+    start: &RobotState,
+    dof_links: &[usize],
+    mb: &mut Multibody,
+    bodies: &mut RigidBodySet,
+) {
+    mb.forward_kinematics(bodies, true);
+    let mut disp = vec![0.0f32; mb.ndofs()];
+    for (d, &lid) in dof_links.iter().enumerate() {
+        let a = mb.link(lid).expect("link exists").assembly_id();
+        disp[a] = start.q[d] as f32;
+    }
+    mb.apply_displacements(&disp);
+    mb.forward_kinematics(bodies, true);
+    mb.update_rigid_bodies(bodies, true);
+    for (d, &lid) in dof_links.iter().enumerate() {
+        let a = mb.link(lid).expect("link exists").assembly_id();
+        mb.damping_mut()[a] = m.servos[d].damping_nm_s_per_rad as f32;
+        mb.armature_mut()[a] = m.servos[d].armature_kg_m2 as f32;
+    }
+}
+
 impl Engine {
     /// Build the rapier world of `m` with the robot at `start` (root pose and joint angles).
     pub fn build(m: &SimModel, start: &RobotState) -> Result<Engine, SimError> {
         let model = m.model();
         model.check_q(&start.q)?;
-        let mut params = IntegrationParameters {
-            dt: m.dt_s as f32,
-            num_solver_iterations: m.substeps,
-            // Slop and prediction distances scale with this: the robot is 0.4 m tall.
-            length_unit: 0.2,
-            ..IntegrationParameters::default()
-        };
-        params.warmstart_joints = true;
-        if m.options.pgs_iterations == 0 {
-            return Err(SimError::BadInput {
-                path: model.name.clone().into(),
-                key: "SimOptions.pgs_iterations".into(),
-                value: "0".into(),
-                message: "the solver needs at least one PGS iteration per substep".into(),
-            });
-        }
-        params.num_internal_pgs_iterations = m.options.pgs_iterations;
-        // The patch's exact block solve of the multibody's motor, limit and grip rows
-        // (vendor/README.md); pristine rapier sweeps them with PGS.
-        params.multibody_block_solve = !m.options.pristine_rapier;
-
+        let params = integration_parameters(m)?;
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let mut multibody_joints = MultibodyJointSet::new();
         let impulse_joints = ImpulseJointSet::new();
-
-        // The wall: board behind the face y = 0, rings in front of it.
-        let wall = bodies.insert(RigidBodyBuilder::fixed());
-        let w = &m.wall;
-        let (bw, bh, bt) = (w.width_m, w.height_m, w.thickness_m);
-        let board =
-            ColliderBuilder::cuboid((bw / 2.0) as f32, (bt / 2.0) as f32, (bh / 2.0) as f32)
-                .translation(Vector::new(
-                    (bw / 2.0) as f32,
-                    (bt / 2.0) as f32,
-                    (w.bottom_m + bh / 2.0) as f32,
-                ))
-                .collision_groups(InteractionGroups::new(
-                    BOARD_GROUP,
-                    ROBOT_GROUP,
-                    InteractionTestMode::And,
-                ))
-                .friction(0.5);
-        colliders.insert_with_parent(board, wall, &mut bodies);
-        let ring_r = w.ring_radius_m;
-        let wire_r = w.wire_radius_m;
-        for c in m.holds.values().copied() {
-            // The ring stands in the vertical plane normal to the wall (x = const).
-            let seg_half = ring_r * (std::f64::consts::PI / RING_SEGMENTS as f64).tan();
-            for k in 0..RING_SEGMENTS {
-                let a = std::f64::consts::TAU * (k as f64 + 0.5) / RING_SEGMENTS as f64;
-                let centre = c + Vector3::new(0.0, ring_r * a.cos(), ring_r * a.sin());
-                let tangent = Vector3::new(0.0, -a.sin(), a.cos());
-                let rot = UnitQuaternion::rotation_between(&Vector3::y(), &tangent)
-                    .unwrap_or_else(UnitQuaternion::identity);
-                let seg = ColliderBuilder::capsule_y(seg_half as f32, wire_r as f32)
-                    .position(to_pose(&Isometry3::from_parts(
-                        Translation3::from(centre.coords),
-                        rot,
-                    )))
-                    .collision_groups(InteractionGroups::new(
-                        RING_GROUP,
-                        Group::NONE,
-                        InteractionTestMode::And,
-                    ));
-                colliders.insert_with_parent(seg, wall, &mut bodies);
-            }
-        }
+        let wall = insert_wall(m, &mut bodies, &mut colliders);
 
         // Robot bodies at their initial world poses. Links without mass behind fixed joints
         // (hook, sole frames) are merged into their parents.
         let poses = model.link_poses(&start.world_from_root, &start.q)?;
-        let merged_into = &m.merged_into;
+        let link_bodies = insert_link_bodies(m, &poses, &mut bodies);
         // Self-collision policy: `none`, or `non_adjacent` (links touch each other except across
         // a joint, whose `contacts_enabled` is off).
         let self_collision = m.self_collision == SelfCollision::NonAdjacent;
@@ -183,163 +389,20 @@ impl Engine {
         } else {
             BOARD_GROUP
         };
-        let mut link_bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links.len()];
-        for (i, link) in model.links.iter().enumerate() {
-            if merged_into[i].0 != LinkId(i) {
-                continue;
-            }
-            let inertial = &link.inertial;
-            let mut mprops_inertia = nalgebra::Matrix3::<f32>::zeros();
-            for r in 0..3 {
-                for c in 0..3 {
-                    mprops_inertia[(r, c)] = inertial.inertia_kg_m2[(r, c)] as f32;
-                }
-            }
-            let inertia = Matrix::from_cols_array(&[
-                mprops_inertia[(0, 0)],
-                mprops_inertia[(1, 0)],
-                mprops_inertia[(2, 0)],
-                mprops_inertia[(0, 1)],
-                mprops_inertia[(1, 1)],
-                mprops_inertia[(2, 1)],
-                mprops_inertia[(0, 2)],
-                mprops_inertia[(1, 2)],
-                mprops_inertia[(2, 2)],
-            ]);
-            let mp = MassProperties::with_inertia_matrix(
-                f32v(&inertial.com_in_link.coords),
-                inertial.mass_kg as f32,
-                inertia,
-            );
-            let is_root = i == model.root().0;
-            let builder = if is_root && m.options.fixed_base {
-                RigidBodyBuilder::fixed()
-            } else {
-                RigidBodyBuilder::dynamic()
-            };
-            let h = bodies.insert(
-                builder
-                    .pose(to_pose(&poses[i]))
-                    .additional_mass_properties(mp)
-                    .can_sleep(false),
-            );
-            link_bodies[i] = Some(h);
-        }
-        // Collision boxes of the links that can touch the board; the limbs' engaging links
-        // (forearm with the hook, foot) are left out: their contact with the ring is the grip.
-        let engaging: Vec<LinkId> = m.limb_frames.iter().map(|f| f.link).collect();
-        for (i, link) in model.links.iter().enumerate() {
-            let target = merged_into[i];
-            if engaging.contains(&target.0) {
-                continue;
-            }
-            let Some(h) = link_bodies[target.0.0] else {
-                continue;
-            };
-            for g in &link.collisions {
-                let pose = target.1 * g.link_from_geometry;
-                // URDF cylinders run along z, parry's along y: turn y onto z.
-                let y_to_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
-                let (builder, pose) = match &g.shape {
-                    Shape::Box { size_m } => (
-                        ColliderBuilder::cuboid(
-                            (size_m.x / 2.0) as f32,
-                            (size_m.y / 2.0) as f32,
-                            (size_m.z / 2.0) as f32,
-                        ),
-                        pose,
-                    ),
-                    Shape::Sphere { radius_m } => (ColliderBuilder::ball(*radius_m as f32), pose),
-                    Shape::Cylinder { radius_m, length_m } => (
-                        ColliderBuilder::cylinder((length_m / 2.0) as f32, *radius_m as f32),
-                        pose * y_to_z,
-                    ),
-                    Shape::Capsule { radius_m, length_m } => (
-                        ColliderBuilder::capsule_z((length_m / 2.0) as f32, *radius_m as f32),
-                        pose,
-                    ),
-                    Shape::Mesh { .. } => continue,
-                };
-                let builder = builder
-                    .position(to_pose(&pose))
-                    .density(0.0)
-                    .friction(0.5)
-                    .collision_groups(InteractionGroups::new(
-                        ROBOT_GROUP,
-                        robot_filter,
-                        InteractionTestMode::And,
-                    ));
-                colliders.insert_with_parent(builder, h, &mut bodies);
-            }
-        }
+        insert_link_colliders(m, &link_bodies, robot_filter, &mut bodies, &mut colliders);
 
-        // The multibody: one revolute joint per DOF, inserted in the model's (parent-first)
-        // joint order, so the construction is the same on every run.
         let root_body = link_bodies[model.root().0].expect("the root has a body");
-        let mut joint_handles = Vec::with_capacity(model.dof());
-        for &jid in &model.dof_joints {
-            let j = model.joint(jid);
-            let (parent, parent_off) = merged_into[j.parent.0];
-            let parent_body = link_bodies[parent.0].expect("movable joints join bodies");
-            let child_body = link_bodies[j.child.0].expect("a movable joint's child has a body");
-            let align = x_onto(&j.axis.into_inner());
-            let frame1 = parent_off
-                * j.parent_from_joint
-                * Isometry3::from_parts(Translation3::identity(), align);
-            let frame2 = Isometry3::from_parts(Translation3::identity(), align);
-            let mut data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(to_pose(&frame1))
-                .local_frame2(to_pose(&frame2))
-                .contacts_enabled(false)
-                .build();
-            if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
-                data.set_limits(
-                    JointAxis::AngX,
-                    [j.limits.lower as f32, j.limits.upper as f32],
-                );
-            }
-            data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-            let handle = multibody_joints
-                .insert(parent_body, child_body, data, true)
-                .ok_or_else(|| SimError::BadInput {
-                    path: model.name.clone().into(),
-                    key: "robot.urdf".into(),
-                    value: j.name.clone(),
-                    message: "this joint would close a kinematic loop; the robot must be a tree"
-                        .into(),
-                })?;
-            joint_handles.push(handle);
-        }
-        let mut sim_dof_links = Vec::with_capacity(model.dof());
-        for h in &joint_handles {
-            let (_, lid) = multibody_joints.get(*h).expect("joint exists");
-            sim_dof_links.push(lid);
-        }
-        {
-            // Settle the root type (free or fixed) at its body's pose, then set the angles.
-            let link_id = *multibody_joints
-                .rigid_body_link(root_body)
-                .expect("the root is in the multibody");
-            let mb = multibody_joints
-                .get_multibody_mut(link_id.multibody)
-                .expect("multibody exists");
-            mb.set_self_contacts_enabled(self_collision);
-            mb.set_pristine_algorithms(m.options.pristine_rapier);
-            mb.forward_kinematics(&bodies, true);
-            let mut disp = vec![0.0f32; mb.ndofs()];
-            for (d, &lid) in sim_dof_links.iter().enumerate() {
-                let a = mb.link(lid).expect("link exists").assembly_id();
-                disp[a] = start.q[d] as f32;
-            }
-            mb.apply_displacements(&disp);
-            mb.forward_kinematics(&bodies, true);
-            mb.update_rigid_bodies(&mut bodies, true);
-            for (d, &lid) in sim_dof_links.iter().enumerate() {
-                let a = mb.link(lid).expect("link exists").assembly_id();
-                mb.damping_mut()[a] = m.servos[d].damping_nm_s_per_rad as f32;
-                mb.armature_mut()[a] = m.servos[d].armature_kg_m2 as f32;
-            }
-        }
+        let dof_links = insert_joints(m, &link_bodies, &mut multibody_joints)?;
+        // Settle the root type (free or fixed) at its body's pose, then set the angles.
+        let link_id = *multibody_joints
+            .rigid_body_link(root_body)
+            .expect("the root is in the multibody");
+        let mb = multibody_joints
+            .get_multibody_mut(link_id.multibody)
+            .expect("multibody exists");
+        mb.set_self_contacts_enabled(self_collision);
+        mb.set_pristine_algorithms(m.options.pristine_rapier);
+        pose_multibody(m, start, &dof_links, mb, &mut bodies);
 
         Ok(Engine {
             params,
@@ -355,7 +418,7 @@ impl Engine {
             ccd: CCDSolver::new(),
             wall,
             link_bodies,
-            dof_links: sim_dof_links,
+            dof_links,
             root_body,
         })
     }

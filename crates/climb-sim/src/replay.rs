@@ -414,87 +414,13 @@ impl Replayer {
             if !self.breaks.is_empty() {
                 self.break_holds();
             }
-            let sim = &mut self.sim;
-            if let Some(r) = &self.replay {
-                // Targets of this step, sampled where the servo scheme centres its force
-                // (`target_sample_time`: the step's end for backward Euler, its middle for
-                // the trapezoidal force).
-                let mut q = self.q0.clone();
-                let t_target = crate::sim::target_sample_time(t_next, dt, theta);
-                for (v, &d) in r.traj.sample(t_target).iter().zip(&r.dofs) {
-                    q[d] = *v;
-                }
-                sim.set_targets(&q)?;
-                // Trajectory events due by now.
-                while self.next_event < r.events.len()
-                    && r.events[self.next_event].0 <= sim.time() + 0.5 * dt
-                {
-                    let (_, kind, limb, hold) = &r.events[self.next_event];
-                    match kind {
-                        EventKind::Grip => {
-                            let hold = hold.as_deref().unwrap_or_default();
-                            if self.broken.iter().any(|b| b == hold) {
-                                sim.record(SimEvent {
-                                    t_s: sim.time(),
-                                    kind: SimEventKind::GripMissed,
-                                    limb: Some(*limb),
-                                    hold: Some(hold.into()),
-                                    detail: Some("the hold broke off the wall".into()),
-                                });
-                            } else if sim.command_grip(*limb, hold)? {
-                                self.grip_time[limb.index()] = Some(sim.time());
-                            }
-                        }
-                        EventKind::Release => {
-                            sim.release(*limb);
-                            self.grip_time[limb.index()] = None;
-                        }
-                    }
-                    self.next_event += 1;
-                }
-                // Load shares: ramp down before a pending release, ramp up after a grip.
-                for l in Limb::ALL {
-                    let k = l.index();
-                    let mut share: f64 = 1.0;
-                    if let Some(tg) = self.grip_time[k] {
-                        share = share.min(((sim.time() - tg) / LOAD_RAMP_S).clamp(0.0, 1.0));
-                    }
-                    if let Some(e) = r.events[self.next_event..]
-                        .iter()
-                        .find(|e| e.1 == EventKind::Release && e.2 == l)
-                    {
-                        share = share.min(((e.0 - sim.time()) / LOAD_RAMP_S).clamp(0.0, 1.0));
-                    }
-                    sim.set_load_share(l, share);
-                }
-            }
-
-            let s = sim.step()?;
+            self.drive_replay(t_next, dt, theta)?;
+            let s = self.sim.step()?;
             self.step += 1;
-            let evs = sim.take_events();
-            let mut trigger = None;
-            for e in &evs {
-                if let (SimEventKind::Break, Some(l)) = (e.kind, e.limb) {
-                    self.grip_time[l.index()] = None;
-                }
-                if trigger.is_none()
-                    && matches!(e.kind, SimEventKind::Break | SimEventKind::GripMissed)
-                {
-                    trigger = Some(e.clone());
-                }
-            }
-            self.events.extend(evs);
-            let trigger = trigger.filter(|_| stop_on_trigger);
+            let events = self.sim.take_events();
+            let trigger = self.take_step_events(events).filter(|_| stop_on_trigger);
 
-            for d in 0..s.q.len() {
-                self.max_err = self.max_err.max((s.setpoints[d] - s.q[d]).abs());
-                self.max_frac = self.max_frac.max(s.torque_fraction[d]);
-                self.max_demand = self.max_demand.max(s.demand_fraction[d]);
-            }
-            if s.demand_fraction.iter().any(|&f| f > 1.0) {
-                self.saturated_steps += 1;
-            }
-            self.max_drift = self.max_drift.max((s.cog - self.cog0).norm());
+            self.track_extremes(&s);
             self.fall_reason = fall(&model, &s);
             let last = self.step == self.total_steps;
             let due = s.t_s * self.rate >= self.next_sample as f64 - 1e-9;
@@ -504,23 +430,25 @@ impl Replayer {
             if due || last || self.fall_reason.is_some() || trigger.is_some() {
                 self.samples.push(s);
                 if cancelled(self.cancel.as_ref()) {
-                    return Err(SimError::Interrupted { t_s: sim.time() });
+                    return Err(SimError::Interrupted {
+                        t_s: self.sim.time(),
+                    });
                 }
             }
             if let Some(reason) = &self.fall_reason {
                 self.fell = true;
                 self.events.push(SimEvent {
-                    t_s: sim.time(),
+                    t_s: self.sim.time(),
                     kind: SimEventKind::Fall,
                     limb: None,
                     hold: None,
                     detail: Some(reason.clone()),
                 });
-                progress(sim.time(), self.duration);
+                progress(self.sim.time(), self.duration);
                 return Ok(Stop::Fell);
             }
             if self.step.is_multiple_of(500) {
-                progress(sim.time(), self.duration);
+                progress(self.sim.time(), self.duration);
             }
             if let Some(e) = trigger {
                 return Ok(Stop::Trigger(e));
@@ -528,6 +456,98 @@ impl Replayer {
         }
         progress(self.sim.time(), self.duration);
         Ok(Stop::End)
+    }
+
+    /// Drive the step ending at `t_next` from the trajectory being replayed: its targets,
+    /// the grips and releases due by now, and the limbs' load shares.
+    fn drive_replay(&mut self, t_next: f64, dt: f64, theta: f64) -> Result<(), SimError> {
+        let Some(r) = &self.replay else {
+            return Ok(());
+        };
+        let sim = &mut self.sim;
+        // Targets of this step, sampled where the servo scheme centres its force
+        // (`target_sample_time`: the step's end for backward Euler, its middle for
+        // the trapezoidal force).
+        let mut q = self.q0.clone();
+        let t_target = crate::sim::target_sample_time(t_next, dt, theta);
+        for (v, &d) in r.traj.sample(t_target).iter().zip(&r.dofs) {
+            q[d] = *v;
+        }
+        sim.set_targets(&q)?;
+        // Trajectory events due by now.
+        while self.next_event < r.events.len()
+            && r.events[self.next_event].0 <= sim.time() + 0.5 * dt
+        {
+            let (_, kind, limb, hold) = &r.events[self.next_event];
+            match kind {
+                EventKind::Grip => {
+                    let hold = hold.as_deref().unwrap_or_default();
+                    if self.broken.iter().any(|b| b == hold) {
+                        sim.record(SimEvent {
+                            t_s: sim.time(),
+                            kind: SimEventKind::GripMissed,
+                            limb: Some(*limb),
+                            hold: Some(hold.into()),
+                            detail: Some("the hold broke off the wall".into()),
+                        });
+                    } else if sim.command_grip(*limb, hold)? {
+                        self.grip_time[limb.index()] = Some(sim.time());
+                    }
+                }
+                EventKind::Release => {
+                    sim.release(*limb);
+                    self.grip_time[limb.index()] = None;
+                }
+            }
+            self.next_event += 1;
+        }
+        // Load shares: ramp down before a pending release, ramp up after a grip.
+        for l in Limb::ALL {
+            let k = l.index();
+            let mut share: f64 = 1.0;
+            if let Some(tg) = self.grip_time[k] {
+                share = share.min(((sim.time() - tg) / LOAD_RAMP_S).clamp(0.0, 1.0));
+            }
+            if let Some(e) = r.events[self.next_event..]
+                .iter()
+                .find(|e| e.1 == EventKind::Release && e.2 == l)
+            {
+                share = share.min(((e.0 - sim.time()) / LOAD_RAMP_S).clamp(0.0, 1.0));
+            }
+            sim.set_load_share(l, share);
+        }
+        Ok(())
+    }
+
+    /// Keep a step's events, clearing the grip time of broken grips; the first break or missed
+    /// grip among them is returned.
+    fn take_step_events(&mut self, evs: Vec<SimEvent>) -> Option<SimEvent> {
+        let mut trigger = None;
+        for e in &evs {
+            if let (SimEventKind::Break, Some(l)) = (e.kind, e.limb) {
+                self.grip_time[l.index()] = None;
+            }
+            if trigger.is_none() && matches!(e.kind, SimEventKind::Break | SimEventKind::GripMissed)
+            {
+                trigger = Some(e.clone());
+            }
+        }
+        self.events.extend(evs);
+        trigger
+    }
+
+    /// Fold a step's state into the run's extremes: tracking error, torque fractions,
+    /// saturated steps and CoG drift.
+    fn track_extremes(&mut self, s: &SimState) {
+        for d in 0..s.q.len() {
+            self.max_err = self.max_err.max((s.setpoints[d] - s.q[d]).abs());
+            self.max_frac = self.max_frac.max(s.torque_fraction[d]);
+            self.max_demand = self.max_demand.max(s.demand_fraction[d]);
+        }
+        if s.demand_fraction.iter().any(|&f| f > 1.0) {
+            self.saturated_steps += 1;
+        }
+        self.max_drift = self.max_drift.max((s.cog - self.cog0).norm());
     }
 
     /// Everything recorded, and the summary of the run.

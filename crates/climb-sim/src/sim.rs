@@ -411,37 +411,11 @@ impl Sim {
         };
         let gripping: Vec<usize> = (0..4).filter(|&k| self.grips[k].joint.is_some()).collect();
         let commands: Vec<MotorCommand> = self.controller.command(&m, &q, &qd, &poses, &gripping);
-        if let Some((d, c)) = commands
-            .iter()
-            .enumerate()
-            .find(|(_, c)| !(c.position_rad.is_finite() && c.max_torque_nm.is_finite()))
-        {
-            return Err(SimError::NonFinite {
-                t_s: self.t,
-                what: format!(
-                    "the servo command of joint `{}` ({:?})",
-                    m.model().dof_names()[d],
-                    c
-                ),
-            });
-        }
+        self.check_commands(&m, &commands)?;
         // The trapezoidal servo force: each joint's law at the step's start (the previous
         // step's command at the current state), once for the motor and the torque readout.
         let theta = servo_theta(m.servo_integration);
-        let law_start: Option<Vec<f64>> = self
-            .prev_commands
-            .as_deref()
-            .filter(|_| theta < 1.0)
-            .map(|prev| {
-                prev.iter()
-                    .enumerate()
-                    .map(|(d, p)| {
-                        let s = &m.servos[d];
-                        s.kp_nm_per_rad * (p.position_rad - q[d])
-                            + s.kd_nm_s_per_rad * (p.velocity_rad_s - qd[d])
-                    })
-                    .collect()
-            });
+        let law_start = self.law_at_start(&m, theta, &q, &qd);
         let start = law_start.as_deref().map(|l| (l, theta));
         self.engine.apply_motors(&m, &commands, start, &q, &qd);
         let limb_points = self
@@ -471,6 +445,75 @@ impl Sim {
             qd1[d] = value;
         }
         check_joints_finite(m.model(), &q1, &qd1, self.t)?;
+        self.read_torques(&m, &commands, start, &qd, &q1, &qd1);
+        self.prev_commands = Some(commands);
+        self.engine.check_finite(m.model(), &before, dt, self.t)?;
+
+        self.break_overloaded_grips(&m);
+        let state = self.state_from(q1, qd1)?;
+        self.end_poses = Some(EndPoses {
+            q: state.q.clone(),
+            world_from_root: state.world_from_root,
+            world_from_links: state.world_from_links.clone(),
+        });
+        if let Some(p) = &mut self.profile {
+            p.steps += 1;
+            p.control_s += (control_done - started).as_secs_f64();
+            p.physics_s += (physics_done - control_done).as_secs_f64();
+            p.readout_s += physics_done.elapsed().as_secs_f64();
+        }
+        Ok(state)
+    }
+
+    /// An error for the first servo command that is not finite.
+    fn check_commands(&self, m: &SimModel, commands: &[MotorCommand]) -> Result<(), SimError> {
+        match commands
+            .iter()
+            .enumerate()
+            .find(|(_, c)| !(c.position_rad.is_finite() && c.max_torque_nm.is_finite()))
+        {
+            Some((d, c)) => Err(SimError::NonFinite {
+                t_s: self.t,
+                what: format!(
+                    "the servo command of joint `{}` ({:?})",
+                    m.model().dof_names()[d],
+                    c
+                ),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Each joint's servo law at the step's start: the previous step's command at the state
+    /// (`q`, `qd`), N·m; `None` for the implicit rule (θ = 1) and on the first step.
+    fn law_at_start(&self, m: &SimModel, theta: f64, q: &[f64], qd: &[f64]) -> Option<Vec<f64>> {
+        self.prev_commands
+            .as_deref()
+            .filter(|_| theta < 1.0)
+            .map(|prev| {
+                prev.iter()
+                    .enumerate()
+                    .map(|(d, p)| {
+                        let s = &m.servos[d];
+                        s.kp_nm_per_rad * (p.position_rad - q[d])
+                            + s.kd_nm_s_per_rad * (p.velocity_rad_s - qd[d])
+                    })
+                    .collect()
+            })
+    }
+
+    /// The torque each implicit motor applied over the step (its law at the end-of-step state
+    /// `q1`, `qd1`, weighted with `start`'s law, clamped to what the servo had at `qd`), and
+    /// the fractions of the available torque used and demanded.
+    fn read_torques(
+        &mut self,
+        m: &SimModel,
+        commands: &[MotorCommand],
+        start: Option<(&[f64], f64)>,
+        qd: &[f64],
+        q1: &[f64],
+        qd1: &[f64],
+    ) {
         for (d, c) in commands.iter().enumerate() {
             let s = &m.servos[d];
             let mut law = s.kp_nm_per_rad * (c.position_rad - q1[d])
@@ -494,9 +537,12 @@ impl Sim {
             self.torque_fraction[d] = used.min(1.0);
             self.demand_fraction[d] = demand;
         }
-        self.prev_commands = Some(commands);
-        self.engine.check_finite(m.model(), &before, dt, self.t)?;
+    }
 
+    /// Update the grip forces (read from the engine, and low-pass filtered) and release the
+    /// grips whose filtered force exceeds the hold's limit or leaves a hook's cone.
+    fn break_overloaded_grips(&mut self, m: &SimModel) {
+        let dt = m.dt_s;
         let h = dt / m.substeps as f64;
         let alpha = (dt / BREAK_FILTER_S).min(1.0);
         let rules = m.contact;
@@ -528,19 +574,6 @@ impl Sim {
         for (k, why) in breaks {
             self.release_index(k, SimEventKind::Break, Some(why));
         }
-        let state = self.state_from(q1, qd1)?;
-        self.end_poses = Some(EndPoses {
-            q: state.q.clone(),
-            world_from_root: state.world_from_root,
-            world_from_links: state.world_from_links.clone(),
-        });
-        if let Some(p) = &mut self.profile {
-            p.steps += 1;
-            p.control_s += (control_done - started).as_secs_f64();
-            p.physics_s += (physics_done - control_done).as_secs_f64();
-            p.readout_s += physics_done.elapsed().as_secs_f64();
-        }
-        Ok(state)
     }
 
     /// The current state as plain data.
