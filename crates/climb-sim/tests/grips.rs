@@ -57,11 +57,7 @@ fn hooks_let_go_when_pushed_down_feet_do_not() {
         "{:?}",
         out.events
     );
-    let why = out
-        .events
-        .iter()
-        .find(|e| e.kind == SimEventKind::Break)
-        .unwrap()
+    let why = common::first_event(&out, SimEventKind::Break)
         .detail
         .clone()
         .unwrap();

@@ -6,14 +6,14 @@
 //! The release itself cannot be linked into the same binary (same crate name): its figures
 //! are committed constants, and the in-process switch to its algorithms
 //! (`SimOptions::pristine_rapier`, what the benchmarks' pristine columns run) is held to them.
-//! The constants are the output of `pristine_figures` (run it with
-//! `CLIMB_PRINT_PRISTINE=1 cargo test --release -p climb-sim --test patched_multibody -- --nocapture`)
-//! against pristine rapier (the workspace without its `[patch.crates-io]` and with main's
-//! Cargo.lock, the `fallback` module compiled out), at `SOLVER_PGS_ITERATIONS` = 32.
+//! The constants are the output of the `pristine_figures` bench (`cargo bench -p climb-sim
+//! --bench pristine_figures`) against pristine rapier (the workspace without its
+//! `[patch.crates-io]` and with main's Cargo.lock, this file's `fallback` module compiled out),
+//! at `SOLVER_PGS_ITERATIONS` = 32.
 
 mod common;
 
-use common::{RunOptions, run_scene};
+use common::{FIGURE_TIMES_S, figures_on};
 use nalgebra::{Point3, Vector3};
 
 /// Patched vs pristine CoG, m: a tenth of the CoG goldens' 0.1 mm per axis. The patch
@@ -24,83 +24,20 @@ const PATCHED_VS_PRISTINE_COG_M: f64 = 1e-5;
 /// a grip force is ~1e-4 N step to step).
 const PATCHED_VS_PRISTINE_FORCE_N: f64 = 0.015;
 
-/// Sample times of the committed figures, s.
-const TIMES_S: [f64; 6] = [0.5, 1.0, 2.0, 4.0, 6.0, 8.0];
-
 /// Pristine rapier3d 0.36.1, `scenes/hang.toml` (dt 5 ms, 1 substep, 32 PGS iterations):
-/// CoG at `TIMES_S`, m.
+/// CoG at `FIGURE_TIMES_S`, m.
 #[rustfmt::skip]
 const PRISTINE_HANG_COG_M: [[f64; 3]; 6] = [[4.5499990906640186e-1, -9.776899848044254e-2, 3.85979124444463e-1], [4.549999013600203e-1, -9.77690061262843e-2, 3.859791266014283e-1], [4.5499991449978966e-1, -9.776900636466002e-2, 3.8597912702308157e-1], [4.5499990771618004e-1, -9.776897880950405e-2, 3.8597912495942066e-1], [4.549999395930404e-1, -9.776898602920346e-2, 3.8597912424296466e-1], [4.549999143633804e-1, -9.77690084458506e-2, 3.859791216366853e-1]];
 /// Pristine rapier3d 0.36.1, `scenes/hang.toml`: the four grip forces at t = 2 s, N.
 #[rustfmt::skip]
 const PRISTINE_HANG_GRIPS_N: [[f64; 3]; 4] = [[-1.040559482134995e-4, 1.3697079382836819e0, 5.92186376452446e0], [1.5170725191637757e-4, 1.3709865510463715e0, 5.923214554786682e0], [5.179448635317385e-4, -1.3729099184274673e0, 1.4847283251583576e0], [4.973444902134361e-4, -1.36887663975358e0, 1.4771698042750359e0]];
-/// Pristine rapier3d 0.36.1, `scenes/reach.toml`: CoG at `TIMES_S`, m.
+/// Pristine rapier3d 0.36.1, `scenes/reach.toml`: CoG at `FIGURE_TIMES_S`, m.
 #[rustfmt::skip]
 const PRISTINE_REACH_COG_M: [[f64; 3]; 6] = [[4.548741034242753e-1, -9.776857354676231e-2, 3.859790682148482e-1], [4.5006949458008494e-1, -9.779876512005757e-2, 3.859897501842499e-1], [4.4521266636334456e-1, -9.789951477470406e-2, 3.86033374292116e-1], [4.3755762131049475e-1, -1.0472601952225985e-1, 3.786266301416232e-1], [4.366478750771232e-1, -1.0454468801362497e-1, 3.786053386098657e-1], [4.3664784441467935e-1, -1.0454440741302468e-1, 3.7860535686050084e-1]];
 
-/// CoG at `TIMES_S` and the grip forces at 2 s of a shipped scene's run.
+/// CoG at `FIGURE_TIMES_S` and the grip forces at 2 s of a shipped scene's run.
 fn figures(scene: &str) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
     figures_on(scene, false, climb_sim::engine::SOLVER_PGS_ITERATIONS)
-}
-
-/// [`figures`], on the patched multibody or (`pristine`) on pristine rapier's algorithms
-/// (`SimOptions::pristine_rapier`).
-fn figures_on(
-    scene: &str,
-    pristine: bool,
-    pgs_iterations: usize,
-) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
-    let (model, scene) = common::scene(scene);
-    let opts = RunOptions {
-        duration_s: Some(8.0),
-        sim: climb_sim::SimOptions {
-            pristine_rapier: pristine,
-            pgs_iterations,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let out = run_scene(&model, &scene, &opts).expect("scene runs");
-    let at = |t: f64| {
-        out.samples
-            .iter()
-            .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
-            .expect("samples")
-    };
-    let cog = TIMES_S.iter().map(|&t| at(t).cog).collect();
-    let grips = at(2.0)
-        .grips
-        .iter()
-        .map(|g| Vector3::from(g.force_n))
-        .collect();
-    (cog, grips)
-}
-
-fn rust_rows(rows: impl Iterator<Item = [f64; 3]>) -> String {
-    rows.map(|r| format!("[{:e}, {:e}, {:e}]", r[0], r[1], r[2]))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-#[test]
-fn pristine_figures() {
-    if std::env::var_os("CLIMB_PRINT_PRISTINE").is_none() {
-        return;
-    }
-    let (hang, grips) = figures("scenes/hang.toml");
-    let (reach, _) = figures("scenes/reach.toml");
-    println!(
-        "const PRISTINE_HANG_COG_M: [[f64; 3]; 6] = [{}];",
-        rust_rows(hang.iter().map(|p| [p.x, p.y, p.z]))
-    );
-    println!(
-        "const PRISTINE_HANG_GRIPS_N: [[f64; 3]; 4] = [{}];",
-        rust_rows(grips.iter().map(|f| [f.x, f.y, f.z]))
-    );
-    println!(
-        "const PRISTINE_REACH_COG_M: [[f64; 3]; 6] = [{}];",
-        rust_rows(reach.iter().map(|p| [p.x, p.y, p.z]))
-    );
 }
 
 /// Largest distance between two point lists, m.
@@ -146,29 +83,14 @@ fn hang_on_the_patched_multibody_matches_pristine_rapier() {
 /// accuracy criterion (issue 12); the two measured 8.8e-8 m apart.
 const BLOCK_VS_CONVERGED_PGS_M: f64 = 2e-6;
 
-/// CoG at `TIMES_S` over 8 s of the hang at `dt_s`.
+/// CoG at `FIGURE_TIMES_S` over 8 s of the hang at `dt_s`.
 fn hang_cog(dt_s: f64, pristine: bool, pgs_iterations: usize) -> Vec<Point3<f64>> {
     let (model, mut scene) = common::scene("scenes/hang.toml");
     scene.simulation.dt_s = dt_s;
-    let opts = RunOptions {
-        duration_s: Some(8.0),
-        sim: climb_sim::SimOptions {
-            pristine_rapier: pristine,
-            pgs_iterations,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let out = run_scene(&model, &scene, &opts).expect("hang runs");
-    TIMES_S
+    let out = common::run_8s(&model, &scene, pristine, pgs_iterations);
+    FIGURE_TIMES_S
         .iter()
-        .map(|&t| {
-            out.samples
-                .iter()
-                .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
-                .expect("samples")
-                .cog
-        })
+        .map(|&t| common::sample_at(&out, t).cog)
         .collect()
 }
 

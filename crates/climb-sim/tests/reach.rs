@@ -43,12 +43,7 @@ fn reach_ends_with_the_right_hand_on_the_new_hold() {
         out.events
     );
     // The hand was unloaded before it let go.
-    let release_t = out
-        .events
-        .iter()
-        .find(|e| e.kind == SimEventKind::Release)
-        .unwrap()
-        .t_s;
+    let release_t = common::first_event(&out, SimEventKind::Release).t_s;
     let before = out.samples.iter().rfind(|s| s.t_s < release_t).unwrap();
     let weight = model.total_mass() * nalgebra::Vector3::from(scene.simulation.gravity_m_s2).norm();
     let f = Vector3::from(before.grips[1].force_n).norm();

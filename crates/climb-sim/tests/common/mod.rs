@@ -3,6 +3,7 @@
 
 use climb_model::{LoadOptions, Model};
 use climb_scene::Scene;
+use nalgebra::{Point3, Vector3};
 use std::path::PathBuf;
 
 /// A file of the repository, from the crate's folder.
@@ -103,4 +104,67 @@ pub fn setup(
         .shared();
     let start = world.start_state(&robot).expect("a start stance");
     (world, robot, sim_model, start)
+}
+
+/// Sample times of the pristine-rapier figures (`tests/patched_multibody.rs`), s.
+pub const FIGURE_TIMES_S: [f64; 6] = [0.5, 1.0, 2.0, 4.0, 6.0, 8.0];
+
+/// 8 s of a scene, on the patched multibody or (`pristine`) on pristine rapier's algorithms
+/// (`SimOptions::pristine_rapier`).
+pub fn run_8s(
+    model: &Model,
+    scene: &Scene,
+    pristine: bool,
+    pgs_iterations: usize,
+) -> climb_sim::RunRecord {
+    let opts = RunOptions {
+        duration_s: Some(8.0),
+        sim: climb_sim::SimOptions {
+            pristine_rapier: pristine,
+            pgs_iterations,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    run_scene(model, scene, &opts).expect("scene runs")
+}
+
+/// The sample of a run nearest to `t_s`.
+pub fn sample_at(out: &climb_sim::RunRecord, t_s: f64) -> &climb_sim::SimState {
+    out.samples
+        .iter()
+        .min_by(|a, b| (a.t_s - t_s).abs().total_cmp(&(b.t_s - t_s).abs()))
+        .expect("samples")
+}
+
+/// The first event of `kind` in a run.
+pub fn first_event(
+    out: &climb_sim::RunRecord,
+    kind: climb_sim::SimEventKind,
+) -> &climb_sim::SimEvent {
+    out.events
+        .iter()
+        .find(|e| e.kind == kind)
+        .unwrap_or_else(|| panic!("no {kind:?} event in {:?}", out.events))
+}
+
+/// CoG at `FIGURE_TIMES_S` and the grip forces at 2 s of 8 s of a shipped scene
+/// ([`run_8s`]).
+pub fn figures_on(
+    scene: &str,
+    pristine: bool,
+    pgs_iterations: usize,
+) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+    let (model, scene) = self::scene(scene);
+    let out = run_8s(&model, &scene, pristine, pgs_iterations);
+    let cog = FIGURE_TIMES_S
+        .iter()
+        .map(|&t| sample_at(&out, t).cog)
+        .collect();
+    let grips = sample_at(&out, 2.0)
+        .grips
+        .iter()
+        .map(|g| Vector3::from(g.force_n))
+        .collect();
+    (cog, grips)
 }
