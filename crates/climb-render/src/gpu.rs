@@ -620,7 +620,10 @@ impl Renderer {
         let instances = instance_buffer(&device, instance_capacity);
 
         if let Some(e) = setup_scope.pop().await {
-            return Err(RenderError::Gpu(format!("setting up on {summary}: {e}")));
+            return Err(RenderError::Setup {
+                adapter: summary.to_string(),
+                source: e,
+            });
         }
         Ok(Renderer {
             device,
@@ -1002,8 +1005,7 @@ impl Renderer {
             self.draw(&mut pass, &self.pipelines.overlay, &ranges[3]);
         }
         let bytes = self.read_back(enc, &t.color, &t.readback, w, h)?;
-        image::RgbaImage::from_raw(w, h, bytes)
-            .ok_or_else(|| RenderError::Readback("image size mismatch".into()))
+        image::RgbaImage::from_raw(w, h, bytes).ok_or(RenderError::ImageSize)
     }
 
     /// Render the depth camera's view: distance along its optical axis per pixel, m, in the
@@ -1099,7 +1101,7 @@ impl Renderer {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         self.queue.submit([enc.finish()]);
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(RenderError::Gpu(e.to_string()));
+            return Err(RenderError::Gpu(e));
         }
         let slice = buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
@@ -1111,15 +1113,13 @@ impl Renderer {
                 submission_index: None,
                 timeout: None,
             })
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+            .map_err(RenderError::Poll)?;
         rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+            .map_err(RenderError::MapLost)?
+            .map_err(RenderError::Map)?;
         let mut out = Vec::with_capacity((w * h * 4) as usize);
         {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            let data = slice.get_mapped_range().map_err(RenderError::MappedRange)?;
             for r in 0..h as usize {
                 let start = r * row as usize;
                 out.extend_from_slice(&data[start..start + (w * 4) as usize]);

@@ -46,10 +46,31 @@ pub enum RenderError {
         "image size {width}x{height} exceeds this adapter's largest texture, {max} pixels a side"
     )]
     TooLarge { width: u32, height: u32, max: u32 },
-    #[error("the graphics driver rejected the work: {0}")]
-    Gpu(String),
-    #[error("cannot read the rendered image back: {0}")]
-    Readback(String),
+    /// Validation failed while the renderer set up its pipelines and buffers.
+    #[error("the graphics driver rejected the work: setting up on {adapter}")]
+    Setup {
+        adapter: String,
+        #[source]
+        source: wgpu::Error,
+    },
+    /// Validation failed on a frame's commands.
+    #[error("the graphics driver rejected the work")]
+    Gpu(#[source] wgpu::Error),
+    /// Waiting for the frame's commands failed.
+    #[error("cannot read the rendered image back")]
+    Poll(#[source] wgpu::PollError),
+    /// The readback buffer could not be mapped.
+    #[error("cannot read the rendered image back")]
+    Map(#[source] wgpu::BufferAsyncError),
+    /// The mapping's callback was dropped before it reported.
+    #[error("cannot read the rendered image back")]
+    MapLost(#[source] std::sync::mpsc::RecvError),
+    /// The mapped range could not be read.
+    #[error("cannot read the rendered image back")]
+    MappedRange(#[source] wgpu::MapRangeError),
+    /// The read-back bytes do not make an image of the frame's size.
+    #[error("cannot read the rendered image back: image size mismatch")]
+    ImageSize,
 }
 
 /// The render camera of a scene (`[camera]`: eye, target, up, vertical field of view, size).
