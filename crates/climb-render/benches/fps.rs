@@ -147,15 +147,10 @@ fn main() {
             backend,
             ..Default::default()
         }) {
-            let frame = Frame {
-                camera: kinect.pinhole.clone(),
-                wall: Some(climb_render::scene_wall(&climb_scene::World::from_scene(
-                    &scene,
-                ))),
-                robot: None,
-                floor: true,
-                overlays: Overlays::default(),
-            };
+            let frame = Frame::of_wall(
+                kinect.pinhole.clone(),
+                climb_render::scene_wall(&climb_scene::World::from_scene(&scene)),
+            );
             let mut times = Vec::new();
             let links = model.link_poses(&pose.world_from_root, &pose.q).unwrap();
             let same_view = Frame {

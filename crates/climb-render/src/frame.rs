@@ -196,6 +196,19 @@ fn srgb_to_linear(c: f64) -> f32 {
     }) as f32
 }
 
+impl<'a> Frame<'a> {
+    /// The wall alone, with the floor, seen by `camera`: no robot, no overlays.
+    pub fn of_wall(camera: Pinhole, wall: WallView) -> Frame<'a> {
+        Frame {
+            camera,
+            wall: Some(wall),
+            robot: None,
+            floor: true,
+            overlays: Overlays::default(),
+        }
+    }
+}
+
 impl Frame<'_> {
     /// Lit instances (scene geometry, which casts and receives shadows) and overlay instances.
     pub fn instances(&self) -> (Vec<Instance>, Vec<Instance>) {

@@ -293,6 +293,56 @@ fn instance_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
     })
 }
 
+/// A 2-D texture of `size` texels, one mip level.
+fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// A mappable buffer for a `w` × `h` texture of 4 bytes a texel, rows padded for the copy.
+fn readback_buffer(device: &wgpu::Device, label: &str, w: u32, h: u32) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: (padded_row(w, 4) * h) as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    })
+}
+
+/// A depth attachment cleared to the far plane, kept after the pass or not.
+fn cleared_depth(
+    view: &wgpu::TextureView,
+    store: wgpu::StoreOp,
+) -> wgpu::RenderPassDepthStencilAttachment<'_> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view,
+        depth_ops: Some(wgpu::Operations {
+            load: wgpu::LoadOp::Clear(1.0),
+            store,
+        }),
+        stencil_ops: None,
+    }
+}
+
 /// The bind group layouts: the globals of a pass, and the shadow map with its sampler.
 struct Layouts {
     globals: wgpu::BindGroupLayout,
@@ -381,20 +431,14 @@ impl Bindings {
         let bg_light = bind_globals(&globals_light);
 
         let shadow_px = shadow_map_px.clamp(256, device.limits().max_texture_dimension_2d);
-        let shadow_tex = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow map"),
-            size: wgpu::Extent3d {
-                width: shadow_px,
-                height: shadow_px,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let shadow_tex = texture_2d(
+            device,
+            "shadow map",
+            (shadow_px, shadow_px),
+            DEPTH_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
         let shadow_view = shadow_tex.create_view(&wgpu::TextureViewDescriptor::default());
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow sampler"),
@@ -824,20 +868,7 @@ impl Renderer {
     fn targets(&mut self, w: u32, h: u32) -> &Targets {
         if self.targets.as_ref().map(|t| t.size) != Some((w, h)) {
             let tex = |label, format, samples, usage| {
-                self.device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
+                texture_2d(&self.device, label, (w, h), format, samples, usage)
             };
             let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
             let color = tex(
@@ -850,12 +881,7 @@ impl Renderer {
                 tex("color msaa", COLOR_FORMAT, self.samples, att).create_view(&Default::default())
             });
             let depth = tex("depth", DEPTH_FORMAT, self.samples, att);
-            let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("readback"),
-                size: (padded_row(w, 4) * h) as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
+            let readback = readback_buffer(&self.device, "readback", w, h);
             self.targets = Some(Targets {
                 size: (w, h),
                 color_msaa,
@@ -870,31 +896,12 @@ impl Renderer {
 
     fn range_targets(&mut self, w: u32, h: u32) -> &RangeTargets {
         if self.range_targets.as_ref().map(|t| t.size) != Some((w, h)) {
-            let tex = |label, format, usage| {
-                self.device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
-            };
+            let tex =
+                |label, format, usage| texture_2d(&self.device, label, (w, h), format, 1, usage);
             let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
             let range = tex("range", RANGE_FORMAT, att | wgpu::TextureUsages::COPY_SRC);
             let depth = tex("range depth", DEPTH_FORMAT, att);
-            let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("range readback"),
-                size: (padded_row(w, 4) * h) as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
+            let readback = readback_buffer(&self.device, "range readback", w, h);
             self.range_targets = Some(RangeTargets {
                 size: (w, h),
                 range_view: range.create_view(&Default::default()),
@@ -949,14 +956,10 @@ impl Renderer {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow"),
                 color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.shadow_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(cleared_depth(
+                    &self.shadow_view,
+                    wgpu::StoreOp::Store,
+                )),
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_light, &[]);
@@ -987,14 +990,10 @@ impl Renderer {
                         },
                     },
                 })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &t.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(cleared_depth(
+                    &t.depth_view,
+                    wgpu::StoreOp::Discard,
+                )),
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_main, &[]);
@@ -1034,14 +1033,10 @@ impl Renderer {
                         store: wgpu::StoreOp::Store,
                     },
                 })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &t.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(cleared_depth(
+                    &t.depth_view,
+                    wgpu::StoreOp::Discard,
+                )),
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_main, &[]);

@@ -5,7 +5,7 @@ mod common;
 
 use climb_render::depth::{KINECT_MAX_MM, KINECT_MIN_MM};
 use climb_render::raycast::{AnalyticScene, Surface};
-use climb_render::{BackendPreference, Frame, KinectCamera, Overlays, RendererOptions};
+use climb_render::{BackendPreference, Frame, KinectCamera, RendererOptions};
 use climb_scene::Scene;
 
 /// Allowed difference between a rendered reading and the analytic one, mm: both are rounded
@@ -39,13 +39,7 @@ fn check_backend(backend: BackendPreference) {
     let kinect = KinectCamera::from_scene(&scene.camera).unwrap();
     let wall = climb_render::scene_wall(&climb_scene::World::from_scene(&scene));
     let rings = wall.rings_m.clone();
-    let frame = Frame {
-        camera: kinect.pinhole.clone(),
-        wall: Some(wall),
-        robot: None,
-        floor: true,
-        overlays: Overlays::default(),
-    };
+    let frame = Frame::of_wall(kinect.pinhole.clone(), wall);
     let img = r.depth_image(&frame, &kinect).unwrap();
     assert_eq!((img.width, img.height), (640, 480));
 
@@ -156,15 +150,10 @@ fn image_is_mirrored_like_the_kinect() {
     let Some(mut r) = common::renderer(BackendPreference::Auto, RendererOptions::default()) else {
         return;
     };
-    let frame = Frame {
-        camera: kinect.pinhole.clone(),
-        wall: Some(climb_render::scene_wall(&climb_scene::World::from_scene(
-            &scene,
-        ))),
-        robot: None,
-        floor: true,
-        overlays: Overlays::default(),
-    };
+    let frame = Frame::of_wall(
+        kinect.pinhole.clone(),
+        climb_render::scene_wall(&climb_scene::World::from_scene(&scene)),
+    );
     let a = r.depth_image(&frame, &kinect).unwrap();
     let b = r.depth_image(&frame, &straight).unwrap();
     for j in 0..480 {

@@ -33,15 +33,10 @@ fn robot_and_overlays_land_where_the_kinematics_put_them() {
     cam.target_m = [base.x, base.y, base.z];
     (cam.width_px, cam.height_px) = (240, 240);
     let camera = climb_render::scene_camera(&cam).unwrap();
-    let empty = Frame {
-        camera: camera.clone(),
-        wall: Some(climb_render::scene_wall(&climb_scene::World::from_scene(
-            &scene,
-        ))),
-        robot: None,
-        floor: true,
-        overlays: Overlays::default(),
-    };
+    let empty = Frame::of_wall(
+        camera.clone(),
+        climb_render::scene_wall(&climb_scene::World::from_scene(&scene)),
+    );
     let with_robot = Frame {
         robot: Some(RobotView {
             model: &model,
