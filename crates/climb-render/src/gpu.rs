@@ -163,13 +163,7 @@ pub struct Renderer {
     bg_light: wgpu::BindGroup,
     bg_shadow: wgpu::BindGroup,
     shadow_view: wgpu::TextureView,
-    /// Pipelines as (for meshes of trusted winding, back faces culled; for the others).
-    lit: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    /// For the floor, which receives no shadows (see `render`).
-    lit_unshadowed: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    overlay: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    shadow: (wgpu::RenderPipeline, wgpu::RenderPipeline),
-    range: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    pipelines: Pipelines,
     meshes: HashMap<MeshKey, GpuMesh>,
     instances: wgpu::Buffer,
     instance_capacity: usize,
@@ -203,46 +197,10 @@ fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
     ]
 }
 
-impl Renderer {
-    /// Open an adapter as `options.backend` asks and build the pipelines.
-    pub fn new(options: &RendererOptions) -> Result<Renderer, RenderError> {
-        pollster::block_on(Renderer::new_async(options))
-    }
-
-    async fn new_async(options: &RendererOptions) -> Result<Renderer, RenderError> {
-        let order: &[wgpu::Backends] = match options.backend {
-            BackendPreference::Auto => &[wgpu::Backends::VULKAN, wgpu::Backends::GL],
-            BackendPreference::Vulkan => &[wgpu::Backends::VULKAN],
-            BackendPreference::Gl => &[wgpu::Backends::GL],
-        };
-        let mut tried = Vec::new();
-        let mut chosen = None;
-        for &backends in order {
-            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-            desc.backends = backends;
-            // Validation layers off: they are slow on CPU adapters and this crate's use is fixed.
-            desc.flags = wgpu::InstanceFlags::empty();
-            let instance = wgpu::Instance::new(desc);
-            let mut adapters = instance.enumerate_adapters(backends).await;
-            // Prefer real GPUs, then CPU rasterisers.
-            adapters.sort_by_key(|a| match a.get_info().device_type {
-                wgpu::DeviceType::DiscreteGpu => 0,
-                wgpu::DeviceType::IntegratedGpu => 1,
-                wgpu::DeviceType::VirtualGpu => 2,
-                wgpu::DeviceType::Cpu => 3,
-                wgpu::DeviceType::Other => 4,
-            });
-            tried.push(format!("{backends:?}: {} adapter(s)", adapters.len()));
-            if let Some(a) = adapters.into_iter().next() {
-                chosen = Some(a);
-                break;
-            }
-        }
-        let adapter = chosen.ok_or_else(|| RenderError::NoAdapter {
-            tried: tried.join("; "),
-        })?;
-        let info = adapter.get_info();
-        let summary = AdapterSummary {
+impl AdapterSummary {
+    /// The summary of an adapter's info.
+    fn of(info: &wgpu::AdapterInfo) -> AdapterSummary {
+        AdapterSummary {
             name: info.name.clone(),
             backend: format!("{:?}", info.backend),
             device_type: format!("{:?}", info.device_type),
@@ -252,45 +210,148 @@ impl Renderer {
                 .copied()
                 .collect::<Vec<_>>()
                 .join(" "),
-        };
-        let (device, queue) = adapter
-            .request_device(&wgpu::DeviceDescriptor {
-                label: Some("climb-render"),
-                required_features: wgpu::Features::empty(),
-                required_limits: wgpu::Limits::downlevel_defaults()
-                    .using_resolution(adapter.limits()),
-                ..Default::default()
-            })
-            .await
-            .map_err(|e| RenderError::Device {
-                adapter: summary.to_string(),
-                message: e.to_string(),
-            })?;
+        }
+    }
+}
 
-        let want = options.msaa_samples.max(1);
-        let supported = |f: wgpu::TextureFormat| {
-            adapter
-                .get_texture_format_features(f)
-                .flags
-                .sample_count_supported(want)
-        };
-        let samples = if want > 1 && supported(COLOR_FORMAT) && supported(DEPTH_FORMAT) {
-            want
-        } else {
-            1
-        };
-
-        // wgpu reports validation errors to a handler that panics by default: catch them in
-        // scopes and return them as errors instead (and only log any that escape a scope).
-        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
-            eprintln!("climb-render: wgpu error outside a checked scope: {e}");
-        }));
-        let setup_scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("climb-render shader"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+/// The first adapter of the backends `preference` allows, tried in order; real GPUs before
+/// CPU rasterisers.
+async fn choose_adapter(preference: BackendPreference) -> Result<wgpu::Adapter, RenderError> {
+    let order: &[wgpu::Backends] = match preference {
+        BackendPreference::Auto => &[wgpu::Backends::VULKAN, wgpu::Backends::GL],
+        BackendPreference::Vulkan => &[wgpu::Backends::VULKAN],
+        BackendPreference::Gl => &[wgpu::Backends::GL],
+    };
+    let mut tried = Vec::new();
+    for &backends in order {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        // Validation layers off: they are slow on CPU adapters and this crate's use is fixed.
+        desc.flags = wgpu::InstanceFlags::empty();
+        let instance = wgpu::Instance::new(desc);
+        let mut adapters = instance.enumerate_adapters(backends).await;
+        adapters.sort_by_key(|a| match a.get_info().device_type {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Cpu => 3,
+            wgpu::DeviceType::Other => 4,
         });
-        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        tried.push(format!("{backends:?}: {} adapter(s)", adapters.len()));
+        if let Some(a) = adapters.into_iter().next() {
+            return Ok(a);
+        }
+    }
+    Err(RenderError::NoAdapter {
+        tried: tried.join("; "),
+    })
+}
+
+/// The device and queue of `adapter`, with the downlevel limits at the adapter's resolution.
+async fn open_device(
+    adapter: &wgpu::Adapter,
+    summary: &AdapterSummary,
+) -> Result<(wgpu::Device, wgpu::Queue), RenderError> {
+    adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            label: Some("climb-render"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| RenderError::Device {
+            adapter: summary.to_string(),
+            message: e.to_string(),
+        })
+}
+
+/// `want` samples where the adapter can multisample both the colour and the depth format,
+/// else 1.
+fn sample_count(adapter: &wgpu::Adapter, want: u32) -> u32 {
+    let want = want.max(1);
+    let supported = |f: wgpu::TextureFormat| {
+        adapter
+            .get_texture_format_features(f)
+            .flags
+            .sample_count_supported(want)
+    };
+    if want > 1 && supported(COLOR_FORMAT) && supported(DEPTH_FORMAT) {
+        want
+    } else {
+        1
+    }
+}
+
+/// The instance buffer, room for `capacity` instances.
+fn instance_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("instances"),
+        size: (capacity * std::mem::size_of::<InstanceRaw>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// A 2-D texture of `size` texels, one mip level.
+fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// A mappable buffer for a `w` × `h` texture of 4 bytes a texel, rows padded for the copy.
+fn readback_buffer(device: &wgpu::Device, label: &str, w: u32, h: u32) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: (padded_row(w, 4) * h) as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    })
+}
+
+/// A depth attachment cleared to the far plane, kept after the pass or not.
+fn cleared_depth(
+    view: &wgpu::TextureView,
+    store: wgpu::StoreOp,
+) -> wgpu::RenderPassDepthStencilAttachment<'_> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view,
+        depth_ops: Some(wgpu::Operations {
+            load: wgpu::LoadOp::Clear(1.0),
+            store,
+        }),
+        stencil_ops: None,
+    }
+}
+
+/// The bind group layouts: the globals of a pass, and the shadow map with its sampler.
+struct Layouts {
+    globals: wgpu::BindGroupLayout,
+    shadow: wgpu::BindGroupLayout,
+}
+
+impl Layouts {
+    fn new(device: &wgpu::Device) -> Layouts {
+        let globals = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("globals"),
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
@@ -303,7 +364,7 @@ impl Renderer {
                 count: None,
             }],
         });
-        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        let shadow = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow map"),
             entries: &[
                 wgpu::BindGroupLayoutEntry {
@@ -324,11 +385,32 @@ impl Renderer {
                 },
             ],
         });
-        let globals_size = std::mem::size_of::<Globals>() as u64;
+        Layouts { globals, shadow }
+    }
+}
+
+/// The uniform buffers and the shadow map, with the bind groups that show them to the shaders.
+struct Bindings {
+    /// Globals of the camera's passes.
+    globals_main: wgpu::Buffer,
+    /// Globals of the shadow pass (the light's clip transform as the camera's).
+    globals_light: wgpu::Buffer,
+    bg_main: wgpu::BindGroup,
+    bg_light: wgpu::BindGroup,
+    bg_shadow: wgpu::BindGroup,
+    shadow_view: wgpu::TextureView,
+    /// Shadow-map edge, texels.
+    shadow_px: u32,
+}
+
+impl Bindings {
+    /// The buffers and a shadow map of `shadow_map_px` texels a side (clamped to 256 and the
+    /// device's largest texture).
+    fn new(device: &wgpu::Device, layouts: &Layouts, shadow_map_px: u32) -> Bindings {
         let make_globals = |label| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: globals_size,
+                size: std::mem::size_of::<Globals>() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
@@ -338,7 +420,7 @@ impl Renderer {
         let bind_globals = |buf: &wgpu::Buffer| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("globals"),
-                layout: &globals_layout,
+                layout: &layouts.globals,
                 entries: &[wgpu::BindGroupEntry {
                     binding: 0,
                     resource: buf.as_entire_binding(),
@@ -348,23 +430,15 @@ impl Renderer {
         let bg_main = bind_globals(&globals_main);
         let bg_light = bind_globals(&globals_light);
 
-        let shadow_px = options
-            .shadow_map_px
-            .clamp(256, device.limits().max_texture_dimension_2d);
-        let shadow_tex = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow map"),
-            size: wgpu::Extent3d {
-                width: shadow_px,
-                height: shadow_px,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let shadow_px = shadow_map_px.clamp(256, device.limits().max_texture_dimension_2d);
+        let shadow_tex = texture_2d(
+            device,
+            "shadow map",
+            (shadow_px, shadow_px),
+            DEPTH_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
         let shadow_view = shadow_tex.create_view(&wgpu::TextureViewDescriptor::default());
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow sampler"),
@@ -377,7 +451,7 @@ impl Renderer {
         });
         let bg_shadow = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow map"),
-            layout: &shadow_layout,
+            layout: &layouts.shadow,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -389,146 +463,211 @@ impl Renderer {
                 },
             ],
         });
+        Bindings {
+            globals_main,
+            globals_light,
+            bg_main,
+            bg_light,
+            bg_shadow,
+            shadow_view,
+            shadow_px,
+        }
+    }
+}
 
+/// Two builds of one pipeline: for meshes of trusted winding (back faces culled), and for the
+/// others.
+type PipelinePair = (wgpu::RenderPipeline, wgpu::RenderPipeline);
+
+/// The renderer's pipelines.
+struct Pipelines {
+    /// The robot and the board, shadowed where shadows are on.
+    lit: PipelinePair,
+    /// For the floor, which receives no shadows (see `Renderer::render`).
+    lit_unshadowed: PipelinePair,
+    /// Overlays, drawn over everything.
+    overlay: PipelinePair,
+    /// The light's depth-only pass into the shadow map.
+    shadow: PipelinePair,
+    /// The depth camera's range pass.
+    range: PipelinePair,
+}
+
+/// What sets one of the renderer's pipelines apart from the others.
+#[derive(Clone, Copy)]
+struct PipelineSpec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    /// The fragment entry point and its target's format; `None` for a depth-only pass.
+    fragment: Option<(&'a str, wgpu::TextureFormat)>,
+    depth_write: bool,
+    depth_compare: wgpu::CompareFunction,
+    samples: u32,
+}
+
+impl Pipelines {
+    fn new(
+        device: &wgpu::Device,
+        shader: &wgpu::ShaderModule,
+        layouts: &Layouts,
+        samples: u32,
+        shadows: bool,
+    ) -> Pipelines {
         let layout_lit = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("lit"),
-            bind_group_layouts: &[Some(&globals_layout), Some(&shadow_layout)],
+            bind_group_layouts: &[Some(&layouts.globals), Some(&layouts.shadow)],
             immediate_size: 0,
         });
         let layout_plain = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("plain"),
-            bind_group_layouts: &[Some(&globals_layout)],
+            bind_group_layouts: &[Some(&layouts.globals)],
             immediate_size: 0,
         });
-        let buffers = vertex_layouts();
-        let buffers: Vec<Option<wgpu::VertexBufferLayout>> =
-            buffers.into_iter().map(Some).collect();
-        let pipeline = |cull: Option<wgpu::Face>,
-                        label: &str,
-                        layout: &wgpu::PipelineLayout,
-                        fs: Option<(&str, wgpu::TextureFormat)>,
-                        depth_write: bool,
-                        compare: wgpu::CompareFunction,
-                        samples: u32,
-                        bias: wgpu::DepthBiasState| {
-            let targets = fs.map(|(_, f)| [Some(wgpu::ColorTargetState::from(f))]);
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: cull,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(compare),
-                    stencil: Default::default(),
-                    bias,
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: samples,
-                    ..Default::default()
-                },
-                fragment: fs.map(|(entry, _)| wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: targets.as_ref().map(|t| t.as_slice()).unwrap_or(&[]),
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        // The camera's lit passes: depth tested and written, multisampled.
+        let lit = |label, entry| PipelineSpec {
+            label,
+            layout: &layout_lit,
+            fragment: Some((entry, COLOR_FORMAT)),
+            depth_write: true,
+            depth_compare: wgpu::CompareFunction::Less,
+            samples,
         };
-        let no_bias = wgpu::DepthBiasState::default();
-        let both = |f: &dyn Fn(Option<wgpu::Face>) -> wgpu::RenderPipeline| {
-            (f(Some(wgpu::Face::Back)), f(None))
+        // The light's pass into the shadow map: depth only, single-sampled.
+        let depth_only = PipelineSpec {
+            label: "shadow",
+            layout: &layout_plain,
+            fragment: None,
+            depth_write: true,
+            depth_compare: wgpu::CompareFunction::Less,
+            samples: 1,
         };
-        let lit_unshadowed = both(&|c| {
-            pipeline(
-                c,
-                "lit unshadowed",
-                &layout_lit,
-                Some(("fs_lit_unshadowed", COLOR_FORMAT)),
-                true,
-                wgpu::CompareFunction::Less,
-                samples,
-                no_bias,
-            )
-        });
-        let lit = both(&|c| {
-            pipeline(
-                c,
+        let pair = |spec: PipelineSpec| pipeline_pair(device, shader, &spec);
+        Pipelines {
+            lit_unshadowed: pair(lit("lit unshadowed", "fs_lit_unshadowed")),
+            lit: pair(lit(
                 "lit",
-                &layout_lit,
-                Some((
-                    if options.shadows {
-                        "fs_lit"
-                    } else {
-                        "fs_lit_unshadowed"
-                    },
-                    COLOR_FORMAT,
-                )),
-                true,
-                wgpu::CompareFunction::Less,
-                samples,
-                no_bias,
-            )
-        });
-        let overlay = both(&|c| {
-            pipeline(
-                c,
-                "overlay",
-                &layout_lit,
-                Some(("fs_overlay", COLOR_FORMAT)),
-                false,
-                wgpu::CompareFunction::Always,
-                samples,
-                no_bias,
-            )
-        });
-        let shadow = both(&|c| {
-            pipeline(
-                c,
-                "shadow",
-                &layout_plain,
-                None,
-                true,
-                wgpu::CompareFunction::Less,
-                1,
-                no_bias,
-            )
-        });
-        let range = both(&|c| {
-            pipeline(
-                c,
-                "depth camera",
-                &layout_plain,
-                Some(("fs_depth", RANGE_FORMAT)),
-                true,
-                wgpu::CompareFunction::Less,
-                1,
-                no_bias,
-            )
-        });
+                if shadows {
+                    "fs_lit"
+                } else {
+                    "fs_lit_unshadowed"
+                },
+            )),
+            overlay: pair(PipelineSpec {
+                depth_write: false,
+                depth_compare: wgpu::CompareFunction::Always,
+                ..lit("overlay", "fs_overlay")
+            }),
+            shadow: pair(depth_only),
+            range: pair(PipelineSpec {
+                label: "depth camera",
+                fragment: Some(("fs_depth", RANGE_FORMAT)),
+                ..depth_only
+            }),
+        }
+    }
+}
 
-        let instance_capacity = 256;
-        let instances = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("instances"),
-            size: (instance_capacity * std::mem::size_of::<InstanceRaw>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+/// `spec` built with back faces culled and without culling.
+fn pipeline_pair(
+    device: &wgpu::Device,
+    shader: &wgpu::ShaderModule,
+    spec: &PipelineSpec,
+) -> PipelinePair {
+    (
+        render_pipeline(device, shader, spec, Some(wgpu::Face::Back)),
+        render_pipeline(device, shader, spec, None),
+    )
+}
+
+/// One triangle-list pipeline over the mesh and instance buffers.
+fn render_pipeline(
+    device: &wgpu::Device,
+    shader: &wgpu::ShaderModule,
+    spec: &PipelineSpec,
+    cull: Option<wgpu::Face>,
+) -> wgpu::RenderPipeline {
+    let buffers: Vec<Option<wgpu::VertexBufferLayout>> =
+        vertex_layouts().into_iter().map(Some).collect();
+    let targets = spec
+        .fragment
+        .map(|(_, f)| [Some(wgpu::ColorTargetState::from(f))]);
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: cull,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(spec.depth_write),
+            depth_compare: Some(spec.depth_compare),
+            stencil: Default::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: spec.samples,
+            ..Default::default()
+        },
+        fragment: spec.fragment.map(|(entry, _)| wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets: targets.as_ref().map(|t| t.as_slice()).unwrap_or(&[]),
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+impl Renderer {
+    /// Open an adapter as `options.backend` asks and build the pipelines.
+    pub fn new(options: &RendererOptions) -> Result<Renderer, RenderError> {
+        pollster::block_on(Renderer::new_async(options))
+    }
+
+    async fn new_async(options: &RendererOptions) -> Result<Renderer, RenderError> {
+        let adapter = choose_adapter(options.backend).await?;
+        let summary = AdapterSummary::of(&adapter.get_info());
+        let (device, queue) = open_device(&adapter, &summary).await?;
+        let samples = sample_count(&adapter, options.msaa_samples);
+
+        // wgpu reports validation errors to a handler that panics by default: catch them in
+        // scopes and return them as errors instead (and only log any that escape a scope).
+        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
+            eprintln!("climb-render: wgpu error outside a checked scope: {e}");
+        }));
+        let setup_scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("climb-render shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
         });
+        let layouts = Layouts::new(&device);
+        let Bindings {
+            globals_main,
+            globals_light,
+            bg_main,
+            bg_light,
+            bg_shadow,
+            shadow_view,
+            shadow_px,
+        } = Bindings::new(&device, &layouts, options.shadow_map_px);
+        let pipelines = Pipelines::new(&device, &shader, &layouts, samples, options.shadows);
+        let instance_capacity = 256;
+        let instances = instance_buffer(&device, instance_capacity);
 
         if let Some(e) = setup_scope.pop().await {
-            return Err(RenderError::Gpu(format!("setting up on {summary}: {e}")));
+            return Err(RenderError::Setup {
+                adapter: summary.to_string(),
+                source: e,
+            });
         }
         Ok(Renderer {
             device,
@@ -543,11 +682,7 @@ impl Renderer {
             bg_light,
             bg_shadow,
             shadow_view,
-            lit,
-            lit_unshadowed,
-            overlay,
-            shadow,
-            range,
+            pipelines,
             meshes: HashMap::new(),
             instances,
             instance_capacity,
@@ -639,12 +774,7 @@ impl Renderer {
         }
         if raw.len() > self.instance_capacity {
             self.instance_capacity = raw.len().next_power_of_two();
-            self.instances = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("instances"),
-                size: (self.instance_capacity * std::mem::size_of::<InstanceRaw>()) as u64,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+            self.instances = instance_buffer(&self.device, self.instance_capacity);
         }
         if !raw.is_empty() {
             self.queue
@@ -656,7 +786,7 @@ impl Renderer {
     fn draw<'p>(
         &'p self,
         pass: &mut wgpu::RenderPass<'p>,
-        pipelines: &'p (wgpu::RenderPipeline, wgpu::RenderPipeline),
+        pipelines: &'p PipelinePair,
         ranges: &[(MeshKey, u32, u32)],
     ) {
         pass.set_vertex_buffer(1, self.instances.slice(..));
@@ -738,20 +868,7 @@ impl Renderer {
     fn targets(&mut self, w: u32, h: u32) -> &Targets {
         if self.targets.as_ref().map(|t| t.size) != Some((w, h)) {
             let tex = |label, format, samples, usage| {
-                self.device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
+                texture_2d(&self.device, label, (w, h), format, samples, usage)
             };
             let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
             let color = tex(
@@ -764,12 +881,7 @@ impl Renderer {
                 tex("color msaa", COLOR_FORMAT, self.samples, att).create_view(&Default::default())
             });
             let depth = tex("depth", DEPTH_FORMAT, self.samples, att);
-            let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("readback"),
-                size: (padded_row(w, 4) * h) as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
+            let readback = readback_buffer(&self.device, "readback", w, h);
             self.targets = Some(Targets {
                 size: (w, h),
                 color_msaa,
@@ -784,31 +896,12 @@ impl Renderer {
 
     fn range_targets(&mut self, w: u32, h: u32) -> &RangeTargets {
         if self.range_targets.as_ref().map(|t| t.size) != Some((w, h)) {
-            let tex = |label, format, usage| {
-                self.device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
-            };
+            let tex =
+                |label, format, usage| texture_2d(&self.device, label, (w, h), format, 1, usage);
             let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
             let range = tex("range", RANGE_FORMAT, att | wgpu::TextureUsages::COPY_SRC);
             let depth = tex("range depth", DEPTH_FORMAT, att);
-            let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("range readback"),
-                size: (padded_row(w, 4) * h) as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
+            let readback = readback_buffer(&self.device, "range readback", w, h);
             self.range_targets = Some(RangeTargets {
                 size: (w, h),
                 range_view: range.create_view(&Default::default()),
@@ -863,18 +956,14 @@ impl Renderer {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow"),
                 color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.shadow_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(cleared_depth(
+                    &self.shadow_view,
+                    wgpu::StoreOp::Store,
+                )),
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_light, &[]);
-            self.draw(&mut pass, &self.shadow, &ranges[0]);
+            self.draw(&mut pass, &self.pipelines.shadow, &ranges[0]);
         }
         {
             let (view, resolve) = match &t.color_msaa {
@@ -901,26 +990,21 @@ impl Renderer {
                         },
                     },
                 })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &t.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(cleared_depth(
+                    &t.depth_view,
+                    wgpu::StoreOp::Discard,
+                )),
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_main, &[]);
             pass.set_bind_group(1, &self.bg_shadow, &[]);
-            self.draw(&mut pass, &self.lit, &ranges[0]);
-            self.draw(&mut pass, &self.lit, &ranges[1]);
-            self.draw(&mut pass, &self.lit_unshadowed, &ranges[2]);
-            self.draw(&mut pass, &self.overlay, &ranges[3]);
+            self.draw(&mut pass, &self.pipelines.lit, &ranges[0]);
+            self.draw(&mut pass, &self.pipelines.lit, &ranges[1]);
+            self.draw(&mut pass, &self.pipelines.lit_unshadowed, &ranges[2]);
+            self.draw(&mut pass, &self.pipelines.overlay, &ranges[3]);
         }
         let bytes = self.read_back(enc, &t.color, &t.readback, w, h)?;
-        image::RgbaImage::from_raw(w, h, bytes)
-            .ok_or_else(|| RenderError::Readback("image size mismatch".into()))
+        image::RgbaImage::from_raw(w, h, bytes).ok_or(RenderError::ImageSize)
     }
 
     /// Render the depth camera's view: distance along its optical axis per pixel, m, in the
@@ -949,18 +1033,14 @@ impl Renderer {
                         store: wgpu::StoreOp::Store,
                     },
                 })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &t.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(cleared_depth(
+                    &t.depth_view,
+                    wgpu::StoreOp::Discard,
+                )),
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bg_main, &[]);
-            self.draw(&mut pass, &self.range, &ranges[0]);
+            self.draw(&mut pass, &self.pipelines.range, &ranges[0]);
         }
         let bytes = self.read_back(enc, &t.range, &t.readback, w, h)?;
         Ok(bytes
@@ -1016,7 +1096,7 @@ impl Renderer {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         self.queue.submit([enc.finish()]);
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(RenderError::Gpu(e.to_string()));
+            return Err(RenderError::Gpu(e));
         }
         let slice = buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
@@ -1028,15 +1108,13 @@ impl Renderer {
                 submission_index: None,
                 timeout: None,
             })
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+            .map_err(RenderError::Poll)?;
         rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+            .map_err(RenderError::MapLost)?
+            .map_err(RenderError::Map)?;
         let mut out = Vec::with_capacity((w * h * 4) as usize);
         {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            let data = slice.get_mapped_range().map_err(RenderError::MappedRange)?;
             for r in 0..h as usize {
                 let start = r * row as usize;
                 out.extend_from_slice(&data[start..start + (w * 4) as usize]);
