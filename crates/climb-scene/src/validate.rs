@@ -196,39 +196,71 @@ fn vec_text(v: &[f64]) -> String {
     )
 }
 
-impl Scene {
-    pub(crate) fn validate(&self, text: &str) -> Result<(), SceneError> {
-        let c = Check {
-            scene: self,
-            loc: Locator { text },
-        };
-        let loc = &c.loc;
-        let bad_at = |at: Option<(usize, usize)>, key: &str, value: String, message: &str| {
-            SceneError::Invalid {
-                path: self.path.clone(),
-                at,
-                key: key.to_string(),
-                value,
-                message: message.to_string(),
-            }
-        };
-
-        // [robot]
-        let r = &self.robot;
-        if let Some(p) = &r.base_position_m {
-            c.vec3(
-                "robot",
-                "base_position_m",
-                p,
-                limits::value(limits::POSITION_M),
-                " m",
-            )?;
+impl Check<'_> {
+    /// An error at a place found by the caller, with the key written out in full.
+    fn bad_at(
+        &self,
+        at: Option<(usize, usize)>,
+        key: &str,
+        value: String,
+        message: &str,
+    ) -> SceneError {
+        SceneError::Invalid {
+            path: self.scene.path.clone(),
+            at,
+            key: key.to_string(),
+            value,
+            message: message.to_string(),
         }
-        c.vec3("robot", "base_rpy_deg", &r.base_rpy_deg, 360.0, "°")?;
+    }
+
+    /// A positive `v` at most the limit `limit`, reported as above the limit when it exceeds it.
+    fn positive_within(
+        &self,
+        table: &str,
+        key: &str,
+        v: f64,
+        limit: (&str, f64),
+        unit: &str,
+    ) -> Result<(), SceneError> {
+        let hi = limits::value(limit);
+        if v.is_finite() && v > hi {
+            return Err(self.bad(table, key, num(v), above(limit)));
+        }
+        self.positive(table, key, v, hi, unit)
+    }
+
+    /// A positive `v` must not lie below the limit `limit` (`why` follows the message).
+    fn not_below(
+        &self,
+        table: &str,
+        key: &str,
+        v: f64,
+        limit: (&str, f64),
+        why: &str,
+    ) -> Result<(), SceneError> {
+        if v.is_finite() && v > 0.0 && v < limits::value(limit) {
+            return Err(self.bad(table, key, num(v), format!("{}{why}", below(limit))));
+        }
+        Ok(())
+    }
+
+    // [robot]
+
+    /// The base pose and the initial joint angles.
+    fn robot(&self) -> Result<(), SceneError> {
+        let r = &self.scene.robot;
+        if let Some(p) = &r.base_position_m {
+            let far = limits::value(limits::POSITION_M);
+            self.vec3("robot", "base_position_m", p, far, " m")?;
+        }
+        self.vec3("robot", "base_rpy_deg", &r.base_rpy_deg, 360.0, "°")?;
         for (j, v) in &r.joints_deg {
             if !(v.is_finite() && v.abs() <= 360.0) {
-                let at = loc.key_after(loc.table("[robot.joints_deg]", 0), j);
-                return Err(bad_at(
+                let at = self
+                    .loc
+                    .key_after(self.loc.table("[robot.joints_deg]", 0), j);
+                return Err(self.bad_at(
                     at,
                     &format!("robot.joints_deg.{j}"),
                     num(*v),
@@ -236,44 +268,55 @@ impl Scene {
                 ));
             }
         }
+        Ok(())
+    }
 
-        // [wall]
-        let w = &self.wall;
+    /// `robot.start_holds`: known limbs on holds the wall has.
+    fn start_holds(&self) -> Result<(), SceneError> {
+        let loc = &self.loc;
+        let ids: Vec<String> = self.scene.holds().into_iter().map(|h| h.id).collect();
+        for (limb, hold) in &self.scene.robot.start_holds {
+            let at = loc
+                .key_after(loc.table("[robot.start_holds]", 0), limb)
+                .or_else(|| loc.key_after(loc.table("[robot]", 0), "start_holds"));
+            let message = if !LIMBS.contains(&limb.as_str()) {
+                "unknown limb (use l_hand, r_hand, l_foot or r_foot)"
+            } else if !ids.contains(hold) {
+                "no hold has this id"
+            } else {
+                continue;
+            };
+            return Err(self.bad_at(
+                at,
+                &format!("robot.start_holds.{limb}"),
+                format!("{hold:?}"),
+                message,
+            ));
+        }
+        Ok(())
+    }
+
+    // [wall]
+
+    /// The board, its hole grid and the ring.
+    fn wall(&self) -> Result<(), SceneError> {
+        let w = &self.scene.wall;
         let side = limits::value(limits::WALL_SIDE_MM);
-        if !(w.width_mm.is_finite() && w.width_mm > 0.0) {
-            c.positive("wall", "width_mm", w.width_mm, side, " mm")?;
-        }
-        if w.width_mm > side {
-            return Err(c.bad(
-                "wall",
-                "width_mm",
-                num(w.width_mm),
-                above(limits::WALL_SIDE_MM),
-            ));
-        }
-        if !(w.height_mm.is_finite() && w.height_mm > 0.0) {
-            c.positive("wall", "height_mm", w.height_mm, side, " mm")?;
-        }
-        if w.height_mm > side {
-            return Err(c.bad(
-                "wall",
-                "height_mm",
-                num(w.height_mm),
-                above(limits::WALL_SIDE_MM),
-            ));
-        }
-        c.positive("wall", "thickness_mm", w.thickness_mm, side, " mm")?;
-        c.range("wall", "bottom_mm", w.bottom_mm, 0.0, false, side, " mm")?;
-        c.positive(
+        self.positive_within("wall", "width_mm", w.width_mm, limits::WALL_SIDE_MM, " mm")?;
+        self.positive_within(
             "wall",
-            "hole_pitch_mm",
-            w.hole_pitch_mm,
-            w.width_mm.max(w.height_mm),
+            "height_mm",
+            w.height_mm,
+            limits::WALL_SIDE_MM,
             " mm",
         )?;
+        self.positive("wall", "thickness_mm", w.thickness_mm, side, " mm")?;
+        self.range("wall", "bottom_mm", w.bottom_mm, 0.0, false, side, " mm")?;
+        let board = w.width_mm.max(w.height_mm);
+        self.positive("wall", "hole_pitch_mm", w.hole_pitch_mm, board, " mm")?;
         for (k, v) in w.hole_offset_mm.iter().enumerate() {
             if !(v.is_finite() && v.abs() <= side) {
-                return Err(c.bad(
+                return Err(self.bad(
                     "wall",
                     "hole_offset_mm",
                     vec_text(&w.hole_offset_mm),
@@ -285,7 +328,7 @@ impl Scene {
                 ));
             }
         }
-        c.range(
+        self.range(
             "wall",
             "hole_tolerance_mm",
             w.hole_tolerance_mm,
@@ -294,23 +337,25 @@ impl Scene {
             0.5 * w.hole_pitch_mm,
             " mm (half the hole pitch)",
         )?;
-        c.positive("wall.ring", "radius_mm", w.ring.radius_mm, 1000.0, " mm")?;
-        c.positive(
+        let ring = &w.ring;
+        self.positive("wall.ring", "radius_mm", ring.radius_mm, 1000.0, " mm")?;
+        self.positive(
             "wall.ring",
             "wire_radius_mm",
-            w.ring.wire_radius_mm,
-            w.ring.radius_mm,
+            ring.wire_radius_mm,
+            ring.radius_mm,
             " mm (the ring radius)",
         )?;
-        c.positive(
-            "wall.ring",
-            "standoff_mm",
-            w.ring.standoff_mm,
-            1000.0,
-            " mm",
-        )?;
+        self.positive("wall.ring", "standoff_mm", ring.standoff_mm, 1000.0, " mm")
+    }
+
+    // [[wall.holds]]
+
+    /// Every hold on the board and the grid, with a well-formed unique id, one per hole.
+    fn holds(&self) -> Result<(), SceneError> {
+        let w = &self.scene.wall;
         if w.holds.len() as f64 > limits::value(limits::HOLDS) {
-            return Err(c.bad(
+            return Err(self.bad(
                 "",
                 "wall.holds",
                 format!("{} holds", w.holds.len()),
@@ -320,29 +365,16 @@ impl Scene {
         let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
         for (i, h) in w.holds.iter().enumerate() {
             // Found only for an error: a scan of the text per hold would be quadratic.
-            let start = || loc.table("[[wall.holds]]", i);
+            let at = |k: &str| self.loc.key_after(self.loc.table("[[wall.holds]]", i), k);
             let key = |k: &str| format!("wall.holds[{i}].{k}");
-            if !(h.x_mm.is_finite() && (0.0..=w.width_mm).contains(&h.x_mm)) {
-                return Err(bad_at(
-                    loc.key_after(start(), "x_mm"),
-                    &key("x_mm"),
-                    num(h.x_mm),
-                    &format!(
-                        "the hold must lie on the board (0 to {} mm)",
-                        num(w.width_mm)
-                    ),
-                ));
-            }
-            if !(h.y_mm.is_finite() && (0.0..=w.height_mm).contains(&h.y_mm)) {
-                return Err(bad_at(
-                    loc.key_after(start(), "y_mm"),
-                    &key("y_mm"),
-                    num(h.y_mm),
-                    &format!(
-                        "the hold must lie on the board (0 to {} mm)",
-                        num(w.height_mm)
-                    ),
-                ));
+            let fail = |k: &str, value: String, message: &str| {
+                Err(self.bad_at(at(k), &key(k), value, message))
+            };
+            for (k, v, size) in [("x_mm", h.x_mm, w.width_mm), ("y_mm", h.y_mm, w.height_mm)] {
+                if !(v.is_finite() && (0.0..=size).contains(&v)) {
+                    let message = format!("the hold must lie on the board (0 to {} mm)", num(size));
+                    return fail(k, num(v), &message);
+                }
             }
             for (k, v, o) in [
                 ("x_mm", h.x_mm, w.hole_offset_mm[0]),
@@ -351,43 +383,35 @@ impl Scene {
                 let r = (v - o) / w.hole_pitch_mm;
                 let off_grid = (r - r.round()).abs() * w.hole_pitch_mm;
                 if off_grid.is_nan() || off_grid > w.hole_tolerance_mm {
-                    return Err(bad_at(
-                        loc.key_after(start(), k),
-                        &key(k),
-                        num(v),
-                        &format!(
-                            "not on the hole grid (pitch {} mm, offset {} mm); nearest hole is at {} mm",
-                            num(w.hole_pitch_mm),
-                            num(o),
-                            num(o + r.round() * w.hole_pitch_mm)
-                        ),
-                    ));
+                    let message = format!(
+                        "not on the hole grid (pitch {} mm, offset {} mm); nearest hole is at {} mm",
+                        num(w.hole_pitch_mm),
+                        num(o),
+                        num(o + r.round() * w.hole_pitch_mm)
+                    );
+                    return fail(k, num(v), &message);
                 }
             }
             if let Some(id) = &h.id {
-                let ok = id.len() > 1
-                    && id.len() <= 32
-                    && id.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-                    && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-                if !ok {
-                    return Err(bad_at(
-                        loc.key_after(start(), "id"),
-                        &key("id"),
+                if !hold_id_ok(id) {
+                    return fail(
+                        "id",
                         format!("{id:?}"),
                         "a hold id is a letter followed by up to 31 letters, digits or `_`, such as `H17`",
-                    ));
+                    );
                 }
                 if let Some(j) = seen.insert(id.clone(), i) {
-                    return Err(bad_at(
-                        loc.key_after(start(), "id"),
-                        &key("id"),
-                        format!("{id:?}"),
-                        &format!("the id is already used by wall.holds[{j}]"),
-                    ));
+                    let message = format!("the id is already used by wall.holds[{j}]");
+                    return fail("id", format!("{id:?}"), &message);
                 }
             }
         }
-        // Two holds in the same hole (sorted by x so the check stays near-linear for big walls).
+        self.one_hold_per_hole()
+    }
+
+    /// No two holds in the same hole (sorted by x so the check stays near-linear for big walls).
+    fn one_hold_per_hole(&self) -> Result<(), SceneError> {
+        let w = &self.scene.wall;
         let mut by_x: Vec<usize> = (0..w.holds.len()).collect();
         by_x.sort_by(|&a, &b| w.holds[a].x_mm.total_cmp(&w.holds[b].x_mm));
         let near = 0.5 * w.hole_pitch_mm;
@@ -401,9 +425,9 @@ impl Scene {
                 if (a.x_mm - b.x_mm).hypot(a.y_mm - b.y_mm) < near {
                     let (first, second) = (i.min(j), i.max(j));
                     let h2 = &w.holds[second];
-                    let start = loc.table("[[wall.holds]]", second);
-                    return Err(bad_at(
-                        loc.key_after(start, "x_mm"),
+                    let start = self.loc.table("[[wall.holds]]", second);
+                    return Err(self.bad_at(
+                        self.loc.key_after(start, "x_mm"),
                         &format!("wall.holds[{second}]"),
                         format!("({}, {})", num(h2.x_mm), num(h2.y_mm)),
                         &format!("sits in the same hole as wall.holds[{first}]"),
@@ -411,77 +435,35 @@ impl Scene {
                 }
             }
         }
-        let ids: Vec<String> = self.holds().into_iter().map(|h| h.id).collect();
-        for (limb, hold) in &self.robot.start_holds {
-            let at = loc
-                .key_after(loc.table("[robot.start_holds]", 0), limb)
-                .or_else(|| loc.key_after(loc.table("[robot]", 0), "start_holds"));
-            if !LIMBS.contains(&limb.as_str()) {
-                return Err(bad_at(
-                    at,
-                    &format!("robot.start_holds.{limb}"),
-                    format!("{hold:?}"),
-                    "unknown limb (use l_hand, r_hand, l_foot or r_foot)",
-                ));
-            }
-            if !ids.contains(hold) {
-                return Err(bad_at(
-                    at,
-                    &format!("robot.start_holds.{limb}"),
-                    format!("{hold:?}"),
-                    "no hold has this id",
-                ));
-            }
-        }
+        Ok(())
+    }
 
-        // [servos]
-        let s = &self.servos;
-        c.positive(
-            "servos",
-            "stall_torque_nm",
-            s.stall_torque_nm,
-            1000.0,
-            " N·m",
+    // [servos]
+
+    /// The servo model and its per-joint overrides.
+    fn servos(&self) -> Result<(), SceneError> {
+        let s = &self.scene.servos;
+        let t = "servos";
+        self.positive(t, "stall_torque_nm", s.stall_torque_nm, 1000.0, " N·m")?;
+        self.not_below(
+            t,
+            "no_load_speed_rad_s",
+            s.no_load_speed_rad_s,
+            limits::NO_LOAD_SPEED_MIN_RAD_S,
+            " (so slow a servo makes every move last for ages)",
         )?;
-        if s.no_load_speed_rad_s.is_finite()
-            && s.no_load_speed_rad_s > 0.0
-            && s.no_load_speed_rad_s < limits::value(limits::NO_LOAD_SPEED_MIN_RAD_S)
-        {
-            return Err(c.bad(
-                "servos",
-                "no_load_speed_rad_s",
-                num(s.no_load_speed_rad_s),
-                format!(
-                    "{} (so slow a servo makes every move last for ages)",
-                    below(limits::NO_LOAD_SPEED_MIN_RAD_S)
-                ),
-            ));
-        }
-        c.positive(
-            "servos",
+        self.positive(
+            t,
             "no_load_speed_rad_s",
             s.no_load_speed_rad_s,
             1000.0,
             " rad/s",
         )?;
-        c.positive(
-            "servos",
-            "kp_nm_per_rad",
-            s.kp_nm_per_rad,
-            1.0e4,
-            " N·m/rad",
-        )?;
-        c.range(
-            "servos",
-            "kd_nm_s_per_rad",
-            s.kd_nm_s_per_rad,
-            0.0,
-            false,
-            1.0e3,
-            " N·m·s/rad",
-        )?;
-        c.range(
-            "servos",
+        self.positive(t, "kp_nm_per_rad", s.kp_nm_per_rad, 1.0e4, " N·m/rad")?;
+        let kd = s.kd_nm_s_per_rad;
+        self.range(t, "kd_nm_s_per_rad", kd, 0.0, false, 1.0e3, " N·m·s/rad")?;
+        self.range(
+            t,
             "armature_kg_m2",
             s.armature_kg_m2,
             0.0,
@@ -499,42 +481,30 @@ impl Scene {
                 ("damping_nm_s_per_rad", o.damping_nm_s_per_rad, 1.0e3),
             ] {
                 if let Some(v) = v {
-                    c.range(&table, k, v, 0.0, false, hi, "")?;
+                    self.range(&table, k, v, 0.0, false, hi, "")?;
                 }
             }
         }
+        Ok(())
+    }
 
-        // [simulation]
-        let sim = &self.simulation;
-        let max_duration = limits::value(limits::DURATION_S);
-        if sim.duration_s > max_duration && sim.duration_s.is_finite() {
-            return Err(c.bad(
-                "simulation",
-                "duration_s",
-                num(sim.duration_s),
-                above(limits::DURATION_S),
-            ));
-        }
-        c.positive(
-            "simulation",
-            "duration_s",
-            sim.duration_s,
-            max_duration,
-            " s",
-        )?;
-        let dt_min = limits::value(limits::DT_MIN_S);
-        if sim.dt_s.is_finite() && sim.dt_s > 0.0 && sim.dt_s < dt_min {
-            return Err(c.bad("simulation", "dt_s", num(sim.dt_s), below(limits::DT_MIN_S)));
-        }
-        c.positive(
-            "simulation",
+    // [simulation]
+
+    /// Duration, step and solver settings, and the contact model.
+    fn simulation(&self) -> Result<(), SceneError> {
+        let sim = &self.scene.simulation;
+        let t = "simulation";
+        self.positive_within(t, "duration_s", sim.duration_s, limits::DURATION_S, " s")?;
+        self.not_below(t, "dt_s", sim.dt_s, limits::DT_MIN_S, "")?;
+        self.positive(
+            t,
             "dt_s",
             sim.dt_s,
             0.02,
             " s; a step above 0.02 s is unstable for this robot",
         )?;
-        c.work(
-            "simulation",
+        self.work(
+            t,
             "dt_s",
             num(sim.dt_s),
             sim.duration_s / sim.dt_s,
@@ -542,227 +512,190 @@ impl Scene {
             limits::SIM_STEPS,
         )?;
         if sim.substeps == 0 {
-            return Err(c.bad(
-                "simulation",
-                "substeps",
-                "0".into(),
-                "must be at least 1".into(),
-            ));
+            return Err(self.bad(t, "substeps", "0".into(), "must be at least 1".into()));
         }
         if sim.substeps as f64 > limits::value(limits::SUBSTEPS) {
-            return Err(c.bad(
-                "simulation",
-                "substeps",
-                num(sim.substeps as f64),
-                above(limits::SUBSTEPS),
-            ));
+            let n = num(sim.substeps as f64);
+            return Err(self.bad(t, "substeps", n, above(limits::SUBSTEPS)));
         }
-        c.positive(
-            "simulation",
-            "capture_radius_mm",
-            sim.capture_radius_mm,
-            1000.0,
-            " mm",
-        )?;
-        c.positive(
-            "simulation",
-            "grip_break_force_n",
-            sim.grip_break_force_n,
-            1.0e6,
-            " N",
-        )?;
-        c.positive("simulation", "hook_cone_deg", sim.hook_cone_deg, 180.0, "°")?;
-        c.vec3(
-            "simulation",
-            "gravity_m_s2",
-            &sim.gravity_m_s2,
-            1000.0,
-            " m/s²",
-        )?;
+        let capture = sim.capture_radius_mm;
+        self.positive(t, "capture_radius_mm", capture, 1000.0, " mm")?;
+        let break_n = sim.grip_break_force_n;
+        self.positive(t, "grip_break_force_n", break_n, 1.0e6, " N")?;
+        self.positive(t, "hook_cone_deg", sim.hook_cone_deg, 180.0, "°")?;
+        self.vec3(t, "gravity_m_s2", &sim.gravity_m_s2, 1000.0, " m/s²")
+    }
 
-        // [[simulation.faults]]
-        let hold_ids: Vec<String> = self.holds().into_iter().map(|h| h.id).collect();
-        for (i, f) in sim.faults.iter().enumerate() {
-            let key = |k: &str| format!("simulation.faults[{i}].{k}");
-            let at = loc.key_after(loc.table("[[simulation.faults]]", i), "hold");
+    // [[simulation.faults]]
+
+    /// Each fault names a hold of the wall and a belief offset or a break time.
+    fn faults(&self) -> Result<(), SceneError> {
+        let w = &self.scene.wall;
+        let hold_ids: Vec<String> = self.scene.holds().into_iter().map(|h| h.id).collect();
+        for (i, f) in self.scene.simulation.faults.iter().enumerate() {
+            let at = |k: &str| {
+                self.loc
+                    .key_after(self.loc.table("[[simulation.faults]]", i), k)
+            };
+            let fail = |k: &str, value: String, message: &str| {
+                Err(self.bad_at(
+                    at(k),
+                    &format!("simulation.faults[{i}].{k}"),
+                    value,
+                    message,
+                ))
+            };
             if !hold_ids.contains(&f.hold) {
-                return Err(bad_at(
-                    at,
-                    &key("hold"),
-                    format!("{:?}", f.hold),
-                    "the wall has no hold of this id",
-                ));
+                let hold = format!("{:?}", f.hold);
+                return fail("hold", hold, "the wall has no hold of this id");
             }
+            let size = w.width_mm.max(w.height_mm);
             if let Some(x) = f
                 .offset_mm
                 .iter()
-                .find(|x| !(x.is_finite() && x.abs() <= w.width_mm.max(w.height_mm)))
+                .find(|x| !(x.is_finite() && x.abs() <= size))
             {
-                return Err(bad_at(
-                    loc.key_after(loc.table("[[simulation.faults]]", i), "offset_mm"),
-                    &key("offset_mm"),
+                return fail(
+                    "offset_mm",
                     num(*x),
                     "every component must be a finite distance within the wall's size, mm",
-                ));
+                );
             }
             if let Some(t) = f.breaks_at_s
                 && !(t.is_finite() && t >= 0.0)
             {
-                return Err(bad_at(
-                    loc.key_after(loc.table("[[simulation.faults]]", i), "breaks_at_s"),
-                    &key("breaks_at_s"),
-                    num(t),
-                    "must be a time of zero or more, s",
-                ));
+                return fail("breaks_at_s", num(t), "must be a time of zero or more, s");
             }
             if f.offset_mm == [0.0, 0.0] && f.breaks_at_s.is_none() {
-                return Err(bad_at(
-                    at,
-                    &key("hold"),
+                return fail(
+                    "hold",
                     format!("{:?}", f.hold),
                     "a fault needs `offset_mm` (a belief error) or `breaks_at_s` (the hold breaks off)",
-                ));
+                );
             }
         }
+        Ok(())
+    }
 
-        // [planning]
-        let p = &self.planning;
-        c.positive(
-            "planning",
-            "scan_step_mm",
-            p.scan_step_mm,
-            w.width_mm.max(w.height_mm),
-            " mm (the wall)",
-        )?;
-        c.work(
-            "planning",
+    // [planning]
+
+    /// The planner's scan grid, reaches, goal band and move duration.
+    fn planning(&self) -> Result<(), SceneError> {
+        let w = &self.scene.wall;
+        let p = &self.scene.planning;
+        let t = "planning";
+        let side = limits::value(limits::WALL_SIDE_MM);
+        let board = w.width_mm.max(w.height_mm);
+        self.positive(t, "scan_step_mm", p.scan_step_mm, board, " mm (the wall)")?;
+        self.work(
+            t,
             "scan_step_mm",
             num(p.scan_step_mm),
             (w.width_mm / p.scan_step_mm).ceil() * (w.height_mm / p.scan_step_mm).ceil(),
             "scan points",
             limits::SCAN_POINTS,
         )?;
-        c.range(
-            "planning",
-            "arm_reach_mm",
-            p.arm_reach_mm,
-            0.0,
-            false,
-            side,
-            " mm; 0 takes it from the robot",
-        )?;
-        c.range(
-            "planning",
-            "leg_reach_mm",
-            p.leg_reach_mm,
-            0.0,
-            false,
-            side,
-            " mm; 0 takes it from the robot",
-        )?;
-        c.range(
-            "planning",
-            "top_margin_mm",
-            p.top_margin_mm,
-            0.0,
-            false,
-            w.height_mm,
-            " mm (the wall height)",
-        )?;
-        c.range(
-            "planning",
-            "max_rise_mm",
-            p.max_rise_mm,
-            0.0,
-            false,
-            w.height_mm,
-            " mm (the wall height); 0 sets no limit",
-        )?;
-        let max_move = limits::value(limits::MOVE_DURATION_S);
-        if p.move_duration_s.is_finite() && p.move_duration_s > max_move {
-            return Err(c.bad(
-                "planning",
-                "move_duration_s",
-                num(p.move_duration_s),
-                above(limits::MOVE_DURATION_S),
-            ));
+        for (k, v) in [
+            ("arm_reach_mm", p.arm_reach_mm),
+            ("leg_reach_mm", p.leg_reach_mm),
+        ] {
+            self.range(t, k, v, 0.0, false, side, " mm; 0 takes it from the robot")?;
         }
-        c.positive(
-            "planning",
-            "move_duration_s",
-            p.move_duration_s,
-            max_move,
-            " s",
-        )?;
+        for (k, v, unit) in [
+            ("top_margin_mm", p.top_margin_mm, " mm (the wall height)"),
+            (
+                "max_rise_mm",
+                p.max_rise_mm,
+                " mm (the wall height); 0 sets no limit",
+            ),
+        ] {
+            self.range(t, k, v, 0.0, false, w.height_mm, unit)?;
+        }
+        let move_s = p.move_duration_s;
+        self.positive_within(t, "move_duration_s", move_s, limits::MOVE_DURATION_S, " s")
+    }
 
-        // [camera]
-        let cam = &self.camera;
+    // [camera]
+
+    /// The render camera and the simulated Kinect: finite points, a view and an image size.
+    fn camera(&self) -> Result<(), SceneError> {
+        let cam = &self.scene.camera;
         let far = limits::value(limits::POSITION_M);
-        c.vec3("camera", "eye_m", &cam.eye_m, far, " m")?;
-        c.vec3("camera", "target_m", &cam.target_m, far, " m")?;
-        c.vec3("camera", "up", &cam.up, 1.0e6, "")?;
-        c.vec3("camera", "kinect_eye_m", &cam.kinect_eye_m, far, " m")?;
-        c.vec3("camera", "kinect_target_m", &cam.kinect_target_m, far, " m")?;
+        self.vec3("camera", "eye_m", &cam.eye_m, far, " m")?;
+        self.vec3("camera", "target_m", &cam.target_m, far, " m")?;
+        self.vec3("camera", "up", &cam.up, 1.0e6, "")?;
+        self.vec3("camera", "kinect_eye_m", &cam.kinect_eye_m, far, " m")?;
+        self.vec3("camera", "kinect_target_m", &cam.kinect_target_m, far, " m")?;
         if !(cam.fov_deg > 1.0 && cam.fov_deg < 179.0) {
-            return Err(c.bad(
+            return Err(self.bad(
                 "camera",
                 "fov_deg",
                 num(cam.fov_deg),
                 "must lie between 1 and 179 degrees".into(),
             ));
         }
-        // Eye, target and up must make a camera: a view direction, and an up not along it.
-        for (eye, target, ekey) in [
-            (cam.eye_m, cam.target_m, "target_m"),
-            (cam.kinect_eye_m, cam.kinect_target_m, "kinect_target_m"),
-        ] {
-            let view: Vec<f64> = (0..3).map(|k| target[k] - eye[k]).collect();
-            let cross = [
-                cam.up[1] * view[2] - cam.up[2] * view[1],
-                cam.up[2] * view[0] - cam.up[0] * view[2],
-                cam.up[0] * view[1] - cam.up[1] * view[0],
-            ];
-            let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if norm(&view) <= 1e-9 {
-                return Err(c.bad(
-                    "camera",
-                    ekey,
-                    vec_text(&target),
-                    "the camera needs a target away from its eye".into(),
-                ));
-            }
-            let sin = norm(&cross) / (norm(&view) * norm(&cam.up));
-            if ekey == "target_m" && (sin.is_nan() || sin <= 1e-6) {
-                return Err(c.bad(
-                    "camera",
-                    "up",
-                    vec_text(&cam.up),
-                    "the up direction must not lie along the view direction".into(),
-                ));
-            }
-        }
+        self.view(cam.eye_m, cam.target_m, "target_m")?;
+        self.view(cam.kinect_eye_m, cam.kinect_target_m, "kinect_target_m")?;
         if cam.width_px == 0 || cam.height_px == 0 || cam.width_px > 8192 || cam.height_px > 8192 {
-            return Err(c.bad(
+            return Err(self.bad(
                 "camera",
                 "width_px",
                 format!("{}x{}", cam.width_px, cam.height_px),
                 "image size must be 1 to 8192 pixels a side".into(),
             ));
         }
+        Ok(())
+    }
 
-        // [outputs]
-        let o = &self.outputs;
-        c.positive("outputs", "trace_rate_hz", o.trace_rate_hz, 1.0e6, " Hz")?;
-        c.positive("outputs", "video_fps", o.video_fps, 240.0, " frames/s")?;
-        c.work(
+    /// Eye, target and up make a camera: a view direction, and (for the render camera,
+    /// `target_key` = `target_m`) an up not along it.
+    fn view(&self, eye: [f64; 3], target: [f64; 3], target_key: &str) -> Result<(), SceneError> {
+        let up = self.scene.camera.up;
+        let view: Vec<f64> = (0..3).map(|k| target[k] - eye[k]).collect();
+        let cross = [
+            up[1] * view[2] - up[2] * view[1],
+            up[2] * view[0] - up[0] * view[2],
+            up[0] * view[1] - up[1] * view[0],
+        ];
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm(&view) <= 1e-9 {
+            return Err(self.bad(
+                "camera",
+                target_key,
+                vec_text(&target),
+                "the camera needs a target away from its eye".into(),
+            ));
+        }
+        let sin = norm(&cross) / (norm(&view) * norm(&up));
+        if target_key == "target_m" && (sin.is_nan() || sin <= 1e-6) {
+            return Err(self.bad(
+                "camera",
+                "up",
+                vec_text(&up),
+                "the up direction must not lie along the view direction".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    // [outputs]
+
+    /// Trace rate, video rate and snapshots, each within its work limit.
+    fn outputs(&self) -> Result<(), SceneError> {
+        let o = &self.scene.outputs;
+        let duration_s = self.scene.simulation.duration_s;
+        let max_duration = limits::value(limits::DURATION_S);
+        self.positive("outputs", "trace_rate_hz", o.trace_rate_hz, 1.0e6, " Hz")?;
+        self.positive("outputs", "video_fps", o.video_fps, 240.0, " frames/s")?;
+        self.work(
             "outputs",
             "trace_rate_hz",
             num(o.trace_rate_hz),
-            o.trace_rate_hz * sim.duration_s,
+            o.trace_rate_hz * duration_s,
             "trace rows (trace_rate_hz × simulation.duration_s)",
             limits::TRACE_ROWS,
         )?;
-        c.range(
+        self.range(
             "outputs",
             "snapshot_every_s",
             o.snapshot_every_s,
@@ -776,7 +709,7 @@ impl Scene {
             .iter()
             .find(|t| !(t.is_finite() && **t >= 0.0 && **t <= max_duration))
         {
-            return Err(c.bad(
+            return Err(self.bad(
                 "outputs",
                 "snapshots_s",
                 num(*t),
@@ -784,32 +717,49 @@ impl Scene {
             ));
         }
         let periodic = if o.snapshot_every_s > 0.0 {
-            (sim.duration_s / o.snapshot_every_s).floor() + 1.0
+            (duration_s / o.snapshot_every_s).floor() + 1.0
         } else {
             0.0
         };
         let frames = o.snapshots_s.len() as f64 + periodic;
         if frames > limits::value(limits::SNAPSHOTS) {
-            let key = if periodic > 0.0 {
-                "snapshot_every_s"
+            let (key, value) = if periodic > 0.0 {
+                ("snapshot_every_s", num(o.snapshot_every_s))
             } else {
-                "snapshots_s"
+                ("snapshots_s", format!("{} times", o.snapshots_s.len()))
             };
-            let value = if periodic > 0.0 {
-                num(o.snapshot_every_s)
-            } else {
-                format!("{} times", o.snapshots_s.len())
-            };
-            c.work(
-                "outputs",
-                key,
-                value,
-                frames,
-                "snapshot frames",
-                limits::SNAPSHOTS,
-            )?;
+            let what = "snapshot frames";
+            self.work("outputs", key, value, frames, what, limits::SNAPSHOTS)?;
         }
         Ok(())
+    }
+}
+
+/// A hold id: a letter followed by up to 31 letters, digits or `_` (two characters at least).
+fn hold_id_ok(id: &str) -> bool {
+    id.len() > 1
+        && id.len() <= 32
+        && id.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+        && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+impl Scene {
+    /// Checks every table in file order; the first value that makes no sense is the error.
+    pub(crate) fn validate(&self, text: &str) -> Result<(), SceneError> {
+        let c = Check {
+            scene: self,
+            loc: Locator { text },
+        };
+        c.robot()?;
+        c.wall()?;
+        c.holds()?;
+        c.start_holds()?;
+        c.servos()?;
+        c.simulation()?;
+        c.faults()?;
+        c.planning()?;
+        c.camera()?;
+        c.outputs()
     }
 
     /// Checks the scene's joint names against the robot's movable joints: every
