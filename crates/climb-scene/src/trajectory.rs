@@ -85,6 +85,23 @@ pub struct Trajectory {
     pub source: Option<std::path::PathBuf>,
 }
 
+/// An invalid value in the trajectory file `path`, at `at` where known.
+fn invalid(
+    path: &Path,
+    at: Option<(usize, usize)>,
+    key: String,
+    value: String,
+    message: String,
+) -> SceneError {
+    SceneError::Invalid {
+        path: path.to_path_buf(),
+        at,
+        key,
+        value,
+        message,
+    }
+}
+
 impl Trajectory {
     /// Read and validate a trajectory file: CSV when the name ends in `.csv` (any case),
     /// JSON otherwise. At most [`limits::TRAJECTORY_FILE_BYTES`] are read.
@@ -222,18 +239,17 @@ impl Trajectory {
         path: &Path,
         waypoint_at: &dyn Fn(usize) -> Option<(usize, usize)>,
     ) -> Result<(), SceneError> {
-        let bad = |at: Option<(usize, usize)>, key: String, value: String, message: String| {
-            SceneError::Invalid {
-                path: path.to_path_buf(),
-                at,
-                key,
-                value,
-                message,
-            }
-        };
-        let t = self;
-        if t.joints.is_empty() {
-            return Err(bad(
+        self.validate_joints(path)?;
+        self.validate_waypoints(path, waypoint_at)?;
+        self.validate_events(path)?;
+        self.validate_event_order(path)
+    }
+
+    /// At least one joint, each listed once.
+    fn validate_joints(&self, path: &Path) -> Result<(), SceneError> {
+        if self.joints.is_empty() {
+            return Err(invalid(
+                path,
                 None,
                 "joints".into(),
                 "[]".into(),
@@ -241,9 +257,10 @@ impl Trajectory {
             ));
         }
         let mut first: std::collections::HashMap<&str, usize> = Default::default();
-        for (i, j) in t.joints.iter().enumerate() {
+        for (i, j) in self.joints.iter().enumerate() {
             if let Some(k) = first.insert(j.as_str(), i) {
-                return Err(bad(
+                return Err(invalid(
+                    path,
                     None,
                     format!("joints[{i}]"),
                     format!("{j:?}"),
@@ -251,8 +268,18 @@ impl Trajectory {
                 ));
             }
         }
-        if t.waypoints.is_empty() {
-            return Err(bad(
+        Ok(())
+    }
+
+    /// At least one waypoint; times increasing within the limit, one finite setpoint a joint.
+    fn validate_waypoints(
+        &self,
+        path: &Path,
+        waypoint_at: &dyn Fn(usize) -> Option<(usize, usize)>,
+    ) -> Result<(), SceneError> {
+        if self.waypoints.is_empty() {
+            return Err(invalid(
+                path,
                 None,
                 "waypoints".into(),
                 "[]".into(),
@@ -262,101 +289,99 @@ impl Trajectory {
         let end_max = limits::value(limits::TRAJECTORY_END_S);
         let q_max = limits::value(limits::SETPOINT_RAD);
         let mut last = f64::NEG_INFINITY;
-        for (i, w) in t.waypoints.iter().enumerate() {
+        for (i, w) in self.waypoints.iter().enumerate() {
             let at = waypoint_at(i);
+            let bad = |key: String, value: String, message: String| {
+                Err(invalid(path, at, key, value, message))
+            };
             if !w.t_s.is_finite() || w.t_s <= last || w.t_s < 0.0 {
-                return Err(bad(
-                    at,
+                return bad(
                     format!("waypoints[{i}].t_s"),
                     num(w.t_s),
                     "waypoint times must be finite, 0 or more, and strictly increasing".into(),
-                ));
+                );
             }
             if w.t_s > end_max {
-                return Err(bad(
-                    at,
+                return bad(
                     format!("waypoints[{i}].t_s"),
                     num(w.t_s),
                     format!(
                         "the trajectory ends too late: {}",
                         limits::above(limits::TRAJECTORY_END_S)
                     ),
-                ));
+                );
             }
             last = w.t_s;
-            if w.q_rad.len() != t.joints.len() {
-                return Err(bad(
-                    at,
+            if w.q_rad.len() != self.joints.len() {
+                return bad(
                     format!("waypoints[{i}].q_rad"),
                     format!("{} values", w.q_rad.len()),
-                    format!("expected {} values, one per joint", t.joints.len()),
-                ));
+                    format!("expected {} values, one per joint", self.joints.len()),
+                );
             }
             for (j, v) in w.q_rad.iter().enumerate() {
                 if !(v.is_finite() && v.abs() <= q_max) {
                     let message = if v.is_finite() {
                         format!(
                             "joint `{}`: the setpoint is {}",
-                            t.joints[j],
+                            self.joints[j],
                             limits::above(limits::SETPOINT_RAD)
                         )
                     } else {
-                        format!("joint `{}`: must be finite", t.joints[j])
+                        format!("joint `{}`: must be finite", self.joints[j])
                     };
-                    return Err(bad(
-                        at,
-                        format!("waypoints[{i}].q_rad[{j}]"),
-                        num(*v),
-                        message,
-                    ));
+                    return bad(format!("waypoints[{i}].q_rad[{j}]"), num(*v), message);
                 }
             }
         }
-        for (i, e) in t.events.iter().enumerate() {
-            if !(e.t_s.is_finite() && e.t_s >= 0.0) {
-                return Err(bad(
+        Ok(())
+    }
+
+    /// Each event at a time within the limit, of a known limb, a grip naming its hold.
+    fn validate_events(&self, path: &Path) -> Result<(), SceneError> {
+        let end_max = limits::value(limits::TRAJECTORY_END_S);
+        for (i, e) in self.events.iter().enumerate() {
+            let bad = |key: &str, value: String, message: String| {
+                Err(invalid(
+                    path,
                     None,
-                    format!("events[{i}].t_s"),
-                    num(e.t_s),
-                    "event times must be finite and 0 or more".into(),
-                ));
+                    format!("events[{i}].{key}"),
+                    value,
+                    message,
+                ))
+            };
+            if !(e.t_s.is_finite() && e.t_s >= 0.0) {
+                let message = "event times must be finite and 0 or more".into();
+                return bad("t_s", num(e.t_s), message);
             }
             if e.t_s > end_max {
-                return Err(bad(
-                    None,
-                    format!("events[{i}].t_s"),
-                    num(e.t_s),
-                    format!(
-                        "the event is too late: {}",
-                        limits::above(limits::TRAJECTORY_END_S)
-                    ),
-                ));
+                let message = format!(
+                    "the event is too late: {}",
+                    limits::above(limits::TRAJECTORY_END_S)
+                );
+                return bad("t_s", num(e.t_s), message);
             }
             if !crate::LIMBS.contains(&e.limb.as_str()) {
-                return Err(bad(
-                    None,
-                    format!("events[{i}].limb"),
-                    format!("{:?}", e.limb),
-                    "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into(),
-                ));
+                let message = "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into();
+                return bad("limb", format!("{:?}", e.limb), message);
             }
             if e.kind == EventKind::Grip && e.hold.is_none() {
-                return Err(bad(
-                    None,
-                    format!("events[{i}].hold"),
-                    "none".into(),
-                    "a grip event names the hold".into(),
-                ));
+                return bad("hold", "none".into(), "a grip event names the hold".into());
             }
         }
-        // Replay the events in time order (file order at equal times): a limb alternates
-        // grip and release, and two hands never hold one ring at once.
-        let mut order: Vec<usize> = (0..t.events.len()).collect();
-        order.sort_by(|&a, &b| t.events[a].t_s.total_cmp(&t.events[b].t_s));
+        Ok(())
+    }
+
+    /// Replays the events in time order (file order at equal times): a limb alternates
+    /// grip and release, and two hands never hold one ring at once.
+    fn validate_event_order(&self, path: &Path) -> Result<(), SceneError> {
+        let events = &self.events;
+        let mut order: Vec<usize> = (0..events.len()).collect();
+        order.sort_by(|&a, &b| events[a].t_s.total_cmp(&events[b].t_s));
         let mut state: std::collections::HashMap<&str, (EventKind, usize, Option<&str>)> =
             Default::default();
         for &i in &order {
-            let e = &t.events[i];
+            let e = &events[i];
             if let Some((kind, k, _)) = state.get(e.limb.as_str())
                 && *kind == e.kind
             {
@@ -364,13 +389,14 @@ impl Trajectory {
                     EventKind::Grip => "grips while already gripping",
                     EventKind::Release => "is released twice",
                 };
-                return Err(bad(
+                return Err(invalid(
+                    path,
                     None,
                     format!("events[{i}]"),
                     format!("{} {} at {} s", kind_name(e.kind), e.limb, num(e.t_s)),
                     format!(
                         "the limb {what} (events[{k}] at {} s; no {} between)",
-                        num(t.events[*k].t_s),
+                        num(events[*k].t_s),
                         kind_name(other(e.kind))
                     ),
                 ));
@@ -380,7 +406,8 @@ impl Trajectory {
                 if let Some((limb, (_, k, _))) = state.iter().find(|(l, (kind, _, h))| {
                     l.ends_with("_hand") && **l != e.limb && *kind == EventKind::Grip && *h == hold
                 }) {
-                    return Err(bad(
+                    return Err(invalid(
+                        path,
                         None,
                         format!("events[{i}]"),
                         format!(
@@ -391,7 +418,7 @@ impl Trajectory {
                         ),
                         format!(
                             "two hands on one hold: {limb} holds it since events[{k}] at {} s",
-                            num(t.events[*k].t_s)
+                            num(events[*k].t_s)
                         ),
                     ));
                 }

@@ -13,8 +13,8 @@ use climb_robot::{ClimbingRobot, HangRequest, Limb, RobotState, khr3hv};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 use crate::{
-    Camera, Equilibrium, HoldsSource, Motion, Outputs, Planner, Scene, SceneError, SelfCollision,
-    ServoIntegration, Servos,
+    Camera, Equilibrium, HoldsSource, Motion, Outputs, Planner, Planning, Robot, Scene, SceneError,
+    SelfCollision, ServoIntegration, Servos, Simulation, Wall,
 };
 
 /// A hook lets go of its ring when the part of its load outside the hook cone exceeds this,
@@ -275,7 +275,6 @@ impl World {
     /// Convert a validated scene (units as written) into the world (SI).
     pub fn from_scene(scene: &Scene) -> World {
         let w = &scene.wall;
-        let mm = |v: f64| v / 1000.0;
         let holds = Holds::new(
             scene
                 .holds()
@@ -287,89 +286,17 @@ impl World {
                 })
                 .collect(),
         );
-        let mut start_holds: [Option<String>; 4] = Default::default();
-        for (limb, hold) in &scene.robot.start_holds {
-            if let Some(l) = Limb::from_name(limb) {
-                start_holds[l.index()] = Some(hold.clone());
-            }
-        }
-        let [r, p, y] = scene.robot.base_rpy_deg;
-        let sim = &scene.simulation;
-        let pl = &scene.planning;
-        let reach = |v: f64| (v > 0.0).then(|| mm(v));
         World {
             name: scene.name.clone(),
             scene_path: scene.path.clone(),
             urdf_path: scene.urdf_path(),
-            start: StartSpec {
-                holds: start_holds,
-                base_position_m: scene.robot.base_position_m.map(Vector3::from),
-                base_rotation: UnitQuaternion::from_euler_angles(
-                    r.to_radians(),
-                    p.to_radians(),
-                    y.to_radians(),
-                ),
-                joints_rad: scene
-                    .robot
-                    .joints_deg
-                    .iter()
-                    .map(|(j, d)| (j.clone(), d.to_radians()))
-                    .collect(),
-            },
-            wall: WallGeometry {
-                width_m: mm(w.width_mm),
-                height_m: mm(w.height_mm),
-                thickness_m: mm(w.thickness_mm),
-                bottom_m: mm(w.bottom_mm),
-                hole_pitch_m: mm(w.hole_pitch_mm),
-                hole_offset_m: [mm(w.hole_offset_mm[0]), mm(w.hole_offset_mm[1])],
-                ring_radius_m: mm(w.ring.radius_mm),
-                wire_radius_m: mm(w.ring.wire_radius_mm),
-                standoff_m: mm(w.ring.standoff_mm),
-            },
+            start: StartSpec::from_robot(&scene.robot),
+            wall: WallGeometry::from_wall(w),
             holds,
-            contact: ContactRules {
-                capture_radius_m: mm(sim.capture_radius_mm),
-                break_force_n: sim.grip_break_force_n,
-                hook_cone_rad: sim.hook_cone_deg.to_radians(),
-                hook_slip_n: HOOK_SLIP_N,
-                hook_seat_s: HOOK_SEAT_S,
-                foot_friction: FOOT_FRICTION,
-                plan_hook_margin_rad: PLAN_HOOK_MARGIN_DEG.to_radians(),
-            },
+            contact: ContactRules::from_simulation(&scene.simulation),
             servos: scene.servos.clone(),
-            sim: SimSettings {
-                duration_s: sim.duration_s,
-                dt_s: sim.dt_s,
-                substeps: sim.substeps,
-                gravity_m_s2: Vector3::from(sim.gravity_m_s2),
-                self_collision: sim.self_collision,
-                servo_integration: sim.servo_integration,
-                faults: sim
-                    .faults
-                    .iter()
-                    .map(|f| HoldFault {
-                        hold: f.hold.clone(),
-                        // Wall y runs down, world z up.
-                        belief_offset_m: Vector3::new(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1])),
-                        breaks_at_s: f.breaks_at_s,
-                    })
-                    .collect(),
-            },
-            planning: PlanSettings {
-                planner: pl.planner,
-                equilibrium: pl.equilibrium,
-                motion: pl.motion,
-                holds_from: pl.holds_from,
-                scan_step_m: mm(pl.scan_step_mm),
-                arm_reach_m: reach(pl.arm_reach_mm),
-                leg_reach_m: reach(pl.leg_reach_mm),
-                move_duration_s: pl.move_duration_s,
-                top_margin_m: mm(pl.top_margin_mm),
-                recovery: pl.recovery,
-                max_rise_m: (pl.max_rise_mm > 0.0).then(|| mm(pl.max_rise_mm)),
-                right_hand_goal: pl.right_hand_goal,
-            },
+            sim: SimSettings::from_simulation(&scene.simulation),
+            planning: PlanSettings::from_planning(&scene.planning),
             camera: scene.camera.clone(),
             outputs: scene.outputs.clone(),
             trajectory_path: scene.trajectory_path(),
@@ -488,5 +415,115 @@ impl World {
     /// The top-row hold ids ([`Holds::top_row`]).
     pub fn top_row(&self) -> Vec<String> {
         self.holds.top_row(self.wall.hole_pitch_m)
+    }
+}
+
+/// Millimetres to metres.
+fn mm(v: f64) -> f64 {
+    v / 1000.0
+}
+
+impl StartSpec {
+    /// The start of `[robot]`: limbs on holds, base pose in SI, joint angles in radians.
+    fn from_robot(robot: &Robot) -> StartSpec {
+        let mut holds: [Option<String>; 4] = Default::default();
+        for (limb, hold) in &robot.start_holds {
+            if let Some(l) = Limb::from_name(limb) {
+                holds[l.index()] = Some(hold.clone());
+            }
+        }
+        let [r, p, y] = robot.base_rpy_deg;
+        StartSpec {
+            holds,
+            base_position_m: robot.base_position_m.map(Vector3::from),
+            base_rotation: UnitQuaternion::from_euler_angles(
+                r.to_radians(),
+                p.to_radians(),
+                y.to_radians(),
+            ),
+            joints_rad: robot
+                .joints_deg
+                .iter()
+                .map(|(j, d)| (j.clone(), d.to_radians()))
+                .collect(),
+        }
+    }
+}
+
+impl WallGeometry {
+    /// `[wall]` and its ring in metres.
+    fn from_wall(w: &Wall) -> WallGeometry {
+        WallGeometry {
+            width_m: mm(w.width_mm),
+            height_m: mm(w.height_mm),
+            thickness_m: mm(w.thickness_mm),
+            bottom_m: mm(w.bottom_mm),
+            hole_pitch_m: mm(w.hole_pitch_mm),
+            hole_offset_m: [mm(w.hole_offset_mm[0]), mm(w.hole_offset_mm[1])],
+            ring_radius_m: mm(w.ring.radius_mm),
+            wire_radius_m: mm(w.ring.wire_radius_mm),
+            standoff_m: mm(w.ring.standoff_mm),
+        }
+    }
+}
+
+impl ContactRules {
+    /// The contact rules: the scene's capture radius, break force and hook cone, and the
+    /// constants of this module.
+    fn from_simulation(sim: &Simulation) -> ContactRules {
+        ContactRules {
+            capture_radius_m: mm(sim.capture_radius_mm),
+            break_force_n: sim.grip_break_force_n,
+            hook_cone_rad: sim.hook_cone_deg.to_radians(),
+            hook_slip_n: HOOK_SLIP_N,
+            hook_seat_s: HOOK_SEAT_S,
+            foot_friction: FOOT_FRICTION,
+            plan_hook_margin_rad: PLAN_HOOK_MARGIN_DEG.to_radians(),
+        }
+    }
+}
+
+impl SimSettings {
+    /// `[simulation]` in SI, with its faults.
+    fn from_simulation(sim: &Simulation) -> SimSettings {
+        SimSettings {
+            duration_s: sim.duration_s,
+            dt_s: sim.dt_s,
+            substeps: sim.substeps,
+            gravity_m_s2: Vector3::from(sim.gravity_m_s2),
+            self_collision: sim.self_collision,
+            servo_integration: sim.servo_integration,
+            faults: sim
+                .faults
+                .iter()
+                .map(|f| HoldFault {
+                    hold: f.hold.clone(),
+                    // Wall y runs down, world z up.
+                    belief_offset_m: Vector3::new(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1])),
+                    breaks_at_s: f.breaks_at_s,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl PlanSettings {
+    /// `[planning]` in SI; a reach or rise of 0 becomes `None`.
+    fn from_planning(pl: &Planning) -> PlanSettings {
+        let reach = |v: f64| (v > 0.0).then(|| mm(v));
+        PlanSettings {
+            planner: pl.planner,
+            equilibrium: pl.equilibrium,
+            motion: pl.motion,
+            holds_from: pl.holds_from,
+            scan_step_m: mm(pl.scan_step_mm),
+            arm_reach_m: reach(pl.arm_reach_mm),
+            leg_reach_m: reach(pl.leg_reach_mm),
+            move_duration_s: pl.move_duration_s,
+            top_margin_m: mm(pl.top_margin_mm),
+            recovery: pl.recovery,
+            max_rise_m: (pl.max_rise_mm > 0.0).then(|| mm(pl.max_rise_mm)),
+            right_hand_goal: pl.right_hand_goal,
+        }
     }
 }
