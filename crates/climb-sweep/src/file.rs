@@ -157,301 +157,22 @@ impl Sweep {
                 message: e.message().trim().to_string(),
             }
         })?;
-        let bad = |span: std::ops::Range<usize>, key: &str, value: String, message: &str| {
-            let (line, column) = line_col(text, span.start);
-            SweepError::Invalid {
-                path: path.to_path_buf(),
-                line,
-                column,
-                key: key.to_string(),
-                value,
-                message: message.to_string(),
-            }
-        };
-
-        // The base scene must load: a sweep of a broken scene would fail every run.
-        let dir = path.parent().unwrap_or(Path::new(""));
-        let base = dir.join(raw.base_scene.get_ref());
-        let base = std::fs::canonicalize(&base).map_err(|e| {
-            bad(
-                raw.base_scene.span(),
-                "base_scene",
-                format!("\"{}\"", raw.base_scene.get_ref()),
-                &format!("cannot open `{}`: {e}", base.display()),
-            )
-        })?;
-        let scene = climb_scene::Scene::from_file(&base)?;
-        let scene_value = toml::Value::try_from(&scene).map_err(|e| {
-            bad(
-                raw.base_scene.span(),
-                "base_scene",
-                format!("\"{}\"", raw.base_scene.get_ref()),
-                &format!("the scene cannot be re-written as TOML: {e}"),
-            )
-        })?;
-
-        let draws = match &raw.draws {
-            None => 1,
-            Some(d) if *d.get_ref() >= 1 => *d.get_ref() as u64,
-            Some(d) => {
-                return Err(bad(
-                    d.span(),
-                    "draws",
-                    d.get_ref().to_string(),
-                    "must be at least 1",
-                ));
-            }
-        };
-        let seed = match &raw.seed {
-            None => 0,
-            Some(s) if *s.get_ref() >= 0 => *s.get_ref() as u64,
-            Some(s) => {
-                return Err(bad(
-                    s.span(),
-                    "seed",
-                    s.get_ref().to_string(),
-                    "must be zero or positive",
-                ));
-            }
-        };
-
+        let r = Reader { text, path };
+        let (base, scene_value) = r.base_scene(&raw.base_scene)?;
+        let draws = r.whole(&raw.draws, "draws", 1, "must be at least 1")?;
+        let seed = r.whole(&raw.seed, "seed", 0, "must be zero or positive")?;
         let mut parameters: Vec<Parameter> = Vec::new();
         for (i, p) in raw.parameter.iter().enumerate() {
-            let key = |k: &str| format!("parameter[{i}].{k}");
-            let name = p.name.get_ref().clone();
-            if parameters.iter().any(|q| q.name == name) {
-                return Err(bad(
-                    p.name.span(),
-                    &key("name"),
-                    format!("\"{name}\""),
-                    "this parameter is already varied above",
-                ));
-            }
-            let named = NAMED_PARAMETERS.iter().any(|(n, _)| *n == name);
-            if !named {
-                check_scene_key(&scene_value, &name).map_err(|m| {
-                    let known: Vec<&str> = NAMED_PARAMETERS.iter().map(|(n, _)| *n).collect();
-                    bad(
-                        p.name.span(),
-                        &key("name"),
-                        format!("\"{name}\""),
-                        &format!(
-                            "{m}; a parameter is one of {} or a dotted scene key holding a number",
-                            known.join(", ")
-                        ),
-                    )
-                })?;
-            }
-            let given = [
-                p.values.is_some(),
-                p.grid.is_some(),
-                p.distribution.is_some(),
-            ];
-            if given.iter().filter(|g| **g).count() != 1 {
-                return Err(bad(
-                    p.name.span(),
-                    &key("name"),
-                    format!("\"{name}\""),
-                    "give exactly one of `values = [...]`, `grid = {from, to, steps}` or `distribution = \"normal\"|\"uniform\"`",
-                ));
-            }
-            let finite = |v: &Option<Spanned<f64>>, k: &str| -> Result<f64, SweepError> {
-                match v {
-                    Some(x) if x.get_ref().is_finite() => Ok(*x.get_ref()),
-                    Some(x) => Err(bad(
-                        x.span(),
-                        &key(k),
-                        x.get_ref().to_string(),
-                        "must be a finite number",
-                    )),
-                    None => Err(bad(
-                        p.name.span(),
-                        &key(k),
-                        "(missing)".into(),
-                        &format!("this distribution needs `{k}`"),
-                    )),
-                }
-            };
-            let variation = if let Some(v) = &p.values {
-                if v.get_ref().is_empty() || v.get_ref().iter().any(|x| !x.is_finite()) {
-                    return Err(bad(
-                        v.span(),
-                        &key("values"),
-                        format!("{:?}", v.get_ref()),
-                        "must be a non-empty list of finite numbers",
-                    ));
-                }
-                Variation::Values(v.get_ref().clone())
-            } else if let Some(g) = &p.grid {
-                let r = g.get_ref();
-                if !(r.from.is_finite() && r.to.is_finite())
-                    || r.steps < 1
-                    || (r.steps == 1 && r.from != r.to)
-                {
-                    return Err(bad(
-                        g.span(),
-                        &key("grid"),
-                        format!(
-                            "{{ from = {}, to = {}, steps = {} }}",
-                            r.from, r.to, r.steps
-                        ),
-                        "needs finite `from` and `to` and `steps` >= 2 (1 only when from = to)",
-                    ));
-                }
-                let n = r.steps as usize;
-                Variation::Values(
-                    (0..n)
-                        .map(|k| {
-                            if n == 1 {
-                                r.from
-                            } else {
-                                r.from + (r.to - r.from) * k as f64 / (n - 1) as f64
-                            }
-                        })
-                        .collect(),
-                )
-            } else if let Some(d) = &p.distribution {
-                let unused = |v: &Option<Spanned<f64>>, k: &str| -> Result<(), SweepError> {
-                    match v {
-                        Some(x) => Err(bad(
-                            x.span(),
-                            &key(k),
-                            x.get_ref().to_string(),
-                            &format!("not a parameter of the {} distribution", d.get_ref()),
-                        )),
-                        None => Ok(()),
-                    }
-                };
-                match d.get_ref().as_str() {
-                    "normal" => {
-                        unused(&p.low, "low")?;
-                        unused(&p.high, "high")?;
-                        let mean = finite(&p.mean, "mean")?;
-                        let std = finite(&p.std, "std")?;
-                        if std < 0.0 {
-                            return Err(bad(
-                                p.std.as_ref().map(|s| s.span()).unwrap_or(p.name.span()),
-                                &key("std"),
-                                std.to_string(),
-                                "must be zero or positive",
-                            ));
-                        }
-                        Variation::Normal { mean, std }
-                    }
-                    "uniform" => {
-                        unused(&p.mean, "mean")?;
-                        unused(&p.std, "std")?;
-                        let low = finite(&p.low, "low")?;
-                        let high = finite(&p.high, "high")?;
-                        if high < low {
-                            return Err(bad(
-                                p.high.as_ref().map(|s| s.span()).unwrap_or(p.name.span()),
-                                &key("high"),
-                                high.to_string(),
-                                &format!("must not be below `low` = {low}"),
-                            ));
-                        }
-                        Variation::Uniform { low, high }
-                    }
-                    other => {
-                        return Err(bad(
-                            d.span(),
-                            &key("distribution"),
-                            format!("\"{other}\""),
-                            "must be \"normal\" or \"uniform\"",
-                        ));
-                    }
-                }
-            } else {
-                unreachable!("exactly one variation was checked above")
-            };
-            if variation.listed().is_some() || p.distribution.is_none() {
-                for (v, k) in [
-                    (&p.mean, "mean"),
-                    (&p.std, "std"),
-                    (&p.low, "low"),
-                    (&p.high, "high"),
-                ] {
-                    if let Some(x) = v {
-                        return Err(bad(
-                            x.span(),
-                            &key(k),
-                            x.get_ref().to_string(),
-                            "only a `distribution` takes this key",
-                        ));
-                    }
-                }
-            }
-            // Physical ranges of the named parameters, checked on every value a list can give.
-            let positive = matches!(
-                name.as_str(),
-                "stall_torque_scale" | "no_load_speed_scale" | "dt_s"
-            );
-            let nonnegative = matches!(name.as_str(), "hold_noise_mm" | "kp_scale" | "kd_scale");
-            let (lo, hi) = match &variation {
-                Variation::Values(v) => (
-                    v.iter().copied().fold(f64::INFINITY, f64::min),
-                    v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                ),
-                Variation::Uniform { low, high } => (*low, *high),
-                // A normal draw can be anything; the run that gets a bad one fails on its own.
-                Variation::Normal { mean, .. } => (*mean, *mean),
-            };
-            if (positive && lo <= 0.0) || (nonnegative && lo < 0.0) || (name == "dt_s" && hi > 0.1)
-            {
-                return Err(bad(
-                    p.name.span(),
-                    &key("name"),
-                    format!("\"{name}\" from {lo} to {hi}"),
-                    if name == "dt_s" {
-                        "a step must be positive and at most 0.1 s"
-                    } else if positive {
-                        "must be positive"
-                    } else {
-                        "must be zero or positive"
-                    },
-                ));
-            }
-            parameters.push(Parameter { name, variation });
+            let parameter = r.parameter(i, p, &scene_value, &parameters)?;
+            parameters.push(parameter);
         }
-
         let outputs = match &raw.outputs {
             None => Outputs {
                 keep: Keep::Summary,
                 keep_first: 0,
             },
-            Some(o) => {
-                let keep = match &o.keep {
-                    None => Keep::Summary,
-                    Some(k) => match k.get_ref().as_str() {
-                        "summary" => Keep::Summary,
-                        "all" => Keep::All,
-                        other => {
-                            return Err(bad(
-                                k.span(),
-                                "outputs.keep",
-                                format!("\"{other}\""),
-                                "must be \"summary\" or \"all\"",
-                            ));
-                        }
-                    },
-                };
-                let keep_first = match &o.keep_first {
-                    None => 0,
-                    Some(k) if *k.get_ref() >= 0 => *k.get_ref() as u64,
-                    Some(k) => {
-                        return Err(bad(
-                            k.span(),
-                            "outputs.keep_first",
-                            k.get_ref().to_string(),
-                            "must be zero or positive",
-                        ));
-                    }
-                };
-                Outputs { keep, keep_first }
-            }
+            Some(o) => r.outputs(o)?,
         };
-
         let sweep = Sweep {
             path: path.to_path_buf(),
             base_scene: base,
@@ -463,7 +184,7 @@ impl Sweep {
         let runs = sweep.points().saturating_mul(draws);
         if runs > MAX_RUNS {
             let span = raw.draws.as_ref().map(|d| d.span()).unwrap_or(0..0);
-            return Err(bad(
+            return Err(r.bad(
                 span,
                 "draws",
                 draws.to_string(),
@@ -491,6 +212,310 @@ impl Sweep {
         let mut o = other.clone();
         o.path = self.path.clone();
         *self == o
+    }
+}
+
+/// Reads the tables of one sweep file's text, with errors at their file:line:column.
+struct Reader<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl Reader<'_> {
+    /// The value at `span` of `key` makes no sense.
+    fn bad(
+        &self,
+        span: std::ops::Range<usize>,
+        key: &str,
+        value: String,
+        message: &str,
+    ) -> SweepError {
+        let (line, column) = line_col(self.text, span.start);
+        SweepError::Invalid {
+            path: self.path.to_path_buf(),
+            line,
+            column,
+            key: key.to_string(),
+            value,
+            message: message.to_string(),
+        }
+    }
+
+    /// A whole number of at least `default` (the value when the key is absent).
+    fn whole(
+        &self,
+        v: &Option<Spanned<i64>>,
+        key: &str,
+        default: u64,
+        message: &str,
+    ) -> Result<u64, SweepError> {
+        match v {
+            None => Ok(default),
+            Some(d) if *d.get_ref() >= default as i64 => Ok(*d.get_ref() as u64),
+            Some(d) => Err(self.bad(d.span(), key, d.get_ref().to_string(), message)),
+        }
+    }
+
+    /// The base scene's path, resolved against the sweep's folder, and the scene written out
+    /// in full. It must load: a sweep of a broken scene would fail every run.
+    fn base_scene(&self, name: &Spanned<String>) -> Result<(PathBuf, toml::Value), SweepError> {
+        let dir = self.path.parent().unwrap_or(Path::new(""));
+        let base = dir.join(name.get_ref());
+        let bad = |message: &str| {
+            let value = format!("\"{}\"", name.get_ref());
+            self.bad(name.span(), "base_scene", value, message)
+        };
+        let base = std::fs::canonicalize(&base)
+            .map_err(|e| bad(&format!("cannot open `{}`: {e}", base.display())))?;
+        let scene = climb_scene::Scene::from_file(&base)?;
+        let scene_value = toml::Value::try_from(&scene)
+            .map_err(|e| bad(&format!("the scene cannot be re-written as TOML: {e}")))?;
+        Ok((base, scene_value))
+    }
+
+    /// `[[parameter]]` number `i`: a new name, one way of varying, and values in range.
+    fn parameter(
+        &self,
+        i: usize,
+        p: &RawParameter,
+        scene_value: &toml::Value,
+        earlier: &[Parameter],
+    ) -> Result<Parameter, SweepError> {
+        let key = |k: &str| format!("parameter[{i}].{k}");
+        let name = p.name.get_ref().clone();
+        let bad_name =
+            |message: &str| self.bad(p.name.span(), &key("name"), format!("\"{name}\""), message);
+        if earlier.iter().any(|q| q.name == name) {
+            return Err(bad_name("this parameter is already varied above"));
+        }
+        let named = NAMED_PARAMETERS.iter().any(|(n, _)| *n == name);
+        if !named {
+            check_scene_key(scene_value, &name).map_err(|m| {
+                let known: Vec<&str> = NAMED_PARAMETERS.iter().map(|(n, _)| *n).collect();
+                bad_name(&format!(
+                    "{m}; a parameter is one of {} or a dotted scene key holding a number",
+                    known.join(", ")
+                ))
+            })?;
+        }
+        let given = [
+            p.values.is_some(),
+            p.grid.is_some(),
+            p.distribution.is_some(),
+        ];
+        if given.iter().filter(|g| **g).count() != 1 {
+            return Err(bad_name(
+                "give exactly one of `values = [...]`, `grid = {from, to, steps}` or `distribution = \"normal\"|\"uniform\"`",
+            ));
+        }
+        let variation = if let Some(v) = &p.values {
+            self.values(i, v)?
+        } else if let Some(g) = &p.grid {
+            self.grid(i, g)?
+        } else if let Some(d) = &p.distribution {
+            self.distribution(i, p, d)?
+        } else {
+            unreachable!("exactly one variation was checked above")
+        };
+        if variation.listed().is_some() || p.distribution.is_none() {
+            for (v, k) in [
+                (&p.mean, "mean"),
+                (&p.std, "std"),
+                (&p.low, "low"),
+                (&p.high, "high"),
+            ] {
+                if let Some(x) = v {
+                    let message = "only a `distribution` takes this key";
+                    return Err(self.bad(x.span(), &key(k), x.get_ref().to_string(), message));
+                }
+            }
+        }
+        self.named_range(i, p, &variation)?;
+        Ok(Parameter { name, variation })
+    }
+
+    /// `values = [...]`: a non-empty list of finite numbers.
+    fn values(&self, i: usize, v: &Spanned<Vec<f64>>) -> Result<Variation, SweepError> {
+        if v.get_ref().is_empty() || v.get_ref().iter().any(|x| !x.is_finite()) {
+            return Err(self.bad(
+                v.span(),
+                &format!("parameter[{i}].values"),
+                format!("{:?}", v.get_ref()),
+                "must be a non-empty list of finite numbers",
+            ));
+        }
+        Ok(Variation::Values(v.get_ref().clone()))
+    }
+
+    /// `grid = { from, to, steps }`: `steps` evenly spaced values from `from` to `to`.
+    fn grid(&self, i: usize, g: &Spanned<RawGrid>) -> Result<Variation, SweepError> {
+        let r = g.get_ref();
+        if !(r.from.is_finite() && r.to.is_finite())
+            || r.steps < 1
+            || (r.steps == 1 && r.from != r.to)
+        {
+            return Err(self.bad(
+                g.span(),
+                &format!("parameter[{i}].grid"),
+                format!(
+                    "{{ from = {}, to = {}, steps = {} }}",
+                    r.from, r.to, r.steps
+                ),
+                "needs finite `from` and `to` and `steps` >= 2 (1 only when from = to)",
+            ));
+        }
+        let n = r.steps as usize;
+        Ok(Variation::Values(
+            (0..n)
+                .map(|k| {
+                    if n == 1 {
+                        r.from
+                    } else {
+                        r.from + (r.to - r.from) * k as f64 / (n - 1) as f64
+                    }
+                })
+                .collect(),
+        ))
+    }
+
+    /// `distribution = "normal"` (with `mean`, `std`) or `"uniform"` (with `low`, `high`).
+    fn distribution(
+        &self,
+        i: usize,
+        p: &RawParameter,
+        d: &Spanned<String>,
+    ) -> Result<Variation, SweepError> {
+        let key = |k: &str| format!("parameter[{i}].{k}");
+        let finite = |v: &Option<Spanned<f64>>, k: &str| -> Result<f64, SweepError> {
+            match v {
+                Some(x) if x.get_ref().is_finite() => Ok(*x.get_ref()),
+                Some(x) => Err(self.bad(
+                    x.span(),
+                    &key(k),
+                    x.get_ref().to_string(),
+                    "must be a finite number",
+                )),
+                None => Err(self.bad(
+                    p.name.span(),
+                    &key(k),
+                    "(missing)".into(),
+                    &format!("this distribution needs `{k}`"),
+                )),
+            }
+        };
+        let unused = |v: &Option<Spanned<f64>>, k: &str| -> Result<(), SweepError> {
+            match v {
+                Some(x) => Err(self.bad(
+                    x.span(),
+                    &key(k),
+                    x.get_ref().to_string(),
+                    &format!("not a parameter of the {} distribution", d.get_ref()),
+                )),
+                None => Ok(()),
+            }
+        };
+        // The value's place, or the parameter's name where the key is absent.
+        let span = |v: &Option<Spanned<f64>>| v.as_ref().map_or(p.name.span(), |s| s.span());
+        match d.get_ref().as_str() {
+            "normal" => {
+                unused(&p.low, "low")?;
+                unused(&p.high, "high")?;
+                let mean = finite(&p.mean, "mean")?;
+                let std = finite(&p.std, "std")?;
+                if std < 0.0 {
+                    return Err(self.bad(
+                        span(&p.std),
+                        &key("std"),
+                        std.to_string(),
+                        "must be zero or positive",
+                    ));
+                }
+                Ok(Variation::Normal { mean, std })
+            }
+            "uniform" => {
+                unused(&p.mean, "mean")?;
+                unused(&p.std, "std")?;
+                let low = finite(&p.low, "low")?;
+                let high = finite(&p.high, "high")?;
+                if high < low {
+                    return Err(self.bad(
+                        span(&p.high),
+                        &key("high"),
+                        high.to_string(),
+                        &format!("must not be below `low` = {low}"),
+                    ));
+                }
+                Ok(Variation::Uniform { low, high })
+            }
+            other => Err(self.bad(
+                d.span(),
+                &key("distribution"),
+                format!("\"{other}\""),
+                "must be \"normal\" or \"uniform\"",
+            )),
+        }
+    }
+
+    /// The physical ranges of the named parameters, checked on every value a list can give.
+    fn named_range(
+        &self,
+        i: usize,
+        p: &RawParameter,
+        variation: &Variation,
+    ) -> Result<(), SweepError> {
+        let name = p.name.get_ref().as_str();
+        let positive = matches!(name, "stall_torque_scale" | "no_load_speed_scale" | "dt_s");
+        let nonnegative = matches!(name, "hold_noise_mm" | "kp_scale" | "kd_scale");
+        let (lo, hi) = match variation {
+            Variation::Values(v) => (
+                v.iter().copied().fold(f64::INFINITY, f64::min),
+                v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ),
+            Variation::Uniform { low, high } => (*low, *high),
+            // A normal draw can be anything; the run that gets a bad one fails on its own.
+            Variation::Normal { mean, .. } => (*mean, *mean),
+        };
+        if (positive && lo <= 0.0) || (nonnegative && lo < 0.0) || (name == "dt_s" && hi > 0.1) {
+            return Err(self.bad(
+                p.name.span(),
+                &format!("parameter[{i}].name"),
+                format!("\"{name}\" from {lo} to {hi}"),
+                if name == "dt_s" {
+                    "a step must be positive and at most 0.1 s"
+                } else if positive {
+                    "must be positive"
+                } else {
+                    "must be zero or positive"
+                },
+            ));
+        }
+        Ok(())
+    }
+
+    /// `[outputs]`: what each run keeps.
+    fn outputs(&self, o: &RawOutputs) -> Result<Outputs, SweepError> {
+        let keep = match &o.keep {
+            None => Keep::Summary,
+            Some(k) => match k.get_ref().as_str() {
+                "summary" => Keep::Summary,
+                "all" => Keep::All,
+                other => {
+                    return Err(self.bad(
+                        k.span(),
+                        "outputs.keep",
+                        format!("\"{other}\""),
+                        "must be \"summary\" or \"all\"",
+                    ));
+                }
+            },
+        };
+        let keep_first = self.whole(
+            &o.keep_first,
+            "outputs.keep_first",
+            0,
+            "must be zero or positive",
+        )?;
+        Ok(Outputs { keep, keep_first })
     }
 }
 
