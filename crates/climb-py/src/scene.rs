@@ -277,9 +277,7 @@ impl PyScene {
     /// ``"simulation.duration_s"``, ``"robot.start_holds"``); ``KeyError`` when absent.
     fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
         let t = self.table()?;
-        let v = key
-            .split('.')
-            .try_fold(&t, |v, part| v.get(part))
+        let v = climb_scene::dotted::get(&t, key)
             .ok_or_else(|| key_error(format!("the scene has no key `{key}`")))?;
         let json =
             serde_json::to_value(v).map_err(|e| SceneError::new_err(format!("`{key}`: {e}")))?;
@@ -292,20 +290,7 @@ impl PyScene {
     fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         let v = toml_value(value, key)?;
         let mut t = self.table()?;
-        let mut parts: Vec<&str> = key.split('.').collect();
-        let last = parts.pop().unwrap_or(key);
-        let mut cur = &mut t;
-        for p in parts {
-            let table = cur
-                .as_table_mut()
-                .ok_or_else(|| key_error(format!("`{key}`: `{p}` is not a table")))?;
-            cur = table
-                .entry(p.to_string())
-                .or_insert_with(|| toml::Value::Table(Default::default()));
-        }
-        cur.as_table_mut()
-            .ok_or_else(|| key_error(format!("`{key}`: not inside a table")))?
-            .insert(last.to_string(), v);
+        climb_scene::dotted::set(&mut t, key, v).map_err(|e| key_error(e.to_string()))?;
         let text = toml::to_string(&t).map_err(|e| SceneError::new_err(format!("`{key}`: {e}")))?;
         let mut s: Scene = toml::from_str(&text).map_err(|e| {
             SceneError::new_err(format!(

@@ -16,8 +16,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub mod depth;
+pub mod dotted;
 mod error;
 pub mod limits;
+pub mod rng;
 pub mod trajectory;
 pub mod walls;
 pub mod world;

@@ -5,8 +5,9 @@
 //! ([`ladder`]) and a wall of a given size from a hold list ([`from_holds`]). [`to_toml`] writes
 //! a scene as text that [`Scene::from_str_at`] reads back identically.
 //!
-//! Every generator is deterministic for its seed: it draws from [`SplitMix64`], written here so
-//! that a seed means the same wall on every platform and for every version of the dependencies.
+//! Every generator is deterministic for its seed: it draws from [`SplitMix64`] (the crate's
+//! [`crate::rng`]), so a seed means the same wall on every platform and for every version of
+//! the dependencies.
 //!
 //! Every wall uses the URDF path the caller gives (relative to where the scene is written), has
 //! no start holds, no initial pose and no trajectory (so `climb run` plans the climb), and a render
@@ -16,6 +17,7 @@
 //! top edge (inside the planner's default goal band `planning.top_margin_mm` = 200 mm) and the
 //! lowest holds near [`BOTTOM_CLEARANCE_MM`] above the bottom edge, as on the shipped pegboard.
 
+pub use crate::rng::SplitMix64;
 use crate::{Camera, HoldSpec, Planning, Robot, Scene, SceneError, Simulation, Wall};
 use std::collections::BTreeSet;
 use std::path::{Component, Path, PathBuf};
@@ -77,46 +79,6 @@ pub enum WallError {
     /// The generated scene failed the scene file's own validation (a bug in a generator).
     #[error("the generated wall is not a valid scene: {0}")]
     Scene(#[from] SceneError),
-}
-
-/// SplitMix64 (Steele, Lea and Flood, "Fast splittable pseudorandom number generators", 2014;
-/// the seeding generator of xoshiro): a 64-bit counter stepped by the golden-ratio constant and
-/// scrambled by two xor-shift-multiplies. Passes BigCrush; one `u64` of state, so every seed,
-/// including 0, gives a full-period stream.
-#[derive(Debug, Clone)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator whose stream is fixed by `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64 { state: seed }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1), from the top 53 bits.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in 0..n (n > 0), by Lemire's multiply-shift (bias below n / 2⁶⁴).
-    pub fn below(&mut self, n: u64) -> u64 {
-        ((self.next_u64() as u128 * n as u128) >> 64) as u64
-    }
-
-    /// Uniform in lo..=hi (lo ≤ hi).
-    pub fn range_inclusive(&mut self, lo: u64, hi: u64) -> u64 {
-        lo + self.below(hi - lo + 1)
-    }
 }
 
 /// How many holds a random wall gets.
@@ -872,21 +834,6 @@ pub fn relative_path(from_dir: &Path, to: &Path) -> std::io::Result<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn splitmix64_matches_the_reference_stream() {
-        // First outputs of the reference C implementation for seed 0.
-        let mut r = SplitMix64::new(0);
-        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
-        let mut r = SplitMix64::new(7);
-        for _ in 0..1000 {
-            let v = r.range_inclusive(3, 5);
-            assert!((3..=5).contains(&v));
-            let f = r.next_f64();
-            assert!((0.0..1.0).contains(&f));
-        }
-    }
 
     #[test]
     fn relative_paths() {

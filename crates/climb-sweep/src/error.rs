@@ -49,4 +49,27 @@ pub enum SweepError {
     Plot { path: PathBuf, message: String },
 }
 
+/// Why the scene of one run cannot be derived from the base scene.
+#[derive(Debug, thiserror::Error)]
+pub enum DeriveError {
+    /// The base scene does not load.
+    #[error(transparent)]
+    Scene(#[from] climb_scene::SceneError),
+    /// The scene cannot be written as TOML.
+    #[error(transparent)]
+    Toml(#[from] toml::ser::Error),
+    /// A dotted key that cannot be set.
+    #[error(transparent)]
+    Key(#[from] climb_scene::dotted::DottedKeyError),
+    /// A parameter names a key the scene does not have.
+    #[error("the scene has no key `{0}`")]
+    NoKey(String),
+    /// A fractional value for a key that takes a whole number.
+    #[error("`{key}` = {value}: the scene key takes a whole number")]
+    NotWhole { key: String, value: f64 },
+    /// A value to scale that is not a number (the TOML type's name).
+    #[error("expected a number, found a {0}")]
+    NotANumber(&'static str),
+}
+
 pub(crate) use climb_scene::line_col;

@@ -13,8 +13,9 @@ pub mod exec;
 pub mod file;
 pub mod point;
 pub mod report;
-pub mod rng;
+/// The counter-based random streams of the runs (climb-scene's generators).
+pub use climb_scene::rng;
 
-pub use error::SweepError;
+pub use error::{DeriveError, SweepError};
 pub use exec::{Outcome, Row, Shard, SweepOptions, merge, read_rows, run_sweep};
 pub use file::{Keep, Parameter, Sweep, Variation};

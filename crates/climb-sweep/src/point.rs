@@ -1,8 +1,10 @@
 //! From a run index to its parameter values and its derived scene. Pure functions of the
 //! sweep and the index: the same index gives the same run on any worker, shard or machine.
 
+use crate::error::DeriveError;
 use crate::file::{Sweep, Variation};
-use crate::rng::Stream;
+use climb_scene::dotted::{get_mut, set};
+use climb_scene::rng::Stream;
 use std::path::Path;
 
 /// The point and draw of a run. Runs are numbered draw-major (all points of draw 0, then all
@@ -43,9 +45,9 @@ pub fn values(sweep: &Sweep, index: u64) -> Vec<f64> {
 /// The scene of run `index` as TOML text: the base scene written out in full (paths made
 /// absolute so the file works from the run's folder), with every parameter applied.
 /// `keep_all` leaves the CoG plot on; otherwise it is switched off to save time.
-pub fn scene_text(sweep: &Sweep, index: u64, keep_all: bool) -> Result<String, String> {
-    let scene = climb_scene::Scene::from_file(&sweep.base_scene).map_err(|e| e.to_string())?;
-    let mut v = toml::Value::try_from(&scene).map_err(|e| e.to_string())?;
+pub fn scene_text(sweep: &Sweep, index: u64, keep_all: bool) -> Result<String, DeriveError> {
+    let scene = climb_scene::Scene::from_file(&sweep.base_scene)?;
+    let mut v = toml::Value::try_from(&scene)?;
     let abs = |p: &Path| scene.resolve(p).display().to_string();
     set(
         &mut v,
@@ -66,68 +68,76 @@ pub fn scene_text(sweep: &Sweep, index: u64, keep_all: bool) -> Result<String, S
     );
     for (p, x) in sweep.parameters.iter().zip(&vals) {
         header.push_str(&format!("#   {} = {x}\n", p.name));
-        let x = *x;
-        match p.name.as_str() {
-            "hold_noise_mm" => {
-                let s = Stream::new(sweep.seed, index, "hold_noise_mm.offsets");
-                if let Some(holds) = get_mut(&mut v, "wall.holds").and_then(|h| h.as_array_mut()) {
-                    for (i, h) in holds.iter_mut().enumerate() {
-                        for (c, key) in ["x_mm", "y_mm"].iter().enumerate() {
-                            let dz = x * s.normal_at(2 * i as u64 + c as u64);
-                            if let Some(val) = h.get_mut(*key) {
-                                *val = toml::Value::Float(number(val)? + dz);
-                            }
-                        }
-                    }
-                }
-                // Moved holds leave the drilled grid: a tolerance of half a pitch admits any
-                // position (no point is farther than that from the nearest hole).
-                if x > 0.0 {
-                    let half = scene.wall.hole_pitch_mm / 2.0;
-                    set(
-                        &mut v,
-                        "wall.hole_tolerance_mm",
-                        toml::Value::Float(scene.wall.hole_tolerance_mm.max(half)),
-                    )?;
-                }
-            }
-            "stall_torque_scale" => scale_servo(&mut v, "stall_torque_nm", x)?,
-            "kp_scale" => scale_servo(&mut v, "kp_nm_per_rad", x)?,
-            "kd_scale" => scale_servo(&mut v, "kd_nm_s_per_rad", x)?,
-            "no_load_speed_scale" => {
-                let old = number(
-                    get_mut(&mut v, "servos.no_load_speed_rad_s")
-                        .ok_or("no servos.no_load_speed_rad_s")?,
-                )?;
-                set(
-                    &mut v,
-                    "servos.no_load_speed_rad_s",
-                    toml::Value::Float(old * x),
-                )?;
-            }
-            "dt_s" => set(&mut v, "simulation.dt_s", toml::Value::Float(x))?,
-            key => {
-                let old =
-                    get_mut(&mut v, key).ok_or_else(|| format!("the scene has no key `{key}`"))?;
-                *old = match old {
-                    toml::Value::Integer(_) if x.fract() == 0.0 => toml::Value::Integer(x as i64),
-                    toml::Value::Integer(_) => {
-                        return Err(format!("`{key}` = {x}: the scene key takes a whole number"));
-                    }
-                    _ => toml::Value::Float(x),
-                };
-            }
-        }
+        apply(&mut v, &scene, sweep.seed, index, &p.name, *x)?;
     }
-    let body = toml::to_string(&v).map_err(|e| e.to_string())?;
+    let body = toml::to_string(&v)?;
     Ok(header + &body)
 }
 
+/// Applies parameter `name` = `x` of run `index` to the scene `v` written out from `scene`.
+fn apply(
+    v: &mut toml::Value,
+    scene: &climb_scene::Scene,
+    seed: u64,
+    index: u64,
+    name: &str,
+    x: f64,
+) -> Result<(), DeriveError> {
+    match name {
+        "hold_noise_mm" => {
+            let s = Stream::new(seed, index, "hold_noise_mm.offsets");
+            if let Some(holds) = get_mut(v, "wall.holds").and_then(|h| h.as_array_mut()) {
+                for (i, h) in holds.iter_mut().enumerate() {
+                    for (c, key) in ["x_mm", "y_mm"].iter().enumerate() {
+                        let dz = x * s.normal_at(2 * i as u64 + c as u64);
+                        if let Some(val) = h.get_mut(*key) {
+                            *val = toml::Value::Float(number(val)? + dz);
+                        }
+                    }
+                }
+            }
+            // Moved holds leave the drilled grid: a tolerance of half a pitch admits any
+            // position (no point is farther than that from the nearest hole).
+            if x > 0.0 {
+                let half = scene.wall.hole_pitch_mm / 2.0;
+                set(
+                    v,
+                    "wall.hole_tolerance_mm",
+                    toml::Value::Float(scene.wall.hole_tolerance_mm.max(half)),
+                )?;
+            }
+        }
+        "stall_torque_scale" => scale_servo(v, "stall_torque_nm", x)?,
+        "kp_scale" => scale_servo(v, "kp_nm_per_rad", x)?,
+        "kd_scale" => scale_servo(v, "kd_nm_s_per_rad", x)?,
+        "no_load_speed_scale" => scale(v, "servos.no_load_speed_rad_s", x)?,
+        "dt_s" => set(v, "simulation.dt_s", toml::Value::Float(x))?,
+        key => {
+            let old = get_mut(v, key).ok_or_else(|| DeriveError::NoKey(key.to_string()))?;
+            *old = match old {
+                toml::Value::Integer(_) if x.fract() == 0.0 => toml::Value::Integer(x as i64),
+                toml::Value::Integer(_) => {
+                    let key = key.to_string();
+                    return Err(DeriveError::NotWhole { key, value: x });
+                }
+                _ => toml::Value::Float(x),
+            };
+        }
+    }
+    Ok(())
+}
+
+/// Multiply the number at `path` by `factor`.
+fn scale(v: &mut toml::Value, path: &str, factor: f64) -> Result<(), DeriveError> {
+    let old = get_mut(v, path).ok_or_else(|| DeriveError::NoKey(path.to_string()))?;
+    let new = number(old)? * factor;
+    set(v, path, toml::Value::Float(new))?;
+    Ok(())
+}
+
 /// Multiply a servo value and every override of it by `factor`.
-fn scale_servo(v: &mut toml::Value, key: &str, factor: f64) -> Result<(), String> {
-    let path = format!("servos.{key}");
-    let old = number(get_mut(v, &path).ok_or_else(|| format!("no `{path}`"))?)?;
-    set(v, &path, toml::Value::Float(old * factor))?;
+fn scale_servo(v: &mut toml::Value, key: &str, factor: f64) -> Result<(), DeriveError> {
+    scale(v, &format!("servos.{key}"), factor)?;
     if let Some(overrides) = get_mut(v, "servos.overrides").and_then(|o| o.as_table_mut()) {
         for (_, o) in overrides.iter_mut() {
             if let Some(val) = o.get_mut(key) {
@@ -138,33 +148,11 @@ fn scale_servo(v: &mut toml::Value, key: &str, factor: f64) -> Result<(), String
     Ok(())
 }
 
-fn number(v: &toml::Value) -> Result<f64, String> {
+/// A TOML integer or float as a number.
+fn number(v: &toml::Value) -> Result<f64, DeriveError> {
     match v {
         toml::Value::Float(x) => Ok(*x),
         toml::Value::Integer(i) => Ok(*i as f64),
-        other => Err(format!("expected a number, found a {}", other.type_str())),
+        other => Err(DeriveError::NotANumber(other.type_str())),
     }
-}
-
-fn get_mut<'a>(v: &'a mut toml::Value, key: &str) -> Option<&'a mut toml::Value> {
-    key.split('.').try_fold(v, |v, part| v.get_mut(part))
-}
-
-/// Set a dotted key, creating the tables on the way.
-fn set(v: &mut toml::Value, key: &str, value: toml::Value) -> Result<(), String> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().unwrap_or(key);
-    let mut t = v;
-    for p in parts {
-        let table = t
-            .as_table_mut()
-            .ok_or_else(|| format!("`{key}`: `{p}` is not a table"))?;
-        t = table
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(Default::default()));
-    }
-    t.as_table_mut()
-        .ok_or_else(|| format!("`{key}`: not inside a table"))?
-        .insert(last.to_string(), value);
-    Ok(())
 }
