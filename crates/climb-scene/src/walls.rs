@@ -205,6 +205,20 @@ impl Grid {
     fn mm(&self, (i, j): (i64, i64)) -> (f64, f64) {
         (i as f64 * self.pitch_mm, j as f64 * self.pitch_mm)
     }
+    /// Holds without ids in the given holes.
+    fn holds(&self, holes: Vec<(i64, i64)>) -> Vec<HoldSpec> {
+        holes
+            .into_iter()
+            .map(|h| {
+                let (x_mm, y_mm) = self.mm(h);
+                HoldSpec {
+                    id: None,
+                    x_mm,
+                    y_mm,
+                }
+            })
+            .collect()
+    }
     /// The nearest hole to a wall point.
     fn hole(&self, x_mm: f64, y_mm: f64) -> (i64, i64) {
         (
@@ -581,17 +595,7 @@ fn finish_random(
         spec.height_mm,
         spec.pitch_mm,
     );
-    scene.wall.holds = placed
-        .into_iter()
-        .map(|h| {
-            let (x_mm, y_mm) = grid.mm(h);
-            HoldSpec {
-                id: None,
-                x_mm,
-                y_mm,
-            }
-        })
-        .collect();
+    scene.wall.holds = grid.holds(placed);
     validated(scene)
 }
 
@@ -649,17 +653,7 @@ pub fn ladder(
         height_mm,
         p,
     );
-    scene.wall.holds = holes
-        .into_iter()
-        .map(|h| {
-            let (x_mm, y_mm) = grid.mm(h);
-            HoldSpec {
-                id: None,
-                x_mm,
-                y_mm,
-            }
-        })
-        .collect();
+    scene.wall.holds = grid.holds(holes);
     validated(scene)
 }
 
