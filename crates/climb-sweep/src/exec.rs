@@ -1,7 +1,7 @@
 //! Running a sweep: local worker threads pulling run indices, one folder per run, restart
 //! that skips finished runs, shards, and merging shard folders into one table.
 
-use crate::error::SweepError;
+use crate::error::{FolderError, RunFailure, ShardError, SweepError, chain};
 use crate::file::{Keep, Sweep};
 use crate::point;
 use serde::{Deserialize, Serialize};
@@ -26,11 +26,7 @@ pub struct Shard {
 impl Shard {
     /// Parse `I/N` (0 ≤ I < N).
     pub fn parse(s: &str) -> Result<Shard, SweepError> {
-        let bad = || {
-            SweepError::Shard(format!(
-                "--shard `{s}`: expected I/N with 0 <= I < N, e.g. 0/4"
-            ))
-        };
+        let bad = || SweepError::from(ShardError::Argument(s.to_string()));
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index = i.trim().parse().map_err(|_| bad())?;
         let count = n.trim().parse().map_err(|_| bad())?;
@@ -50,36 +46,32 @@ impl Shard {
             match get(k) {
                 None => Ok(None),
                 Some(v) => v.trim().parse().map(Some).map_err(|_| {
-                    SweepError::Shard(format!(
-                        "environment variable {k} = `{v}`: not a whole number"
-                    ))
+                    SweepError::from(ShardError::NotANumber {
+                        name: k.to_string(),
+                        value: v.clone(),
+                    })
                 }),
             }
         };
         if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
-            let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
-                SweepError::Shard(
-                    "SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not".into(),
-                )
+            let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or(ShardError::NoCount {
+                index: "SLURM_ARRAY_TASK_ID",
+                count: "SLURM_ARRAY_TASK_COUNT",
             })?;
             let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
             let index = id.checked_sub(min).unwrap_or(u64::MAX);
-            return Shard::new(index, count).map(Some).ok_or_else(|| {
-                SweepError::Shard(format!(
-                    "SLURM_ARRAY_TASK_ID {id} (min {min}) is not one of {count} contiguous tasks: submit with --array=0-{}",
-                    count.saturating_sub(1)
-                ))
-            });
+            return Shard::new(index, count)
+                .map(Some)
+                .ok_or(ShardError::SlurmTask { id, min, count }.into());
         }
         if let Some(index) = num("JOB_COMPLETION_INDEX")? {
-            let count = num("CLIMB_SHARD_COUNT")?.ok_or_else(|| {
-                SweepError::Shard("JOB_COMPLETION_INDEX is set but CLIMB_SHARD_COUNT (the Job's completions) is not".into())
+            let count = num("CLIMB_SHARD_COUNT")?.ok_or(ShardError::NoCount {
+                index: "JOB_COMPLETION_INDEX",
+                count: "CLIMB_SHARD_COUNT (the Job's completions)",
             })?;
-            return Shard::new(index, count).map(Some).ok_or_else(|| {
-                SweepError::Shard(format!(
-                    "JOB_COMPLETION_INDEX {index} is not below CLIMB_SHARD_COUNT {count}"
-                ))
-            });
+            return Shard::new(index, count)
+                .map(Some)
+                .ok_or(ShardError::JobIndex { index, count }.into());
         }
         Ok(None)
     }
@@ -154,25 +146,17 @@ pub fn run_dir(out_dir: &Path, index: u64) -> PathBuf {
 
 /// The one call into the pipeline: a whole climb of `scene` into `out_dir`, frames only when
 /// everything is kept. (Kept alone so a change of the pipeline's signature touches one place.)
-fn climb(scene: &Path, out_dir: &Path, keep_all: bool) -> Result<(), String> {
+fn climb(scene: &Path, out_dir: &Path, keep_all: bool) -> Result<(), RunFailure> {
     let options = climb_pipeline::ClimbOptions {
         out_dir: out_dir.to_path_buf(),
         no_frames: !keep_all,
         ..Default::default()
     };
-    let climb = climb_pipeline::run(scene, &options, &mut |_, _, _| {}).map_err(|e| {
-        // The whole chain of causes, as `climb run` prints it.
-        let mut msg = e.to_string();
-        let mut src = std::error::Error::source(&e);
-        while let Some(s) = src {
-            msg.push_str(&format!(": {s}"));
-            src = s.source();
-        }
-        msg
-    })?;
+    let climb =
+        climb_pipeline::run(scene, &options, &mut |_, _, _| {}).map_err(RunFailure::Climb)?;
     match climb.outcome {
         // No plan: nothing was simulated and no summary written; the row carries the cause.
-        climb_pipeline::Outcome::NoPlan(why) => Err(format!("no plan: {why}")),
+        climb_pipeline::Outcome::NoPlan(why) => Err(RunFailure::NoPlan(why)),
         _ => Ok(()),
     }
 }
@@ -185,7 +169,7 @@ fn run_one(sweep: &Sweep, out_dir: &Path, index: u64) -> Result<(), SweepError> 
     let started = Instant::now();
     let scene_path = dir.join("scene.toml");
     let result = match point::scene_text(sweep, index, keep_all) {
-        Err(e) => Err(format!("deriving the scene: {e}")),
+        Err(e) => Err(RunFailure::Derive(e)),
         Ok(text) => {
             write_atomic(&scene_path, text.as_bytes())?;
             // A panic in a run is that run's failure, not the end of the sweep.
@@ -198,7 +182,7 @@ fn run_one(sweep: &Sweep, out_dir: &Path, index: u64) -> Result<(), SweepError> 
                     .map(|s| s.to_string())
                     .or_else(|| p.downcast_ref::<String>().cloned())
                     .unwrap_or_default();
-                Err(format!("panic: {msg}"))
+                Err(RunFailure::Panic(msg))
             })
         }
     };
@@ -210,7 +194,8 @@ fn run_one(sweep: &Sweep, out_dir: &Path, index: u64) -> Result<(), SweepError> 
     }
     if let Err(failure) = result {
         let f = FailureFile {
-            failure: one_line(&failure),
+            // The whole chain of causes, as `climb run` prints it.
+            failure: one_line(&chain(&failure)),
             wall_time_s: started.elapsed().as_secs_f64(),
         };
         let json = serde_json::to_string_pretty(&f).unwrap_or_default();
@@ -294,18 +279,17 @@ pub fn run_sweep(
     let out = &options.out_dir;
     let manifest_path = out.join(MANIFEST);
     if let Ok(text) = std::fs::read_to_string(&manifest_path) {
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-            SweepError::Folder(format!(
-                "`{}`: not a sweep manifest: {e}",
-                manifest_path.display()
-            ))
-        })?;
+        let m: Manifest =
+            serde_json::from_str(&text).map_err(|error| FolderError::NotAManifest {
+                path: manifest_path.clone(),
+                error,
+            })?;
         if !m.sweep.same_runs(sweep) || m.shard != options.shard {
-            return Err(SweepError::Folder(format!(
-                "`{}` holds the results of another sweep or shard (`{}`); use a fresh --out folder",
-                out.display(),
-                m.sweep.path.display()
-            )));
+            return Err(FolderError::OtherSweep {
+                out: out.clone(),
+                sweep: m.sweep.path,
+            }
+            .into());
         }
     }
     let manifest = Manifest {
@@ -378,9 +362,8 @@ pub fn read_manifest(dir: &Path) -> Result<(Sweep, Option<Shard>), SweepError> {
         path: path.clone(),
         source,
     })?;
-    let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-        SweepError::Folder(format!("`{}`: not a sweep manifest: {e}", path.display()))
-    })?;
+    let m: Manifest =
+        serde_json::from_str(&text).map_err(|error| FolderError::NotAManifest { path, error })?;
     Ok((m.sweep, m.shard))
 }
 
@@ -412,17 +395,16 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged, SweepError> {
         match &sweep {
             None => sweep = Some(s),
             Some(first) if !first.same_runs(&s) => {
-                return Err(SweepError::Folder(format!(
-                    "`{}` holds another sweep than `{}`",
-                    d.display(),
-                    dirs[0].display()
-                )));
+                return Err(FolderError::MergeMismatch {
+                    dir: d.clone(),
+                    first: dirs[0].clone(),
+                }
+                .into());
             }
             Some(_) => {}
         }
     }
-    let sweep =
-        sweep.ok_or_else(|| SweepError::Folder("nothing to merge: give shard folders".into()))?;
+    let sweep = sweep.ok_or(FolderError::NothingToMerge)?;
     let out_canon = std::fs::canonicalize(out).ok();
     for d in dirs {
         if out_canon.is_some() && std::fs::canonicalize(d).ok() == out_canon {
@@ -540,6 +522,6 @@ fn csv_cell(s: &str) -> String {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
     climb_pipeline::write_atomic(path, bytes).map_err(|e| match e {
         climb_pipeline::PipelineError::Io { path, source } => SweepError::Write { path, source },
-        other => SweepError::Folder(other.to_string()),
+        other => FolderError::Write(other).into(),
     })
 }

@@ -519,19 +519,31 @@ impl Reader<'_> {
     }
 }
 
+/// Why a dotted key names no number of the scene.
+#[derive(Debug, thiserror::Error)]
+enum SceneKeyError {
+    /// A part of the key's path is not in the scene.
+    #[error("the scene has no key `{key}` (at `{part}`)")]
+    Missing { key: String, part: String },
+    /// The key holds a value of another type (its TOML name).
+    #[error("scene key `{key}` holds a {found}, not a number")]
+    NotANumber { key: String, found: &'static str },
+}
+
 /// Check that `key` (dotted) names a number in the scene as written out in full.
-fn check_scene_key(scene: &toml::Value, key: &str) -> Result<(), String> {
+fn check_scene_key(scene: &toml::Value, key: &str) -> Result<(), SceneKeyError> {
     let mut v = scene;
     for part in key.split('.') {
-        v = v
-            .get(part)
-            .ok_or_else(|| format!("the scene has no key `{key}` (at `{part}`)"))?;
+        v = v.get(part).ok_or_else(|| SceneKeyError::Missing {
+            key: key.to_string(),
+            part: part.to_string(),
+        })?;
     }
     match v {
         toml::Value::Float(_) | toml::Value::Integer(_) => Ok(()),
-        other => Err(format!(
-            "scene key `{key}` holds a {}, not a number",
-            other.type_str()
-        )),
+        other => Err(SceneKeyError::NotANumber {
+            key: key.to_string(),
+            found: other.type_str(),
+        }),
     }
 }

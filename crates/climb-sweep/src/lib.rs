@@ -16,6 +16,6 @@ pub mod report;
 /// The counter-based random streams of the runs (climb-scene's generators).
 pub use climb_scene::rng;
 
-pub use error::{DeriveError, SweepError};
+pub use error::{DeriveError, FolderError, RunFailure, ShardError, SweepError};
 pub use exec::{Outcome, Row, Shard, SweepOptions, merge, read_rows, run_sweep};
 pub use file::{Keep, Parameter, Sweep, Variation};
