@@ -92,7 +92,7 @@ pub enum FolderError {
     NothingToMerge,
     /// A file that the pipeline's writer refused otherwise than by an I/O error.
     #[error("{0}")]
-    Write(climb_pipeline::PipelineError),
+    Write(Box<climb_pipeline::PipelineError>),
 }
 
 /// Why the scene of one run cannot be derived from the base scene.
@@ -127,7 +127,7 @@ pub enum RunFailure {
     Derive(#[source] DeriveError),
     /// The climb ended in an error.
     #[error(transparent)]
-    Climb(climb_pipeline::PipelineError),
+    Climb(Box<climb_pipeline::PipelineError>),
     /// The planner found no plan (nothing was simulated).
     #[error("no plan: {0}")]
     NoPlan(String),

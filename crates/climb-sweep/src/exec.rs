@@ -152,8 +152,8 @@ fn climb(scene: &Path, out_dir: &Path, keep_all: bool) -> Result<(), RunFailure>
         no_frames: !keep_all,
         ..Default::default()
     };
-    let climb =
-        climb_pipeline::run(scene, &options, &mut |_, _, _| {}).map_err(RunFailure::Climb)?;
+    let climb = climb_pipeline::run(scene, &options, &mut |_, _, _| {})
+        .map_err(|e| RunFailure::Climb(Box::new(e)))?;
     match climb.outcome {
         // No plan: nothing was simulated and no summary written; the row carries the cause.
         climb_pipeline::Outcome::NoPlan(why) => Err(RunFailure::NoPlan(why)),
@@ -522,6 +522,6 @@ fn csv_cell(s: &str) -> String {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
     climb_pipeline::write_atomic(path, bytes).map_err(|e| match e {
         climb_pipeline::PipelineError::Io { path, source } => SweepError::Write { path, source },
-        other => FolderError::Write(other).into(),
+        other => FolderError::Write(Box::new(other)).into(),
     })
 }
