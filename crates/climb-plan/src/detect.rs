@@ -242,13 +242,68 @@ pub fn eq_6_2(c: &Corners, width_mm: f64, height_mm: f64, p: [f64; 2]) -> [f64; 
     ]
 }
 
+/// A hold found in the image before numbering: wall x and y (mm), its pixel, its mean depth
+/// (mm) and its pixel count.
+type Found = (f64, f64, [f64; 2], f64, usize);
+
+/// The depth image split into wall and hold pixels by the fitted wall plane.
+struct Segmentation {
+    /// Per pixel: inside the corners, with a reading, nearer than the plane by `min_height_mm`.
+    is_hold: Vec<bool>,
+    wall_pixels: usize,
+    hold_pixels: usize,
+    /// The plane's depth at the image centre, mm.
+    wall_depth_mm: f64,
+}
+
 /// Detect the holds (see the module docs).
-#[allow(clippy::needless_range_loop)]
 pub fn detect(
     img: &DepthImage,
     corners: &Corners,
     opt: &DetectOptions,
 ) -> Result<Detection, PlanError> {
+    check_input(img, corners, opt)?;
+    let map = WallMap::homography(corners, opt.width_mm, opt.height_mm)?;
+    let seg = segment(img, &map, opt)?;
+    let mut found = match opt.method {
+        Method::Cells => holds_by_cells(img, corners, opt, &seg.is_hold),
+        Method::Components => holds_by_components(img, &map, opt, &seg),
+    };
+    if let Some(pitch) = opt.snap_pitch_mm.filter(|p| *p > 0.0) {
+        for f in &mut found {
+            f.0 = (f.0 / pitch).round() * pitch;
+            f.1 = (f.1 / pitch).round() * pitch;
+        }
+    }
+    // §6.3.3: number by distance from A; ties by x then y.
+    found.sort_by(|a, b| {
+        a.0.hypot(a.1)
+            .total_cmp(&b.0.hypot(b.1))
+            .then(a.0.total_cmp(&b.0))
+            .then(a.1.total_cmp(&b.1))
+    });
+    let holds = found
+        .into_iter()
+        .enumerate()
+        .map(|(i, (x, y, pixel, depth_mm, pixels))| DetectedHold {
+            id: format!("H{}", i + 1),
+            x_mm: x,
+            y_mm: y,
+            pixel,
+            depth_mm,
+            pixels,
+        })
+        .collect();
+    Ok(Detection {
+        holds,
+        wall_depth_mm: seg.wall_depth_mm,
+        wall_pixels: seg.wall_pixels,
+        hold_pixels: seg.hold_pixels,
+    })
+}
+
+/// The options, the image's size and the corners make sense, or the error says which does not.
+fn check_input(img: &DepthImage, corners: &Corners, opt: &DetectOptions) -> Result<(), PlanError> {
     if !(opt.width_mm > 0.0 && opt.height_mm > 0.0) {
         return Err(PlanError::arg(
             "--side-mm",
@@ -287,16 +342,24 @@ pub fn detect(
             "A–B must span x and A–C must span y",
         ));
     }
-    let map = WallMap::homography(corners, opt.width_mm, opt.height_mm)?;
+    Ok(())
+}
+
+/// Wall and hold pixels: the wall plane z = p0 + p1 u + p2 v is fitted twice (the second time
+/// without the pixels the first fit puts in front of it), and a hold pixel stands more than
+/// `min_height_mm` in front of the second.
+fn segment(
+    img: &DepthImage,
+    map: &WallMap,
+    opt: &DetectOptions,
+) -> Result<Segmentation, PlanError> {
     let (w, h) = (img.width as usize, img.height as usize);
-    // Wall membership and wall coordinates of every pixel centre.
-    let mut wall_xy = vec![[f64::NAN; 2]; w * h];
+    // Wall membership of every pixel centre.
     let mut inside = vec![false; w * h];
     for v in 0..h {
         for u in 0..w {
             let p = map.apply([u as f64 + 0.5, v as f64 + 0.5]);
             let k = v * w + u;
-            wall_xy[k] = p;
             inside[k] = p[0] >= 0.0
                 && p[1] >= 0.0
                 && p[0] <= opt.width_mm
@@ -304,7 +367,6 @@ pub fn detect(
                 && img.depth_mm[k] > 0;
         }
     }
-    // Fit the wall plane z = p0 + p1 u + p2 v twice (the second time without hold pixels).
     let fit = |keep: &dyn Fn(usize) -> bool| -> Option<Vector3<f64>> {
         let mut ata = Matrix3::<f64>::zeros();
         let mut atb = Vector3::<f64>::zeros();
@@ -329,162 +391,167 @@ pub fn detect(
     let is_hold: Vec<bool> = (0..w * h)
         .map(|k| inside[k] && (img.depth_mm[k] as f64) < plane_at(&plane, k) - opt.min_height_mm)
         .collect();
-    let wall_pixels = inside.iter().filter(|b| **b).count();
-    let hold_pixels = is_hold.iter().filter(|b| **b).count();
     let centre = [w as f64 / 2.0, h as f64 / 2.0];
-    let wall_depth_mm = plane[0] + plane[1] * centre[0] + plane[2] * centre[1];
-
-    let mut found: Vec<(f64, f64, [f64; 2], f64, usize)> = Vec::new();
-    match opt.method {
-        Method::Cells => {
-            // One hold per cell with hold pixels, at its nearest pixel (§6.3.2), by eq. 6.2.
-            let n = opt.cells.max(1);
-            let mut best: Vec<Option<(u16, usize, f64, usize)>> = vec![None; n * n];
-            for k in (0..w * h).filter(|&k| is_hold[k]) {
-                let p = eq_6_2(
-                    corners,
-                    opt.width_mm,
-                    opt.height_mm,
-                    [(k % w) as f64, (k / w) as f64],
-                );
-                let (ci, cj) = (
-                    (p[0] / opt.width_mm * n as f64) as usize,
-                    (p[1] / opt.height_mm * n as f64) as usize,
-                );
-                let cell = cj.min(n - 1) * n + ci.min(n - 1);
-                let d = img.depth_mm[k];
-                let e = best[cell].get_or_insert((d, k, 0.0, 0));
-                if d < e.0 {
-                    (e.0, e.1) = (d, k);
-                }
-                e.2 += d as f64;
-                e.3 += 1;
-            }
-            for (_, k, sum, count) in best.into_iter().flatten() {
-                if count < opt.min_pixels {
-                    continue;
-                }
-                let px = [(k % w) as f64, (k / w) as f64];
-                let p = eq_6_2(corners, opt.width_mm, opt.height_mm, px);
-                found.push((p[0], p[1], px, sum / count as f64, count));
-            }
-        }
-        Method::Components => {
-            // 8-connected components of hold pixels.
-            let mut label = vec![usize::MAX; w * h];
-            let mut comps: Vec<(f64, f64, f64, usize)> = Vec::new(); // Σu, Σv, Σz, count
-            let mut stack = Vec::new();
-            for start in 0..w * h {
-                if !is_hold[start] || label[start] != usize::MAX {
-                    continue;
-                }
-                let id = comps.len();
-                let mut acc = (0.0, 0.0, 0.0, 0usize);
-                label[start] = id;
-                stack.push(start);
-                while let Some(k) = stack.pop() {
-                    let (u, v) = ((k % w) as i64, (k / w) as i64);
-                    acc.0 += u as f64 + 0.5;
-                    acc.1 += v as f64 + 0.5;
-                    acc.2 += img.depth_mm[k] as f64;
-                    acc.3 += 1;
-                    for (du, dv) in [
-                        (-1, -1),
-                        (0, -1),
-                        (1, -1),
-                        (-1, 0),
-                        (1, 0),
-                        (-1, 1),
-                        (0, 1),
-                        (1, 1),
-                    ] {
-                        let (uu, vv) = (u + du, v + dv);
-                        if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
-                            continue;
-                        }
-                        let kk = vv as usize * w + uu as usize;
-                        if is_hold[kk] && label[kk] == usize::MAX {
-                            label[kk] = id;
-                            stack.push(kk);
-                        }
-                    }
-                }
-                comps.push(acc);
-            }
-            // Merge components nearer than merge_mm on the wall (pixel-weighted), greedily in
-            // order of size so a ring's main part absorbs its fragments.
-            let mut order: Vec<usize> = (0..comps.len()).collect();
-            order.sort_by(|&a, &b| comps[b].3.cmp(&comps[a].3).then(a.cmp(&b)));
-            let mut groups: Vec<(f64, f64, f64, usize)> = Vec::new();
-            for i in order {
-                let c = comps[i];
-                let pc = map.apply([c.0 / c.3 as f64, c.1 / c.3 as f64]);
-                let hit = groups.iter_mut().find(|g| {
-                    let pg = map.apply([g.0 / g.3 as f64, g.1 / g.3 as f64]);
-                    (pg[0] - pc[0]).hypot(pg[1] - pc[1]) < opt.merge_mm
-                });
-                match hit {
-                    Some(g) => {
-                        g.0 += c.0;
-                        g.1 += c.1;
-                        g.2 += c.2;
-                        g.3 += c.3;
-                    }
-                    None => groups.push(c),
-                }
-            }
-            let foot = map.apply(centre);
-            for g in groups {
-                if g.3 < opt.min_pixels {
-                    continue;
-                }
-                let px = [g.0 / g.3 as f64, g.1 / g.3 as f64];
-                let z = g.2 / g.3 as f64;
-                let p = map.apply(px);
-                // Parallax: the hold's image lies on the ray through its point z from the
-                // camera; the wall point behind it is farther out by wall_depth / z.
-                let s = (z / wall_depth_mm).clamp(0.5, 1.0);
-                found.push((
-                    foot[0] + (p[0] - foot[0]) * s,
-                    foot[1] + (p[1] - foot[1]) * s,
-                    px,
-                    z,
-                    g.3,
-                ));
-            }
-        }
-    }
-    if let Some(pitch) = opt.snap_pitch_mm.filter(|p| *p > 0.0) {
-        for f in &mut found {
-            f.0 = (f.0 / pitch).round() * pitch;
-            f.1 = (f.1 / pitch).round() * pitch;
-        }
-    }
-    // §6.3.3: number by distance from A; ties by x then y.
-    found.sort_by(|a, b| {
-        a.0.hypot(a.1)
-            .total_cmp(&b.0.hypot(b.1))
-            .then(a.0.total_cmp(&b.0))
-            .then(a.1.total_cmp(&b.1))
-    });
-    let holds = found
-        .into_iter()
-        .enumerate()
-        .map(|(i, (x, y, pixel, depth_mm, pixels))| DetectedHold {
-            id: format!("H{}", i + 1),
-            x_mm: x,
-            y_mm: y,
-            pixel,
-            depth_mm,
-            pixels,
-        })
-        .collect();
-    Ok(Detection {
-        holds,
-        wall_depth_mm,
-        wall_pixels,
-        hold_pixels,
+    Ok(Segmentation {
+        wall_pixels: inside.iter().filter(|b| **b).count(),
+        hold_pixels: is_hold.iter().filter(|b| **b).count(),
+        wall_depth_mm: plane[0] + plane[1] * centre[0] + plane[2] * centre[1],
+        is_hold,
     })
+}
+
+/// §6.3.2: one hold per cell of an `opt.cells` × `opt.cells` grid with hold pixels, at its
+/// nearest pixel, placed by eq. 6.2.
+fn holds_by_cells(
+    img: &DepthImage,
+    corners: &Corners,
+    opt: &DetectOptions,
+    is_hold: &[bool],
+) -> Vec<Found> {
+    let w = img.width as usize;
+    let n = opt.cells.max(1);
+    // Per cell: the nearest depth and its pixel, the depth sum and the pixel count.
+    let mut best: Vec<Option<(u16, usize, f64, usize)>> = vec![None; n * n];
+    for k in (0..is_hold.len()).filter(|&k| is_hold[k]) {
+        let p = eq_6_2(
+            corners,
+            opt.width_mm,
+            opt.height_mm,
+            [(k % w) as f64, (k / w) as f64],
+        );
+        let (ci, cj) = (
+            (p[0] / opt.width_mm * n as f64) as usize,
+            (p[1] / opt.height_mm * n as f64) as usize,
+        );
+        let cell = cj.min(n - 1) * n + ci.min(n - 1);
+        let d = img.depth_mm[k];
+        let e = best[cell].get_or_insert((d, k, 0.0, 0));
+        if d < e.0 {
+            (e.0, e.1) = (d, k);
+        }
+        e.2 += d as f64;
+        e.3 += 1;
+    }
+    let mut found = Vec::new();
+    for (_, k, sum, count) in best.into_iter().flatten() {
+        if count < opt.min_pixels {
+            continue;
+        }
+        let px = [(k % w) as f64, (k / w) as f64];
+        let p = eq_6_2(corners, opt.width_mm, opt.height_mm, px);
+        found.push((p[0], p[1], px, sum / count as f64, count));
+    }
+    found
+}
+
+/// Holds as connected components of hold pixels, merged when nearer than `opt.merge_mm`, each
+/// placed at its centroid through the homography with the parallax of its depth removed.
+fn holds_by_components(
+    img: &DepthImage,
+    map: &WallMap,
+    opt: &DetectOptions,
+    seg: &Segmentation,
+) -> Vec<Found> {
+    let (w, h) = (img.width as usize, img.height as usize);
+    let groups = merge_components(map, opt, components(img, &seg.is_hold));
+    let foot = map.apply([w as f64 / 2.0, h as f64 / 2.0]);
+    let mut found = Vec::new();
+    for g in groups {
+        if g.3 < opt.min_pixels {
+            continue;
+        }
+        let px = [g.0 / g.3 as f64, g.1 / g.3 as f64];
+        let z = g.2 / g.3 as f64;
+        let p = map.apply(px);
+        // Parallax: the hold's image lies on the ray through its point z from the
+        // camera; the wall point behind it is farther out by wall_depth / z.
+        let s = (z / seg.wall_depth_mm).clamp(0.5, 1.0);
+        found.push((
+            foot[0] + (p[0] - foot[0]) * s,
+            foot[1] + (p[1] - foot[1]) * s,
+            px,
+            z,
+            g.3,
+        ));
+    }
+    found
+}
+
+/// The 8-connected components of hold pixels, each as (Σu, Σv, Σz, count) over its pixel
+/// centres, in the order of their first pixel.
+fn components(img: &DepthImage, is_hold: &[bool]) -> Vec<(f64, f64, f64, usize)> {
+    let (w, h) = (img.width as usize, img.height as usize);
+    let mut label = vec![usize::MAX; w * h];
+    let mut comps: Vec<(f64, f64, f64, usize)> = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..w * h {
+        if !is_hold[start] || label[start] != usize::MAX {
+            continue;
+        }
+        let id = comps.len();
+        let mut acc = (0.0, 0.0, 0.0, 0usize);
+        label[start] = id;
+        stack.push(start);
+        while let Some(k) = stack.pop() {
+            let (u, v) = ((k % w) as i64, (k / w) as i64);
+            acc.0 += u as f64 + 0.5;
+            acc.1 += v as f64 + 0.5;
+            acc.2 += img.depth_mm[k] as f64;
+            acc.3 += 1;
+            for (du, dv) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (uu, vv) = (u + du, v + dv);
+                if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
+                    continue;
+                }
+                let kk = vv as usize * w + uu as usize;
+                if is_hold[kk] && label[kk] == usize::MAX {
+                    label[kk] = id;
+                    stack.push(kk);
+                }
+            }
+        }
+        comps.push(acc);
+    }
+    comps
+}
+
+/// Components nearer than `opt.merge_mm` on the wall (pixel-weighted) merged, greedily in order
+/// of size so a ring's main part absorbs its fragments.
+fn merge_components(
+    map: &WallMap,
+    opt: &DetectOptions,
+    comps: Vec<(f64, f64, f64, usize)>,
+) -> Vec<(f64, f64, f64, usize)> {
+    let mut order: Vec<usize> = (0..comps.len()).collect();
+    order.sort_by(|&a, &b| comps[b].3.cmp(&comps[a].3).then(a.cmp(&b)));
+    let mut groups: Vec<(f64, f64, f64, usize)> = Vec::new();
+    for i in order {
+        let c = comps[i];
+        let pc = map.apply([c.0 / c.3 as f64, c.1 / c.3 as f64]);
+        let hit = groups.iter_mut().find(|g| {
+            let pg = map.apply([g.0 / g.3 as f64, g.1 / g.3 as f64]);
+            (pg[0] - pc[0]).hypot(pg[1] - pc[1]) < opt.merge_mm
+        });
+        match hit {
+            Some(g) => {
+                g.0 += c.0;
+                g.1 += c.1;
+                g.2 += c.2;
+                g.3 += c.3;
+            }
+            None => groups.push(c),
+        }
+    }
+    groups
 }
 
 /// The holds as `[[wall.holds]]` TOML entries of a scene file.
