@@ -144,12 +144,13 @@ pub fn run_dir(out_dir: &Path, index: u64) -> PathBuf {
     out_dir.join("runs").join(index.to_string())
 }
 
-/// The one call into the pipeline: a whole climb of `scene` into `out_dir`, frames only when
-/// everything is kept. (Kept alone so a change of the pipeline's signature touches one place.)
+/// The one call into the pipeline: a whole climb of `scene` into `out_dir`, frames and the
+/// video only when everything is kept. (Kept alone so a change of the pipeline's signature touches one place.)
 fn climb(scene: &Path, out_dir: &Path, keep_all: bool) -> Result<(), RunFailure> {
     let options = climb_pipeline::ClimbOptions {
         out_dir: out_dir.to_path_buf(),
         no_frames: !keep_all,
+        no_video: !keep_all,
         ..Default::default()
     };
     let climb = climb_pipeline::run(scene, &options, &mut |_, _, _| {})
