@@ -18,15 +18,24 @@ pub const AXIS_INTERSECTION_TOL_M: f64 = 1e-6;
 /// A cosine slightly outside [−1, 1] by rounding (a limb at full stretch) is clamped within this.
 const COS_ROUNDING_TOL: f64 = 1e-9;
 
-/// Subproblem 1: the angle θ rotating `p` onto `q` about the rotary twist `xi`
-/// (exp(ξ̂θ)p = q). `None` when `p` and `q` are not at the same height and distance from the axis.
-pub fn subproblem1(xi: &Twist, p: &Point3<f64>, q: &Point3<f64>) -> Option<f64> {
+/// `p` and `q` from a point on the rotary twist's axis (u, v), and their components
+/// perpendicular to the axis (u′, v′): the common start of subproblems 1 and 3.
+type AxisVectors = (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>);
+fn about_axis(xi: &Twist, p: &Point3<f64>, q: &Point3<f64>) -> AxisVectors {
     let w = xi.w;
     let r = xi.point();
     let u = p - r;
     let v = q - r;
     let up = u - w * w.dot(&u);
     let vp = v - w * w.dot(&v);
+    (u, v, up, vp)
+}
+
+/// Subproblem 1: the angle θ rotating `p` onto `q` about the rotary twist `xi`
+/// (exp(ξ̂θ)p = q). `None` when `p` and `q` are not at the same height and distance from the axis.
+pub fn subproblem1(xi: &Twist, p: &Point3<f64>, q: &Point3<f64>) -> Option<f64> {
+    let w = xi.w;
+    let (u, v, up, vp) = about_axis(xi, p, q);
     let scale = 1.0 + u.norm().max(v.norm());
     if (w.dot(&u) - w.dot(&v)).abs() > 1e-6 * scale || (up.norm() - vp.norm()).abs() > 1e-6 * scale
     {
@@ -79,11 +88,7 @@ pub fn subproblem2(xi1: &Twist, xi2: &Twist, p: &Point3<f64>, q: &Point3<f64>) -
 /// Subproblem 3: all θ with ‖exp(ξ̂θ)p − q‖ = δ for a rotary twist. Up to two solutions.
 pub fn subproblem3(xi: &Twist, p: &Point3<f64>, q: &Point3<f64>, delta: f64) -> Vec<f64> {
     let w = xi.w;
-    let r = xi.point();
-    let u = p - r;
-    let v = q - r;
-    let up = u - w * w.dot(&u);
-    let vp = v - w * w.dot(&v);
+    let (_, _, up, vp) = about_axis(xi, p, q);
     let h = w.dot(&(p - q));
     let d2 = delta * delta - h * h;
     if d2 < 0.0 || up.norm() < 1e-12 || vp.norm() < 1e-12 {

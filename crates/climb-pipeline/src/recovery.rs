@@ -116,16 +116,7 @@ fn hold_breaks(world: &World) -> Vec<HoldBreak> {
 
 /// The planner's belief of the wall: the holds it planned on (belief errors included).
 fn believed_holds(world: &World) -> Vec<Hold> {
-    world
-        .believed()
-        .holds
-        .all()
-        .iter()
-        .map(|h| Hold {
-            id: h.id.clone(),
-            p: h.world_m,
-        })
-        .collect()
+    Hold::all_of(&world.believed().holds)
 }
 
 /// The state of the recovery loop across the triggers of one run.

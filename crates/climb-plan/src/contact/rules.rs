@@ -133,6 +133,20 @@ pub struct Hold {
     pub p: Point3<f64>,
 }
 
+impl Hold {
+    /// The planner's holds of a world's hold set, in its order.
+    pub fn all_of(holds: &climb_scene::Holds) -> Vec<Hold> {
+        holds
+            .all()
+            .iter()
+            .map(|h| Hold {
+                id: h.id.clone(),
+                p: h.world_m,
+            })
+            .collect()
+    }
+}
+
 /// Search settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SearchParams {

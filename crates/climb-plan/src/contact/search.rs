@@ -36,15 +36,7 @@ impl PartialOrd for Open {
 
 /// Plan a climb on a world's holds with the world's rules.
 pub fn plan_world(model: &Model, world: &climb_scene::World) -> Result<ContactPlan, ContactError> {
-    let holds: Vec<Hold> = world
-        .holds
-        .all()
-        .iter()
-        .map(|h| Hold {
-            id: h.id.clone(),
-            p: h.world_m,
-        })
-        .collect();
+    let holds = Hold::all_of(&world.holds);
     plan(
         model,
         &holds,
