@@ -215,6 +215,25 @@ fn stray_text_names_the_place_and_the_element() {
 }
 
 #[test]
+fn an_empty_geometry_names_the_place_and_the_element() {
+    // The fuzzer's case: a `<geometry>` whose shape was cut out.
+    let links = LINKS.replacen(
+        "</inertial></link>",
+        "</inertial><collision>\n<geometry></geometry></collision></link>",
+        1,
+    );
+    let text = robot(&format!("{links}\n{}", joint("j", "revolute", "a", "b")));
+    let msg = message(&text);
+    assert!(
+        msg.contains("bad.urdf")
+            && msg.contains("line 4, column 1:")
+            && msg.contains("`<geometry>` has no child element")
+            && !msg.contains("XmlEvent"),
+        "{msg}"
+    );
+}
+
+#[test]
 fn a_missing_file_is_an_io_error() {
     let e = Model::from_urdf_file("/nonexistent/robot.urdf", &LoadOptions::default()).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/robot.urdf"));

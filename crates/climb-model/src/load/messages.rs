@@ -18,6 +18,7 @@ pub(super) fn parse_message(text: &str, raw: &str) -> String {
         .or_else(|| not_a_number(text))
         .or_else(|| misplaced_element(text, raw))
         .or_else(|| stray_text(text, raw))
+        .or_else(|| missing_child(text, raw))
         .or_else(|| wrong_count(text, raw))
         .or_else(|| unknown_element(text, raw))
         .or_else(|| second_element(text, raw))
@@ -128,6 +129,43 @@ fn stray_text(text: &str, raw: &str) -> Option<String> {
             )
         }
         None => format!("text `{shown}` where the URDF schema allows only elements"),
+    })
+}
+
+/// serde-xml-rs: "Expected token … StartElement …, found EndElement(geometry)": an element
+/// that ends where the schema requires a child element (an empty `<geometry>`).
+fn missing_child(text: &str, raw: &str) -> Option<String> {
+    let rest = raw.split("found EndElement(").nth(1)?;
+    let name: String = rest
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+        .collect();
+    if name.is_empty() {
+        return None;
+    }
+    let open = format!("<{name}");
+    let close = format!("</{name}>");
+    // The first such element with no child: self-closed, or nothing but text before its end.
+    let empty = text.match_indices(&open).map(|(i, _)| i).find(|&i| {
+        let after = &text[i + open.len()..];
+        if !after.starts_with(|c: char| c == '>' || c == '/' || c.is_whitespace()) {
+            return false;
+        }
+        let Some(gt) = after.find('>') else {
+            return false;
+        };
+        let body = &after[gt + 1..];
+        after[..gt].ends_with('/') || body.find(&close).is_some_and(|e| !body[..e].contains('<'))
+    });
+    Some(match empty {
+        Some(at) => {
+            let l = locate_offset(text, at);
+            format!(
+                "line {}, column {}: `<{name}>` has no child element where the URDF schema requires one",
+                l.line, l.column
+            )
+        }
+        None => format!("`<{name}>` ends where the URDF schema requires a child element"),
     })
 }
 
