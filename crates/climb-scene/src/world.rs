@@ -26,6 +26,16 @@ pub const HOOK_SLIP_N: f64 = 0.5;
 /// For this long after a grip is made the hook's load direction is not judged, s: the hook
 /// seats on its ring while the arm's last motion dies out (the limb-move phases last ≥ 0.5 s).
 pub const HOOK_SEAT_S: f64 = 0.3;
+/// Relative weight of a foot in the servo controller's weight distribution (a hand's is 1),
+/// which the planner's stance checks use too: the hooks can only pull, so the controller plans
+/// for the hands to carry most of the weight and the feet to steady the body; with equal
+/// weights a foot's grip at the end of a move took the load off a hook until the ring pushed
+/// it off (pegboard, t = 26 s).
+pub const FOOT_WEIGHT_SHARE: f64 = 0.25;
+/// Before a release, the limb's share of the weight in the gravity compensation ramps from 1
+/// to 0 over this time, s; after a grip it ramps back up over the same time. Set to a quarter
+/// of the dissertation-style 2 s limb move so the body is unloaded well before release.
+pub const LOAD_RAMP_S: f64 = 0.5;
 /// Friction coefficient of a foot (aluminium sole) on a ring.
 pub const FOOT_FRICTION: f64 = 0.5;
 /// The planner keeps a hook's force this far inside the simulator's hook cone, degrees, so a

@@ -9,11 +9,9 @@ use nalgebra::{DVector, Isometry3, Point3, Vector3};
 use crate::model::SimModel;
 use crate::servo::{distribute_weight, gravity_compensation};
 
-/// Relative weight of a foot in the compensation's weight distribution (a hand's is 1): the
-/// hooks can only pull, so the controller plans for the hands to carry most of the weight and
-/// the feet to steady the body; with equal weights a foot's grip at the end of a move took
-/// the load off a hook until the ring pushed it off (pegboard, t = 26 s).
-pub const FOOT_WEIGHT_SHARE: f64 = 0.25;
+/// Relative weight of a foot in the compensation's weight distribution (a hand's is 1); one
+/// definition, in climb-scene, read by the planner too.
+pub use climb_scene::world::FOOT_WEIGHT_SHARE;
 /// A limb's share never drops below this in the distribution, so the weighted pseudo-inverse
 /// stays well conditioned while a limb is unloaded before its release.
 const MIN_SHARE: f64 = 1e-3;

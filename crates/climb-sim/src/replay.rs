@@ -14,10 +14,9 @@ use crate::error::SimError;
 use crate::model::SimModel;
 use crate::sim::{Sim, SimEvent, SimEventKind, SimState};
 
-/// Before a release, the limb's share of the weight in the gravity compensation ramps from 1
-/// to 0 over this time, s; after a grip it ramps back up over the same time. Set to a quarter
-/// of the dissertation-style 2 s limb move so the body is unloaded well before release.
-pub const LOAD_RAMP_S: f64 = 0.5;
+/// The limb's load ramp before a release and after a grip, s; one definition, in climb-scene,
+/// read by the planner too.
+pub use climb_scene::world::LOAD_RAMP_S;
 /// A fall: the centre of gravity this far below the lowest held hold, m (the CoG of the
 /// hanging robot is never more than about 0.25 m below its hands).
 pub const FALL_DROP_M: f64 = 0.30;

@@ -33,14 +33,14 @@ pub struct ContactRules {
     /// speed: the rest covers the servos' dynamic loads and the PD corrections.
     pub torque_fraction_max: f64,
     /// Weights of a hand and a foot in the gravity compensation's force split (the simulator's
-    /// 1 and `FOOT_WEIGHT_SHARE` = 0.25).
+    /// 1 and [`climb_scene::world::FOOT_WEIGHT_SHARE`]).
     pub hand_weight: f64,
     pub foot_weight: f64,
     /// Links that do not grip keep this far in front of the wall face y = 0, m.
     pub wall_clearance_m: f64,
-    /// The simulator's load ramp before a release and after a grip (`LOAD_RAMP_S`) and the
-    /// hook seating time ([`climb_scene::world::HOOK_SEAT_S`], the value the simulator
-    /// reads), s.
+    /// The simulator's load ramp before a release and after a grip
+    /// ([`climb_scene::world::LOAD_RAMP_S`]) and the hook seating time
+    /// ([`climb_scene::world::HOOK_SEAT_S`]), s: the values the simulator reads.
     pub load_ramp_s: f64,
     pub hook_seat_s: f64,
     /// Ring centres' distance in front of the wall face, m.
@@ -60,9 +60,9 @@ impl Default for ContactRules {
             speed_fraction: 0.25,
             torque_fraction_max: 0.9,
             hand_weight: 1.0,
-            foot_weight: 0.25,
+            foot_weight: climb_scene::world::FOOT_WEIGHT_SHARE,
             wall_clearance_m: 0.003,
-            load_ramp_s: 0.5,
+            load_ramp_s: climb_scene::world::LOAD_RAMP_S,
             hook_seat_s: climb_scene::world::HOOK_SEAT_S,
             standoff_m: 0.02,
             gravity_m_s2: Vector3::new(0.0, 0.0, -9.80665),
