@@ -156,13 +156,7 @@ pub struct Renderer {
     summary: AdapterSummary,
     samples: u32,
     shadows: bool,
-    shadow_px: u32,
-    globals_main: wgpu::Buffer,
-    globals_light: wgpu::Buffer,
-    bg_main: wgpu::BindGroup,
-    bg_light: wgpu::BindGroup,
-    bg_shadow: wgpu::BindGroup,
-    shadow_view: wgpu::TextureView,
+    bindings: Bindings,
     pipelines: Pipelines,
     meshes: HashMap<MeshKey, GpuMesh>,
     instances: wgpu::Buffer,
@@ -650,15 +644,7 @@ impl Renderer {
             source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
         });
         let layouts = Layouts::new(&device);
-        let Bindings {
-            globals_main,
-            globals_light,
-            bg_main,
-            bg_light,
-            bg_shadow,
-            shadow_view,
-            shadow_px,
-        } = Bindings::new(&device, &layouts, options.shadow_map_px);
+        let bindings = Bindings::new(&device, &layouts, options.shadow_map_px);
         let pipelines = Pipelines::new(&device, &shader, &layouts, samples, options.shadows);
         let instance_capacity = 256;
         let instances = instance_buffer(&device, instance_capacity);
@@ -675,13 +661,7 @@ impl Renderer {
             summary,
             samples,
             shadows: options.shadows,
-            shadow_px,
-            globals_main,
-            globals_light,
-            bg_main,
-            bg_light,
-            bg_shadow,
-            shadow_view,
+            bindings,
             pipelines,
             meshes: HashMap::new(),
             instances,
@@ -844,7 +824,7 @@ impl Renderer {
             board: [bx as f32, bz as f32, bw as f32, bh as f32],
             holes: [pitch as f32, ox as f32, oy as f32, HOLE_RADIUS_M as f32],
             params: [
-                1.0 / self.shadow_px as f32,
+                1.0 / self.bindings.shadow_px as f32,
                 SHADOW_BIAS,
                 FLOOR_TILE_M as f32,
                 0.0,
@@ -943,9 +923,12 @@ impl Renderer {
         let mut light_globals = globals;
         light_globals.clip_from_world = light_globals.light_clip_from_world;
         self.queue
-            .write_buffer(&self.globals_main, 0, bytemuck::bytes_of(&globals));
-        self.queue
-            .write_buffer(&self.globals_light, 0, bytemuck::bytes_of(&light_globals));
+            .write_buffer(&self.bindings.globals_main, 0, bytemuck::bytes_of(&globals));
+        self.queue.write_buffer(
+            &self.bindings.globals_light,
+            0,
+            bytemuck::bytes_of(&light_globals),
+        );
 
         let (w, h) = (frame.camera.width_px, frame.camera.height_px);
         self.check_size(w, h)?;
@@ -957,12 +940,12 @@ impl Renderer {
                 label: Some("shadow"),
                 color_attachments: &[],
                 depth_stencil_attachment: Some(cleared_depth(
-                    &self.shadow_view,
+                    &self.bindings.shadow_view,
                     wgpu::StoreOp::Store,
                 )),
                 ..Default::default()
             });
-            pass.set_bind_group(0, &self.bg_light, &[]);
+            pass.set_bind_group(0, &self.bindings.bg_light, &[]);
             self.draw(&mut pass, &self.pipelines.shadow, &ranges[0]);
         }
         {
@@ -996,8 +979,8 @@ impl Renderer {
                 )),
                 ..Default::default()
             });
-            pass.set_bind_group(0, &self.bg_main, &[]);
-            pass.set_bind_group(1, &self.bg_shadow, &[]);
+            pass.set_bind_group(0, &self.bindings.bg_main, &[]);
+            pass.set_bind_group(1, &self.bindings.bg_shadow, &[]);
             self.draw(&mut pass, &self.pipelines.lit, &ranges[0]);
             self.draw(&mut pass, &self.pipelines.lit, &ranges[1]);
             self.draw(&mut pass, &self.pipelines.lit_unshadowed, &ranges[2]);
@@ -1015,7 +998,7 @@ impl Renderer {
         let ranges = self.upload_instances(&mut [&mut lit]);
         let globals = self.globals(&frame.camera, frame, &Matrix4::identity());
         self.queue
-            .write_buffer(&self.globals_main, 0, bytemuck::bytes_of(&globals));
+            .write_buffer(&self.bindings.globals_main, 0, bytemuck::bytes_of(&globals));
         let (w, h) = (frame.camera.width_px, frame.camera.height_px);
         self.check_size(w, h)?;
         self.range_targets(w, h);
@@ -1039,7 +1022,7 @@ impl Renderer {
                 )),
                 ..Default::default()
             });
-            pass.set_bind_group(0, &self.bg_main, &[]);
+            pass.set_bind_group(0, &self.bindings.bg_main, &[]);
             self.draw(&mut pass, &self.pipelines.range, &ranges[0]);
         }
         let bytes = self.read_back(enc, &t.range, &t.readback, w, h)?;
