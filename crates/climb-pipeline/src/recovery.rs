@@ -5,7 +5,7 @@ use crate::PipelineError;
 use crate::prepare::Prepared;
 use climb_plan::contact::Hold;
 use climb_plan::replan::{ReplanStart, Replanned};
-use climb_robot::{ClimbingRobot, Limb};
+use climb_robot::{ClimbingRobot, HoldId, Limb};
 use climb_scene::World;
 use climb_scene::trajectory::{Interpolation, Trajectory, Waypoint};
 use climb_sim::{HoldBreak, Replayer, RunRecord, SimEvent, SimEventKind, SimModel, Stop};
@@ -37,12 +37,12 @@ pub struct Replan {
     /// What made it: the missed or broken grip.
     pub reason: String,
     /// The holds held when it was made, limb → hold (free limbs absent).
-    pub start_grips: BTreeMap<String, String>,
+    pub start_grips: BTreeMap<Limb, HoldId>,
     /// The free limb's new hold, when three contacts were held: `[limb, hold]`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub regrip: Option<(String, String)>,
+    pub regrip: Option<(Limb, HoldId)>,
     /// The four-contact stance it climbs from, limb → hold.
-    pub stance: BTreeMap<String, String>,
+    pub stance: BTreeMap<Limb, HoldId>,
     /// The right hand's holds of the re-plan, in order.
     pub route: Vec<String>,
     /// Limb moves of the re-plan (the re-grip included).
@@ -149,12 +149,12 @@ impl Recovery<'_> {
         let holds: Vec<Hold> = self
             .belief
             .iter()
-            .filter(|h| !broken.contains(&h.id))
+            .filter(|h| !broken.iter().any(|b| b == h.id.as_str()))
             .cloned()
             .collect();
         let start = self.replan_start(replayer, trigger);
         let t = Instant::now();
-        let r = climb_plan::replan::replan_world(self.robot.model(), self.world, &holds, &start)?;
+        let r = climb_plan::replan::replan_world(self.robot, self.world, &holds, &start)?;
         self.replanning_s += t.elapsed().as_secs_f64();
         match r {
             Ok(r) => {
@@ -165,9 +165,7 @@ impl Recovery<'_> {
                     reason,
                     start_grips: Limb::ALL
                         .iter()
-                        .filter_map(|l| {
-                            Some((l.name().to_string(), start.grips[l.index()].clone()?))
-                        })
+                        .filter_map(|&l| Some((l, HoldId::from(start.grips[l].clone()?))))
                         .collect(),
                     regrip: r.regrip,
                     stance: r.stance,
@@ -194,7 +192,7 @@ impl Recovery<'_> {
         };
         if trigger.kind == SimEventKind::GripMissed
             && let (Some(b), Some(p)) = (
-                self.belief.iter_mut().find(|b| b.id == hold),
+                self.belief.iter_mut().find(|b| b.id.as_str() == hold),
                 self.sim_model.holds.get(&hold),
             )
         {
@@ -289,7 +287,7 @@ fn replan_event(
         t_s: start.t_s,
         kind: SimEventKind::Replan,
         limb: trigger.limb,
-        hold: r.regrip.as_ref().map(|(_, h)| h.clone()),
+        hold: r.regrip.as_ref().map(|(_, h)| h.to_string()),
         detail: Some(format!(
             "{reason}: re-planned from the simulated state ({}): {regrip}stance {stance}; route {} ({} limb moves, planned in {:.2} s)",
             start_grips_text(&start.grips),

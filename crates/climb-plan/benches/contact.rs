@@ -23,7 +23,7 @@ fn ladder(height_m: f64, stagger_m: f64) -> Vec<Hold> {
         let dx = if k % 2 == 1 { stagger_m } else { 0.0 };
         for x in [0.42, 0.49] {
             v.push(Hold {
-                id: format!("H{}", v.len() + 1),
+                id: format!("H{}", v.len() + 1).into(),
                 p: Point3::new(x + dx, -0.02, height_m - y),
             });
         }
@@ -38,6 +38,7 @@ fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let model = Model::from_urdf_file(root.join("urdf/khr3hv.urdf"), &LoadOptions::default())
         .expect("the shipped URDF loads");
+    let model = climb_robot::ClimbingRobot::new(model).expect("a climbing robot");
     let rules = ContactRules::default();
     let sp = SearchParams::default();
     println!(

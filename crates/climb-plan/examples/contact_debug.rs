@@ -39,7 +39,8 @@ fn main() {
         .unwrap_or(f64::NEG_INFINITY);
     let fine = std::env::var_os("FINE").is_some();
     let model = Model::from_urdf_file(&urdf, &LoadOptions::default()).unwrap();
-    let plan = match contact::plan_scene(&model, &scene) {
+    let robot = climb_robot::ClimbingRobot::new(model.clone()).unwrap();
+    let plan = match contact::plan_scene(&robot, &scene) {
         Ok(p) => p,
         Err(e) => {
             println!("no plan: {e}");
@@ -58,16 +59,12 @@ fn main() {
     let traj = dir.join("t.json");
     std::fs::write(&traj, serde_json::to_string(&plan.trajectory).unwrap()).unwrap();
     let mut s = scene.clone();
-    s.robot.start_holds = plan.start.start_holds.clone();
-    s.robot.base_position_m = Some(plan.start.base_position_m);
-    s.robot.base_rpy_deg = plan.start.base_rpy_deg;
-    s.robot.joints_deg = plan.start.joints_deg.clone();
     s.simulation.trajectory = Some(traj);
     let world = climb_scene::World::from_scene(&s);
-    let robot = climb_robot::ClimbingRobot::new(model.clone()).unwrap();
-    let out = climb_sim::run_world(
+    let out = climb_sim::run_world_from(
         &world,
         &robot,
+        &plan.start.state(),
         Some(&plan.trajectory),
         climb_sim::SimOptions {
             // PRISTINE=1: rapier3d's own multibody algorithms instead of the patch's.

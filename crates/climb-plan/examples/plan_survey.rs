@@ -21,6 +21,7 @@ fn main() {
     let last: u64 = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(10);
     let height_mm: Option<f64> = a.get(4).and_then(|s| s.parse().ok());
     let model = Model::from_urdf_file(&urdf, &LoadOptions::default()).unwrap();
+    let model = climb_robot::ClimbingRobot::new(model).unwrap();
     let base = Scene::from_file(root.join("scenes/pegboard_rhsa.toml")).unwrap();
     let (mut planned, mut total, mut secs) = (0, 0, 0.0);
     for seed in first..=last {
@@ -59,7 +60,8 @@ fn main() {
                 // Start heights above the lowest hold: the higher foot, the lower hand.
                 let holds = contact::scene_holds(&scene);
                 let hz = |limb: &str| {
-                    let id = &p.start.start_holds[limb];
+                    let limb = climb_robot::Limb::from_name(limb).unwrap();
+                    let id = &p.start.start_holds[&limb];
                     holds
                         .iter()
                         .find(|h| &h.id == id)

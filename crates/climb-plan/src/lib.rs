@@ -234,49 +234,18 @@ fn plan_contact(
     test: Equilibrium,
 ) -> Result<Result<Plan, NoPlan>, PlanError> {
     let t0 = std::time::Instant::now();
-    let cp = match contact::plan_world(robot.model(), world) {
+    let cp = match contact::plan_world(robot, world) {
         Ok(p) => p,
         Err(contact::ContactError::NoPlan(f)) => {
             return Ok(Err(NoPlan(format!("{}: {f}", world.scene_path.display()))));
         }
         Err(contact::ContactError::Plan(e)) => return Err(e),
     };
-    let start_holds: BTreeMap<Limb, String> = cp
-        .start
-        .start_holds
-        .iter()
-        .filter_map(|(l, h)| Limb::from_name(l).map(|l| (l, h.clone())))
-        .collect();
-    let mut hang = climb_robot::HangRequest::new(
-        start_holds
-            .iter()
-            .filter_map(|(l, h)| world.holds.get(h).map(|w| (*l, w.world_m)))
-            .collect(),
-        cp.start.q_rad.clone(),
-    );
-    let [r, p, y] = cp.start.base_rpy_deg;
-    hang.base_rotation = climb_model::nalgebra::UnitQuaternion::from_euler_angles(
-        r.to_radians(),
-        p.to_radians(),
-        y.to_radians(),
-    );
-    hang.base_seed = Some(cp.start.base_position_m.into());
-    let s = climb_robot::hang(robot, &hang)?;
-    let start = RobotState {
-        world_from_root: s.world_from_root,
-        q: s.q,
-        grips: Limb::ALL.map(|l| start_holds.get(&l).cloned()),
+    let by_limb = |holds: &BTreeMap<Limb, contact::HoldId>| -> BTreeMap<Limb, String> {
+        holds.iter().map(|(l, h)| (*l, h.to_string())).collect()
     };
-    let family_groups: Vec<BTreeMap<Limb, String>> = cp
-        .stances
-        .iter()
-        .map(|st| {
-            st.holds
-                .iter()
-                .filter_map(|(l, h)| Limb::from_name(l).map(|l| (l, h.clone())))
-                .collect()
-        })
-        .collect();
+    let family_groups: Vec<BTreeMap<Limb, String>> =
+        cp.stances.iter().map(|st| by_limb(&st.holds)).collect();
     let mut route: Vec<String> = Vec::new();
     for g in &family_groups {
         if let Some(h) = g.get(&Limb::RHand)
@@ -291,13 +260,13 @@ fn plan_contact(
         route,
         global: None,
         local_ms: t0.elapsed().as_secs_f64() * 1e3,
+        start_holds: by_limb(&cp.start.start_holds),
         family_groups,
-        start_holds,
         stances: Vec::new(),
         trajectory: cp.trajectory.clone(),
         stance_trajectory: cp.trajectory.clone(),
+        start: cp.start.state(),
         contact: Some(cp),
-        start,
     }))
 }
 

@@ -413,17 +413,6 @@ impl Solver<'_> {
         Some(q)
     }
 
-    /// [`Solver::solve`] at the body point itself only (the admissibility check of a group).
-    fn solve_quick(
-        &self,
-        body_mm: [f64; 2],
-        targets: &[(usize, Point3<f64>)],
-        loaded: &[(usize, usize)],
-        seed: &[f64],
-    ) -> Option<Pose> {
-        self.solve_at(&SEARCH_OFFSETS_MM[..1], body_mm, targets, loaded, seed)
-    }
-
     /// The equilibrium tests of a pose with `loaded` (limb, hold) contacts.
     fn test(&self, base: Isometry3<f64>, q: Vec<f64>, loaded: &[(usize, usize)]) -> Option<Pose> {
         let com = self.model.center_of_mass(&base, &q).ok()?;
@@ -523,7 +512,9 @@ pub fn plan(
             let targets: Vec<(usize, Point3<f64>)> =
                 (0..4).map(|l| (l, s.hold_world(c[l]))).collect();
             let loaded: Vec<(usize, usize)> = (0..4).map(|l| (l, c[l])).collect();
-            s.solve_quick(b, &targets, &loaded, &s.posture).is_some()
+            // At the body point itself only (the admissibility check of a group).
+            s.solve_at(&SEARCH_OFFSETS_MM[..1], b, &targets, &loaded, &s.posture)
+                .is_some()
         })
     })?;
     let (c0, b0) = configs[0];

@@ -16,14 +16,14 @@
 //! The new trajectory is in simulated time: it starts at the state's time from its joint
 //! angles (no jump), so the simulator replays it from where it is.
 
-use climb_model::Model;
 use climb_model::nalgebra::{Isometry3, Point3};
+use climb_robot::{ClimbingRobot, HoldId, Limb};
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
 use std::collections::BTreeMap;
 
 use crate::PlanError;
 use crate::contact::{
-    self, ContactError, ContactPlan, ContactRules, Hold, LIMBS, Pose, SearchParams, Stance,
+    self, ContactError, ContactPlan, ContactRules, Hold, Pose, SearchParams, Stance,
 };
 
 /// Candidate holds tried for a free limb before giving up (each costs a move check and, when
@@ -50,15 +50,22 @@ pub struct ReplanStart {
     pub top_row: Vec<String>,
 }
 
+impl ReplanStart {
+    /// Whether a hold is on the wall's top row.
+    pub fn on_top_row(&self, id: &HoldId) -> bool {
+        self.top_row.iter().any(|t| t == id.as_str())
+    }
+}
+
 /// A re-plan.
 #[derive(Debug, Clone)]
 pub struct Replanned {
     /// The motion from the state's time on, in simulated time.
     pub trajectory: Trajectory,
     /// The four-contact stance the new plan climbs from, limb → hold.
-    pub stance: BTreeMap<String, String>,
+    pub stance: BTreeMap<Limb, HoldId>,
     /// The free limb's new hold, when three contacts were held: (limb, hold).
-    pub regrip: Option<(String, String)>,
+    pub regrip: Option<(Limb, HoldId)>,
     /// The right hand's holds of the new plan, in order.
     pub route: Vec<String>,
     /// Limb moves of the new plan (the re-grip included).
@@ -84,26 +91,26 @@ fn round_us(t: f64) -> f64 {
 /// Re-plan a climb on `holds` (the planner's belief of the wall now: re-detected positions,
 /// broken holds left out) from `start`. `Ok(Err(NoReplan))`: no climb from this state.
 pub fn replan(
-    model: &Model,
+    robot: &ClimbingRobot,
     holds: &[Hold],
     rules: &ContactRules,
     sp: &SearchParams,
     start: &ReplanStart,
 ) -> Result<Result<Replanned, NoReplan>, PlanError> {
-    if start.q.len() != model.dof() {
+    if start.q.len() != robot.model().dof() {
         return Err(PlanError::arg(
             "q",
             start.q.len(),
             "the state's joint angles must have the model's DOF",
         ));
     }
-    if !holds.iter().any(|h| start.top_row.contains(&h.id)) {
+    if !holds.iter().any(|h| start.on_top_row(&h.id)) {
         return Ok(Err(NoReplan(format!(
             "no top-row hold is left ({} broke off)",
             start.top_row.join(", ")
         ))));
     }
-    let index = |id: &str| holds.iter().position(|h| h.id == id);
+    let index = |id: &str| holds.iter().position(|h| h.id.as_str() == id);
     let held: [Option<usize>; 4] =
         std::array::from_fn(|l| start.grips[l].as_deref().and_then(index));
     let n_held = held.iter().flatten().count();
@@ -114,11 +121,14 @@ pub fn replan(
     match n_held {
         4 => {
             let s: Stance = std::array::from_fn(|l| held[l].expect("four held"));
-            from_stance(model, holds, rules, sp, start, s, None)
+            from_stance(robot, holds, rules, sp, start, s, None)
         }
         3 => {
-            let free = (0..4).find(|&l| held[l].is_none()).expect("one free");
-            regrip(model, holds, rules, sp, start, &held, free, &pose_now)
+            let free = Limb::ALL
+                .into_iter()
+                .find(|&l| held[l].is_none())
+                .expect("one free");
+            regrip(robot, holds, rules, sp, start, &held, free, &pose_now)
         }
         n => Ok(Err(NoReplan(format!(
             "only {n} limb(s) hold the robot; a re-plan needs three"
@@ -129,7 +139,7 @@ pub fn replan(
 /// The climb from four-contact stance `s`: a blend from the state onto its pose, then the
 /// contact planner's plan (`lead`: a re-grip move before the blend's place, see [`regrip`]).
 fn from_stance(
-    model: &Model,
+    robot: &ClimbingRobot,
     holds: &[Hold],
     rules: &ContactRules,
     sp: &SearchParams,
@@ -137,7 +147,7 @@ fn from_stance(
     s: Stance,
     lead: Option<Lead>,
 ) -> Result<Result<Replanned, NoReplan>, PlanError> {
-    let plan = match contact::plan_from(model, holds, rules, sp, Some(s)) {
+    let plan = match contact::plan_from(robot, holds, rules, sp, Some(s)) {
         Ok(p) => p,
         Err(ContactError::NoPlan(f)) => return Ok(Err(NoReplan(f.to_string()))),
         Err(ContactError::Plan(e)) => return Err(e),
@@ -146,9 +156,9 @@ fn from_stance(
     // be lower than the wall's.
     let last = plan.stances.last().map(|st| &st.holds);
     let on_top = last.is_some_and(|h| {
-        ["l_hand", "r_hand"]
+        [Limb::LHand, Limb::RHand]
             .iter()
-            .any(|l| h.get(*l).is_some_and(|id| start.top_row.contains(id)))
+            .any(|l| h.get(l).is_some_and(|id| start.on_top_row(id)))
     });
     if !on_top {
         return Ok(Err(NoReplan(format!(
@@ -176,10 +186,10 @@ fn from_stance(
     }
     let mut route: Vec<String> = Vec::new();
     for st in &plan.stances {
-        if let Some(h) = st.holds.get("r_hand")
-            && route.last() != Some(h)
+        if let Some(h) = st.holds.get(&Limb::RHand)
+            && route.last().map(String::as_str) != Some(h.as_str())
         {
-            route.push(h.clone());
+            route.push(h.to_string());
         }
     }
     let stance = contact::hold_ids(holds, &s);
@@ -200,7 +210,7 @@ fn from_stance(
 }
 
 /// A lead-in's waypoints and events, the time the plan starts at, and the re-grip.
-type LeadIn = (Vec<Waypoint>, Vec<Event>, f64, Option<(String, String)>);
+type LeadIn = (Vec<Waypoint>, Vec<Event>, f64, Option<(Limb, HoldId)>);
 
 /// The motion from the state onto the new plan's start: the re-grip move `lead` when there
 /// is one, else a blend onto the plan's first pose at its joint speed. Its waypoints and
@@ -233,10 +243,10 @@ fn lead_in(
             events.push(Event {
                 t_s: round_us(t0 + lead.grip_t_s),
                 kind: EventKind::Grip,
-                limb: LIMBS[lead.limb].into(),
-                hold: Some(holds[s[lead.limb]].id.clone()),
+                limb: lead.limb.name().into(),
+                hold: Some(holds[s[lead.limb]].id.to_string()),
             });
-            regrip = Some((LIMBS[lead.limb].to_string(), holds[s[lead.limb]].id.clone()));
+            regrip = Some((lead.limb, holds[s[lead.limb]].id.clone()));
         }
         None => {
             // Blend onto the stance's pose at the planner's joint speed.
@@ -259,7 +269,7 @@ fn lead_in(
 
 /// A checked move of the free limb onto a hold, before the new plan.
 struct Lead {
-    limb: usize,
+    limb: Limb,
     samples: Vec<(f64, Vec<f64>)>,
     grip_t_s: f64,
 }
@@ -267,30 +277,30 @@ struct Lead {
 /// Three contacts held: put the free limb on a hold, then plan on.
 #[allow(clippy::too_many_arguments)]
 fn regrip(
-    model: &Model,
+    robot: &ClimbingRobot,
     holds: &[Hold],
     rules: &ContactRules,
     sp: &SearchParams,
     start: &ReplanStart,
     held: &[Option<usize>; 4],
-    free: usize,
+    free: Limb,
     pose_now: &Pose,
 ) -> Result<Result<Replanned, NoReplan>, PlanError> {
     // The free limb stands on a virtual hold where its frame is now.
     let mut with_virtual = holds.to_vec();
-    let poses = model.link_poses(&pose_now.base, &pose_now.q)?;
-    let frame = model.link_id(climb_robot::Limb::ALL[free].frame_link())?;
-    let here: Point3<f64> = poses[frame.0] * Point3::origin();
+    let poses = robot.model().link_poses(&pose_now.base, &pose_now.q)?;
+    let here: Point3<f64> = robot.limb_point(&poses, free);
     with_virtual.push(Hold {
         id: "(free limb)".into(),
         p: here,
     });
     let virt = holds.len();
-    let c = contact::Checker::new(model, &with_virtual, rules.clone()).map_err(|e| match e {
+    let c = contact::Checker::new(robot, &with_virtual, rules.clone()).map_err(|e| match e {
         ContactError::Plan(e) => e,
         ContactError::NoPlan(f) => PlanError::arg("holds", virt, f.to_string()),
     })?;
-    let a: Stance = std::array::from_fn(|l| if l == free { virt } else { held[l].unwrap() });
+    let mut a: Stance = held.map(|h| h.unwrap_or(virt));
+    a[free] = virt;
     // Candidates: the hold it went for, then the nearest within a move's reach.
     let mut cands: Vec<(f64, usize)> = holds
         .iter()
@@ -319,10 +329,7 @@ fn regrip(
         let pb = match c.stance_pose(&b) {
             Ok((p, _)) => p,
             Err(e) => {
-                why.push(format!(
-                    "{} to {id}: stance {}: {}",
-                    LIMBS[free], e.test, e.detail
-                ));
+                why.push(format!("{} to {id}: stance {}: {}", free, e.test, e.detail));
                 continue;
             }
         };
@@ -331,7 +338,7 @@ fn regrip(
             Err(e) => {
                 why.push(format!(
                     "{} to {id}: {} {}: {}",
-                    LIMBS[free], e.phase, e.test, e.detail
+                    free, e.phase, e.test, e.detail
                 ));
                 continue;
             }
@@ -341,21 +348,21 @@ fn regrip(
             samples: mv.samples().map(|(dt, q)| (dt, q.to_vec())).collect(),
             grip_t_s: mv.grip_t_s(),
         };
-        match from_stance(model, holds, rules, sp, start, b, Some(lead))? {
+        match from_stance(robot, holds, rules, sp, start, b, Some(lead))? {
             Ok(r) => return Ok(Ok(r)),
-            Err(no) => why.push(format!("from {} on {id}: {no}", LIMBS[free])),
+            Err(no) => why.push(format!("from {} on {id}: {no}", free)),
         }
     }
     if why.is_empty() {
         why.push(format!(
             "no free hold within {:.0} mm of the {} that a stance allows",
             sp.max_move_m * 1000.0,
-            LIMBS[free]
+            free
         ));
     }
     Ok(Err(NoReplan(format!(
         "the {} holds nothing and no hold takes it on to a climb ({})",
-        LIMBS[free],
+        free,
         why.join("; ")
     ))))
 }
@@ -363,19 +370,19 @@ fn regrip(
 /// [`replan`] under a world's rules and search settings, the ones `contact::plan_world`
 /// plans with.
 pub fn replan_world(
-    model: &Model,
+    robot: &ClimbingRobot,
     world: &climb_scene::World,
     holds: &[Hold],
     start: &ReplanStart,
 ) -> Result<Result<Replanned, NoReplan>, PlanError> {
     let (rules, sp) = world_settings(world);
-    replan(model, holds, &rules, &sp, start)
+    replan(robot, holds, &rules, &sp, start)
 }
 
 /// The contact rules and search settings a re-plan of `world` uses: the first plan's.
 fn world_settings(world: &climb_scene::World) -> (ContactRules, SearchParams) {
     (
-        contact::rules_of_world(world),
+        ContactRules::from_world(world),
         SearchParams::from_world(world),
     )
 }
@@ -397,6 +404,7 @@ mod tests {
         assert_eq!(first.hole_pitch_m, world.wall.hole_pitch_m);
         let (rules, sp) = world_settings(&world);
         assert_eq!(sp, first);
-        assert_eq!(rules, contact::rules_of_world(&world));
+        assert_eq!(rules, ContactRules::from_world(&world));
+        assert_eq!(rules, ContactRules::from_scene(&scene));
     }
 }

@@ -8,6 +8,7 @@ mod common;
 
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact::{self, ContactPlan};
+use climb_robot::{ClimbingRobot, Limb};
 use climb_scene::Scene;
 
 use std::fmt::Write as _;
@@ -51,13 +52,14 @@ fn load(text: &str, dir: &Path, name: &str) -> Scene {
     Scene::from_file(&p).unwrap()
 }
 
-fn model() -> Model {
-    Model::from_urdf_file(root().join("urdf/khr3hv.urdf"), &LoadOptions::default()).unwrap()
+fn model() -> ClimbingRobot {
+    let m = Model::from_urdf_file(root().join("urdf/khr3hv.urdf"), &LoadOptions::default());
+    ClimbingRobot::new(m.unwrap()).unwrap()
 }
 
 /// Plan, then simulate the plan on a copy of the scene that starts at its start pose.
 fn plan_and_run(
-    model: &Model,
+    model: &ClimbingRobot,
     scene: &Scene,
     _dir: &Path,
     sim_s: Option<f64>,
@@ -81,9 +83,9 @@ fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunRecord, partial:
     if partial {
         let last = plan.stances.last().unwrap();
         assert!(
-            ["l_hand", "r_hand"]
+            [Limb::LHand, Limb::RHand]
                 .iter()
-                .any(|l| top.contains(&last.holds[*l])),
+                .any(|l| top.contains(&last.holds[l])),
             "{name}: the plan ends on {:?}",
             last.holds
         );
@@ -91,9 +93,9 @@ fn check(scene: &Scene, plan: &ContactPlan, out: &climb_sim::RunRecord, partial:
     }
     let g = &out.summary.final_grips;
     assert!(
-        ["l_hand", "r_hand"]
-            .iter()
-            .any(|l| g.get(*l).is_some_and(|h| top.contains(h))),
+        ["l_hand", "r_hand"].iter().any(|l| g
+            .get(*l)
+            .is_some_and(|h| top.iter().any(|t| t.as_str() == h.as_str()))),
         "{name}: final grips {g:?}, top row {top:?}, {} stances planned",
         plan.stances.len()
     );

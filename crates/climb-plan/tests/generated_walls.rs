@@ -13,6 +13,7 @@ mod common;
 
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact::{self, ContactPlan};
+use climb_robot::{ClimbingRobot, Limb};
 use climb_scene::Scene;
 use climb_scene::walls::{self, LadderPattern, RandomWall};
 
@@ -56,8 +57,8 @@ fn urdf() -> PathBuf {
     root().join("urdf/khr3hv.urdf")
 }
 
-fn model() -> Model {
-    Model::from_urdf_file(urdf(), &LoadOptions::default()).unwrap()
+fn model() -> ClimbingRobot {
+    ClimbingRobot::new(Model::from_urdf_file(urdf(), &LoadOptions::default()).unwrap()).unwrap()
 }
 
 /// What happened on one wall.
@@ -77,7 +78,7 @@ enum Outcome {
 }
 
 /// Plan, then simulate the plan from its start pose; judge the run.
-fn climb(model: &Model, scene: &Scene, _dir: &Path) -> Outcome {
+fn climb(model: &ClimbingRobot, scene: &Scene, _dir: &Path) -> Outcome {
     let plan: ContactPlan = match contact::plan_scene(model, scene) {
         Ok(p) => p,
         Err(e) => return Outcome::NoPlan(e.to_string()),
@@ -117,10 +118,10 @@ fn climb(model: &Model, scene: &Scene, _dir: &Path) -> Outcome {
     }
     let top = contact::top_row_ids(scene);
     let g = &out.summary.final_grips;
-    if !["l_hand", "r_hand"]
-        .iter()
-        .any(|l| g.get(*l).is_some_and(|h| top.contains(h)))
-    {
+    if !["l_hand", "r_hand"].iter().any(|l| {
+        g.get(*l)
+            .is_some_and(|h| top.iter().any(|t| t.as_str() == h.as_str()))
+    }) {
         return Outcome::Failed(format!("final grips {g:?}, top row {top:?}"));
     }
     Outcome::Climbed {
@@ -283,12 +284,12 @@ fn a_wall_blocked_at_the_full_span_is_climbed_from_the_bottom() {
         let plan =
             contact::plan_scene(&m, &scene).unwrap_or_else(|e| panic!("random seed {seed}: {e}"));
         let holds = contact::scene_holds(&scene);
-        let z = |limb: &str| {
-            let id = &plan.start.start_holds[limb];
+        let z = |limb: Limb| {
+            let id = &plan.start.start_holds[&limb];
             holds.iter().find(|h| &h.id == id).unwrap().p.z
         };
         let lowest = holds.iter().map(|h| h.p.z).fold(f64::INFINITY, f64::min);
-        let feet = z("l_foot").max(z("r_foot"));
+        let feet = z(Limb::LFoot).max(z(Limb::RFoot));
         assert!(
             feet - lowest <= START_FEET_ABOVE_LOWEST_M,
             "random seed {seed}: the climb starts with a foot {:.0} mm above the lowest hold",

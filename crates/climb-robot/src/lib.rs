@@ -65,6 +65,11 @@ impl Limb {
         matches!(self, Limb::LHand | Limb::RHand)
     }
 
+    /// Whether the limb is on the robot's left.
+    pub fn is_left(self) -> bool {
+        matches!(self, Limb::LHand | Limb::LFoot)
+    }
+
     /// How the limb holds a ring.
     pub fn contact(self) -> ContactKind {
         if self.is_hand() {
@@ -101,6 +106,62 @@ impl Limb {
 impl fmt::Display for Limb {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+/// Per-limb data is a `[T; 4]` indexed by the limb.
+impl<T> std::ops::Index<Limb> for [T; 4] {
+    type Output = T;
+    fn index(&self, limb: Limb) -> &T {
+        &self[limb.index()]
+    }
+}
+
+impl<T> std::ops::IndexMut<Limb> for [T; 4] {
+    fn index_mut(&mut self, limb: Limb) -> &mut T {
+        &mut self[limb.index()]
+    }
+}
+
+/// A hold's id (`H1`, `H2`, … or a scene file's own), as written in scene, trajectory and
+/// output files.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct HoldId(pub String);
+
+impl HoldId {
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl fmt::Display for HoldId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl From<&str> for HoldId {
+    fn from(s: &str) -> HoldId {
+        HoldId(s.to_string())
+    }
+}
+
+impl From<String> for HoldId {
+    fn from(s: String) -> HoldId {
+        HoldId(s)
+    }
+}
+
+impl From<HoldId> for String {
+    fn from(h: HoldId) -> String {
+        h.0
+    }
+}
+
+impl std::borrow::Borrow<str> for HoldId {
+    fn borrow(&self) -> &str {
+        &self.0
     }
 }
 

@@ -29,7 +29,7 @@ pub use sim::{
     GripState, LoggedStep, Sim, SimEvent, SimEventKind, SimState, StepProfile, hook_excess,
 };
 
-use climb_robot::ClimbingRobot;
+use climb_robot::{ClimbingRobot, RobotState};
 use climb_scene::World;
 use climb_scene::trajectory::Trajectory;
 
@@ -43,8 +43,20 @@ pub fn run_world(
     sim_options: SimOptions,
     duration_s: Option<f64>,
 ) -> Result<RunRecord, SimError> {
-    let model = SimModel::new(world, robot, sim_options)?.shared();
     let start = world.start_state(robot)?;
+    run_world_from(world, robot, &start, trajectory, sim_options, duration_s)
+}
+
+/// [`run_world`] from a given start state (a plan's start, say) instead of the scene's.
+pub fn run_world_from(
+    world: &World,
+    robot: &ClimbingRobot,
+    start: &RobotState,
+    trajectory: Option<&Trajectory>,
+    sim_options: SimOptions,
+    duration_s: Option<f64>,
+) -> Result<RunRecord, SimError> {
+    let model = SimModel::new(world, robot, sim_options)?.shared();
     let options = RunOptions {
         duration_s,
         default_duration_s: world.sim.duration_s,
@@ -53,7 +65,7 @@ pub fn run_world(
     };
     run(
         &model,
-        &start,
+        start,
         trajectory,
         &options,
         &world.name,

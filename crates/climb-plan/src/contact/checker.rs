@@ -2,10 +2,11 @@
 
 use climb_model::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use climb_model::{LinkId, Model, ik};
+use climb_robot::{ClimbingRobot, Limb};
 use std::cell::RefCell;
 
 use super::outcome::{Check, ContactError, FailedTest};
-use super::rules::{ContactRules, HOOK_SLIP_N, Hold, LIMBS, Stance};
+use super::rules::{ContactRules, HOOK_SLIP_N, Hold, Stance};
 
 /// The posture the stance search is pulled toward: the robot's hang posture
 /// ([`climb_robot::khr3hv::HANG_POSTURE`], the one the simulator's start and the motion
@@ -122,6 +123,7 @@ pub struct Verdict {
 
 /// The robot, the holds and the rules: IK and the contact tests.
 pub struct Checker<'a> {
+    pub robot: &'a ClimbingRobot,
     pub model: &'a Model,
     pub holds: &'a [Hold],
     pub rules: ContactRules,
@@ -135,8 +137,6 @@ pub struct Checker<'a> {
     pub joint_offsets: [Vector3<f64>; 4],
     pub reach_m: [f64; 4],
     pub stance_checks: RefCell<usize>,
-    /// Iteration cap of [`Checker::solve_fixed`] (lower while searching stance seeds).
-    ik_iterations: std::cell::Cell<usize>,
 }
 
 /// The simulator's gravity-compensation force split: weighted least-norm contact forces that
@@ -144,27 +144,30 @@ pub struct Checker<'a> {
 /// `climb_sim`'s controller).
 pub use climb_model::kinematics::distribute_weight;
 
-/// A contact held during a check: limb index and its load share (0 = being unloaded).
-pub type Held = (usize, f64);
+/// A contact held during a check: the limb and its load share (0 = being unloaded).
+pub type Held = (Limb, f64);
+
+/// Every limb held with its full share: a four-contact stance.
+const ALL_HELD: [Held; 4] = [
+    (Limb::LHand, 1.0),
+    (Limb::RHand, 1.0),
+    (Limb::LFoot, 1.0),
+    (Limb::RFoot, 1.0),
+];
 
 impl<'a> Checker<'a> {
     pub fn new(
-        model: &'a Model,
+        robot: &'a ClimbingRobot,
         holds: &'a [Hold],
         rules: ContactRules,
     ) -> Result<Checker<'a>, ContactError> {
-        let mut frames = [LinkId(0); 4];
-        for (i, l) in climb_robot::Limb::ALL.iter().enumerate() {
-            frames[i] = model.link_id(l.frame_link())?;
-        }
+        let model = robot.model();
+        let frames = Limb::ALL.map(|l| robot.frame(l));
         let engaging = frames
             .iter()
             .filter_map(|&l| model.parent_link(l))
             .collect();
-        let locked = ["neck_yaw", "waist_yaw"]
-            .iter()
-            .filter_map(|n| model.dof_index(n).ok())
-            .collect();
+        let locked = robot.locked_dofs();
         let mut posture = model.zero_q();
         for (name, v) in PREFERRED_POSTURE {
             if let Ok(d) = model.dof_index(name) {
@@ -176,20 +179,16 @@ impl<'a> Checker<'a> {
         let poses = model.link_poses(&root, &posture)?;
         let frame_offsets = frames.map(|f| poses[f.0].translation.vector);
         let zero = model.link_poses(&root, &model.zero_q())?;
-        let at = |n: &str| -> Result<Vector3<f64>, ContactError> {
-            Ok(zero[model.link_id(n)?.0].translation.vector)
-        };
-        let joint_offsets = [
-            at("l_shoulder_link")?,
-            at("r_shoulder_link")?,
-            at("l_thigh_link")?,
-            at("r_thigh_link")?,
-        ];
-        let mut reach_m = [0.0; 4];
-        for i in 0..4 {
-            reach_m[i] = (zero[frames[i].0].translation.vector - joint_offsets[i]).norm();
+        let mut joint_offsets = [Vector3::zeros(); 4];
+        for l in Limb::ALL {
+            joint_offsets[l] = zero[model.link_id(l.reach_origin_link())?.0]
+                .translation
+                .vector;
         }
+        let reach_m =
+            Limb::ALL.map(|l| (zero[frames[l].0].translation.vector - joint_offsets[l]).norm());
         Ok(Checker {
+            robot,
             model,
             holds,
             rules,
@@ -201,7 +200,6 @@ impl<'a> Checker<'a> {
             joint_offsets,
             reach_m,
             stance_checks: RefCell::new(0),
-            ik_iterations: std::cell::Cell::new(IK_ITERATIONS),
         })
     }
 
@@ -246,7 +244,11 @@ impl<'a> Checker<'a> {
         let weights: Vec<f64> = held
             .iter()
             .map(|&(l, s)| {
-                let w = if l < 2 { r.hand_weight } else { r.foot_weight };
+                let w = if l.is_hand() {
+                    r.hand_weight
+                } else {
+                    r.foot_weight
+                };
                 (s * w).max(1e-3)
             })
             .collect();
@@ -271,11 +273,11 @@ impl<'a> Checker<'a> {
                     test: FailedTest::GripForce,
                     detail: format!(
                         "{} carries {mag:.1} N (limit {:.1} N)",
-                        LIMBS[l], r.grip_force_max_n
+                        l, r.grip_force_max_n
                     ),
                 });
             }
-            if l < 2 {
+            if l.is_hand() {
                 // The simulator's rule (`hook_excess` over 0.5 N lets go) with the narrower
                 // cone and a fifth of its slip allowance.
                 let theta = (f.z / mag.max(1e-12)).clamp(-1.0, 1.0).acos();
@@ -291,7 +293,7 @@ impl<'a> Checker<'a> {
                         test: FailedTest::Balance,
                         detail: format!(
                             "{} hook force {mag:.2} N at {:.0}° from up (cone {:.0}°)",
-                            LIMBS[l],
+                            l,
                             theta.to_degrees(),
                             r.hook_cone_rad.to_degrees()
                         ),
@@ -304,7 +306,7 @@ impl<'a> Checker<'a> {
                         test: FailedTest::Balance,
                         detail: format!(
                             "{} force ({:.2}, {:.2}, {:.2}) N outside its friction cone",
-                            LIMBS[l], f.x, f.y, f.z
+                            l, f.x, f.y, f.z
                         ),
                     });
                 }
@@ -342,7 +344,7 @@ impl<'a> Checker<'a> {
                     test: FailedTest::Reach,
                     detail: format!(
                         "{} near a singular posture (smallest singular value {:.4} m/rad, needs {:.4})",
-                        LIMBS[l], sigma, MIN_LIMB_SIGMA_M
+                        l, sigma, MIN_LIMB_SIGMA_M
                     ),
                 });
             }
@@ -366,7 +368,7 @@ impl<'a> Checker<'a> {
         Ok(worst / tmax)
     }
 
-    fn targets(&self, pts: &[(usize, Point3<f64>)]) -> Vec<ik::StanceTarget> {
+    fn targets(&self, pts: &[(Limb, Point3<f64>)]) -> Vec<ik::StanceTarget> {
         pts.iter()
             .map(|&(l, p)| ik::StanceTarget {
                 link: self.frames[l],
@@ -377,15 +379,17 @@ impl<'a> Checker<'a> {
     }
 
     /// Joint angles putting the limbs on `pts` with the base fixed at `base`, from `seed`,
-    /// pulled toward `pref`.
+    /// pulled toward `pref`, in at most `iterations` ([`IK_ITERATIONS`] along a move,
+    /// [`STANCE_IK_ITERATIONS`] for candidate poses).
     pub fn solve_fixed(
         &self,
         base: &Isometry3<f64>,
-        pts: &[(usize, Point3<f64>)],
+        pts: &[(Limb, Point3<f64>)],
         seed: &[f64],
         pref: &[f64],
+        iterations: usize,
     ) -> Option<Vec<f64>> {
-        let req = self.request(base, pts, seed, pref, false, self.ik_iterations.get());
+        let req = self.request(base, pts, seed, pref, false, iterations);
         ik::solve_stance(self.model, &req).ok().map(|s| s.q)
     }
 
@@ -394,7 +398,7 @@ impl<'a> Checker<'a> {
     fn request(
         &self,
         base: &Isometry3<f64>,
-        pts: &[(usize, Point3<f64>)],
+        pts: &[(Limb, Point3<f64>)],
         seed: &[f64],
         pref: &[f64],
         free_base: bool,
@@ -412,26 +416,13 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// [`Checker::solve_fixed`] with the short iteration cap (candidate poses).
-    pub(super) fn solve_quick(
-        &self,
-        base: &Isometry3<f64>,
-        pts: &[(usize, Point3<f64>)],
-        seed: &[f64],
-        pref: &[f64],
-    ) -> Option<Vec<f64>> {
-        self.ik_iterations.set(STANCE_IK_ITERATIONS);
-        let q = self.solve_fixed(base, pts, seed, pref);
-        self.ik_iterations.set(IK_ITERATIONS);
-        q
-    }
-
     /// The whole-body pose of a four-contact stance: the base at seeds in front of the holds
     /// (skipping seeds out of a limb's reach), the limbs solved there, the first pose that
     /// passes the contact tests (all four loaded).
     pub fn stance_pose(&self, s: &Stance) -> Result<(Pose, Verdict), Check> {
         *self.stance_checks.borrow_mut() += 1;
-        let pts: Vec<(usize, Point3<f64>)> = (0..4).map(|l| (l, self.hold(s[l]))).collect();
+        let pts: Vec<(Limb, Point3<f64>)> =
+            Limb::ALL.iter().map(|&l| (l, self.hold(s[l]))).collect();
         // The base where the posture's limb frames best match the holds.
         let mut c = Vector3::zeros();
         for (l, p) in &pts {
@@ -444,7 +435,6 @@ impl<'a> Checker<'a> {
         };
         let wall_y = -self.rules.standoff_m;
         let facing = climb_robot::stance::facing_wall();
-        let all4: [Held; 4] = [(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)];
         // The seed nearest the wall that the reach discs allow, for the free-base fallback.
         let mut first_seed: Option<Isometry3<f64>> = None;
         let mut clearance_failed: Vec<Pose> = Vec::new();
@@ -476,14 +466,12 @@ impl<'a> Checker<'a> {
                 }
                 let base = Isometry3::from_parts(Translation3::from(seed), rot);
                 first_seed.get_or_insert(base);
-                self.ik_iterations.set(STANCE_IK_ITERATIONS);
-                let q = self.solve_fixed(&base, &pts, posture, posture);
-                self.ik_iterations.set(IK_ITERATIONS);
+                let q = self.solve_fixed(&base, &pts, posture, posture, STANCE_IK_ITERATIONS);
                 let Some(q) = q else {
                     continue;
                 };
                 let pose = Pose { base, q };
-                match self.test(&pose, &all4) {
+                match self.test(&pose, &ALL_HELD) {
                     Ok(v) => return Ok((pose, v)),
                     Err(e) => {
                         if e.test == FailedTest::Clearance
@@ -505,7 +493,7 @@ impl<'a> Checker<'a> {
         // No seeded base passed: the poses that failed only by touching the wall, moved out.
         for pose in &clearance_failed {
             if let Some(p2) = self.repair_clearance(pose, &pts)
-                && let Ok(v) = self.test(&p2, &all4)
+                && let Ok(v) = self.test(&p2, &ALL_HELD)
             {
                 return Ok((p2, v));
             }
@@ -528,7 +516,7 @@ impl<'a> Checker<'a> {
     fn free_base_stance(
         &self,
         seed: Isometry3<f64>,
-        pts: &[(usize, Point3<f64>)],
+        pts: &[(Limb, Point3<f64>)],
     ) -> Option<Result<(Pose, Verdict), Check>> {
         let (posture, n) = (&self.posture, FREE_BASE_IK_ITERATIONS);
         let req = self.request(&seed, pts, posture, posture, true, n);
@@ -540,8 +528,7 @@ impl<'a> Checker<'a> {
         if let Some(p2) = self.repair_clearance(&pose, pts) {
             pose = p2;
         }
-        let all4: [Held; 4] = [(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)];
-        Some(self.test(&pose, &all4).map(|v| (pose, v)))
+        Some(self.test(&pose, &ALL_HELD).map(|v| (pose, v)))
     }
 
     /// Cheap geometric test of a stance: distinct holds, hands above feet, left and right not
@@ -559,21 +546,23 @@ impl<'a> Checker<'a> {
                 }
             }
         }
-        let p: Vec<Point3<f64>> = s.iter().map(|&h| self.hold(h)).collect();
-        let min_hand = p[0].z.min(p[1].z);
-        let max_foot = p[2].z.max(p[3].z);
+        let p = s.map(|h| self.hold(h));
+        use Limb::{LFoot, LHand, RFoot, RHand};
+        let min_hand = p[LHand].z.min(p[RHand].z);
+        let max_foot = p[LFoot].z.max(p[RFoot].z);
         if min_hand < max_foot + span {
             return false;
         }
-        if p[0].x > p[1].x - 0.02 || p[2].x > p[3].x - 0.02 {
+        if p[LHand].x > p[RHand].x - 0.02 || p[LFoot].x > p[RFoot].x - 0.02 {
             return false;
         }
         // Pelvis candidates: in the wall plane (x, z), the limb root offsets from the root.
-        let c = (0..4)
-            .map(|l| p[l].coords - self.joint_offsets[l])
+        let c = Limb::ALL
+            .iter()
+            .map(|&l| p[l].coords - self.joint_offsets[l])
             .sum::<Vector3<f64>>()
             / 4.0;
-        let reach = |l: usize, x: f64, z: f64| {
+        let reach = |l: Limb, x: f64, z: f64| {
             let o = self.joint_offsets[l];
             let dx = p[l].x - (x + o.x);
             let dz = p[l].z - (z + o.z);
@@ -582,7 +571,7 @@ impl<'a> Checker<'a> {
         for ix in -10..=10 {
             for iz in -10..=10 {
                 let (x, z) = (c.x + ix as f64 * 0.01, c.z + iz as f64 * 0.01);
-                if (0..4).all(|l| reach(l, x, z)) {
+                if Limb::ALL.iter().all(|&l| reach(l, x, z)) {
                     return true;
                 }
             }
@@ -618,7 +607,7 @@ impl Checker<'_> {
     /// A pose whose links come into the wall's clearance margin, repaired: the base moved
     /// straight out from the wall by the depth plus [`CLEARANCE_REPAIR_M`] and the limbs
     /// solved again there (at most [`CLEARANCE_REPAIRS`] times).
-    fn repair_clearance(&self, pose: &Pose, pts: &[(usize, Point3<f64>)]) -> Option<Pose> {
+    fn repair_clearance(&self, pose: &Pose, pts: &[(Limb, Point3<f64>)]) -> Option<Pose> {
         let mut pose = pose.clone();
         for _ in 0..CLEARANCE_REPAIRS {
             let d = self.wall_depth_m(&pose);
@@ -627,14 +616,14 @@ impl Checker<'_> {
             }
             let mut base = pose.base;
             base.translation.vector.y -= d + CLEARANCE_REPAIR_M;
-            let q = self.solve_quick(&base, pts, &pose.q, &pose.q)?;
+            let q = self.solve_fixed(&base, pts, &pose.q, &pose.q, STANCE_IK_ITERATIONS)?;
             pose = Pose { base, q };
         }
         (self.wall_depth_m(&pose) < 0.0).then_some(pose)
     }
 
     /// World position of a limb frame in a pose.
-    pub fn frame_point(&self, pose: &Pose, limb: usize) -> Point3<f64> {
+    pub fn frame_point(&self, pose: &Pose, limb: Limb) -> Point3<f64> {
         self.model
             .link_poses(&pose.base, &pose.q)
             .map(|p| p[self.frames[limb].0] * Point3::origin())

@@ -3,9 +3,11 @@
 
 use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
 
-use super::checker::{Checker, Held, IK_TOL_M, Pose};
+use super::checker::{Checker, Held, IK_ITERATIONS, IK_TOL_M, Pose, STANCE_IK_ITERATIONS};
 use super::outcome::{Blocked, Check, FailedTest};
-use super::rules::{LIMBS, Stance};
+use super::rules::{HoldId, Stance};
+use super::search::moved_limb;
+use climb_robot::Limb;
 
 /// Where a free limb goes from its ring before swinging (and comes from onto the new one),
 /// tried in order: (out from the wall, up), m. Straight out by the ring radius (12 mm) plus
@@ -138,14 +140,14 @@ fn max_dq_at(a: &[f64], b: &[f64]) -> (usize, f64) {
 
 struct MoveBuilder<'c, 'a> {
     c: &'c Checker<'a>,
-    limb: usize,
-    hold: String,
+    limb: Limb,
+    hold: HoldId,
     base: Isometry3<f64>,
     q: Vec<f64>,
     t: f64,
     samples: Vec<Sample>,
     /// A limb moving free in joint space (no target) during the phase.
-    free: Option<usize>,
+    free: Option<Limb>,
     /// Shortest duration of the next phases, s ([`MIN_PHASE_S`] but for the approach). A
     /// longer phase is not sampled more densely: its waypoints between the checked samples
     /// are interpolated (the checks cost planning time).
@@ -155,7 +157,7 @@ struct MoveBuilder<'c, 'a> {
 impl MoveBuilder<'_, '_> {
     fn fail(&self, phase: &str, e: Check) -> Blocked {
         Blocked {
-            limb: LIMBS[self.limb].into(),
+            limb: self.limb,
             hold: self.hold.clone(),
             phase: phase.into(),
             test: e.test,
@@ -173,7 +175,7 @@ impl MoveBuilder<'_, '_> {
         base_end: Isometry3<f64>,
         q_end: &[f64],
         path_len_m: f64,
-        pts: &dyn Fn(f64) -> Vec<(usize, Point3<f64>)>,
+        pts: &dyn Fn(f64) -> Vec<(Limb, Point3<f64>)>,
         held: &[Held],
     ) -> Result<(), Blocked> {
         let (b0, q0) = (self.base, self.q.clone());
@@ -198,9 +200,12 @@ impl MoveBuilder<'_, '_> {
             } else {
                 let p = pts(s);
                 self.c
-                    .solve_fixed(&base, &p, &self.q, &seed)
-                    .or_else(|| self.c.solve_fixed(&base, &p, &seed, &seed))
-                    .or_else(|| self.c.solve_fixed(&base, &p, &self.c.posture, &self.q))
+                    .solve_fixed(&base, &p, &self.q, &seed, IK_ITERATIONS)
+                    .or_else(|| self.c.solve_fixed(&base, &p, &seed, &seed, IK_ITERATIONS))
+                    .or_else(|| {
+                        let posture = &self.c.posture;
+                        self.c.solve_fixed(&base, &p, posture, &self.q, IK_ITERATIONS)
+                    })
                     .ok_or_else(|| {
                         self.fail(
                             phase,
@@ -209,7 +214,7 @@ impl MoveBuilder<'_, '_> {
                                 detail: format!(
                                     "IK fails at {:.0} % of the phase ({} to {:.3?}, base at {:.3?})",
                                     s * 100.0,
-                                    LIMBS[self.limb],
+                                    self.limb,
                                     p.last().map(|x| x.1.coords.as_slice().to_vec()),
                                     base.translation.vector.as_slice()
                                 ),
@@ -260,7 +265,7 @@ impl MoveBuilder<'_, '_> {
         &mut self,
         phase: &str,
         q_end: &[f64],
-        pts: &[(usize, Point3<f64>)],
+        pts: &[(Limb, Point3<f64>)],
         held: &[Held],
     ) -> Result<(), Blocked> {
         let q0 = self.q.clone();
@@ -271,7 +276,8 @@ impl MoveBuilder<'_, '_> {
             let q = if k == n {
                 Some(q_end.to_vec())
             } else {
-                self.c.solve_fixed(&self.base, pts, &line, &line)
+                self.c
+                    .solve_fixed(&self.base, pts, &line, &line, IK_ITERATIONS)
             };
             let q = q
                 .filter(|q| max_dq(q, &self.q) <= 2.0 * REJOIN_STEP_RAD)
@@ -315,7 +321,7 @@ impl MoveBuilder<'_, '_> {
                     test: FailedTest::Clearance,
                     detail: format!(
                         "{} passes {:.1} mm from the rings' plane (needs {:.1} mm)",
-                        LIMBS[l],
+                        l,
                         (-self.c.rules.standoff_m - y) * 1000.0,
                         SWING_CLEAR_M * 1000.0
                     ),
@@ -333,19 +339,15 @@ impl MoveBuilder<'_, '_> {
         let mid_base = lerp_base(&from.pose.base, &to.pose.base, 0.5);
         let (p0, p1) = (from.ring + from.back, to.ring + to.back);
         let mid_p = Point3::from(p0.coords.lerp(&p1.coords, 0.5));
-        let side = if LIMBS[ml.limb].starts_with('l') {
-            -1.0
-        } else {
-            1.0
-        };
+        let side = if ml.limb.is_left() { -1.0 } else { 1.0 };
         let snap = (self.base, self.q.clone(), self.t, self.samples.len());
         let mut last = None;
         for (out, lateral) in SWING_MIDS_M {
             let m = mid_p + Vector3::new(side * lateral, -out, 0.0);
             let mid_seed = lerp_q(&from.off, &to.off, 0.5);
-            let Some(qm) = self
-                .c
-                .solve_fixed(&mid_base, &ml.with(m), &from.off, &mid_seed)
+            let Some(qm) =
+                self.c
+                    .solve_fixed(&mid_base, &ml.with(m), &from.off, &mid_seed, IK_ITERATIONS)
             else {
                 continue;
             };
@@ -403,21 +405,21 @@ impl Checker<'_> {
     fn hover(
         &self,
         base: &Isometry3<f64>,
-        stay: &[(usize, Point3<f64>)],
-        limb: usize,
+        stay: &[(Limb, Point3<f64>)],
+        limb: Limb,
         at: Point3<f64>,
         q: &[f64],
         held: &[Held],
     ) -> Result<(Vector3<f64>, Vec<f64>), Check> {
         let mut last = Check {
             test: FailedTest::Reach,
-            detail: format!("{} cannot back off its ring", LIMBS[limb]),
+            detail: format!("{} cannot back off its ring", limb),
         };
         for (out, up) in BACK_OFF_M {
             let d = Vector3::new(0.0, -out, up);
             let mut pts = stay.to_vec();
             pts.push((limb, at + d));
-            let Some(q2) = self.solve_quick(base, &pts, q, q) else {
+            let Some(q2) = self.solve_fixed(base, &pts, q, q, STANCE_IK_ITERATIONS) else {
                 continue;
             };
             match self.test(
@@ -442,7 +444,7 @@ impl Checker<'_> {
         &self,
         a: (&Isometry3<f64>, &[f64]),
         b: (&Isometry3<f64>, &[f64]),
-        pts: &[(usize, Point3<f64>)],
+        pts: &[(Limb, Point3<f64>)],
     ) -> bool {
         max_dq(a.1, b.1) <= MAX_SAMPLE_JUMP_RAD
             && [0.25, 0.5, 0.75].iter().all(|&s| {
@@ -456,7 +458,7 @@ impl Checker<'_> {
             })
     }
 
-    fn test_ik(&self, base: &Isometry3<f64>, pts: &[(usize, Point3<f64>)], q: &[f64]) -> bool {
+    fn test_ik(&self, base: &Isometry3<f64>, pts: &[(Limb, Point3<f64>)], q: &[f64]) -> bool {
         let Ok(poses) = self.model.link_poses(base, q) else {
             return false;
         };
@@ -467,10 +469,10 @@ impl Checker<'_> {
     /// The move of one limb from stance `a` (pose `pa`) to stance `b` (pose `pb`), checked
     /// at every sample.
     pub fn plan_move(&self, a: &Stance, pa: &Pose, b: &Stance, pb: &Pose) -> Result<Move, Blocked> {
-        let limb = (0..4).find(|&l| a[l] != b[l]).expect("stances differ");
+        let limb = moved_limb(a, b);
         let ml = MovingLimb::new(self, a, limb);
         let (old, new) = (self.hold(a[limb]), self.hold(b[limb]));
-        let all4: Vec<Held> = (0..4).map(|l| (l, 1.0)).collect();
+        let all4: Vec<Held> = Limb::ALL.iter().map(|&l| (l, 1.0)).collect();
         let mut mb = MoveBuilder {
             c: self,
             limb,
@@ -522,7 +524,8 @@ impl Checker<'_> {
         let grip_t = mb.t;
         mb.hold_still(self.rules.load_ramp_s.max(self.rules.hook_seat_s) + RAMP_MARGIN_S);
         // Settle onto the target stance's pose (four contacts loaded).
-        let all_new: Vec<(usize, Point3<f64>)> = (0..4).map(|l| (l, self.hold(b[l]))).collect();
+        let all_new: Vec<(Limb, Point3<f64>)> =
+            Limb::ALL.iter().map(|&l| (l, self.hold(b[l]))).collect();
         mb.phase("settle", pb.base, &pb.q, 0.0, &|_| all_new.clone(), &all4)?;
         // The next move starts from the stance's pose: the settle ends on it, walked to on
         // the holds, not jumped to (on a perturbed pegboard, seed 31, a settle ended with the
@@ -619,7 +622,9 @@ impl Checker<'_> {
         no_ik: Option<&str>,
     ) -> Result<Unloaded, Check> {
         for (base, seed) in cands {
-            let Some(q) = self.solve_quick(&base, &ml.with(ring), &seed, &seed) else {
+            let Some(q) =
+                self.solve_fixed(&base, &ml.with(ring), &seed, &seed, STANCE_IK_ITERATIONS)
+            else {
                 if let Some(d) = no_ik
                     && last.test == FailedTest::Reach
                 {
@@ -652,9 +657,9 @@ impl Checker<'_> {
 
 /// The limb a move frees, the three others' holds, and the contacts its checks hold.
 struct MovingLimb {
-    limb: usize,
+    limb: Limb,
     /// The three others on their holds.
-    stay: Vec<(usize, Point3<f64>)>,
+    stay: Vec<(Limb, Point3<f64>)>,
     /// All four held, the moving limb unloaded; and half loaded.
     three: Vec<Held>,
     half: Vec<Held>,
@@ -663,23 +668,25 @@ struct MovingLimb {
 }
 
 impl MovingLimb {
-    fn new(c: &Checker, a: &Stance, limb: usize) -> MovingLimb {
-        let others: Vec<usize> = (0..4).filter(|&l| l != limb).collect();
+    fn new(c: &Checker, a: &Stance, limb: Limb) -> MovingLimb {
+        let others: Vec<Limb> = Limb::ALL.into_iter().filter(|&l| l != limb).collect();
+        let share = |moving: f64| -> Vec<Held> {
+            Limb::ALL
+                .iter()
+                .map(|&l| (l, if l == limb { moving } else { 1.0 }))
+                .collect()
+        };
         MovingLimb {
             limb,
             stay: others.iter().map(|&l| (l, c.hold(a[l]))).collect(),
-            three: (0..4)
-                .map(|l| (l, if l == limb { 0.0 } else { 1.0 }))
-                .collect(),
-            half: (0..4)
-                .map(|l| (l, if l == limb { 0.5 } else { 1.0 }))
-                .collect(),
+            three: share(0.0),
+            half: share(0.5),
             held3: others.iter().map(|&l| (l, 1.0)).collect(),
         }
     }
 
     /// The three others' holds and the moving limb at `p`.
-    fn with(&self, p: Point3<f64>) -> Vec<(usize, Point3<f64>)> {
+    fn with(&self, p: Point3<f64>) -> Vec<(Limb, Point3<f64>)> {
         let mut v = self.stay.clone();
         v.push((self.limb, p));
         v

@@ -1,7 +1,8 @@
 //! What the contact planner hands out: the plan, or why none was found, and the assembly of
 //! a found path of stances into the plan.
 
-use climb_model::Model;
+use climb_model::nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use climb_robot::{ClimbingRobot, HoldId, Limb, RobotState};
 use climb_scene::trajectory::{Event, EventKind, Trajectory, Waypoint};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -9,7 +10,8 @@ use std::fmt;
 
 use super::checker::{Pose, Verdict};
 use super::moves::{MAX_WAYPOINT_DT_S, Move};
-use super::rules::{Hold, LIMBS, Stance, hold_ids};
+use super::rules::{Hold, Stance, hold_ids};
+use super::search::moved_limb;
 use crate::PlanError;
 
 /// Which test stopped a stance or a move.
@@ -51,8 +53,8 @@ pub struct Check {
 /// The limb and hold that blocked the climb and why.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Blocked {
-    pub limb: String,
-    pub hold: String,
+    pub limb: Limb,
+    pub hold: HoldId,
     /// The phase of the move (`stance`, `shift`, `unload`, `back off`, `swing`, `approach`,
     /// `load`, `settle`).
     pub phase: String,
@@ -64,7 +66,7 @@ pub struct Blocked {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactFailure {
     /// The highest stance reached (hold ids by limb), if a start stance was found.
-    pub highest: Option<BTreeMap<String, String>>,
+    pub highest: Option<BTreeMap<Limb, HoldId>>,
     /// Its highest hand, m above the floor.
     pub highest_hand_z_m: f64,
     /// The top row's height, m.
@@ -130,27 +132,49 @@ impl From<climb_model::ModelError> for ContactError {
     }
 }
 
-/// The start of a planned climb: what a scene copy needs to start there.
+/// The start of a planned climb, SI: the pose the simulator starts from as it is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StartPose {
     /// Hold id by limb.
-    pub start_holds: BTreeMap<String, String>,
+    pub start_holds: BTreeMap<Limb, HoldId>,
+    /// Root position, m, and orientation as a unit quaternion (x, y, z, w).
     pub base_position_m: [f64; 3],
-    pub base_rpy_deg: [f64; 3],
-    /// Joint angles in model order, rad, and by joint name in degrees (`robot.joints_deg`).
+    pub base_rotation_xyzw: [f64; 4],
+    /// Joint angles in model order, rad, and by joint name in degrees (a scene's
+    /// `robot.joints_deg`).
     pub q_rad: Vec<f64>,
     pub joints_deg: BTreeMap<String, f64>,
+}
+
+impl StartPose {
+    /// Pose of the root link.
+    pub fn world_from_root(&self) -> Isometry3<f64> {
+        let [x, y, z, w] = self.base_rotation_xyzw;
+        Isometry3::from_parts(
+            Translation3::from(self.base_position_m),
+            UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z)),
+        )
+    }
+
+    /// The robot at the start, gripping its start holds.
+    pub fn state(&self) -> RobotState {
+        RobotState {
+            world_from_root: self.world_from_root(),
+            q: self.q_rad.clone(),
+            grips: Limb::ALL.map(|l| self.start_holds.get(&l).map(|h| h.to_string())),
+        }
+    }
 }
 
 /// One stance of the plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlannedStance {
-    pub holds: BTreeMap<String, String>,
+    pub holds: BTreeMap<Limb, HoldId>,
     /// When the settled stance is reached in the trajectory, s.
     pub t_s: f64,
     pub base_position_m: [f64; 3],
     pub q_rad: Vec<f64>,
-    /// Contact forces (ring on robot) the gravity compensation plans, N, in [`LIMBS`] order.
+    /// Contact forces (ring on robot) the gravity compensation plans, N, in [`Limb`] order.
     pub forces_n: Vec<[f64; 3]>,
     /// Largest static servo torque over its limit ([`ContactRules::torque_max_nm`]).
     pub torque_ratio: f64,
@@ -172,7 +196,7 @@ pub struct ContactPlan {
 
 #[allow(clippy::too_many_arguments)]
 pub(super) fn assemble(
-    model: &Model,
+    robot: &ClimbingRobot,
     holds: &[Hold],
     path: &[Stance],
     stances: &HashMap<Stance, Result<(Pose, Verdict), Check>>,
@@ -214,18 +238,18 @@ pub(super) fn assemble(
         let m = moves[&(w[0], w[1])]
             .as_ref()
             .expect("path moves are feasible");
-        let limb = (0..4).find(|&l| w[0][l] != w[1][l]).unwrap();
+        let limb = moved_limb(&w[0], &w[1]);
         events.push(Event {
             t_s: ((t + m.release_t) * 1e6).round() / 1e6,
             kind: EventKind::Release,
-            limb: LIMBS[limb].into(),
+            limb: limb.name().into(),
             hold: None,
         });
         events.push(Event {
             t_s: ((t + m.grip_t) * 1e6).round() / 1e6,
             kind: EventKind::Grip,
-            limb: LIMBS[limb].into(),
-            hold: Some(holds[w[1][limb]].id.clone()),
+            limb: limb.name().into(),
+            hold: Some(holds[w[1][limb]].id.to_string()),
         });
         let mut tt = t;
         for s in &m.samples {
@@ -241,12 +265,13 @@ pub(super) fn assemble(
         t += MAX_WAYPOINT_DT_S;
         push(t, &last_q, &mut waypoints);
     }
+    let model = robot.model();
     let names = model.dof_names();
-    let (roll, pitch, yaw) = p0.base.rotation.euler_angles();
+    let r = p0.base.rotation.quaternion().coords;
     let start = StartPose {
         start_holds: ids(&path[0]),
         base_position_m: p0.base.translation.vector.into(),
-        base_rpy_deg: [roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()],
+        base_rotation_xyzw: [r.x, r.y, r.z, r.w],
         q_rad: p0.q.clone(),
         joints_deg: names
             .iter()

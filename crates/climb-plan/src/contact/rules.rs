@@ -1,13 +1,12 @@
 //! The contact rules the planner checks, the holds and the search settings.
 
 use climb_model::nalgebra::{Point3, Vector3};
-use climb_scene::Scene;
+pub use climb_robot::HoldId;
+use climb_robot::Limb;
+use climb_scene::{Scene, World};
 use std::collections::BTreeMap;
 
-/// Limb names in the order of a [`Stance`].
-pub const LIMBS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
-
-/// Hold indices of the four limbs in [`LIMBS`] order.
+/// The holds of the four limbs, as indices into the planner's hold list, indexed by [`Limb`].
 pub type Stance = [usize; 4];
 
 /// The contact model the planner checks, shared with the simulator's rules. The planner's
@@ -79,20 +78,24 @@ pub const HOOK_SLIP_N: f64 = 0.1;
 pub const GRIP_FORCE_FRACTION: f64 = 0.5;
 
 impl ContactRules {
-    /// The rules of a scene: its hook cone less [`HOOK_CONE_MARGIN_RAD`], its break force
-    /// times [`GRIP_FORCE_FRACTION`], its servo line, gravity and ring standoff.
-    pub fn from_scene(scene: &Scene) -> ContactRules {
-        let d = ContactRules::default();
+    /// The rules of a validated world: its hook cone less [`HOOK_CONE_MARGIN_RAD`], its break
+    /// force times [`GRIP_FORCE_FRACTION`], its servo line, gravity and ring standoff; the rest
+    /// the defaults. The first plan and every re-plan of a world check these.
+    pub fn from_world(world: &World) -> ContactRules {
         ContactRules {
-            hook_cone_rad: (scene.simulation.hook_cone_deg.to_radians() - HOOK_CONE_MARGIN_RAD)
-                .max(0.1),
-            grip_force_max_n: scene.simulation.grip_break_force_n * GRIP_FORCE_FRACTION,
-            stall_torque_nm: scene.servos.stall_torque_nm,
-            no_load_speed_rad_s: scene.servos.no_load_speed_rad_s,
-            standoff_m: scene.wall.ring.standoff_mm / 1000.0,
-            gravity_m_s2: scene.gravity(),
-            ..d
+            hook_cone_rad: (world.contact.hook_cone_rad - HOOK_CONE_MARGIN_RAD).max(0.1),
+            grip_force_max_n: world.contact.break_force_n * GRIP_FORCE_FRACTION,
+            stall_torque_nm: world.servos.stall_torque_nm,
+            no_load_speed_rad_s: world.servos.no_load_speed_rad_s,
+            standoff_m: world.wall.standoff_m,
+            gravity_m_s2: world.sim.gravity_m_s2,
+            ..ContactRules::default()
         }
+    }
+
+    /// [`ContactRules::from_world`] of a scene.
+    pub fn from_scene(scene: &Scene) -> ContactRules {
+        ContactRules::from_world(&World::from_scene(scene))
     }
 
     /// Planned joint speed, rad/s.
@@ -116,19 +119,19 @@ pub fn top_row(holds_z_m: &[f64], hole_pitch_m: f64) -> Vec<usize> {
 }
 
 /// [`top_row`] of a scene, as hold ids.
-pub fn top_row_ids(scene: &Scene) -> Vec<String> {
-    let holds = scene.holds_world();
-    let z: Vec<f64> = holds.iter().map(|(_, p)| p.z).collect();
+pub fn top_row_ids(scene: &Scene) -> Vec<HoldId> {
+    let holds = scene_holds(scene);
+    let z: Vec<f64> = holds.iter().map(|h| h.p.z).collect();
     top_row(&z, scene.wall.hole_pitch_mm / 1000.0)
         .into_iter()
-        .map(|i| holds[i].0.clone())
+        .map(|i| holds[i].id.clone())
         .collect()
 }
 
 /// A hold as the contact planner sees it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hold {
-    pub id: String,
+    pub id: HoldId,
     /// Ring centre, world frame, m.
     pub p: Point3<f64>,
 }
@@ -140,7 +143,7 @@ impl Hold {
             .all()
             .iter()
             .map(|h| Hold {
-                id: h.id.clone(),
+                id: HoldId::from(h.id.as_str()),
                 p: h.world_m,
             })
             .collect()
@@ -187,7 +190,7 @@ impl SearchParams {
     /// The search settings of a validated world: its hole pitch, rise limit and goal
     /// (`planning.max_rise_mm`, `planning.right_hand_goal`), the rest the defaults. The first
     /// plan and every re-plan of a world search with these.
-    pub fn from_world(world: &climb_scene::World) -> SearchParams {
+    pub fn from_world(world: &World) -> SearchParams {
         SearchParams {
             hole_pitch_m: world.wall.hole_pitch_m,
             max_rise_m: world.planning.max_rise_m,
@@ -197,32 +200,15 @@ impl SearchParams {
     }
 }
 
-/// The hold ids of a stance, by limb name.
-pub fn hold_ids(holds: &[Hold], s: &Stance) -> BTreeMap<String, String> {
-    (0..4)
-        .map(|l| (LIMBS[l].to_string(), holds[s[l]].id.clone()))
+/// The hold ids of a stance, by limb.
+pub fn hold_ids(holds: &[Hold], s: &Stance) -> BTreeMap<Limb, HoldId> {
+    Limb::ALL
+        .iter()
+        .map(|&l| (l, holds[s[l]].id.clone()))
         .collect()
 }
 
-/// The holds of a scene as the contact planner sees them.
+/// The holds of a scene as the contact planner sees them (those of its world).
 pub fn scene_holds(scene: &Scene) -> Vec<Hold> {
-    scene
-        .holds_world()
-        .into_iter()
-        .map(|(id, p)| Hold { id, p })
-        .collect()
-}
-
-/// The rules of a validated world (as [`ContactRules::from_scene`]).
-pub fn rules_of_world(world: &climb_scene::World) -> ContactRules {
-    let d = ContactRules::default();
-    ContactRules {
-        hook_cone_rad: (world.contact.hook_cone_rad - HOOK_CONE_MARGIN_RAD).max(0.1),
-        grip_force_max_n: world.contact.break_force_n * GRIP_FORCE_FRACTION,
-        stall_torque_nm: world.servos.stall_torque_nm,
-        no_load_speed_rad_s: world.servos.no_load_speed_rad_s,
-        standoff_m: world.wall.standoff_m,
-        gravity_m_s2: world.sim.gravity_m_s2,
-        ..d
-    }
+    Hold::all_of(&World::from_scene(scene).holds)
 }

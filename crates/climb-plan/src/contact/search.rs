@@ -1,17 +1,15 @@
 //! The search over stances: start stances on the lowest holds, then weighted A* with lazy
 //! stance and move checks to a stance with a hand on the top row.
 
-use climb_model::Model;
-use climb_scene::Scene;
+use climb_robot::{ClimbingRobot, HoldId, Limb};
+use climb_scene::{Scene, World};
 use std::cmp::Ordering;
 use std::collections::{BTreeMap, BinaryHeap, HashMap};
 
 use super::checker::{Checker, MIN_HAND_FOOT_SPAN_M, Pose, RELAXED_HAND_FOOT_SPAN_M, Verdict};
 use super::moves::Move;
 use super::outcome::{Blocked, Check, ContactError, ContactFailure, ContactPlan, assemble};
-use super::rules::{
-    ContactRules, Hold, LIMBS, SearchParams, Stance, hold_ids, rules_of_world, scene_holds, top_row,
-};
+use super::rules::{ContactRules, Hold, SearchParams, Stance, hold_ids, top_row};
 use crate::PlanError;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,38 +32,36 @@ impl PartialOrd for Open {
     }
 }
 
-/// Plan a climb on a world's holds with the world's rules.
-pub fn plan_world(model: &Model, world: &climb_scene::World) -> Result<ContactPlan, ContactError> {
+/// Plan a climb on a world's holds with the world's rules and search settings.
+pub fn plan_world(robot: &ClimbingRobot, world: &World) -> Result<ContactPlan, ContactError> {
     let holds = Hold::all_of(&world.holds);
     plan(
-        model,
+        robot,
         &holds,
-        &rules_of_world(world),
+        &ContactRules::from_world(world),
         &SearchParams::from_world(world),
     )
 }
 
-/// Plan a climb on a scene's holds with the scene's rules.
-pub fn plan_scene(model: &Model, scene: &Scene) -> Result<ContactPlan, ContactError> {
-    let holds = scene_holds(scene);
-    let sp = SearchParams::from_world(&climb_scene::World::from_scene(scene));
-    plan(model, &holds, &ContactRules::from_scene(scene), &sp)
+/// [`plan_world`] of a scene.
+pub fn plan_scene(robot: &ClimbingRobot, scene: &Scene) -> Result<ContactPlan, ContactError> {
+    plan_world(robot, &World::from_scene(scene))
 }
 
 /// Plan a climb: start stance, search, motion (see the module docs).
 pub fn plan(
-    model: &Model,
+    robot: &ClimbingRobot,
     holds: &[Hold],
     rules: &ContactRules,
     sp: &SearchParams,
 ) -> Result<ContactPlan, ContactError> {
-    plan_from(model, holds, rules, sp, None)
+    plan_from(robot, holds, rules, sp, None)
 }
 
 /// [`plan`] from a given start stance (a re-plan from the simulated state,
 /// `crate::replan`) instead of one on the lowest holds; `None` searches for one.
 pub fn plan_from(
-    model: &Model,
+    robot: &ClimbingRobot,
     holds: &[Hold],
     rules: &ContactRules,
     sp: &SearchParams,
@@ -77,7 +73,7 @@ pub fn plan_from(
             PlanError::arg("holds", holds.len(), "a climb needs at least four holds").into(),
         );
     }
-    let c = Checker::new(model, holds, rules.clone())?;
+    let c = Checker::new(robot, holds, rules.clone())?;
     let mut search = Search::new(&c, holds, sp);
     let start = search.start(given_start)?;
     // Weighted A* with lazy stance and move checks, first with the hands at least
@@ -106,7 +102,7 @@ pub fn plan_from(
     }
     path.reverse();
     assemble(
-        model,
+        robot,
         holds,
         &path,
         &search.stances,
@@ -143,15 +139,16 @@ impl Goal {
     }
 
     fn reached(&self, s: &Stance) -> bool {
-        self.top.contains(&s[1]) || (!self.right_hand && self.top.contains(&s[0]))
+        self.top.contains(&s[Limb::RHand])
+            || (!self.right_hand && self.top.contains(&s[Limb::LHand]))
     }
 
     /// Height of the hand the goal counts (the right one, or the higher), m.
     fn hand_z(&self, s: &Stance) -> f64 {
         if self.right_hand {
-            self.z[s[1]]
+            self.z[s[Limb::RHand]]
         } else {
-            self.z[s[0]].max(self.z[s[1]])
+            self.z[s[Limb::LHand]].max(self.z[s[Limb::RHand]])
         }
     }
 
@@ -226,10 +223,10 @@ impl<'c, 'a> Search<'c, 'a> {
     /// check (run once); `None` when both pass.
     fn blocked(&mut self, par: Stance, node: Stance) -> Option<Blocked> {
         let st = self.stance(&node);
-        let limb = (0..4).find(|&l| par[l] != node[l]).unwrap_or(0);
+        let limb = moved_limb(&par, &node);
         match st {
             Err(e) => Some(Blocked {
-                limb: LIMBS[limb].into(),
+                limb,
                 hold: self.holds[node[limb]].id.clone(),
                 phase: "stance".into(),
                 test: e.test,
@@ -403,10 +400,10 @@ impl<'c, 'a> Search<'c, 'a> {
             );
         }
         let e = p.best_block.entry(par).or_insert_with(|| b.clone());
-        let hz = |id: &str| {
+        let hz = |id: &HoldId| {
             self.holds
                 .iter()
-                .find(|h| h.id == id)
+                .find(|h| &h.id == id)
                 .map_or(0.0, |h| h.p.z)
         };
         if hz(&b.hold) > hz(&e.hold) {
@@ -418,7 +415,7 @@ impl<'c, 'a> Search<'c, 'a> {
     /// only.
     fn push_neighbours(&self, o: &Open, p: &mut Pass, open: &mut BinaryHeap<Open>, span: f64) {
         let sp = self.sp;
-        for l in 0..4 {
+        for l in Limb::ALL {
             let cur = self.holds[o.node[l]].p;
             for (h, hold) in self.holds.iter().enumerate() {
                 if h == o.node[l] {
@@ -467,4 +464,12 @@ impl<'c, 'a> Search<'c, 'a> {
             },
         }))
     }
+}
+
+/// The limb that moves between two neighbouring stances (the left hand when none does).
+pub fn moved_limb(a: &Stance, b: &Stance) -> Limb {
+    Limb::ALL
+        .into_iter()
+        .find(|&l| a[l] != b[l])
+        .unwrap_or(Limb::LHand)
 }

@@ -2,13 +2,14 @@ use super::moves::max_dq;
 use super::*;
 use climb_model::Model;
 use climb_model::nalgebra::{Point3, Vector3};
+use climb_robot::{ClimbingRobot, Limb};
 
 fn ladder_holds() -> Vec<Hold> {
     let mut v = Vec::new();
     for k in 0..10 {
         for x in [0.42, 0.49] {
             v.push(Hold {
-                id: format!("H{}", v.len() + 1),
+                id: format!("H{}", v.len() + 1).into(),
                 p: Point3::new(x, -0.02, 0.075 + 0.07 * k as f64),
             });
         }
@@ -16,13 +17,14 @@ fn ladder_holds() -> Vec<Hold> {
     v
 }
 
-fn model() -> Model {
+fn model() -> ClimbingRobot {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    Model::from_urdf_file(
+    let m = Model::from_urdf_file(
         root.join("urdf/khr3hv.urdf"),
         &climb_model::LoadOptions::default(),
     )
-    .unwrap()
+    .unwrap();
+    ClimbingRobot::new(m).unwrap()
 }
 
 #[test]
@@ -33,13 +35,24 @@ fn stance_tests_follow_the_physics() {
     // Hands 350 mm over the feet: reachable, the weight on the hooks pointing up.
     let (pose, v) = c.stance_pose(&[10, 11, 0, 1]).unwrap();
     let total: f64 = v.forces_n.iter().map(|f| f[2]).sum();
-    assert!((total - m.total_mass() * 9.80665).abs() < 1e-6, "{total}");
+    assert!(
+        (total - m.model().total_mass() * 9.80665).abs() < 1e-6,
+        "{total}"
+    );
     for f in &v.forces_n[..2] {
         assert!(f[2] > 0.0 && f[1].hypot(f[0]) < f[2], "hook force {f:?}");
     }
     assert!(v.torque_ratio < 1.0);
     // Hanging from one hand in the same pose loads its shoulder more than both do.
-    let one = c.test(&pose, &[(0, 1.0), (1, 0.0), (2, 1.0), (3, 1.0)]);
+    let one = c.test(
+        &pose,
+        &[
+            (Limb::LHand, 1.0),
+            (Limb::RHand, 0.0),
+            (Limb::LFoot, 1.0),
+            (Limb::RFoot, 1.0),
+        ],
+    );
     assert!(
         one.as_ref()
             .map_or(true, |w| w.torque_ratio > v.torque_ratio)
@@ -51,7 +64,7 @@ fn stance_tests_follow_the_physics() {
     };
     let cw = Checker::new(&m, &holds, weak).unwrap();
     assert_eq!(
-        cw.test(&pose, &[(0, 1.0), (1, 1.0), (2, 1.0), (3, 1.0)])
+        cw.test(&pose, &Limb::ALL.map(|l| (l, 1.0)))
             .unwrap_err()
             .test,
         FailedTest::Torque
@@ -76,15 +89,15 @@ fn plans_a_short_ladder_to_its_top_row() {
     let last = plan.stances.last().unwrap();
     let top: Vec<&str> = ["H19", "H20"].to_vec();
     assert!(
-        top.contains(&last.holds["l_hand"].as_str())
-            || top.contains(&last.holds["r_hand"].as_str())
+        top.contains(&last.holds[&Limb::LHand].as_str())
+            || top.contains(&last.holds[&Limb::RHand].as_str())
     );
     // One limb per move; waypoints at most 0.1 s apart and joint speeds at most a quarter
     // of the no-load speed.
     for w in plan.stances.windows(2) {
-        let d = LIMBS
+        let d = Limb::ALL
             .iter()
-            .filter(|l| w[0].holds[**l] != w[1].holds[**l])
+            .filter(|l| w[0].holds[*l] != w[1].holds[*l])
             .count();
         assert_eq!(d, 1);
     }

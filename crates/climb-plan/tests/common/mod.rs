@@ -1,27 +1,22 @@
 //! Helpers shared by the contact planner's climb tests.
 
-use climb_model::Model;
 use climb_plan::contact::ContactPlan;
+use climb_robot::ClimbingRobot;
 use climb_scene::Scene;
 
-/// Simulate a contact plan on a copy of `scene` that starts at the plan's start pose, for
-/// `sim_s` (default: to the trajectory's end and the settle time).
+/// Simulate a contact plan on `scene` from the plan's start state, for `sim_s` (default: to
+/// the trajectory's end and the settle time).
 pub fn simulate_plan(
-    model: &Model,
+    robot: &ClimbingRobot,
     scene: &Scene,
     plan: &ContactPlan,
     sim_s: Option<f64>,
 ) -> Result<climb_sim::RunRecord, climb_sim::SimError> {
-    let mut s = scene.clone();
-    s.robot.start_holds = plan.start.start_holds.clone();
-    s.robot.base_position_m = Some(plan.start.base_position_m);
-    s.robot.base_rpy_deg = plan.start.base_rpy_deg;
-    s.robot.joints_deg = plan.start.joints_deg.clone();
-    let world = climb_scene::World::from_scene(&s);
-    let robot = climb_robot::ClimbingRobot::new(model.clone()).expect("a climbing robot");
-    climb_sim::run_world(
+    let world = climb_scene::World::from_scene(scene);
+    climb_sim::run_world_from(
         &world,
-        &robot,
+        robot,
+        &plan.start.state(),
         Some(&plan.trajectory),
         climb_sim::SimOptions::default(),
         sim_s,
