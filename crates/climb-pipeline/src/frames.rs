@@ -6,8 +6,8 @@ use climb_model::Model;
 use climb_model::nalgebra::Isometry3;
 use climb_render::{Frame, GripForce, Overlays, Pinhole};
 use climb_robot::ClimbingRobot;
-use climb_scene::World;
 use climb_scene::trajectory::Trajectory;
+use climb_scene::{SceneError, World};
 use climb_sim::{RunRecord, SimModel, SimState};
 use std::path::Path;
 
@@ -114,7 +114,8 @@ pub fn scene_run_to(
     cancel: Option<climb_sim::CancelFlag>,
 ) -> Result<RunRecord, PipelineError> {
     let sim_model = SimModel::new(world, robot, Default::default())?.shared();
-    let start = world.start_state(robot)?;
+    let start = climb_robot::solve_start(robot, &world.start_request(robot.model())?)
+        .map_err(|e| SceneError::robot(&world.scene_path, e))?;
     let options = climb_sim::RunOptions {
         duration_s: Some(t_s),
         default_duration_s: world.sim.duration_s,

@@ -5,7 +5,7 @@ use crate::{ClimbOptions, PipelineError, Timings};
 use climb_plan::{NoPlan, Plan};
 use climb_robot::{ClimbingRobot, RobotState};
 use climb_scene::trajectory::Trajectory;
-use climb_scene::{HoldsSource, World, WorldHold};
+use climb_scene::{HoldsSource, SceneError, World, WorldHold};
 use std::time::Instant;
 
 /// Holds detected in the simulated Kinect's depth image of the bare wall (§6.3). Each keeps
@@ -95,7 +95,8 @@ pub fn prepare(
     let planned = given.is_none() && !world.start.has_holds();
     if !planned {
         return Ok(Ok(Prepared {
-            start: world.start_state(robot)?,
+            start: climb_robot::solve_start(robot, &world.start_request(robot.model())?)
+                .map_err(|e| SceneError::robot(&world.scene_path, e))?,
             trajectory: given,
             plan: None,
             holds_source: HoldsSource::Scene,

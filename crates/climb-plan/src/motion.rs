@@ -20,8 +20,8 @@ use climb_model::ik::{self, StanceRequest, StanceTarget};
 use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use climb_model::{LinkId, Model};
 use climb_robot::{ClimbingRobot, HangRequest, Limb, RobotState};
-use climb_scene::World;
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
+use climb_scene::{SceneError, World};
 use std::collections::BTreeMap;
 
 use crate::{NoPlan, PlanError};
@@ -352,7 +352,11 @@ fn whole_body(
     let mut start_world = world.clone();
     start_world.start.holds = Limb::ALL.map(|l| first.get(&l).cloned());
     let start = start_world
-        .start_state(robot)
+        .start_request(model)
+        .and_then(|req| {
+            climb_robot::solve_start(robot, &req)
+                .map_err(|e| SceneError::robot(&start_world.scene_path, e))
+        })
         .map_err(|e| Stop::Error(e.into()))?;
     let locked = robot.locked_dofs();
     let mut b = Builder {

@@ -4,7 +4,7 @@
 
 use crate::convert::{self, to_py_value};
 use crate::errors::{PyResultExt, RenderError, value_error};
-use crate::scene::{PyRobotState, world_arg};
+use crate::scene::{PyRobotState, scene_start, world_arg};
 use crate::sim::PyState;
 use climb_render::{
     BackendPreference, Frame, GripForce, KinectCamera, Overlays, Renderer, RendererOptions,
@@ -144,7 +144,7 @@ fn drawn(
             .get()
             .state
             .clone(),
-        None => py.detach(|| w.start_state(robot)).py_err()?,
+        None => py.detach(|| scene_start(w, robot)).py_err()?,
     };
     if rs.q.len() != model.dof() {
         return Err(value_error(format!(
@@ -204,7 +204,7 @@ fn kinect_image(
 ) -> Result<climb_render::DepthImage, climb_pipeline::PipelineError> {
     let robot_links = if with_robot {
         let robot = climb_pipeline::load_robot(w)?;
-        let start = w.start_state(&robot)?;
+        let start = scene_start(w, &robot)?;
         let links = robot.model().link_poses(&start.world_from_root, &start.q)?;
         Some((robot, links))
     } else {

@@ -541,7 +541,7 @@ impl PyWorld {
     fn start_state(&self, py: Python<'_>) -> PyResult<PyRobotState> {
         let w = Arc::clone(&self.world);
         let robot = py.detach(|| climb_pipeline::load_robot(&w).py_err())?;
-        let s = py.detach(|| w.start_state(&robot)).py_err()?;
+        let s = py.detach(|| scene_start(&w, &robot)).py_err()?;
         Ok(PyRobotState {
             state: s,
             joint_names: robot
@@ -586,6 +586,16 @@ impl PyWorld {
             self.world.sim.dt_s
         )
     }
+}
+
+/// The robot where the world's scene starts it: its start request, solved by the stance solver
+/// (a solver failure is the scene's error, naming its file).
+pub fn scene_start(
+    world: &World,
+    robot: &climb_robot::ClimbingRobot,
+) -> Result<RobotState, climb_scene::SceneError> {
+    climb_robot::solve_start(robot, &world.start_request(robot.model())?)
+        .map_err(|e| climb_scene::SceneError::robot(&world.scene_path, e))
 }
 
 /// A world argument: a ``World``, a ``Scene`` (validated now) or a scene file path.

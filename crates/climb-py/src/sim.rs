@@ -3,7 +3,7 @@
 
 use crate::convert::{self, f64_vec, limb, pose_array, poses_array, to_py_value, vector};
 use crate::errors::{PyResultExt, key_error, run_cancellable, value_error};
-use crate::scene::{PyRobotState, PyTrajectory, world_arg};
+use crate::scene::{PyRobotState, PyTrajectory, scene_start, world_arg};
 use climb_model::Model;
 use climb_robot::{Limb, RobotState};
 use climb_sim::{RunRecord, Sim, SimEvent, SimModel, SimOptions, SimState};
@@ -247,7 +247,7 @@ fn model_and_start(
             }
             s.clone()
         }
-        None => world.start_state(&robot).py_err()?,
+        None => scene_start(world, &robot).py_err()?,
     };
     Ok((model, start))
 }

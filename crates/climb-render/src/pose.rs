@@ -1,6 +1,6 @@
 //! A standing pose for previews, tests and benchmarks of a robot *in front of* the board (not
-//! a start pose: `climb render` draws the world's start state, `World::start_state`, the one
-//! the simulator starts from).
+//! a start pose: `climb render` draws the world's start state, `World::start_request` solved
+//! by `climb_robot::solve_start`, the one the simulator starts from).
 
 use climb_model::Model;
 use climb_model::bounds::GeometrySet;

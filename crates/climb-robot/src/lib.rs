@@ -1,7 +1,8 @@
 //! The climbing robot on top of the generic URDF model: its four limbs and their engagement
 //! frames, the kinematic chains of the limbs, the KHR-3HV's generator and climbing postures,
 //! and the one whole-body stance solver that hangs the robot on holds (used by the planner, the
-//! simulator's start and the renderer).
+//! simulator's start and the renderer; a scene's start is a [`StartRequest`] that
+//! [`solve_start`] solves).
 //!
 //! Needs neither a physics engine nor a GPU. SI units and radians.
 
@@ -14,8 +15,10 @@ use serde::{Deserialize, Serialize};
 
 pub mod khr3hv;
 pub mod stance;
+pub mod start;
 
 pub use stance::{HangRequest, STANCE_TOLERANCE_M, hang};
+pub use start::{StartRequest, solve_start};
 
 /// A limb that grips holds. The order is the dissertation's (LH, RH, LF, RF) and is the order of
 /// every per-limb array in the workspace (`[T; 4]` indexed by [`Limb::index`]).

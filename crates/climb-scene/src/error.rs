@@ -206,6 +206,15 @@ const ENUM_VALUES: [(&str, &str); 8] = [
 ];
 
 impl SceneError {
+    /// The robot cannot do what the scene at `path` asks of it (e.g. the
+    /// [`climb_robot::solve_start`] of a [`World::start_request`](crate::World::start_request)).
+    pub fn robot(path: &Path, source: climb_robot::RobotError) -> SceneError {
+        SceneError::Robot {
+            path: path.to_path_buf(),
+            source: Box::new(source),
+        }
+    }
+
     pub(crate) fn from_toml(path: &Path, text: &str, e: &toml::de::Error) -> SceneError {
         let start = e.span().map(|s| s.start).unwrap_or(0);
         let (line, column) = line_col(text, start);

@@ -9,7 +9,8 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use climb_robot::{ClimbingRobot, HangRequest, Limb, RobotState, khr3hv};
+use climb_model::Model;
+use climb_robot::{HangRequest, Limb, RobotState, StartRequest, khr3hv};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 use crate::{
@@ -359,12 +360,13 @@ impl World {
         self.wall.wall_to_world(wall_mm)
     }
 
-    /// The robot where the scene starts it: hung on `robot.start_holds` by the stance solver
-    /// (pulled toward the KHR-3HV hang posture with `robot.joints_deg` on top, the root seeded
-    /// at `robot.base_position_m` when given), or, without start holds, at the scene's base pose
-    /// (default: in front of the board's middle, 0.15 m off the face, 0.3 m up) and joint angles.
-    pub fn start_state(&self, robot: &ClimbingRobot) -> Result<RobotState, SceneError> {
-        let model = robot.model();
+    /// The robot's start as the scene asks for it, for [`climb_robot::solve_start`]: a hang on
+    /// `robot.start_holds` (pulled toward the KHR-3HV hang posture with `robot.joints_deg` on
+    /// top, the root seeded at `robot.base_position_m` when given), or, without start holds, the
+    /// scene's base pose (default: in front of the board's middle, 0.15 m off the face, 0.3 m
+    /// up) and joint angles. Checks the joint names against `model` and the hold ids against
+    /// the wall; solves nothing. A solver error belongs to the scene: [`SceneError::robot`].
+    pub fn start_request(&self, model: &Model) -> Result<StartRequest, SceneError> {
         let mut q = khr3hv::hang_posture(model);
         for (name, v) in &self.start.joints_rad {
             let d = model.dof_index(name).map_err(|_| SceneError::Invalid {
@@ -386,14 +388,14 @@ impl World {
                 -0.15,
                 0.3,
             ));
-            return Ok(RobotState {
+            return Ok(StartRequest::Pose(RobotState {
                 world_from_root: nalgebra::Isometry3::from_parts(
                     p.into(),
                     self.start.base_rotation,
                 ),
                 q,
                 grips,
-            });
+            }));
         }
         let mut holds = Vec::new();
         for (limb, id) in self.start.hold_pairs() {
@@ -406,18 +408,12 @@ impl World {
             })?;
             holds.push((limb, h.world_m));
         }
-        let req = HangRequest {
-            base_rotation: self.start.base_rotation,
-            base_seed: self.start.base_position_m,
-            ..HangRequest::new(holds, q)
-        };
-        let s = climb_robot::hang(robot, &req).map_err(|source| SceneError::Robot {
-            path: self.scene_path.clone(),
-            source: Box::new(source),
-        })?;
-        Ok(RobotState {
-            world_from_root: s.world_from_root,
-            q: s.q,
+        Ok(StartRequest::Hang {
+            request: HangRequest {
+                base_rotation: self.start.base_rotation,
+                base_seed: self.start.base_position_m,
+                ..HangRequest::new(holds, q)
+            },
             grips,
         })
     }

@@ -86,7 +86,8 @@ fn run(
     let sim_model = climb_sim::SimModel::new(&world, &robot, options)
         .expect("hang builds")
         .shared();
-    let start = world.start_state(&robot).expect("hang start");
+    let req = world.start_request(robot.model()).expect("hang start");
+    let start = climb_robot::solve_start(&robot, &req).expect("hang start");
     let mut sim = Sim::new(sim_model, &start).expect("hang builds");
     if profile {
         sim.enable_profiling();
@@ -311,7 +312,8 @@ fn mujoco_input(model: &Model, scene: &Scene) -> serde_json::Value {
     let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())
         .expect("hang builds")
         .shared();
-    let start = world.start_state(&robot).expect("hang start");
+    let req = world.start_request(robot.model()).expect("hang start");
+    let start = climb_robot::solve_start(&robot, &req).expect("hang start");
     let sim = Sim::new(sim_model.clone(), &start).expect("hang builds");
     let state = sim.state();
     let mut grips = Vec::new();

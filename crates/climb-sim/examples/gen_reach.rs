@@ -35,7 +35,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default())?;
     let world = climb_scene::World::from_scene(&scene);
     let robot = climb_robot::ClimbingRobot::new(model.clone())?;
-    let start = world.start_state(&robot)?;
+    let start = climb_robot::solve_start(&robot, &world.start_request(robot.model())?)
+        .map_err(|e| climb_scene::SceneError::robot(&world.scene_path, e))?;
     let hold = |id: &str| {
         world
             .holds

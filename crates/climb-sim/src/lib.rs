@@ -30,8 +30,8 @@ pub use sim::{
 };
 
 use climb_robot::ClimbingRobot;
-use climb_scene::World;
 use climb_scene::trajectory::Trajectory;
+use climb_scene::{SceneError, World};
 
 /// A whole run of a world as its scene describes it: the robot at the scene's start state,
 /// replaying `trajectory` (or holding still). For tests, tools and benchmarks; `climb run`
@@ -44,7 +44,8 @@ pub fn run_world(
     duration_s: Option<f64>,
 ) -> Result<RunRecord, SimError> {
     let model = SimModel::new(world, robot, sim_options)?.shared();
-    let start = world.start_state(robot)?;
+    let start = climb_robot::solve_start(robot, &world.start_request(robot.model())?)
+        .map_err(|e| SceneError::robot(&world.scene_path, e))?;
     let options = RunOptions {
         duration_s,
         default_duration_s: world.sim.duration_s,

@@ -1,7 +1,7 @@
 //! `climb check SCENE`: validate a scene and print a short summary.
 
 use anyhow::Context;
-use climb_scene::{Scene, World};
+use climb_scene::{Scene, SceneError, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,7 +32,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let names: Vec<&str> = joints.iter().map(|j| j.0).collect();
     scene.check_against_joints(&names)?;
     let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())?.shared();
-    world.start_state(&robot)?;
+    climb_robot::solve_start(&robot, &world.start_request(model)?)
+        .map_err(|e| SceneError::robot(&world.scene_path, e))?;
     if let Some(t) = &world.trajectory_path {
         let traj = climb_scene::trajectory::Trajectory::from_file(t)?;
         traj.check_against_model_at(t, &joints)?;

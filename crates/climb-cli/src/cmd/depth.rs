@@ -7,7 +7,7 @@ use anyhow::Context;
 use climb_render::{
     BackendPreference, Frame, KinectCamera, Overlays, Renderer, RendererOptions, RobotView,
 };
-use climb_scene::World;
+use climb_scene::{SceneError, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -54,7 +54,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let links;
     let robot = if args.with_robot {
         climber = climb_pipeline::load_robot(&world)?;
-        let start = world.start_state(&climber)?;
+        let start = climb_robot::solve_start(&climber, &world.start_request(climber.model())?)
+            .map_err(|e| SceneError::robot(&world.scene_path, e))?;
         links = climber
             .model()
             .link_poses(&start.world_from_root, &start.q)?;

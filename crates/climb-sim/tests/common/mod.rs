@@ -77,14 +77,16 @@ pub fn sim(model: &Model, scene: &Scene, options: climb_sim::SimOptions) -> clim
     let m = climb_sim::SimModel::new(&world, &robot, options)
         .expect("sim model")
         .shared();
-    let start = world.start_state(&robot).expect("start state");
+    let req = world.start_request(robot.model()).expect("start state");
+    let start = climb_robot::solve_start(&robot, &req).expect("start state");
     climb_sim::Sim::new(m, &start).expect("sim builds")
 }
 
 /// The scene's start state.
 pub fn start(model: &Model, scene: &Scene) -> climb_robot::RobotState {
     let (world, robot) = world(model, scene);
-    world.start_state(&robot).expect("start state")
+    let req = world.start_request(robot.model()).expect("start state");
+    climb_robot::solve_start(&robot, &req).expect("start state")
 }
 
 /// A shipped scene ready to simulate: its world, robot, shared simulation model (default
@@ -102,7 +104,8 @@ pub fn setup(
     let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())
         .expect("a simulation model")
         .shared();
-    let start = world.start_state(&robot).expect("a start stance");
+    let req = world.start_request(robot.model()).expect("a start stance");
+    let start = climb_robot::solve_start(&robot, &req).expect("a start stance");
     (world, robot, sim_model, start)
 }
 
