@@ -30,8 +30,8 @@ pub use sim::{
 };
 
 use climb_robot::{ClimbingRobot, RobotState};
-use climb_scene::World;
 use climb_scene::trajectory::Trajectory;
+use climb_scene::{SceneError, World};
 
 /// A whole run of a world as its scene describes it: the robot at the scene's start state,
 /// replaying `trajectory` (or holding still). For tests, tools and benchmarks; `climb run`
@@ -43,7 +43,8 @@ pub fn run_world(
     sim_options: SimOptions,
     duration_s: Option<f64>,
 ) -> Result<RunRecord, SimError> {
-    let start = world.start_state(robot)?;
+    let start = climb_robot::solve_start(robot, &world.start_request(robot.model())?)
+        .map_err(|e| SceneError::robot(&world.scene_path, e))?;
     run_world_from(world, robot, &start, trajectory, sim_options, duration_s)
 }
 
