@@ -25,7 +25,7 @@ pub use frames::{frame_at, snapshot_times};
 pub use output::write_atomic;
 pub use prepare::{Prepared, kinect_holds, prepare};
 pub use recovery::{MAX_REPLANS, Replan};
-pub use summary::{Climb, ClimbSummary, Outcome, RerunReport, Timings};
+pub use summary::{Climb, ClimbSummary, Outcome, RerunReport, SUMMARY_FILE, SummaryFile, Timings};
 
 /// Options of a climb.
 #[derive(Debug, Clone, Default)]

@@ -102,13 +102,17 @@ pub struct Climb {
     pub planned: bool,
 }
 
-/// A run's summary: the simulator's fields, then the climb's.
-#[derive(Serialize)]
-struct FullSummary<'a> {
+/// The name of a run's summary in its folder.
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// A whole `summary.json`: the simulator's fields, then the climb's (written by
+/// [`run`](crate::run), read back typed by whoever needs the figures of a finished run).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryFile {
     #[serde(flatten)]
-    sim: &'a climb_sim::RunSummary,
+    pub sim: climb_sim::RunSummary,
     #[serde(flatten)]
-    climb: &'a ClimbSummary,
+    pub climb: ClimbSummary,
 }
 
 /// The climb of a wall with no plan: nothing was simulated.
@@ -162,13 +166,9 @@ pub(crate) fn climb_summary(
     }
     let mut holds_used: Vec<String> = used.into_iter().collect();
     holds_used.sort_by_key(|h| climb_scene::hold_number(h));
-    let hand_on_top = [Limb::LHand, Limb::RHand].iter().find_map(|l| {
-        out.summary
-            .final_grips
-            .get(l.name())
-            .filter(|h| top.contains(h))
-            .cloned()
-    });
+    let hand_on_top = [Limb::LHand, Limb::RHand]
+        .into_iter()
+        .find_map(|l| out.summary.final_grips.get(l).filter(|h| top.contains(h)));
     ClimbSummary {
         reached_top: !out.summary.fell && hand_on_top.is_some(),
         route: executed_route(prepared, out, replans),
@@ -268,13 +268,16 @@ pub(crate) fn write_summary(
     climb: &ClimbSummary,
     dir: &Path,
 ) -> Result<(), PipelineError> {
-    let full = FullSummary { sim, climb };
-    write_atomic(&dir.join("summary.json"), output::pretty(&full)?.as_bytes())
+    let full = SummaryFile {
+        sim: sim.clone(),
+        climb: climb.clone(),
+    };
+    write_atomic(&dir.join(SUMMARY_FILE), output::pretty(&full)?.as_bytes())
 }
 
 /// How a simulated climb ended.
 pub(crate) fn outcome(sim: &climb_sim::RunSummary, climb: &ClimbSummary) -> Outcome {
-    let hand = |limb: &str| {
+    let hand = |limb: Limb| {
         sim.final_grips
             .get(limb)
             .map(String::as_str)
@@ -296,8 +299,8 @@ pub(crate) fn outcome(sim: &climb_sim::RunSummary, climb: &ClimbSummary) -> Outc
                 .map(|r| format!("{r}; "))
                 .unwrap_or_default(),
             climb.top_row.join(", "),
-            hand("l_hand"),
-            hand("r_hand"),
+            hand(Limb::LHand),
+            hand(Limb::RHand),
         ))
     } else {
         Outcome::Done
@@ -366,5 +369,123 @@ mod tests {
         full["final_grips"] = serde_json::json!({ "r_hand": "H3" });
         let back: ClimbSummary = serde_json::from_value(full).unwrap();
         assert_eq!(back, s);
+    }
+
+    fn run_summary() -> climb_sim::RunSummary {
+        climb_sim::RunSummary {
+            scene: "pegboard".into(),
+            sim_time_s: 12.5,
+            steps: 2500,
+            dt_s: 0.005,
+            substeps: 1,
+            wall_time_s: 0.75,
+            ms_per_sim_s: 60.0,
+            fell: true,
+            fall_reason: Some("the CoG dropped".into()),
+            max_tracking_error_rad: 0.03125,
+            max_torque_fraction: 0.5,
+            max_demand_fraction: 1.25,
+            saturated_s: 0.25,
+            max_cog_drift_m: 0.125,
+            final_grips: climb_sim::FinalGrips::new([
+                Some("H8".into()),
+                Some("H3".into()),
+                None,
+                Some("H29".into()),
+            ]),
+            events: 9,
+            replans: 1,
+        }
+    }
+
+    fn read_back(dir: &Path) -> (String, SummaryFile) {
+        let text = std::fs::read_to_string(dir.join(SUMMARY_FILE)).unwrap();
+        let back = serde_json::from_str(&text).unwrap();
+        (text, back)
+    }
+
+    #[test]
+    fn summary_json_reads_back_typed() {
+        let dir = std::env::temp_dir().join(format!("climb_summary_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (sim, climb) = (run_summary(), summary());
+        write_summary(&sim, &climb, &dir).unwrap();
+        let (text, back) = read_back(&dir);
+        assert_eq!(back, SummaryFile { sim, climb });
+        assert_eq!(output::pretty(&back).unwrap(), text);
+        assert!(text.contains("\"final_grips\": {\n    \"l_hand\": \"H8\",\n    \"r_foot\": \"H29\",\n    \"r_hand\": \"H3\"\n  },"), "{text}");
+
+        // A figure that is not finite is written `null` and read back NaN.
+        let mut sim = run_summary();
+        sim.max_tracking_error_rad = f64::NAN;
+        sim.ms_per_sim_s = f64::INFINITY;
+        write_summary(&sim, &summary(), &dir).unwrap();
+        let (text, back) = read_back(&dir);
+        assert!(text.contains("\"max_tracking_error_rad\": null,"), "{text}");
+        assert!(back.sim.max_tracking_error_rad.is_nan() && back.sim.ms_per_sim_s.is_nan());
+        assert_eq!(output::pretty(&back).unwrap(), text);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A `summary.json` as `climb run scenes/reach.toml` writes it.
+    const REACH_SUMMARY: &str = r#"{
+  "scene": "reach",
+  "sim_time_s": 6.0,
+  "steps": 1200,
+  "dt_s": 0.005,
+  "substeps": 1,
+  "wall_time_s": 0.133375311,
+  "ms_per_sim_s": 22.2292185,
+  "fell": false,
+  "max_tracking_error_rad": 0.01917402804088919,
+  "max_torque_fraction": 0.600830357411041,
+  "max_demand_fraction": 0.600830357411041,
+  "saturated_s": 0.0,
+  "max_cog_drift_m": 0.03298104331023312,
+  "final_grips": {
+    "l_foot": "H27",
+    "l_hand": "H8",
+    "r_foot": "H29",
+    "r_hand": "H18"
+  },
+  "events": 6,
+  "replans": 0,
+  "reached_top": false,
+  "route": [],
+  "holds_used": [
+    "H8",
+    "H13",
+    "H18",
+    "H27",
+    "H29"
+  ],
+  "limb_moves": 1,
+  "planned": false,
+  "holds_source": "scene",
+  "holds_seen": 34,
+  "top_row": [
+    "H2",
+    "H5",
+    "H9"
+  ],
+  "frames": [],
+  "timings": {
+    "holds_s": 0.0,
+    "planning_s": 0.0,
+    "simulation_s": 0.133470762,
+    "rendering_s": 5.8e-7,
+    "writing_s": 0.01323542,
+    "total_s": 0.151599736
+  }
+}
+"#;
+
+    #[test]
+    fn a_written_summary_json_reads_back_and_writes_the_same_bytes() {
+        let back: SummaryFile = serde_json::from_str(REACH_SUMMARY).unwrap();
+        assert_eq!(back.sim.final_grips.get(Limb::RHand).unwrap(), "H18");
+        assert_eq!(back.sim.final_grips.len(), 4);
+        assert_eq!(back.climb.holds_used.len(), 5);
+        assert_eq!(output::pretty(&back).unwrap(), REACH_SUMMARY);
     }
 }

@@ -16,18 +16,18 @@ pub mod mujoco;
 pub mod replay;
 pub mod servo;
 pub mod sim;
+pub mod summary;
 
 pub use error::SimError;
 
 pub use controller::{MotorCommand, ServoController};
 pub use model::{LimbFrame, SimModel, SimOptions};
-pub use replay::{
-    CancelFlag, HoldBreak, Replayer, RunOptions, RunRecord, RunSummary, Stop, cancelled, run,
-};
+pub use replay::{CancelFlag, HoldBreak, Replayer, RunOptions, RunRecord, Stop, cancelled, run};
 pub use servo::ServoParams;
 pub use sim::{
     GripState, LoggedStep, Sim, SimEvent, SimEventKind, SimState, StepProfile, hook_excess,
 };
+pub use summary::{FinalGrips, LimbKey, RunSummary};
 
 use climb_robot::ClimbingRobot;
 use climb_scene::World;

@@ -3,7 +3,6 @@
 //! and collect the samples, events and summary of the run as values. Writing them is the
 //! pipeline's job.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -13,6 +12,7 @@ use climb_scene::trajectory::{EventKind, Trajectory};
 use crate::error::SimError;
 use crate::model::SimModel;
 use crate::sim::{Sim, SimEvent, SimEventKind, SimState};
+use crate::summary::{FinalGrips, RunSummary};
 
 /// The limb's load ramp before a release and after a grip, s; one definition, in climb-scene,
 /// read by the planner too.
@@ -57,43 +57,6 @@ impl Default for RunOptions {
             cancel: None,
         }
     }
-}
-
-/// The summary of a run (the simulator's part of `summary.json`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct RunSummary {
-    pub scene: String,
-    pub sim_time_s: f64,
-    pub steps: u64,
-    pub dt_s: f64,
-    pub substeps: usize,
-    /// Wall time of the simulation, s.
-    pub wall_time_s: f64,
-    /// Wall time per simulated second, ms.
-    pub ms_per_sim_s: f64,
-    pub fell: bool,
-    /// Why the run ended early, if it did.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fall_reason: Option<String>,
-    /// Largest |setpoint − position| over all joints and samples, rad.
-    pub max_tracking_error_rad: f64,
-    /// Largest share of a servo's torque–speed line it used: |applied torque| / available
-    /// torque at the joint's speed (see `SimState::torque_fraction`); ≤ 1 by construction,
-    /// 1 when a servo saturated.
-    pub max_torque_fraction: f64,
-    /// Largest |commanded torque| / available torque, before the clamp
-    /// (`SimState::demand_fraction`): above 1 the PD law asked for more than the motor had.
-    pub max_demand_fraction: f64,
-    /// Simulated time during which at least one servo was saturated (demand above 1), s.
-    pub saturated_s: f64,
-    /// Largest CoG distance from its start, m.
-    pub max_cog_drift_m: f64,
-    /// Grips holding at the end, limb → hold.
-    pub final_grips: BTreeMap<String, String>,
-    pub events: usize,
-    /// Re-plans from the simulated state that were replayed ([`Replayer::replan`]; 0 in an
-    /// open-loop run). A `replan` event that says "no re-plan" is not counted.
-    pub replans: usize,
 }
 
 /// Everything a run produced, as values.
@@ -578,11 +541,7 @@ impl Replayer {
             max_demand_fraction: self.max_demand,
             saturated_s: self.saturated_steps as f64 * self.model.dt_s,
             max_cog_drift_m: self.max_drift,
-            final_grips: Limb::ALL
-                .iter()
-                .zip(&end.grips)
-                .filter_map(|(l, g)| g.hold.clone().map(|h| (l.name().to_string(), h)))
-                .collect(),
+            final_grips: FinalGrips::new(end.grips.each_ref().map(|g| g.hold.clone())),
             events: self.events.len(),
             replans: self.replans,
         };

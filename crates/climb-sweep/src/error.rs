@@ -90,6 +90,12 @@ pub enum FolderError {
     /// `merge` without folders.
     #[error("nothing to merge: give shard folders")]
     NothingToMerge,
+    /// A run's `summary.json` that does not parse as a climb's summary.
+    #[error("`{}`: not a run summary: {error}", path.display())]
+    NotASummary {
+        path: PathBuf,
+        error: serde_json::Error,
+    },
     /// A file that the pipeline's writer refused otherwise than by an I/O error.
     #[error("{0}")]
     Write(Box<climb_pipeline::PipelineError>),

@@ -209,8 +209,22 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-/// The row of a finished run, from its folder; `None` when the run has not finished.
-pub fn read_row(sweep: &Sweep, out_dir: &Path, index: u64) -> Option<Row> {
+/// A finished run's `summary.json`, typed; `None` when the folder has none.
+fn read_summary(dir: &Path) -> Result<Option<climb_pipeline::SummaryFile>, SweepError> {
+    let path = dir.join(climb_pipeline::SUMMARY_FILE);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(SweepError::Read { path, source }),
+    };
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|error| FolderError::NotASummary { path, error }.into())
+}
+
+/// The row of a finished run, from its folder; `None` when the run has not finished. A
+/// `summary.json` that is not a climb's is an error.
+pub fn read_row(sweep: &Sweep, out_dir: &Path, index: u64) -> Result<Option<Row>, SweepError> {
     let dir = run_dir(out_dir, index);
     let (_, draw) = point::point_and_draw(sweep, index);
     let mut row = Row {
@@ -225,41 +239,40 @@ pub fn read_row(sweep: &Sweep, out_dir: &Path, index: u64) -> Option<Row> {
         wall_time_s: 0.0,
         failure: String::new(),
     };
-    if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
-        let Ok(s) = serde_json::from_str::<serde_json::Value>(&text) else {
-            return None;
-        };
-        let f = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(0.0);
-        let b = |k: &str| s.get(k).and_then(|v| v.as_bool()).unwrap_or(false);
-        row.reached_top = b("reached_top");
-        row.fell = b("fell");
-        row.limb_moves = s.get("limb_moves").and_then(|v| v.as_u64()).unwrap_or(0);
-        row.max_torque_fraction = f("max_torque_fraction");
-        row.sim_time_s = f("sim_time_s");
-        row.wall_time_s = s
-            .get("timings")
-            .and_then(|t| t.get("total_s"))
-            .and_then(|v| v.as_f64())
-            .unwrap_or(0.0);
+    if let Some(s) = read_summary(&dir)? {
+        row.reached_top = s.climb.reached_top;
+        row.fell = s.sim.fell;
+        row.limb_moves = s.climb.limb_moves as u64;
+        row.max_torque_fraction = s.sim.max_torque_fraction;
+        row.sim_time_s = s.sim.sim_time_s;
+        row.wall_time_s = s.climb.timings.total_s;
         row.failure = if row.fell {
-            format!(
-                "fell: {}",
-                s.get("fall_reason")
-                    .and_then(|v| v.as_str())
-                    .unwrap_or("fall")
-            )
-        } else if b("planned") && !row.reached_top {
+            format!("fell: {}", s.sim.fall_reason.as_deref().unwrap_or("fall"))
+        } else if s.climb.planned && !row.reached_top {
             "did not reach the top row".into()
         } else {
             String::new()
         };
-        return Some(row);
+        return Ok(Some(row));
     }
-    let text = std::fs::read_to_string(dir.join(FAILURE)).ok()?;
-    let f: FailureFile = serde_json::from_str(&text).ok()?;
+    let Ok(text) = std::fs::read_to_string(dir.join(FAILURE)) else {
+        return Ok(None);
+    };
+    let Ok(f) = serde_json::from_str::<FailureFile>(&text) else {
+        return Ok(None);
+    };
     row.failure = f.failure;
     row.wall_time_s = f.wall_time_s;
-    Some(row)
+    Ok(Some(row))
+}
+
+/// The rows of the finished runs among `indices`, in their order.
+fn finished_rows(sweep: &Sweep, out_dir: &Path, indices: &[u64]) -> Result<Vec<Row>, SweepError> {
+    let mut rows = Vec::new();
+    for &i in indices {
+        rows.extend(read_row(sweep, out_dir, i)?);
+    }
+    Ok(rows)
 }
 
 /// The indices of a slice of the sweep.
@@ -301,11 +314,12 @@ pub fn run_sweep(
     write_atomic(&manifest_path, json.as_bytes())?;
 
     let all = slice(sweep, options.shard);
-    let pending: Vec<u64> = all
-        .iter()
-        .copied()
-        .filter(|&i| read_row(sweep, out, i).is_none())
-        .collect();
+    let mut pending = Vec::new();
+    for &i in &all {
+        if read_row(sweep, out, i)?.is_none() {
+            pending.push(i);
+        }
+    }
     let total = all.len() as u64;
     let skipped = total - pending.len() as u64;
     let limit = options
@@ -343,10 +357,7 @@ pub fn run_sweep(
     {
         return Err(e);
     }
-    let rows: Vec<Row> = all
-        .iter()
-        .filter_map(|&i| read_row(sweep, out, i))
-        .collect();
+    let rows = finished_rows(sweep, out, &all)?;
     write_atomic(&out.join(TABLE), csv(sweep, &rows).as_bytes())?;
     Ok(Outcome {
         rows,
@@ -371,10 +382,7 @@ pub fn read_manifest(dir: &Path) -> Result<(Sweep, Option<Shard>), SweepError> {
 /// Every finished run in a results folder, in index order.
 pub fn read_rows(dir: &Path) -> Result<(Sweep, Vec<Row>), SweepError> {
     let (sweep, shard) = read_manifest(dir)?;
-    let rows = slice(&sweep, shard)
-        .into_iter()
-        .filter_map(|i| read_row(&sweep, dir, i))
-        .collect();
+    let rows = finished_rows(&sweep, dir, &slice(&sweep, shard))?;
     Ok((sweep, rows))
 }
 
@@ -413,7 +421,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged, SweepError> {
         }
         let (_, shard) = read_manifest(d)?;
         for i in slice(&sweep, shard) {
-            if read_row(&sweep, d, i).is_none() || read_row(&sweep, out, i).is_some() {
+            if read_row(&sweep, d, i)?.is_none() || read_row(&sweep, out, i)?.is_some() {
                 continue;
             }
             let to = run_dir(out, i);
@@ -436,7 +444,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged, SweepError> {
     let mut rows = Vec::new();
     let mut missing = Vec::new();
     for i in 0..sweep.runs() {
-        match read_row(&sweep, out, i) {
+        match read_row(&sweep, out, i)? {
             Some(r) => rows.push(r),
             None => missing.push(i),
         }

@@ -286,6 +286,12 @@ fn failing_runs_are_rows() {
     let other = Sweep::from_file(&p2).unwrap();
     let e = climb_sweep::run_sweep(&other, &options(&out, 1, None, None), &|_, _| {}).unwrap_err();
     assert!(e.to_string().contains("another sweep"), "{e}");
+    // A run's `summary.json` that is not a climb's is an error naming it.
+    let bad = out.join("runs/0/summary.json");
+    std::fs::write(&bad, "{\"total\": 3}").unwrap();
+    let e = climb_sweep::read_rows(&out).unwrap_err().to_string();
+    let want = format!("`{}`: not a run summary: missing field", bad.display());
+    assert!(e.starts_with(&want), "{e}");
 }
 
 #[test]
