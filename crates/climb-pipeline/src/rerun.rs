@@ -606,6 +606,20 @@ struct StanceView {
     text: String,
 }
 
+impl StanceView {
+    /// The stance reached at `t_s` on `holds` (limb name, hold); `text` makes its description
+    /// from the holds' ([`describe`]).
+    fn new<'a>(
+        t_s: f64,
+        holds: impl Iterator<Item = (&'a str, &'a String)>,
+        text: impl FnOnce(&str) -> String,
+    ) -> StanceView {
+        let holds: Vec<(String, String)> = holds.map(|(l, h)| (l.to_string(), h.clone())).collect();
+        let text = text(&describe(&holds));
+        StanceView { t_s, holds, text }
+    }
+}
+
 fn stances(plan: &Plan) -> Vec<StanceView> {
     if let Some(c) = plan.contact.as_ref().filter(|c| !c.stances.is_empty()) {
         return c
@@ -613,20 +627,13 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
             .iter()
             .enumerate()
             .map(|(k, s)| {
-                let holds: Vec<(String, String)> = s
-                    .holds
-                    .iter()
-                    .map(|(l, h)| (l.clone(), h.clone()))
-                    .collect();
-                StanceView {
-                    t_s: s.t_s,
-                    text: format!(
-                        "stance {k}: {} (static torque ratio {:.2})",
-                        describe(&holds),
+                let holds = s.holds.iter().map(|(l, h)| (l.as_str(), h));
+                StanceView::new(s.t_s, holds, |holds| {
+                    format!(
+                        "stance {k}: {holds} (static torque ratio {:.2})",
                         s.torque_ratio
-                    ),
-                    holds,
-                }
+                    )
+                })
             })
             .collect();
     }
@@ -634,11 +641,6 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
         .iter()
         .enumerate()
         .map(|(k, s)| {
-            let holds: Vec<(String, String)> = s
-                .holds
-                .iter()
-                .map(|(l, h)| (l.name().to_string(), h.clone()))
-                .collect();
             let phase = serde_json::to_value(s.phase)
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_string))
@@ -646,15 +648,13 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
             let free = s
                 .free_limb
                 .map_or(String::new(), |l| format!(", {} free", l.name()));
-            StanceView {
-                t_s: s.t_s,
-                text: format!(
-                    "stance {k} ({phase}, {} contacts{free}): {}",
-                    s.contacts,
-                    describe(&holds)
-                ),
-                holds,
-            }
+            let holds = s.holds.iter().map(|(l, h)| (l.name(), h));
+            StanceView::new(s.t_s, holds, |holds| {
+                format!(
+                    "stance {k} ({phase}, {} contacts{free}): {holds}",
+                    s.contacts
+                )
+            })
         })
         .collect()
 }

@@ -303,6 +303,14 @@ pub fn fit_camera(width_mm: f64, height_mm: f64, bottom_mm: f64) -> Camera {
     }
 }
 
+/// The generators' names, as errors (and `climb wall`) call them.
+mod generator {
+    pub const PEGBOARD_PERTURBED: &str = "pegboard-perturbed";
+    pub const RANDOM: &str = "random";
+    pub const LADDER: &str = "ladder";
+    pub const FROM_HOLDS: &str = "from-holds";
+}
+
 /// Check the generated scene by the file's own rules (writing and reading it back).
 fn validated(scene: Scene) -> Result<Scene, WallError> {
     let text = to_toml(&scene)?;
@@ -325,11 +333,10 @@ pub fn perturbed_pegboard(
     seed: u64,
     urdf: &Path,
 ) -> Result<Scene, WallError> {
-    const G: &str = "pegboard-perturbed";
-    in_range(G, "p", p_move, 0.0, 1.0)?;
+    in_range(generator::PEGBOARD_PERTURBED, "p", p_move, 0.0, 1.0)?;
     if !(1..=10).contains(&max_holes) {
         return Err(WallError::Argument {
-            generator: G,
+            generator: generator::PEGBOARD_PERTURBED,
             argument: "max_holes",
             value: max_holes.to_string(),
             message: "must be from 1 to 10 grid holes".into(),
@@ -338,7 +345,7 @@ pub fn perturbed_pegboard(
     let w = &base.wall;
     if w.hole_offset_mm != [0.0, 0.0] {
         return Err(WallError::Argument {
-            generator: G,
+            generator: generator::PEGBOARD_PERTURBED,
             argument: "base.wall.hole_offset_mm",
             value: format!("{:?}", w.hole_offset_mm),
             message: "the generators use a hole grid with offset 0".into(),
@@ -452,19 +459,29 @@ fn top_and_bottom_rows(grid: &Grid) -> (i64, i64) {
 /// 480 mm on a 910 mm board), the band and the positions are drawn again, up to 64 times, so
 /// dense requests get the wider bands of their range.
 pub fn random_wall(spec: &RandomWall, seed: u64, urdf: &Path) -> Result<Scene, WallError> {
-    const G: &str = "random";
-    let grid = check_board(G, spec.width_mm, spec.height_mm, spec.pitch_mm)?;
-    in_range(G, "min_spacing_mm", spec.min_spacing_mm, 0.0, 500.0)?;
+    let grid = check_board(
+        generator::RANDOM,
+        spec.width_mm,
+        spec.height_mm,
+        spec.pitch_mm,
+    )?;
+    in_range(
+        generator::RANDOM,
+        "min_spacing_mm",
+        spec.min_spacing_mm,
+        0.0,
+        500.0,
+    )?;
     let usable_mm = spec.width_mm - 2.0 * EDGE_MARGIN_HOLES * spec.pitch_mm;
     in_range(
-        G,
+        generator::RANDOM,
         "band_mm (lower)",
         spec.band_mm[0],
         2.0 * spec.pitch_mm,
         usable_mm,
     )?;
     in_range(
-        G,
+        generator::RANDOM,
         "band_mm (upper)",
         spec.band_mm[1],
         spec.band_mm[0],
@@ -477,7 +494,7 @@ pub fn random_wall(spec: &RandomWall, seed: u64, urdf: &Path) -> Result<Scene, W
         HoldCount::Range { min, max } => {
             if min < 4 || max < min || max > 10_000 {
                 return Err(WallError::Argument {
-                    generator: G,
+                    generator: generator::RANDOM,
                     argument: "holds",
                     value: format!("{min}..{max}"),
                     message: "must be a range min..max with 4 ≤ min ≤ max ≤ 10000".into(),
@@ -486,7 +503,7 @@ pub fn random_wall(spec: &RandomWall, seed: u64, urdf: &Path) -> Result<Scene, W
             Some(rng.range_inclusive(min as u64, max as u64) as usize)
         }
         HoldCount::PerSquareMetre(d) => {
-            in_range(G, "density_per_m2", d, 1.0, 10_000.0)?;
+            in_range(generator::RANDOM, "density_per_m2", d, 1.0, 10_000.0)?;
             None
         }
     };
@@ -504,7 +521,7 @@ pub fn random_wall(spec: &RandomWall, seed: u64, urdf: &Path) -> Result<Scene, W
     }
     let (short, n, band_mm) = last.unwrap_or((0, 0, 0.0));
     Err(WallError::Infeasible {
-        generator: G,
+        generator: generator::RANDOM,
         message: format!(
             "only {short} of {n} holds fit at least {} mm apart in a band {band_mm:.0} mm wide \
              ({RANDOM_TRIES} draws, seed {seed}); ask for fewer holds, a wider band or a smaller spacing",
@@ -526,7 +543,6 @@ fn place_random(
     n: usize,
     rng: &mut SplitMix64,
 ) -> Result<Result<Vec<(i64, i64)>, usize>, WallError> {
-    const G: &str = "random";
     let centre_mm = spec.width_mm / 2.0;
     let (x_lo, x_hi) = (centre_mm - band_mm / 2.0, centre_mm + band_mm / 2.0);
     // The pairs at the top and the bottom: holes either side of the centre line, the spacing apart.
@@ -547,7 +563,7 @@ fn place_random(
     };
     if !placed.iter().all(|&h| in_band(h.0) && grid.on_board(h)) {
         return Err(WallError::Infeasible {
-            generator: G,
+            generator: generator::RANDOM,
             message: format!(
                 "a pair of holds {} mm apart does not fit in a band {band_mm:.0} mm wide \
                  (widen the band or lower the spacing)",
@@ -611,14 +627,24 @@ pub fn ladder(
     seed: u64,
     urdf: &Path,
 ) -> Result<Scene, WallError> {
-    const G: &str = "ladder";
-    let grid = check_board(G, LADDER_WIDTH_MM, height_mm, DEFAULT_PITCH_MM)?;
+    let grid = check_board(
+        generator::LADDER,
+        LADDER_WIDTH_MM,
+        height_mm,
+        DEFAULT_PITCH_MM,
+    )?;
     let p = DEFAULT_PITCH_MM;
-    in_range(G, "row_spacing_mm", row_spacing_mm, p, 10.0 * p)?;
+    in_range(
+        generator::LADDER,
+        "row_spacing_mm",
+        row_spacing_mm,
+        p,
+        10.0 * p,
+    )?;
     let row_holes = (row_spacing_mm / p).round();
     if (row_holes * p - row_spacing_mm).abs() > GRID_EPS_MM {
         return Err(WallError::Argument {
-            generator: G,
+            generator: generator::LADDER,
             argument: "row_spacing_mm",
             value: row_spacing_mm.to_string(),
             message: format!("must be a whole number of {p} mm grid holes"),
@@ -668,11 +694,10 @@ pub fn from_holds(
     holds: &[HoldSpec],
     urdf: &Path,
 ) -> Result<Scene, WallError> {
-    const G: &str = "from-holds";
-    let grid = check_board(G, width_mm, height_mm, pitch_mm)?;
+    let grid = check_board(generator::FROM_HOLDS, width_mm, height_mm, pitch_mm)?;
     if holds.is_empty() {
         return Err(WallError::Argument {
-            generator: G,
+            generator: generator::FROM_HOLDS,
             argument: "holds",
             value: "[]".into(),
             message: "the hold list is empty".into(),
@@ -690,7 +715,7 @@ pub fn from_holds(
             ok_finite && (0.0..=width_mm).contains(&h.x_mm) && (0.0..=height_mm).contains(&h.y_mm);
         if !on_board {
             return Err(WallError::Argument {
-                generator: G,
+                generator: generator::FROM_HOLDS,
                 argument: "holds",
                 value: format!("{name} at ({}, {}) mm", h.x_mm, h.y_mm),
                 message: format!("the hold must lie on the {width_mm} × {height_mm} mm board"),
@@ -698,7 +723,7 @@ pub fn from_holds(
         }
         if (x_mm - h.x_mm).abs() > tolerance_mm || (y_mm - h.y_mm).abs() > tolerance_mm {
             return Err(WallError::Argument {
-                generator: G,
+                generator: generator::FROM_HOLDS,
                 argument: "holds",
                 value: format!("{name} at ({}, {}) mm", h.x_mm, h.y_mm),
                 message: format!(
@@ -708,7 +733,7 @@ pub fn from_holds(
         }
         if !seen.insert(hole) {
             return Err(WallError::Argument {
-                generator: G,
+                generator: generator::FROM_HOLDS,
                 argument: "holds",
                 value: format!("{name} at ({}, {}) mm", h.x_mm, h.y_mm),
                 message: "another hold already sits in this hole".into(),

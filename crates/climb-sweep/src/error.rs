@@ -17,14 +17,11 @@ pub enum SweepError {
         #[source]
         source: std::io::Error,
     },
-    /// A syntax error, an unknown key, or a value of the wrong type in a sweep file.
-    #[error("{}:{line}:{column}: {message}", path.display())]
-    Syntax {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    /// A syntax error, an unknown key, or a value of the wrong type in a sweep file: a
+    /// [`SceneError::Syntax`](climb_scene::SceneError::Syntax) naming the sweep file (the
+    /// scene crate's, so both files' syntax errors read alike).
+    #[error(transparent)]
+    Syntax(climb_scene::SceneError),
     /// A well-formed sweep file with a value that makes no sense; `key` is its dotted path.
     #[error("{}:{line}:{column}: `{key}` = {value}: {message}", path.display())]
     Invalid {

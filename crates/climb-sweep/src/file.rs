@@ -150,12 +150,12 @@ impl Sweep {
     pub fn from_str_at(text: &str, path: &Path) -> Result<Sweep, SweepError> {
         let raw: RawSweep = toml::from_str(text).map_err(|e| {
             let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-            SweepError::Syntax {
+            SweepError::Syntax(climb_scene::SceneError::Syntax {
                 path: path.to_path_buf(),
                 line,
                 column,
                 message: e.message().trim().to_string(),
-            }
+            })
         })?;
         let r = Reader { text, path };
         let (base, scene_value) = r.base_scene(&raw.base_scene)?;

@@ -45,6 +45,17 @@ struct Output {
     urdf: Option<PathBuf>,
 }
 
+/// The board's width and hole grid of the kinds that take a board size (after its height).
+#[derive(clap::Args)]
+struct Board {
+    /// Board width, mm.
+    #[arg(long, default_value_t = 910.0)]
+    width_mm: f64,
+    /// Hole grid pitch, mm.
+    #[arg(long, default_value_t = walls::DEFAULT_PITCH_MM)]
+    pitch_mm: f64,
+}
+
 #[derive(clap::Args)]
 struct Perturbed {
     /// The pegboard to perturb (its board, servos, simulation, planning and outputs are kept:
@@ -81,12 +92,8 @@ struct Random {
     /// Board height, mm.
     #[arg(long, default_value_t = 910.0)]
     height_mm: f64,
-    /// Board width, mm.
-    #[arg(long, default_value_t = 910.0)]
-    width_mm: f64,
-    /// Hole grid pitch, mm.
-    #[arg(long, default_value_t = walls::DEFAULT_PITCH_MM)]
-    pitch_mm: f64,
+    #[command(flatten)]
+    board: Board,
     /// Seed of the generator.
     #[arg(long)]
     seed: u64,
@@ -117,12 +124,8 @@ struct FromHolds {
     /// Board height, mm.
     #[arg(long)]
     height_mm: f64,
-    /// Board width, mm.
-    #[arg(long, default_value_t = 910.0)]
-    width_mm: f64,
-    /// Hole grid pitch, mm.
-    #[arg(long, default_value_t = walls::DEFAULT_PITCH_MM)]
-    pitch_mm: f64,
+    #[command(flatten)]
+    board: Board,
     /// TOML file of `[[wall.holds]]` (or `[[holds]]`) entries with `x_mm`, `y_mm` and an optional `id`.
     #[arg(long)]
     holds_file: PathBuf,
@@ -176,9 +179,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             };
             let (lo, hi) = parse_range::<f64>("--band-mm", &a.band_mm)?;
             let spec = RandomWall {
-                width_mm: a.width_mm,
+                width_mm: a.board.width_mm,
                 height_mm: a.height_mm,
-                pitch_mm: a.pitch_mm,
+                pitch_mm: a.board.pitch_mm,
                 holds,
                 min_spacing_mm: a.min_spacing_mm,
                 band_mm: [lo, hi],
@@ -200,8 +203,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             let mut holds = file.holds;
             holds.extend(file.wall.map(|w| w.holds).unwrap_or_default());
             let urdf = default_urdf(&a.output)?;
-            let s = walls::from_holds(a.height_mm, a.width_mm, a.pitch_mm, &holds, &urdf)
-                .with_context(|| format!("holds of `{}`", a.holds_file.display()))?;
+            let s = walls::from_holds(
+                a.height_mm,
+                a.board.width_mm,
+                a.board.pitch_mm,
+                &holds,
+                &urdf,
+            )
+            .with_context(|| format!("holds of `{}`", a.holds_file.display()))?;
             (s, a.output, "from-holds".to_string())
         }
     };
