@@ -17,14 +17,11 @@ pub enum SweepError {
         #[source]
         source: std::io::Error,
     },
-    /// A syntax error, an unknown key, or a value of the wrong type in a sweep file.
-    #[error("{}:{line}:{column}: {message}", path.display())]
-    Syntax {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    /// A syntax error, an unknown key, or a value of the wrong type in a sweep file: a
+    /// [`SceneError::Syntax`](climb_scene::SceneError::Syntax) naming the sweep file (the
+    /// scene crate's, so both files' syntax errors read alike).
+    #[error(transparent)]
+    Syntax(climb_scene::SceneError),
     /// A well-formed sweep file with a value that makes no sense; `key` is its dotted path.
     #[error("{}:{line}:{column}: `{key}` = {value}: {message}", path.display())]
     Invalid {
@@ -90,6 +87,12 @@ pub enum FolderError {
     /// `merge` without folders.
     #[error("nothing to merge: give shard folders")]
     NothingToMerge,
+    /// A run's `summary.json` that does not parse as a climb's summary.
+    #[error("`{}`: not a run summary: {error}", path.display())]
+    NotASummary {
+        path: PathBuf,
+        error: serde_json::Error,
+    },
     /// A file that the pipeline's writer refused otherwise than by an I/O error.
     #[error("{0}")]
     Write(Box<climb_pipeline::PipelineError>),
