@@ -117,18 +117,18 @@ fn pegboard_plan_climbs_bottom_to_top_with_a_replayable_trajectory() {
     }
     // Grip events name limbs and holds; every release is followed by a grip of that limb.
     let holds: Vec<String> = scene.holds().into_iter().map(|h| h.id).collect();
-    let mut released: Option<String> = None;
+    let mut released: Option<climb_robot::Limb> = None;
     for e in &t.events {
         match e.kind {
             EventKind::Grip => {
-                assert!(holds.contains(e.hold.as_ref().unwrap()));
+                assert!(holds.iter().any(|h| h == e.hold.as_ref().unwrap().as_str()));
                 if let Some(l) = released.take() {
                     assert_eq!(l, e.limb);
                 }
             }
             EventKind::Release => {
                 assert!(released.is_none(), "two limbs free at t = {}", e.t_s);
-                released = Some(e.limb.clone());
+                released = Some(e.limb);
             }
         }
     }
@@ -137,10 +137,10 @@ fn pegboard_plan_climbs_bottom_to_top_with_a_replayable_trajectory() {
         .events
         .iter()
         .rev()
-        .find(|e| e.kind == EventKind::Grip && e.limb == "r_hand")
+        .find(|e| e.kind == EventKind::Grip && e.limb == climb_robot::Limb::RHand)
         .unwrap();
     assert_eq!(
-        last_rh.hold.as_deref(),
+        last_rh.hold.as_ref().map(|h| h.as_str()),
         Some(route.last().unwrap().as_str())
     );
 

@@ -161,12 +161,13 @@ fn replay_logged(
         trace_rate_hz: world.outputs.trace_rate_hz,
         cancel: None,
     };
+    let trajectory = climb_scene::trajectory::Resolved::in_model_order(plan.trajectory.clone());
     let t0 = std::time::Instant::now();
     let cpu0 = cpu_time_s();
     let mut replayer = Replayer::new(
         &model,
         &plan.start,
-        Some(&plan.trajectory),
+        Some(&trajectory),
         &run_options,
         &world.name,
     )

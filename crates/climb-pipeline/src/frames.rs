@@ -116,6 +116,9 @@ pub fn scene_run_to(
     let sim_model = SimModel::new(world, robot, Default::default())?.shared();
     let start = climb_robot::solve_start(robot, &world.start_request(robot.model())?)
         .map_err(|e| SceneError::robot(&world.scene_path, e))?;
+    let trajectory = trajectory
+        .map(|t| t.resolve(robot.model(), &world.holds))
+        .transpose()?;
     let options = climb_sim::RunOptions {
         duration_s: Some(t_s),
         default_duration_s: world.sim.duration_s,
@@ -125,7 +128,7 @@ pub fn scene_run_to(
     let run = climb_sim::run(
         &sim_model,
         &start,
-        trajectory,
+        trajectory.as_ref(),
         &options,
         &world.name,
         &mut |_, _| {},

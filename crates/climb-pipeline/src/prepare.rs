@@ -4,7 +4,7 @@
 use crate::{ClimbOptions, PipelineError, Timings};
 use climb_plan::{NoPlan, Plan};
 use climb_robot::{ClimbingRobot, RobotState};
-use climb_scene::trajectory::Trajectory;
+use climb_scene::trajectory::{Resolved, Trajectory};
 use climb_scene::{HoldsSource, SceneError, World, WorldHold};
 use std::time::Instant;
 
@@ -68,7 +68,8 @@ pub fn kinect_holds(world: &World) -> Result<Vec<WorldHold>, PipelineError> {
 /// What a run simulates: where it starts, what it replays, and the plan behind it.
 pub struct Prepared {
     pub start: RobotState,
-    pub trajectory: Option<Trajectory>,
+    /// What the simulator replays, resolved against the robot and the wall.
+    pub trajectory: Option<Resolved>,
     pub plan: Option<Plan>,
     /// Where the planner's holds came from, and how many it saw.
     pub holds_source: HoldsSource,
@@ -97,7 +98,9 @@ pub fn prepare(
         return Ok(Ok(Prepared {
             start: climb_robot::solve_start(robot, &world.start_request(robot.model())?)
                 .map_err(|e| SceneError::robot(&world.scene_path, e))?,
-            trajectory: given,
+            trajectory: given
+                .map(|t| t.resolve(robot.model(), &world.holds))
+                .transpose()?,
             plan: None,
             holds_source: HoldsSource::Scene,
             holds_seen: world.holds.len(),
@@ -118,7 +121,7 @@ pub fn prepare(
     timings.planning_s = t.elapsed().as_secs_f64();
     Ok(plan.map(|p| Prepared {
         start: p.start.clone(),
-        trajectory: Some(p.trajectory.clone()),
+        trajectory: Some(Resolved::in_model_order(p.trajectory.clone())),
         holds_source: source,
         holds_seen: seen.holds.len(),
         plan: Some(p),

@@ -7,7 +7,7 @@ use climb_plan::contact::Hold;
 use climb_plan::replan::{ReplanStart, Replanned};
 use climb_robot::{ClimbingRobot, HoldId, Limb};
 use climb_scene::World;
-use climb_scene::trajectory::{Interpolation, Trajectory, Waypoint};
+use climb_scene::trajectory::{Interpolation, Resolved, Trajectory, Waypoint};
 use climb_sim::{HoldBreak, Replayer, RunRecord, SimEvent, SimEventKind, SimModel, Stop};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -159,7 +159,7 @@ impl Recovery<'_> {
         match r {
             Ok(r) => {
                 let event = replan_event(trigger, &reason, &start, &r, t.elapsed().as_secs_f64());
-                replayer.replan(event, &r.trajectory)?;
+                replayer.replan(event, &Resolved::in_model_order(r.trajectory))?;
                 self.replans.push(Replan {
                     t_s: start.t_s,
                     reason,
@@ -245,7 +245,7 @@ impl Recovery<'_> {
             hold: trigger.hold.clone(),
             detail: Some(format!("{reason}: no re-plan: {why}")),
         });
-        replayer.replace_trajectory(&Trajectory {
+        replayer.replace_trajectory(&Resolved::in_model_order(Trajectory {
             joints: self
                 .robot
                 .model()
@@ -257,7 +257,7 @@ impl Recovery<'_> {
             waypoints: vec![Waypoint { t_s: now, q_rad: q }],
             events: Vec::new(),
             source: None,
-        })?;
+        }))?;
         Ok(format!(
             "no re-plan from the simulated state at t = {now:.3} s after {reason}: {why}"
         ))

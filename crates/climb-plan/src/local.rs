@@ -68,7 +68,7 @@ const SEARCH_OFFSETS_MM: [[f64; 2]; 9] = [
     [0.0, -30.0],
 ];
 
-/// Hold indices of the four limbs in [`LIMBS`] order.
+/// Hold indices of the four limbs in [`Limb`](climb_robot::Limb) order.
 pub type Config = [usize; 4];
 
 /// Settings of the local planner.
@@ -266,7 +266,7 @@ fn bfs_groups(
 
 struct Solver<'a> {
     model: &'a Model,
-    /// The four limb chains (arms from the chest, legs from the pelvis) in [`LIMBS`] order,
+    /// The four limb chains (arms from the chest, legs from the pelvis) in [`Limb`](climb_robot::Limb) order,
     /// and each chain's root frame in the pelvis frame (the waist stays at 0).
     limbs: Vec<ik::Chain>,
     pelvis_from_root: Vec<Isometry3<f64>>,
@@ -732,8 +732,8 @@ impl Solver<'_> {
             .map(|l| Event {
                 t_s: 0.0,
                 kind: EventKind::Grip,
-                limb: Limb::ALL[l].name().into(),
-                hold: Some(holds[c0[l]].id.clone()),
+                limb: Limb::ALL[l],
+                hold: Some(holds[c0[l]].id.as_str().into()),
             })
             .collect();
         let mut records = Vec::new();
@@ -756,7 +756,7 @@ impl Solver<'_> {
                     events.push(Event {
                         t_s: t_release,
                         kind: EventKind::Release,
-                        limb: Limb::ALL[free.unwrap()].name().into(),
+                        limb: Limb::ALL[free.unwrap()],
                         hold: None,
                     });
                 }
@@ -770,8 +770,8 @@ impl Solver<'_> {
                     events.push(Event {
                         t_s: t,
                         kind: EventKind::Grip,
-                        limb: Limb::ALL[free.unwrap()].name().into(),
-                        hold: Some(holds[cfg[free.unwrap()]].id.clone()),
+                        limb: Limb::ALL[free.unwrap()],
+                        hold: Some(holds[cfg[free.unwrap()]].id.as_str().into()),
                     });
                 }
                 _ => {}

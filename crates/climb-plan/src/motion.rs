@@ -19,7 +19,7 @@
 use climb_model::ik::{self, StanceRequest, StanceTarget};
 use climb_model::nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use climb_model::{LinkId, Model};
-use climb_robot::{ClimbingRobot, HangRequest, Limb, RobotState};
+use climb_robot::{ClimbingRobot, HangRequest, HoldId, Limb, RobotState};
 use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
 use climb_scene::{SceneError, World};
 use std::collections::BTreeMap;
@@ -171,8 +171,8 @@ impl Builder<'_> {
         self.events.push(Event {
             t_s: round_us(t),
             kind,
-            limb: Limb::ALL[limb].name().to_string(),
-            hold,
+            limb: Limb::ALL[limb],
+            hold: hold.map(HoldId::from),
         });
     }
     /// One limb move of the whole-body motion, from configuration `from` to `to` (none when
@@ -502,10 +502,10 @@ fn consistent_paper(
         let mut hold = start_holds.get(&limb).cloned();
         for e in events
             .iter()
-            .filter(|e| e.limb == limb.name() && e.t_s <= t + 1e-9)
+            .filter(|e| e.limb == limb && e.t_s <= t + 1e-9)
         {
             hold = match e.kind {
-                EventKind::Grip => e.hold.clone(),
+                EventKind::Grip => e.hold.as_ref().map(HoldId::to_string),
                 EventKind::Release => None,
             };
         }

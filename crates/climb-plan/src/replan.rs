@@ -243,8 +243,8 @@ fn lead_in(
             events.push(Event {
                 t_s: round_us(t0 + lead.grip_t_s),
                 kind: EventKind::Grip,
-                limb: lead.limb.name().into(),
-                hold: Some(holds[s[lead.limb]].id.to_string()),
+                limb: lead.limb,
+                hold: Some(holds[s[lead.limb]].id.clone()),
             });
             regrip = Some((lead.limb, holds[s[lead.limb]].id.clone()));
         }

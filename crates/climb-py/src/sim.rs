@@ -578,6 +578,10 @@ pub fn simulate(
                 .py_err()?,
         };
         let (model, start) = model_and_start(&w, start.as_ref())?;
+        let traj = traj
+            .map(|t| t.resolve(model.model(), &w.holds))
+            .transpose()
+            .py_err()?;
         let options = climb_sim::RunOptions {
             duration_s,
             default_duration_s: w.sim.duration_s,

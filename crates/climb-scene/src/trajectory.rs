@@ -8,6 +8,7 @@
 //!               { "t_s": 4.0, "kind": "grip", "limb": "r_hand", "hold": "H20" } ] }
 //! ```
 
+use climb_robot::{HoldId, Limb};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -56,10 +57,10 @@ pub struct Waypoint {
 pub struct Event {
     pub t_s: f64,
     pub kind: EventKind,
-    pub limb: String,
+    pub limb: Limb,
     /// The hold to grip (for `grip`).
     #[serde(default)]
-    pub hold: Option<String>,
+    pub hold: Option<HoldId>,
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
@@ -83,6 +84,58 @@ pub struct Trajectory {
     /// The file the trajectory was read from, for messages (not a key of the file).
     #[serde(skip)]
     pub source: Option<std::path::PathBuf>,
+}
+
+/// A trajectory bound to a robot model: each joint as its index in the model's `q`, the
+/// events in time order (file order at equal times). What the simulator replays, as it is:
+/// [`Trajectory::resolve`] makes one from a file's trajectory (its joints and grip holds
+/// checked against the robot and the wall), [`Resolved::in_model_order`] from a planner's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    trajectory: Trajectory,
+    dofs: Vec<usize>,
+    events: Vec<Event>,
+}
+
+impl Resolved {
+    /// A trajectory whose joints are the model's movable joints in `q` order (what the
+    /// planners write): no lookup, nothing to check.
+    pub fn in_model_order(trajectory: Trajectory) -> Resolved {
+        let dofs = (0..trajectory.joints.len()).collect();
+        Resolved::with_dofs(trajectory, dofs)
+    }
+
+    fn with_dofs(trajectory: Trajectory, dofs: Vec<usize>) -> Resolved {
+        let mut events = trajectory.events.clone();
+        events.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        Resolved {
+            trajectory,
+            dofs,
+            events,
+        }
+    }
+
+    /// The trajectory as read or planned.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    /// The model's `q` index of each of the trajectory's joints.
+    pub fn dofs(&self) -> &[usize] {
+        &self.dofs
+    }
+
+    /// The grip and release events in time order.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+}
+
+impl std::ops::Deref for Resolved {
+    type Target = Trajectory;
+    fn deref(&self) -> &Trajectory {
+        &self.trajectory
+    }
 }
 
 /// An invalid value in the trajectory file `path`, at `at` where known.
@@ -337,7 +390,7 @@ impl Trajectory {
         Ok(())
     }
 
-    /// Each event at a time within the limit, of a known limb, a grip naming its hold.
+    /// Each event at a time within the limit, a grip naming its hold.
     fn validate_events(&self, path: &Path) -> Result<(), SceneError> {
         let end_max = limits::value(limits::TRAJECTORY_END_S);
         for (i, e) in self.events.iter().enumerate() {
@@ -361,10 +414,6 @@ impl Trajectory {
                 );
                 return bad("t_s", num(e.t_s), message);
             }
-            if !crate::LIMBS.contains(&e.limb.as_str()) {
-                let message = "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into();
-                return bad("limb", format!("{:?}", e.limb), message);
-            }
             if e.kind == EventKind::Grip && e.hold.is_none() {
                 return bad("hold", "none".into(), "a grip event names the hold".into());
             }
@@ -378,11 +427,11 @@ impl Trajectory {
         let events = &self.events;
         let mut order: Vec<usize> = (0..events.len()).collect();
         order.sort_by(|&a, &b| events[a].t_s.total_cmp(&events[b].t_s));
-        let mut state: std::collections::HashMap<&str, (EventKind, usize, Option<&str>)> =
+        let mut state: std::collections::BTreeMap<Limb, (EventKind, usize, Option<&HoldId>)> =
             Default::default();
         for &i in &order {
             let e = &events[i];
-            if let Some((kind, k, _)) = state.get(e.limb.as_str())
+            if let Some((kind, k, _)) = state.get(&e.limb)
                 && *kind == e.kind
             {
                 let what = match e.kind {
@@ -401,10 +450,10 @@ impl Trajectory {
                     ),
                 ));
             }
-            if e.kind == EventKind::Grip && e.limb.ends_with("_hand") {
-                let hold = e.hold.as_deref();
+            if e.kind == EventKind::Grip && e.limb.is_hand() {
+                let hold = e.hold.as_ref();
                 if let Some((limb, (_, k, _))) = state.iter().find(|(l, (kind, _, h))| {
-                    l.ends_with("_hand") && **l != e.limb && *kind == EventKind::Grip && *h == hold
+                    l.is_hand() && **l != e.limb && *kind == EventKind::Grip && *h == hold
                 }) {
                     return Err(invalid(
                         path,
@@ -413,7 +462,7 @@ impl Trajectory {
                         format!(
                             "grip {} on {} at {} s",
                             e.limb,
-                            hold.unwrap_or(""),
+                            hold.map_or("", HoldId::as_str),
                             num(e.t_s)
                         ),
                         format!(
@@ -423,7 +472,7 @@ impl Trajectory {
                     ));
                 }
             }
-            state.insert(e.limb.as_str(), (e.kind, i, e.hold.as_deref()));
+            state.insert(e.limb, (e.kind, i, e.hold.as_ref()));
         }
         Ok(())
     }
@@ -480,6 +529,50 @@ impl Trajectory {
             }
         }
         Ok(())
+    }
+
+    /// Bind the trajectory to `model` and the wall's `holds`: every joint a movable joint of
+    /// the model, every grip's hold on the wall. Errors name the trajectory's file (or "the
+    /// planned trajectory") and the key.
+    pub fn resolve(
+        &self,
+        model: &climb_model::Model,
+        holds: &crate::world::Holds,
+    ) -> Result<Resolved, SceneError> {
+        let path: std::path::PathBuf = self
+            .source
+            .clone()
+            .unwrap_or_else(|| "the planned trajectory".into());
+        let mut dofs = Vec::with_capacity(self.joints.len());
+        for (i, name) in self.joints.iter().enumerate() {
+            let d = model.dof_index(name).map_err(|_| {
+                invalid(
+                    &path,
+                    None,
+                    format!("joints[{i}]"),
+                    format!("{name:?}"),
+                    "the robot has no movable joint of this name".into(),
+                )
+            })?;
+            dofs.push(d);
+        }
+        for (i, e) in self.events.iter().enumerate() {
+            if e.kind == EventKind::Grip
+                && !e
+                    .hold
+                    .as_ref()
+                    .is_some_and(|h| holds.get(h.as_str()).is_some())
+            {
+                return Err(invalid(
+                    &path,
+                    None,
+                    format!("events[{i}].hold"),
+                    format!("{:?}", e.hold.as_ref().map_or("", HoldId::as_str)),
+                    "the wall has no hold of this id".into(),
+                ));
+            }
+        }
+        Ok(Resolved::with_dofs(self.clone(), dofs))
     }
 
     /// Interpolated joint positions at time `t` (held constant outside the waypoints).

@@ -48,7 +48,8 @@ pub fn run_world(
     run_world_from(world, robot, &start, trajectory, sim_options, duration_s)
 }
 
-/// [`run_world`] from a given start state (a plan's start, say) instead of the scene's.
+/// [`run_world`] from a given start state (a plan's start, say) instead of the scene's. The
+/// trajectory is resolved against the robot and the world's holds.
 pub fn run_world_from(
     world: &World,
     robot: &ClimbingRobot,
@@ -58,6 +59,9 @@ pub fn run_world_from(
     duration_s: Option<f64>,
 ) -> Result<RunRecord, SimError> {
     let model = SimModel::new(world, robot, sim_options)?.shared();
+    let trajectory = trajectory
+        .map(|t| t.resolve(robot.model(), &world.holds))
+        .transpose()?;
     let options = RunOptions {
         duration_s,
         default_duration_s: world.sim.duration_s,
@@ -67,7 +71,7 @@ pub fn run_world_from(
     run(
         &model,
         start,
-        trajectory,
+        trajectory.as_ref(),
         &options,
         &world.name,
         &mut |_, _| {},

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use climb_robot::{Limb, RobotState};
-use climb_scene::trajectory::{EventKind, Trajectory};
+use climb_scene::trajectory::{EventKind, Resolved};
 
 use crate::error::SimError;
 use crate::model::SimModel;
@@ -68,67 +68,6 @@ pub struct RunRecord {
     pub summary: RunSummary,
 }
 
-/// A trajectory mapped onto the model's `q` indices.
-struct Replay {
-    traj: Trajectory,
-    dofs: Vec<usize>,
-    /// Events in time order (stable for equal times), limbs parsed.
-    events: Vec<(f64, EventKind, Limb, Option<String>)>,
-}
-
-impl Replay {
-    fn new(m: &SimModel, traj: &Trajectory) -> Result<Replay, SimError> {
-        let model = m.model();
-        let path: std::path::PathBuf = traj
-            .source
-            .clone()
-            .unwrap_or_else(|| "the planned trajectory".into());
-        let mut dofs = Vec::with_capacity(traj.joints.len());
-        for (i, name) in traj.joints.iter().enumerate() {
-            let d = model.dof_index(name).map_err(|_| SimError::BadInput {
-                path: path.clone(),
-                key: format!("joints[{i}]"),
-                value: format!("{name:?}"),
-                message: "the robot has no movable joint of this name".into(),
-            })?;
-            dofs.push(d);
-        }
-        let mut events = Vec::with_capacity(traj.events.len());
-        for (i, e) in traj.events.iter().enumerate() {
-            let limb = Limb::from_name(&e.limb).ok_or_else(|| SimError::BadInput {
-                path: path.clone(),
-                key: format!("events[{i}].limb"),
-                value: format!("{:?}", e.limb),
-                message: "unknown limb (use l_hand, r_hand, l_foot or r_foot)".into(),
-            })?;
-            if e.kind == EventKind::Grip {
-                let known = e.hold.as_ref().is_some_and(|h| m.holds.contains_key(h));
-                if !known {
-                    return Err(SimError::BadInput {
-                        path: path.clone(),
-                        key: format!("events[{i}].hold"),
-                        value: format!("{:?}", e.hold.as_deref().unwrap_or("")),
-                        message: "the wall has no hold of this id".into(),
-                    });
-                }
-            }
-            events.push((e.t_s, e.kind, limb, e.hold.clone()));
-        }
-        events.sort_by(|a, b| a.0.total_cmp(&b.0));
-        Ok(Replay {
-            traj: traj.clone(),
-            dofs,
-            events,
-        })
-    }
-}
-
-/// Check a trajectory against a simulation model without simulating: its joints, limbs and
-/// grip holds must exist.
-pub fn check_trajectory(model: &SimModel, trajectory: &Trajectory) -> Result<(), SimError> {
-    Replay::new(model, trajectory).map(|_| ())
-}
-
 /// A hold that breaks off the wall at a time (a fault injected by the scene's
 /// `[[simulation.faults]]`): a grip on it breaks then, and it cannot be gripped afterwards.
 #[derive(Debug, Clone, PartialEq)]
@@ -159,7 +98,7 @@ pub enum Stop {
 pub struct Replayer {
     model: Arc<SimModel>,
     sim: Sim,
-    replay: Option<Replay>,
+    replay: Option<Resolved>,
     /// Targets of the joints a trajectory does not name: the start pose.
     q0: Vec<f64>,
     next_event: usize,
@@ -196,18 +135,18 @@ impl Replayer {
     pub fn new(
         model: &Arc<SimModel>,
         start: &RobotState,
-        trajectory: Option<&Trajectory>,
+        trajectory: Option<&Resolved>,
         options: &RunOptions,
         scene_name: &str,
     ) -> Result<Replayer, SimError> {
         let started = std::time::Instant::now();
-        let replay = trajectory.map(|t| Replay::new(model, t)).transpose()?;
+        let replay = trajectory.cloned();
         let mut sim = Sim::new(Arc::clone(model), start)?;
         let dt = sim.dt();
         let duration = options.duration_s.unwrap_or_else(|| {
             let end = replay
                 .as_ref()
-                .map(|r| r.traj.end_time() + SETTLE_AFTER_S)
+                .map(|r| r.end_time() + SETTLE_AFTER_S)
                 .unwrap_or(0.0);
             options.default_duration_s.max(end)
         });
@@ -309,7 +248,7 @@ impl Replayer {
 
     /// A re-plan: record its `replan` event (now) and replay its `trajectory` from now on
     /// ([`Replayer::replace_trajectory`]); the summary counts these.
-    pub fn replan(&mut self, event: SimEvent, trajectory: &Trajectory) -> Result<(), SimError> {
+    pub fn replan(&mut self, event: SimEvent, trajectory: &Resolved) -> Result<(), SimError> {
         self.replace_trajectory(trajectory)?;
         self.events.push(event);
         self.replans += 1;
@@ -320,10 +259,10 @@ impl Replayer {
     /// times (it should start at [`Replayer::time`] from the current pose), its events not
     /// yet due are executed at their times, and the run's end moves to its end plus
     /// [`SETTLE_AFTER_S`] (unless the run's duration was given).
-    pub fn replace_trajectory(&mut self, trajectory: &Trajectory) -> Result<(), SimError> {
-        let r = Replay::new(&self.model, trajectory)?;
+    pub fn replace_trajectory(&mut self, trajectory: &Resolved) -> Result<(), SimError> {
+        let r = trajectory.clone();
         if !self.fixed_duration {
-            let end = (r.traj.end_time() + SETTLE_AFTER_S).max(self.default_duration_s);
+            let end = (r.end_time() + SETTLE_AFTER_S).max(self.default_duration_s);
             self.duration = end;
             self.total_steps = (end / self.sim.dt()).round() as u64;
         }
@@ -432,18 +371,19 @@ impl Replayer {
         // the trapezoidal force).
         let mut q = self.q0.clone();
         let t_target = crate::sim::target_sample_time(t_next, dt, theta);
-        for (v, &d) in r.traj.sample(t_target).iter().zip(&r.dofs) {
+        for (v, &d) in r.sample(t_target).iter().zip(r.dofs()) {
             q[d] = *v;
         }
         sim.set_targets(&q)?;
         // Trajectory events due by now.
-        while self.next_event < r.events.len()
-            && r.events[self.next_event].0 <= sim.time() + 0.5 * dt
+        let events = r.events();
+        while self.next_event < events.len() && events[self.next_event].t_s <= sim.time() + 0.5 * dt
         {
-            let (_, kind, limb, hold) = &r.events[self.next_event];
+            let e = &events[self.next_event];
+            let (kind, limb) = (&e.kind, &e.limb);
             match kind {
                 EventKind::Grip => {
-                    let hold = hold.as_deref().unwrap_or_default();
+                    let hold = e.hold.as_ref().map_or("", |h| h.as_str());
                     if self.broken.iter().any(|b| b == hold) {
                         sim.record(SimEvent {
                             t_s: sim.time(),
@@ -470,11 +410,11 @@ impl Replayer {
             if let Some(tg) = self.grip_time[k] {
                 share = share.min(((sim.time() - tg) / LOAD_RAMP_S).clamp(0.0, 1.0));
             }
-            if let Some(e) = r.events[self.next_event..]
+            if let Some(e) = events[self.next_event..]
                 .iter()
-                .find(|e| e.1 == EventKind::Release && e.2 == l)
+                .find(|e| e.kind == EventKind::Release && e.limb == l)
             {
-                share = share.min(((e.0 - sim.time()) / LOAD_RAMP_S).clamp(0.0, 1.0));
+                share = share.min(((e.t_s - sim.time()) / LOAD_RAMP_S).clamp(0.0, 1.0));
             }
             sim.set_load_share(l, share);
         }
@@ -560,7 +500,7 @@ impl Replayer {
 pub fn run(
     model: &Arc<SimModel>,
     start: &RobotState,
-    trajectory: Option<&Trajectory>,
+    trajectory: Option<&Resolved>,
     options: &RunOptions,
     scene_name: &str,
     progress: &mut dyn FnMut(f64, f64),

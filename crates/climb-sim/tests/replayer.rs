@@ -4,13 +4,14 @@
 
 mod common;
 
-use climb_scene::trajectory::{Event, EventKind, Interpolation, Trajectory, Waypoint};
+use climb_scene::trajectory::{Event, EventKind, Interpolation, Resolved, Trajectory, Waypoint};
 use climb_sim::{HoldBreak, Replayer, SimEventKind, Stop};
 
 #[test]
 fn an_advance_to_the_end_is_run_bit_for_bit() {
     let (world, _robot, sim_model, start) = common::setup("scenes/reach.toml");
     let traj = Trajectory::from_file(&world.trajectory_path.clone().unwrap()).unwrap();
+    let traj = traj.resolve(sim_model.model(), &world.holds).unwrap();
     let options = climb_sim::RunOptions {
         duration_s: Some(4.0),
         ..Default::default()
@@ -75,12 +76,13 @@ fn a_hold_breaking_off_stops_the_advance_and_the_run_goes_on() {
         events: vec![Event {
             t_s: now + 0.5,
             kind: EventKind::Grip,
-            limb: "l_foot".into(),
+            limb: climb_robot::Limb::LFoot,
             hold: Some("H27".into()),
         }],
         source: None,
     };
-    r.replace_trajectory(&hold).unwrap();
+    r.replace_trajectory(&Resolved::in_model_order(hold))
+        .unwrap();
     let Stop::Trigger(m) = r.advance(true, &mut |_, _| {}).unwrap() else {
         panic!("the missed grip stops the advance")
     };

@@ -31,13 +31,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .collect();
     let names: Vec<&str> = joints.iter().map(|j| j.0).collect();
     scene.check_against_joints(&names)?;
-    let sim_model = climb_sim::SimModel::new(&world, &robot, Default::default())?.shared();
+    climb_sim::SimModel::new(&world, &robot, Default::default())?;
     climb_robot::solve_start(&robot, &world.start_request(model)?)
         .map_err(|e| SceneError::robot(&world.scene_path, e))?;
     if let Some(t) = &world.trajectory_path {
         let traj = climb_scene::trajectory::Trajectory::from_file(t)?;
         traj.check_against_model_at(t, &joints)?;
-        climb_sim::replay::check_trajectory(&sim_model, &traj)
+        traj.resolve(model, &world.holds)
             .with_context(|| format!("{}: simulation.trajectory", args.scene.display()))?;
     }
     let holds = scene.holds();

@@ -139,7 +139,7 @@ pub struct StartPose {
     pub start_holds: BTreeMap<Limb, HoldId>,
     /// Root position, m, and orientation as a unit quaternion (x, y, z, w).
     pub base_position_m: [f64; 3],
-    pub base_rotation_xyzw: [f64; 4],
+    pub base_quaternion_xyzw: [f64; 4],
     /// Joint angles in model order, rad, and by joint name in degrees (a scene's
     /// `robot.joints_deg`).
     pub q_rad: Vec<f64>,
@@ -149,7 +149,7 @@ pub struct StartPose {
 impl StartPose {
     /// Pose of the root link.
     pub fn world_from_root(&self) -> Isometry3<f64> {
-        let [x, y, z, w] = self.base_rotation_xyzw;
+        let [x, y, z, w] = self.base_quaternion_xyzw;
         Isometry3::from_parts(
             Translation3::from(self.base_position_m),
             UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z)),
@@ -242,14 +242,14 @@ pub(super) fn assemble(
         events.push(Event {
             t_s: ((t + m.release_t) * 1e6).round() / 1e6,
             kind: EventKind::Release,
-            limb: limb.name().into(),
+            limb,
             hold: None,
         });
         events.push(Event {
             t_s: ((t + m.grip_t) * 1e6).round() / 1e6,
             kind: EventKind::Grip,
-            limb: limb.name().into(),
-            hold: Some(holds[w[1][limb]].id.to_string()),
+            limb,
+            hold: Some(holds[w[1][limb]].id.clone()),
         });
         let mut tt = t;
         for s in &m.samples {
@@ -271,7 +271,7 @@ pub(super) fn assemble(
     let start = StartPose {
         start_holds: ids(&path[0]),
         base_position_m: p0.base.translation.vector.into(),
-        base_rotation_xyzw: [r.x, r.y, r.z, r.w],
+        base_quaternion_xyzw: [r.x, r.y, r.z, r.w],
         q_rad: p0.q.clone(),
         joints_deg: names
             .iter()
