@@ -611,10 +611,11 @@ impl StanceView {
     /// from the holds' ([`describe`]).
     fn new<'a>(
         t_s: f64,
-        holds: impl Iterator<Item = (&'a str, &'a String)>,
+        holds: impl Iterator<Item = (&'a str, &'a str)>,
         text: impl FnOnce(&str) -> String,
     ) -> StanceView {
-        let holds: Vec<(String, String)> = holds.map(|(l, h)| (l.to_string(), h.clone())).collect();
+        let holds: Vec<(String, String)> =
+            holds.map(|(l, h)| (l.to_string(), h.to_string())).collect();
         let text = text(&describe(&holds));
         StanceView { t_s, holds, text }
     }
@@ -627,7 +628,7 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
             .iter()
             .enumerate()
             .map(|(k, s)| {
-                let holds = s.holds.iter().map(|(l, h)| (l.as_str(), h));
+                let holds = s.holds.iter().map(|(l, h)| (l.name(), h.as_str()));
                 StanceView::new(s.t_s, holds, |holds| {
                     format!(
                         "stance {k}: {holds} (static torque ratio {:.2})",
@@ -648,7 +649,7 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
             let free = s
                 .free_limb
                 .map_or(String::new(), |l| format!(", {} free", l.name()));
-            let holds = s.holds.iter().map(|(l, h)| (l.name(), h));
+            let holds = s.holds.iter().map(|(l, h)| (l.name(), h.as_str()));
             StanceView::new(s.t_s, holds, |holds| {
                 format!(
                     "stance {k} ({phase}, {} contacts{free}): {holds}",

@@ -558,10 +558,9 @@ impl Trajectory {
         }
         for (i, e) in self.events.iter().enumerate() {
             if e.kind == EventKind::Grip
-                && !e
-                    .hold
+                && e.hold
                     .as_ref()
-                    .is_some_and(|h| holds.get(h.as_str()).is_some())
+                    .is_none_or(|h| holds.get(h.as_str()).is_none())
             {
                 return Err(invalid(
                     &path,
