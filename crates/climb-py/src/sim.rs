@@ -578,9 +578,12 @@ pub fn simulate(
                 .py_err()?,
         };
         let (model, start) = model_and_start(&w, start.as_ref())?;
+        // A trajectory that does not fit the robot or the wall is the simulation's error
+        // (`SimError`), as for `climb run`.
         let traj = traj
             .map(|t| t.resolve(model.model(), &w.holds))
             .transpose()
+            .map_err(climb_sim::SimError::from)
             .py_err()?;
         let options = climb_sim::RunOptions {
             duration_s,
