@@ -29,6 +29,9 @@ pub const DT_MIN_S: (&str, f64) = ("dt_min_s", 1.0e-5);
 pub const DURATION_S: (&str, f64) = ("duration_s", 3600.0);
 /// Most snapshot frames (explicit times plus periodic ones); each is a render.
 pub const SNAPSHOTS: (&str, f64) = ("snapshots", 1000.0);
+/// Most pixels a run's video renders, camera pixels × frames (the pegboard climb's: 640 × 480
+/// × 2,465 frames = 7.6e8, 37 s of rendering here; the limit is about 8 minutes of it).
+pub const VIDEO_PIXELS: (&str, f64) = ("video_pixels", 1.0e10);
 /// Most rows of `trace.csv`, duration × rate (a row is ~2 kB: 1e6 rows ≈ 2 GB).
 pub const TRACE_ROWS: (&str, f64) = ("trace_rows", 1.0e6);
 /// Slowest servo no-load speed, rad/s (hobby servos: 3–12 rad/s; slower makes plans of
@@ -77,4 +80,9 @@ pub fn below(limit: (&str, f64)) -> String {
         crate::error::num(value(limit)),
         env_name(limit.0)
     )
+}
+
+/// Pixels a video of `duration_s` at `fps` renders with a `width_px` × `height_px` camera.
+pub fn video_pixels(width_px: u32, height_px: u32, fps: f64, duration_s: f64) -> f64 {
+    f64::from(width_px) * f64::from(height_px) * ((duration_s * fps).floor() + 1.0)
 }

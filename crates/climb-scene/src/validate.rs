@@ -695,6 +695,17 @@ impl Check<'_> {
             "trace rows (trace_rate_hz × simulation.duration_s)",
             limits::TRACE_ROWS,
         )?;
+        if o.video {
+            let c = &self.scene.camera;
+            self.work(
+                "outputs",
+                "video_fps",
+                num(o.video_fps),
+                limits::video_pixels(c.width_px, c.height_px, o.video_fps, duration_s),
+                "video pixels (camera.width_px × camera.height_px × frames over simulation.duration_s)",
+                limits::VIDEO_PIXELS,
+            )?;
+        }
         self.range(
             "outputs",
             "snapshot_every_s",

@@ -422,6 +422,28 @@ impl World {
     pub fn top_row(&self) -> Vec<String> {
         self.holds.top_row(self.wall.hole_pitch_m)
     }
+
+    /// Whether a video of a run of `duration_s` stays within [`limits::VIDEO_PIXELS`] (the
+    /// scene validator checks the scene's own duration; a planned climb's is known later).
+    pub fn check_video_work(&self, duration_s: f64) -> Result<(), SceneError> {
+        let (c, fps) = (&self.camera, self.outputs.video_fps);
+        let pixels = crate::limits::video_pixels(c.width_px, c.height_px, fps, duration_s);
+        if !self.outputs.video || pixels <= crate::limits::value(crate::limits::VIDEO_PIXELS) {
+            return Ok(());
+        }
+        Err(SceneError::Invalid {
+            path: self.scene_path.clone(),
+            at: None,
+            key: "outputs.video_fps".into(),
+            value: crate::num(fps),
+            message: format!(
+                "a {} s run implies {} video pixels (camera.width_px × camera.height_px × frames), {}",
+                crate::num(duration_s),
+                crate::num(pixels),
+                crate::limits::above(crate::limits::VIDEO_PIXELS)
+            ),
+        })
+    }
 }
 
 /// Millimetres to metres.

@@ -163,6 +163,11 @@ fn unbounded_work_is_refused_with_the_limit_named() {
             "planning.move_duration_s",
             "move_duration_s",
         ),
+        (
+            "[camera]\nwidth_px = 8192\nheight_px = 8192\n[simulation]\nduration_s = 40",
+            "outputs.video_fps",
+            "video_pixels",
+        ),
     ];
     for (extra, key, limit) in cases {
         let m = err_with(extra);
