@@ -6,7 +6,8 @@
 //! ([`Scene::holds_world`], [`Wall::wall_to_world`]).
 //!
 //! World frame: Z up; the wall's climbing face is the plane y = 0 and the robot climbs on the
-//! y < 0 side, facing +Y. Wall coordinates (x_mm, y_mm) have their origin at the top-left
+//! y < 0 side, facing +Y (a face of `incline_deg` ≠ 90 turns about its bottom edge, see
+//! [`WallGeometry`]). Wall coordinates (x_mm, y_mm) have their origin at the top-left
 //! corner A of the board as the climber sees it, x to the right, y downwards (eq. 6.2);
 //! the board's left edge is at world x = 0 and its bottom edge at world z = `bottom_mm`.
 
@@ -28,8 +29,8 @@ pub use error::{
     SceneError, line_col, num, read_file_bytes, read_text_file, shorten, text_from_bytes,
 };
 pub use world::{
-    ContactRules, Hold as WorldHold, HoldFault, Holds, PlanSettings, SimSettings, StartSpec,
-    WallGeometry, World,
+    ContactRules, FaceFrame, Hold as WorldHold, HoldFault, Holds, PlanSettings, SimSettings,
+    StartSpec, WallGeometry, World,
 };
 
 /// The names of the four limbs in files, in [`Limb`] order (LH, RH, LF, RF).
@@ -92,9 +93,14 @@ pub struct Wall {
     pub width_mm: f64,
     /// Board height (side AC), mm.
     pub height_mm: f64,
-    /// Board thickness, mm (behind the face y = 0).
+    /// Board thickness, mm (behind the face).
     #[serde(default = "default_thickness")]
     pub thickness_mm: f64,
+    /// The face's angle from the horizontal, degrees: 90 (the default) vertical, below 90 a
+    /// slab leaning away from the climber, above 90 an overhang. The face turns about its bottom
+    /// edge; hold coordinates are measured along the face.
+    #[serde(default = "default_incline")]
+    pub incline_deg: f64,
     /// Height of the board's bottom edge above the floor, mm.
     #[serde(default)]
     pub bottom_mm: f64,
@@ -120,6 +126,9 @@ pub struct Wall {
 
 fn default_thickness() -> f64 {
     18.0
+}
+fn default_incline() -> f64 {
+    90.0
 }
 fn default_hole_tolerance() -> f64 {
     0.5
@@ -562,8 +571,12 @@ impl Scene {
 
 impl Wall {
     /// World position (m) of the ring centre of a hold at wall coordinates (mm, top-left
-    /// origin, y down): x = x_mm, z = bottom + height − y_mm, y = −standoff.
+    /// origin, y down): on a vertical face x = x_mm, z = bottom + height − y_mm, y = −standoff;
+    /// on an inclined one [`WallGeometry::wall_to_world`].
     pub fn wall_to_world(&self, x_mm: f64, y_mm: f64) -> Point3<f64> {
+        if self.incline_deg != 90.0 {
+            return WallGeometry::from_wall(self).wall_to_world([x_mm, y_mm]);
+        }
         Point3::new(
             x_mm / 1000.0,
             -self.ring.standoff_mm / 1000.0,
@@ -573,6 +586,10 @@ impl Wall {
 
     /// Wall coordinates (mm) of a world point's projection onto the wall face.
     pub fn world_to_wall(&self, p: &Point3<f64>) -> (f64, f64) {
+        if self.incline_deg != 90.0 {
+            let [x, y] = WallGeometry::from_wall(self).world_to_wall(p);
+            return (x, y);
+        }
         (p.x * 1000.0, self.bottom_mm + self.height_mm - p.z * 1000.0)
     }
 

@@ -4,6 +4,11 @@ use crate::error::{line_col, num};
 use crate::limits::{self, above, below};
 use crate::{LIMBS, Scene, SceneError};
 
+/// The shallowest slab a scene may ask for, degrees from the horizontal (issue 26).
+pub const INCLINE_MIN_DEG: f64 = 60.0;
+/// The steepest overhang a scene may ask for, degrees from the horizontal (issue 26).
+pub const INCLINE_MAX_DEG: f64 = 135.0;
+
 /// Finds where a key sits in the text, for errors.
 struct Locator<'a> {
     text: &'a str,
@@ -312,6 +317,15 @@ impl Check<'_> {
         )?;
         self.positive("wall", "thickness_mm", w.thickness_mm, side, " mm")?;
         self.range("wall", "bottom_mm", w.bottom_mm, 0.0, false, side, " mm")?;
+        self.range(
+            "wall",
+            "incline_deg",
+            w.incline_deg,
+            INCLINE_MIN_DEG,
+            false,
+            INCLINE_MAX_DEG,
+            "° (from the horizontal: 90 vertical, below a slab, above an overhang)",
+        )?;
         let board = w.width_mm.max(w.height_mm);
         self.positive("wall", "hole_pitch_mm", w.hole_pitch_mm, board, " mm")?;
         for (k, v) in w.hole_offset_mm.iter().enumerate() {

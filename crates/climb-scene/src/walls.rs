@@ -245,6 +245,7 @@ fn blank_scene(name: String, urdf: &Path, width_mm: f64, height_mm: f64, pitch_m
             width_mm,
             height_mm,
             thickness_mm: 18.0,
+            incline_deg: 90.0,
             bottom_mm: 0.0,
             hole_pitch_mm: pitch_mm,
             hole_offset_mm: [0.0, 0.0],
@@ -757,6 +758,27 @@ pub fn from_holds(
     );
     scene.wall.holds = out;
     validated(scene)
+}
+
+/// The generated `scene` on a face of `incline_deg` from the horizontal (issue 26: below 90 a
+/// slab, above an overhang), hinged at its bottom edge; the holds keep their wall coordinates,
+/// measured along the face. 90 leaves the scene as it is.
+pub fn inclined(mut scene: Scene, incline_deg: f64) -> Result<Scene, WallError> {
+    use crate::validate::{INCLINE_MAX_DEG, INCLINE_MIN_DEG};
+    if !(incline_deg.is_finite() && (INCLINE_MIN_DEG..=INCLINE_MAX_DEG).contains(&incline_deg)) {
+        return Err(WallError::Argument {
+            generator: "incline",
+            argument: "incline_deg",
+            value: crate::num(incline_deg),
+            message: format!(
+                "the face's angle from the horizontal must lie in {} to {}° (90 vertical)",
+                crate::num(INCLINE_MIN_DEG),
+                crate::num(INCLINE_MAX_DEG)
+            ),
+        });
+    }
+    scene.wall.incline_deg = incline_deg;
+    Ok(scene)
 }
 
 /// Keys that a scene file must carry even when they equal the parse defaults' placeholders.

@@ -107,10 +107,98 @@ impl Holds {
     }
 }
 
-/// The board, m (world frame: face y = 0, left edge x = 0, bottom edge z = `bottom_m`).
+/// The climbing face's frame, world m: the hinge (the face's bottom-left corner C, where a
+/// tilted face turns about the wall's bottom edge), the outward normal (toward the climber) and
+/// the direction up along the face. On a vertical face the normal is −Y and up is +Z exactly,
+/// and every method uses the vertical wall's own formulas, so a vertical world is bit-identical
+/// to the one before walls could lean.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaceFrame {
+    /// The hinge: the face's bottom-left corner C (x = 0, y = 0, z = bottom), m.
+    pub origin_m: Point3<f64>,
+    /// Unit outward normal, toward the climber: (0, −sin θ, cos θ) for incline θ.
+    pub normal: Vector3<f64>,
+    /// Unit direction up along the face: (0, cos θ, sin θ).
+    pub up: Vector3<f64>,
+    /// The face's angle from the horizontal, rad (π/2: vertical).
+    pub incline_rad: f64,
+    /// Whether the face is vertical (`incline_deg` = 90 exactly).
+    pub vertical: bool,
+}
+
+impl FaceFrame {
+    /// The face of incline `incline_deg` (from the horizontal) hinged at height `bottom_m`.
+    pub fn new(bottom_m: f64, incline_deg: f64) -> FaceFrame {
+        let vertical = incline_deg == 90.0;
+        let th = incline_deg.to_radians();
+        let (normal, up) = if vertical {
+            (Vector3::new(0.0, -1.0, 0.0), Vector3::new(0.0, 0.0, 1.0))
+        } else {
+            (
+                Vector3::new(0.0, -th.sin(), th.cos()),
+                Vector3::new(0.0, th.cos(), th.sin()),
+            )
+        };
+        FaceFrame {
+            origin_m: Point3::new(0.0, 0.0, bottom_m),
+            normal,
+            up,
+            incline_rad: th,
+            vertical,
+        }
+    }
+
+    /// Signed distance of a world point in front of the face plane, m (> 0: the climber's
+    /// side; on a vertical face −y).
+    pub fn distance_m(&self, p: &Point3<f64>) -> f64 {
+        if self.vertical {
+            -p.y
+        } else {
+            (p - self.origin_m).dot(&self.normal)
+        }
+    }
+
+    /// A displacement `side` along +X, `out` along the normal and `up` along the face, m (on a
+    /// vertical face exactly (side, −out, up)).
+    pub fn offset(&self, side: f64, out: f64, up: f64) -> Vector3<f64> {
+        if self.vertical {
+            Vector3::new(side, -out, up)
+        } else {
+            Vector3::new(side, 0.0, 0.0) + self.normal * out + self.up * up
+        }
+    }
+
+    /// `p` moved along the normal to `distance` in front of the face, m (vertical: y = −d).
+    pub fn at_distance(&self, p: Vector3<f64>, distance: f64) -> Vector3<f64> {
+        if self.vertical {
+            Vector3::new(p.x, -distance, p.z)
+        } else {
+            p + self.normal * (distance - self.distance_m(&Point3::from(p)))
+        }
+    }
+
+    /// The rotation that turns a body upright in front of a vertical face into the same body
+    /// lying along this face (about +X by incline − 90°; the identity on a vertical face).
+    pub fn tilt(&self) -> UnitQuaternion<f64> {
+        if self.vertical {
+            UnitQuaternion::identity()
+        } else {
+            UnitQuaternion::from_axis_angle(
+                &Vector3::x_axis(),
+                self.incline_rad - std::f64::consts::FRAC_PI_2,
+            )
+        }
+    }
+}
+
+/// The board, m. World frame: the climbing face is hinged at its bottom edge (left edge x = 0,
+/// bottom edge z = `bottom_m`, y = 0) and leans `incline_deg` from the horizontal: at 90° it is
+/// the plane y = 0 with the climber at y < 0; below 90 a slab leaning away (toward +Y), above
+/// an overhang over the climber. Wall coordinates are measured along the face from corner A.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallGeometry {
     pub width_m: f64,
+    /// Length of the face from its bottom edge to its top edge, along the face, m.
     pub height_m: f64,
     pub thickness_m: f64,
     pub bottom_m: f64,
@@ -121,23 +209,69 @@ pub struct WallGeometry {
     pub ring_radius_m: f64,
     /// Radius of a ring's wire, m.
     pub wire_radius_m: f64,
-    /// Distance of a ring's centre in front of the face, m.
+    /// Distance of a ring's centre in front of the face (along its normal), m.
     pub standoff_m: f64,
+    /// The face's angle from the horizontal, degrees (90: vertical).
+    pub incline_deg: f64,
 }
 
 impl WallGeometry {
     /// World z of the board's top edge, m.
     pub fn top_m(&self) -> f64 {
-        self.bottom_m + self.height_m
+        if self.is_vertical() {
+            self.bottom_m + self.height_m
+        } else {
+            self.face_point([0.0, 0.0]).z
+        }
     }
 
-    /// World position of a ring at wall coordinates (mm from the top-left corner, y down), m.
+    /// Whether the face is vertical.
+    pub fn is_vertical(&self) -> bool {
+        self.incline_deg == 90.0
+    }
+
+    /// The face's frame.
+    pub fn face(&self) -> FaceFrame {
+        FaceFrame::new(self.bottom_m, self.incline_deg)
+    }
+
+    /// World point on the face plane at wall coordinates (mm from the top-left corner A, y
+    /// down along the face), m.
+    pub fn face_point(&self, wall_mm: [f64; 2]) -> Point3<f64> {
+        if self.is_vertical() {
+            return Point3::new(
+                wall_mm[0] / 1000.0,
+                0.0,
+                self.bottom_m + self.height_m - wall_mm[1] / 1000.0,
+            );
+        }
+        let f = self.face();
+        let along = self.height_m - wall_mm[1] / 1000.0;
+        f.origin_m + Vector3::new(wall_mm[0] / 1000.0, 0.0, 0.0) + f.up * along
+    }
+
+    /// World position of a ring at wall coordinates (mm from the top-left corner, y down along
+    /// the face), m: the face point moved `standoff_m` out along the normal.
     pub fn wall_to_world(&self, wall_mm: [f64; 2]) -> Point3<f64> {
-        Point3::new(
-            wall_mm[0] / 1000.0,
-            -self.standoff_m,
-            self.top_m() - wall_mm[1] / 1000.0,
-        )
+        if self.is_vertical() {
+            return Point3::new(
+                wall_mm[0] / 1000.0,
+                -self.standoff_m,
+                self.top_m() - wall_mm[1] / 1000.0,
+            );
+        }
+        self.face_point(wall_mm) + self.face().normal * self.standoff_m
+    }
+
+    /// Wall coordinates (mm) of a world point's projection onto the face.
+    pub fn world_to_wall(&self, p: &Point3<f64>) -> [f64; 2] {
+        let f = self.face();
+        let along = if self.is_vertical() {
+            p.z - self.bottom_m
+        } else {
+            (p - f.origin_m).dot(&f.up)
+        };
+        [p.x * 1000.0, (self.height_m - along) * 1000.0]
     }
 }
 
@@ -286,6 +420,7 @@ impl World {
     /// Convert a validated scene (units as written) into the world (SI).
     pub fn from_scene(scene: &Scene) -> World {
         let w = &scene.wall;
+        let wall = WallGeometry::from_wall(w);
         let holds = Holds::new(
             scene
                 .holds()
@@ -302,11 +437,11 @@ impl World {
             scene_path: scene.path.clone(),
             urdf_path: scene.urdf_path(),
             start: StartSpec::from_robot(&scene.robot),
-            wall: WallGeometry::from_wall(w),
+            wall,
             holds,
             contact: ContactRules::from_simulation(&scene.simulation),
             servos: scene.servos.clone(),
-            sim: SimSettings::from_simulation(&scene.simulation),
+            sim: SimSettings::from_simulation(&scene.simulation, &wall.face()),
             planning: PlanSettings::from_planning(&scene.planning),
             camera: scene.camera.clone(),
             outputs: scene.outputs.clone(),
@@ -345,9 +480,14 @@ impl World {
                     .filter(|f| f.hold == h.id)
                     .map(|f| f.belief_offset_m)
                     .sum();
+                let down_mm = if self.wall.is_vertical() {
+                    -d.z * 1000.0
+                } else {
+                    -d.dot(&self.wall.face().up) * 1000.0
+                };
                 Hold {
                     id: h.id.clone(),
-                    wall_mm: [h.wall_mm[0] + d.x * 1000.0, h.wall_mm[1] - d.z * 1000.0],
+                    wall_mm: [h.wall_mm[0] + d.x * 1000.0, h.wall_mm[1] + down_mm],
                     world_m: h.world_m + d,
                 }
             })
@@ -383,16 +523,16 @@ impl World {
         }
         let grips = self.start.holds.clone();
         if !self.start.has_holds() {
-            let p = self.start.base_position_m.unwrap_or(Vector3::new(
-                self.wall.width_m / 2.0,
-                -0.15,
-                0.3,
-            ));
+            let face = self.wall.face();
+            let p = self.start.base_position_m.unwrap_or_else(|| {
+                if face.vertical {
+                    Vector3::new(self.wall.width_m / 2.0, -0.15, 0.3)
+                } else {
+                    face.origin_m.coords + face.offset(self.wall.width_m / 2.0, 0.15, 0.3)
+                }
+            });
             return Ok(StartRequest::Pose(RobotState {
-                world_from_root: nalgebra::Isometry3::from_parts(
-                    p.into(),
-                    self.start.base_rotation,
-                ),
+                world_from_root: nalgebra::Isometry3::from_parts(p.into(), self.base_rotation()),
                 q,
                 grips,
             }));
@@ -410,12 +550,46 @@ impl World {
         }
         Ok(StartRequest::Hang {
             request: HangRequest {
-                base_rotation: self.start.base_rotation,
-                base_seed: self.start.base_position_m,
+                base_rotation: self.base_rotation(),
+                base_seed: self
+                    .start
+                    .base_position_m
+                    .or_else(|| self.hang_seed(&holds)),
                 ..HangRequest::new(holds, q)
             },
             grips,
         })
+    }
+
+    /// The start's root orientation: the scene's, tilted to lie along an inclined face
+    /// ([`FaceFrame::tilt`]; exactly the scene's on a vertical face).
+    pub fn base_rotation(&self) -> UnitQuaternion<f64> {
+        let face = self.wall.face();
+        if face.vertical {
+            self.start.base_rotation
+        } else {
+            face.tilt() * self.start.base_rotation
+        }
+    }
+
+    /// The hang solver's root seed on an inclined face: the holds' mean moved out to 75 mm in
+    /// front of the face and 0.14 m up along it (the stance solver's vertical default, in the
+    /// face's frame); `None` on a vertical face (the solver's own default).
+    fn hang_seed(&self, holds: &[(Limb, Point3<f64>)]) -> Option<Vector3<f64>> {
+        let face = self.wall.face();
+        if face.vertical || holds.is_empty() {
+            return None;
+        }
+        let mean = |ps: Vec<Vector3<f64>>| ps.iter().sum::<Vector3<f64>>() / ps.len() as f64;
+        let x = mean(holds.iter().map(|(_, p)| p.coords).collect()).x;
+        let feet: Vec<_> = holds.iter().filter(|(l, _)| !l.is_hand()).collect();
+        let (mut c, up) = if feet.is_empty() {
+            (mean(holds.iter().map(|(_, p)| p.coords).collect()), -0.33)
+        } else {
+            (mean(feet.iter().map(|(_, p)| p.coords).collect()), 0.14)
+        };
+        c.x = x;
+        Some(face.at_distance(c + face.up * up, 0.075))
     }
 
     /// The top-row hold ids ([`Holds::top_row`]).
@@ -458,7 +632,7 @@ impl StartSpec {
 
 impl WallGeometry {
     /// `[wall]` and its ring in metres.
-    fn from_wall(w: &Wall) -> WallGeometry {
+    pub fn from_wall(w: &Wall) -> WallGeometry {
         WallGeometry {
             width_m: mm(w.width_mm),
             height_m: mm(w.height_mm),
@@ -469,6 +643,7 @@ impl WallGeometry {
             ring_radius_m: mm(w.ring.radius_mm),
             wire_radius_m: mm(w.ring.wire_radius_mm),
             standoff_m: mm(w.ring.standoff_mm),
+            incline_deg: w.incline_deg,
         }
     }
 }
@@ -491,7 +666,7 @@ impl ContactRules {
 
 impl SimSettings {
     /// `[simulation]` in SI, with its faults.
-    fn from_simulation(sim: &Simulation) -> SimSettings {
+    fn from_simulation(sim: &Simulation, face: &FaceFrame) -> SimSettings {
         SimSettings {
             duration_s: sim.duration_s,
             dt_s: sim.dt_s,
@@ -504,8 +679,12 @@ impl SimSettings {
                 .iter()
                 .map(|f| HoldFault {
                     hold: f.hold.clone(),
-                    // Wall y runs down, world z up.
-                    belief_offset_m: Vector3::new(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1])),
+                    // Wall y runs down the face, world z up.
+                    belief_offset_m: if face.vertical {
+                        Vector3::new(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1]))
+                    } else {
+                        face.offset(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1]))
+                    },
                     breaks_at_s: f.breaks_at_s,
                 })
                 .collect(),

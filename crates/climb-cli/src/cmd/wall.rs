@@ -43,6 +43,10 @@ struct Output {
     /// for pegboard-perturbed, else urdf/khr3hv.urdf].
     #[arg(long)]
     urdf: Option<PathBuf>,
+    /// The face's angle from the horizontal, degrees: 90 vertical, below a slab leaning away,
+    /// above an overhang (60–135); the holds keep their wall coordinates along the face.
+    #[arg(long, default_value_t = 90.0)]
+    incline_deg: f64,
 }
 
 /// The board's width and hole grid of the kinds that take a board size (after its height).
@@ -214,6 +218,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             (s, a.output, "from-holds".to_string())
         }
     };
+    let scene = walls::inclined(scene, output.incline_deg)?;
     write(scene, &output, &what)
 }
 
