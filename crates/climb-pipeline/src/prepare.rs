@@ -13,6 +13,15 @@ use std::time::Instant;
 /// scene's names; a detection with no hold there is an error.
 pub fn kinect_holds(world: &World) -> Result<Vec<WorldHold>, PipelineError> {
     let path = world.scene_path.clone();
+    if !world.wall.is_vertical() {
+        return Err(PipelineError::Kinect {
+            path,
+            message: format!(
+                "[wall] incline_deg = {}: the hold detection works on a vertical board only for now (its corners A–D and the wall plane are fitted square-on); use planning.holds_from = \"scene\"",
+                climb_scene::num(world.wall.incline_deg)
+            ),
+        });
+    }
     let mut kinect = climb_render::KinectCamera::from_scene(&world.camera).map_err(|source| {
         PipelineError::Camera {
             path: path.clone(),

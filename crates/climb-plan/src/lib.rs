@@ -276,6 +276,13 @@ fn plan_rhsa(
     robot: &ClimbingRobot,
     test: Equilibrium,
 ) -> Result<Result<Plan, NoPlan>, PlanError> {
+    if !world.wall.is_vertical() {
+        return Ok(Err(NoPlan(format!(
+            "{}: the RHSA planner and its local planner plan on a vertical wall only (wall.incline_deg = {}); use planning.planner = \"contact\"",
+            world.scene_path.display(),
+            climb_scene::num(world.wall.incline_deg)
+        ))));
+    }
     let holds = wall_holds(world);
     let params = rhsa_params(robot, world)?;
     let (global, map, route) = global_plan(world, robot)?;

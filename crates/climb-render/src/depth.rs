@@ -156,8 +156,18 @@ impl KinectCamera {
     }
 
     /// The board's corners in file pixels: A top-left as the climber sees it (world x = 0,
-    /// top edge), B top-right, C bottom-left, D bottom-right, on the face y = 0.
+    /// top edge), B top-right, C bottom-left, D bottom-right, on the face (y = 0 when vertical).
     pub fn board_corners(&self, wall: &climb_scene::WallGeometry) -> Option<Corners> {
+        if !wall.is_vertical() {
+            let (w, h) = (wall.width_m * 1000.0, wall.height_m * 1000.0);
+            let p = |x: f64, y: f64| self.project_file(&wall.face_point([x, y]));
+            return Some(Corners {
+                a: p(0.0, 0.0)?,
+                b: p(w, 0.0)?,
+                c: p(0.0, h)?,
+                d: p(w, h)?,
+            });
+        }
         let (x0, z0, w, h) = crate::frame::board_rect_m(wall);
         let p = |x: f64, z: f64| self.project_file(&Point3::new(x, 0.0, z));
         Some(Corners {

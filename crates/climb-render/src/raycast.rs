@@ -92,10 +92,15 @@ impl AnalyticScene<'_> {
         };
         let (x0, z0, w, h) = board_rect_m(self.wall);
         let th = self.wall.thickness_m;
+        // An inclined board: the ray taken into the vertical board's frame (a rotation keeps t).
+        let (bo, bd) = match crate::frame::board_tilt(self.wall) {
+            Some(t) => (t.inverse() * o, t.inverse() * d),
+            None => (*o, *d),
+        };
         take(
             ray_box(
-                o,
-                d,
+                &bo,
+                &bd,
                 &Point3::new(x0, 0.0, z0),
                 &Point3::new(x0 + w, th, z0 + h),
             ),

@@ -123,7 +123,18 @@ fn integration_parameters(m: &SimModel) -> Result<IntegrationParameters, SimErro
     Ok(params)
 }
 
-/// The wall as one fixed body: the board behind the face y = 0, rings in front of it.
+/// The board's centre pose: behind the face's middle by half its thickness, turned about
+/// the bottom edge to the face's incline (on a vertical face the translation
+/// (width/2, thickness/2, bottom + height/2)).
+pub fn board_pose(w: &climb_scene::WallGeometry) -> Isometry3<f64> {
+    let f = w.face();
+    let centre =
+        w.face_point([w.width_m * 500.0, w.height_m * 500.0]) - f.normal * (w.thickness_m / 2.0);
+    Isometry3::from_parts(Translation3::from(centre.coords), f.tilt())
+}
+
+/// The wall as one fixed body: the board behind the face (the plane y = 0 when vertical, else
+/// turned about its bottom edge), rings in front of it along the face's normal.
 fn insert_wall(
     m: &SimModel,
     bodies: &mut RigidBodySet,
@@ -132,12 +143,17 @@ fn insert_wall(
     let wall = bodies.insert(RigidBodyBuilder::fixed());
     let w = &m.wall;
     let (bw, bh, bt) = (w.width_m, w.height_m, w.thickness_m);
-    let board = ColliderBuilder::cuboid((bw / 2.0) as f32, (bt / 2.0) as f32, (bh / 2.0) as f32)
-        .translation(Vector::new(
+    let board = ColliderBuilder::cuboid((bw / 2.0) as f32, (bt / 2.0) as f32, (bh / 2.0) as f32);
+    let board = if w.is_vertical() {
+        board.translation(Vector::new(
             (bw / 2.0) as f32,
             (bt / 2.0) as f32,
             (w.bottom_m + bh / 2.0) as f32,
         ))
+    } else {
+        board.position(to_pose(&board_pose(w)))
+    };
+    let board = board
         .collision_groups(InteractionGroups::new(
             BOARD_GROUP,
             ROBOT_GROUP,
@@ -148,7 +164,7 @@ fn insert_wall(
     let ring_r = w.ring_radius_m;
     let wire_r = w.wire_radius_m;
     for c in m.holds.values().copied() {
-        // The ring stands in the vertical plane normal to the wall (x = const).
+        // The ring stands in the plane normal to the wall (x = const), on any incline.
         let seg_half = ring_r * (std::f64::consts::PI / RING_SEGMENTS as f64).tan();
         for k in 0..RING_SEGMENTS {
             let a = std::f64::consts::TAU * (k as f64 + 0.5) / RING_SEGMENTS as f64;

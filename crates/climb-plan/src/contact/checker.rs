@@ -433,8 +433,12 @@ impl<'a> Checker<'a> {
             test: FailedTest::Reach,
             detail: "no base pose puts the four limbs on their holds".into(),
         };
-        let wall_y = -self.rules.standoff_m;
-        let facing = climb_robot::stance::facing_wall();
+        let face = self.rules.face;
+        let facing = if face.vertical {
+            climb_robot::stance::facing_wall()
+        } else {
+            face.tilt() * climb_robot::stance::facing_wall()
+        };
         // The seed nearest the wall that the reach discs allow, for the free-base fallback.
         let mut first_seed: Option<Isometry3<f64>> = None;
         let mut clearance_failed: Vec<Pose> = Vec::new();
@@ -454,9 +458,16 @@ impl<'a> Checker<'a> {
                 .flat_map(|&dx| STANCE_SEEDS_M.iter().map(move |&(y, z)| (dx, y, z)));
             for (dx, off_y, dz) in seeds {
                 let mut seed = c;
-                seed.x += dx;
-                seed.y = wall_y - off_y;
-                seed.z += dz;
+                if face.vertical {
+                    seed.x += dx;
+                    seed.y = -self.rules.standoff_m - off_y;
+                    seed.z += dz;
+                } else {
+                    seed = face.at_distance(
+                        seed + face.offset(dx, 0.0, dz),
+                        self.rules.standoff_m + off_y,
+                    );
+                }
                 // Out of a limb's reach from this base: no IK needed.
                 if pts
                     .iter()
@@ -596,7 +607,11 @@ impl Checker<'_> {
     fn deepest_link(&self, poses: &[Isometry3<f64>]) -> Option<(f64, usize)> {
         let mut deepest: Option<(f64, usize)> = None;
         for (i, c) in crate::box_corners(self.model, poses, &self.engaging) {
-            let depth = c.y + self.rules.wall_clearance_m;
+            let depth = if self.rules.face.vertical {
+                c.y + self.rules.wall_clearance_m
+            } else {
+                self.rules.wall_clearance_m - self.rules.face.distance_m(&c)
+            };
             if deepest.is_none_or(|(d, _)| depth > d) {
                 deepest = Some((depth, i));
             }
@@ -615,7 +630,7 @@ impl Checker<'_> {
                 return Some(pose);
             }
             let mut base = pose.base;
-            base.translation.vector.y -= d + CLEARANCE_REPAIR_M;
+            base.translation.vector += self.rules.face.offset(0.0, d + CLEARANCE_REPAIR_M, 0.0);
             let q = self.solve_fixed(&base, pts, &pose.q, &pose.q, STANCE_IK_ITERATIONS)?;
             pose = Pose { base, q };
         }

@@ -312,9 +312,20 @@ impl MoveBuilder<'_, '_> {
         let Some(l) = self.free else {
             return Ok(());
         };
-        let y = self.c.frame_point(pose, l).y;
-        let limit = -self.c.rules.standoff_m - SWING_CLEAR_M;
-        if y > limit {
+        let face = self.c.rules.face;
+        let p = self.c.frame_point(pose, l);
+        // Distance of the frame in front of the rings' plane, m.
+        let gap = if face.vertical {
+            -self.c.rules.standoff_m - p.y
+        } else {
+            face.distance_m(&p) - self.c.rules.standoff_m
+        };
+        let blocked = if face.vertical {
+            p.y > -self.c.rules.standoff_m - SWING_CLEAR_M
+        } else {
+            gap < SWING_CLEAR_M
+        };
+        if blocked {
             return Err(self.fail(
                 phase,
                 Check {
@@ -322,7 +333,7 @@ impl MoveBuilder<'_, '_> {
                     detail: format!(
                         "{} passes {:.1} mm from the rings' plane (needs {:.1} mm)",
                         l,
-                        (-self.c.rules.standoff_m - y) * 1000.0,
+                        gap * 1000.0,
                         SWING_CLEAR_M * 1000.0
                     ),
                 },
@@ -343,7 +354,7 @@ impl MoveBuilder<'_, '_> {
         let snap = (self.base, self.q.clone(), self.t, self.samples.len());
         let mut last = None;
         for (out, lateral) in SWING_MIDS_M {
-            let m = mid_p + Vector3::new(side * lateral, -out, 0.0);
+            let m = mid_p + self.c.rules.face.offset(side * lateral, out, 0.0);
             let mid_seed = lerp_q(&from.off, &to.off, 0.5);
             let Some(qm) =
                 self.c
@@ -416,7 +427,7 @@ impl Checker<'_> {
             detail: format!("{} cannot back off its ring", limb),
         };
         for (out, up) in BACK_OFF_M {
-            let d = Vector3::new(0.0, -out, up);
+            let d = self.rules.face.offset(0.0, out, up);
             let mut pts = stay.to_vec();
             pts.push((limb, at + d));
             let Some(q2) = self.solve_fixed(base, &pts, q, q, STANCE_IK_ITERATIONS) else {
@@ -560,9 +571,9 @@ impl Checker<'_> {
         let mut cands: Vec<Vector3<f64>> = Vec::new();
         for (dy, dz) in BASE_NUDGES_M {
             for f in [0.0, 0.3, 0.6] {
-                cands.push(ba + toward * f + Vector3::new(0.0, dy, dz));
+                cands.push(ba + toward * f + self.rules.face.offset(0.0, -dy, dz));
             }
-            cands.push(ba + (bb - ba) * 0.5 + Vector3::new(0.0, dy, dz));
+            cands.push(ba + (bb - ba) * 0.5 + self.rules.face.offset(0.0, -dy, dz));
         }
         let cands = cands.into_iter().map(|cand| {
             let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
@@ -591,7 +602,7 @@ impl Checker<'_> {
         let mut cands = Vec::new();
         for (dy, dz) in BASE_NUDGES_M {
             for f in [0.0, 0.5, 1.0] {
-                cands.push((f, Vector3::new(0.0, dy, dz)));
+                cands.push((f, self.rules.face.offset(0.0, -dy, dz)));
             }
         }
         let cands = cands.into_iter().map(|(f, nudge)| {
