@@ -509,3 +509,41 @@ fn the_fitted_cameras_see_the_whole_board() {
         }
     }
 }
+
+/// `--incline-deg` (issue 26): the same wall on a leaning face, written with its incline and
+/// read back identically; 90 writes no key; outside 60–135 the command fails naming the option.
+#[test]
+fn cli_writes_an_inclined_wall() {
+    let d = tmp("incline");
+    let out = d.join("l100.toml");
+    let base = [
+        "wall",
+        "ladder",
+        "--height-mm",
+        "910",
+        "--row-mm",
+        "70",
+        "--seed",
+        "1",
+    ];
+    let run = |extra: &[&str], out: &Path| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        a.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        climb(&a)
+    };
+    let o = run(&["--incline-deg", "100"], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = Scene::from_file(&out).unwrap();
+    assert_eq!(s.wall.incline_deg, 100.0);
+    let vertical = walls::ladder(910.0, 70.0, LadderPattern::Pairs, 1, &urdf()).unwrap();
+    assert_eq!(s.wall.holds, vertical.wall.holds);
+    let flat = d.join("l90.toml");
+    let o = run(&[], &flat);
+    assert!(o.status.success());
+    assert!(!std::fs::read_to_string(&flat).unwrap().contains("incline"));
+    let o = run(&["--incline-deg", "150"], &d.join("bad.toml"));
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("incline_deg") && e.contains("60 to 135"), "{e}");
+}

@@ -205,18 +205,28 @@ fn srgb8(linear: [f32; 3]) -> [u8; 4] {
 fn log_wall(rec: &RecordingStream, world: &World) -> LogResult {
     let w = &world.wall;
     let (x0, z0, wd, ht) = climb_render::frame::board_rect_m(w);
-    rec.log_static(
-        "world/wall/board",
-        &Boxes3D::from_centers_and_sizes(
-            [[
-                (x0 + 0.5 * wd) as f32,
-                (0.5 * w.thickness_m) as f32,
-                (z0 + 0.5 * ht) as f32,
-            ]],
+    let mut centre = nalgebra::Point3::new(x0 + 0.5 * wd, 0.5 * w.thickness_m, z0 + 0.5 * ht);
+    let mut board = Boxes3D::from_centers_and_sizes(
+        [[centre.x as f32, centre.y as f32, centre.z as f32]],
+        [[wd as f32, w.thickness_m as f32, ht as f32]],
+    );
+    // An inclined face: the board turned about its bottom edge, as the renderer draws it.
+    if let Some(t) = climb_render::frame::board_tilt(w) {
+        centre = t * centre;
+        let q = t.rotation.coords; // (i, j, k, w)
+        board = Boxes3D::from_centers_and_sizes(
+            [[centre.x as f32, centre.y as f32, centre.z as f32]],
             [[wd as f32, w.thickness_m as f32, ht as f32]],
         )
-        .with_colors([srgb8(climb_render::frame::BOARD_RGB)])
-        .with_fill_mode(re_sdk_types::components::FillMode::Solid),
+        .with_quaternions([Quaternion::from_xyzw([
+            q.x as f32, q.y as f32, q.z as f32, q.w as f32,
+        ])]);
+    }
+    rec.log_static(
+        "world/wall/board",
+        &board
+            .with_colors([srgb8(climb_render::frame::BOARD_RGB)])
+            .with_fill_mode(re_sdk_types::components::FillMode::Solid),
     )?;
     let ring_rgb = srgb8(climb_render::frame::RING_RGB);
     for h in world.holds.all() {
@@ -627,7 +637,7 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
             .iter()
             .enumerate()
             .map(|(k, s)| {
-                let holds = s.holds.iter().map(|(l, h)| (l.as_str(), h));
+                let holds = s.holds.iter().map(|(l, h)| (l.name(), &h.0));
                 StanceView::new(s.t_s, holds, |holds| {
                     format!(
                         "stance {k}: {holds} (static torque ratio {:.2})",

@@ -767,7 +767,7 @@ pub fn inclined(mut scene: Scene, incline_deg: f64) -> Result<Scene, WallError> 
     use crate::validate::{INCLINE_MAX_DEG, INCLINE_MIN_DEG};
     if !(incline_deg.is_finite() && (INCLINE_MIN_DEG..=INCLINE_MAX_DEG).contains(&incline_deg)) {
         return Err(WallError::Argument {
-            generator: "incline",
+            generator: "inclined",
             argument: "incline_deg",
             value: crate::num(incline_deg),
             message: format!(

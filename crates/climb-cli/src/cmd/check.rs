@@ -58,8 +58,21 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         model.total_mass(),
         scene.urdf_path().display()
     );
+    let incline = if w.incline_deg == 90.0 {
+        String::new()
+    } else {
+        format!(
+            ", face at {}° ({})",
+            climb_scene::num(w.incline_deg),
+            if w.incline_deg < 90.0 {
+                "slab"
+            } else {
+                "overhang"
+            }
+        )
+    };
     println!(
-        "wall       {} × {} mm, hole pitch {} mm, {} ring holds",
+        "wall       {} × {} mm, hole pitch {} mm, {} ring holds{incline}",
         w.width_mm,
         w.height_mm,
         w.hole_pitch_mm,
