@@ -31,6 +31,23 @@ fn kinect_holds_are_the_scene_holds() {
     }
 }
 
+/// Hold detection fits a vertical board for now (issue 26): on an inclined wall it refuses,
+/// saying so, before rendering anything.
+#[test]
+fn kinect_holds_refuse_an_inclined_wall() {
+    let mut world = pegboard();
+    world.wall.incline_deg = 100.0;
+    let e = climb_pipeline::kinect_holds(&world)
+        .expect_err("no detection on an inclined wall")
+        .to_string();
+    assert!(
+        e.contains("pegboard_rhsa.toml")
+            && e.contains("incline_deg = 100")
+            && e.contains("vertical board only"),
+        "{e}"
+    );
+}
+
 #[test]
 fn top_row_and_snapshot_times() {
     let mut scene = pegboard();
