@@ -25,10 +25,16 @@ const STEP_MM: f64 = 3.0;
 const PROBE_PX: f64 = 0.45;
 
 fn check_backend(backend: BackendPreference) {
+    check_backend_at(backend, 90.0);
+}
+
+/// [`check_backend`] with the pegboard's face at `incline_deg` from the horizontal.
+fn check_backend_at(backend: BackendPreference, incline_deg: f64) {
     let Some(mut r) = common::renderer(backend, RendererOptions::default()) else {
         return;
     };
     let mut scene = Scene::from_file(common::root().join("scenes/pegboard_rhsa.toml")).unwrap();
+    scene.wall.incline_deg = incline_deg;
     // The pegboard's holds are symmetric left–right; one more near the left edge makes a
     // mirrored image fail.
     scene.wall.holds.push(climb_scene::HoldSpec {
@@ -121,6 +127,38 @@ fn kinect_depth_matches_ray_casts_vulkan() {
 #[test]
 fn kinect_depth_matches_ray_casts_gl() {
     check_backend(BackendPreference::Gl);
+}
+
+/// The simulated Kinect sees an inclined board (issue 26): on a 75° slab and a 110° overhang
+/// every pixel reads the ray cast's depth of the tilted board, floor and rings; and the ray
+/// cast meets the board at the face point World gives.
+#[test]
+fn kinect_depth_of_an_inclined_wall_matches_ray_casts() {
+    for deg in [75.0, 110.0] {
+        let mut scene = Scene::from_file(common::root().join("scenes/pegboard_rhsa.toml")).unwrap();
+        scene.wall.incline_deg = deg;
+        let world = climb_scene::World::from_scene(&scene);
+        let kinect = KinectCamera::from_scene(&scene.camera).unwrap();
+        let rings: Vec<_> = world.holds.all().iter().map(|h| h.world_m).collect();
+        let truth = AnalyticScene {
+            wall: &world.wall,
+            rings_m: &rings,
+            floor: true,
+        };
+        // Off every hold: corner C's neighbourhood and the board's left middle.
+        for wall_mm in [[20.0, 890.0], [20.0, 455.0], [890.0, 20.0]] {
+            let p = world.wall.face_point(wall_mm);
+            let o = kinect.pinhole.eye_m;
+            let d = (p - o).normalize();
+            let (t, s) = truth.cast(&o, &d).expect("the board is hit");
+            assert_eq!(s, Surface::Board, "{deg}°: {wall_mm:?}");
+            assert!(
+                (t - (p - o).norm()).abs() < 1e-9,
+                "{deg}°: {wall_mm:?} at {t} m"
+            );
+        }
+        check_backend_at(BackendPreference::Auto, deg);
+    }
 }
 
 /// The image is mirrored as the Kinect delivers it: the board's top-left corner A (world
