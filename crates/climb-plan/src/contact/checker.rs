@@ -457,17 +457,7 @@ impl<'a> Checker<'a> {
                 .iter()
                 .flat_map(|&dx| STANCE_SEEDS_M.iter().map(move |&(y, z)| (dx, y, z)));
             for (dx, off_y, dz) in seeds {
-                let mut seed = c;
-                if face.vertical {
-                    seed.x += dx;
-                    seed.y = -self.rules.standoff_m - off_y;
-                    seed.z += dz;
-                } else {
-                    seed = face.at_distance(
-                        seed + face.offset(dx, 0.0, dz),
-                        self.rules.standoff_m + off_y,
-                    );
-                }
+                let seed = self.seed_point(c, dx, off_y, dz);
                 // Out of a limb's reach from this base: no IK needed.
                 if pts
                     .iter()
@@ -519,6 +509,13 @@ impl<'a> Checker<'a> {
             }
         }
         Err(last)
+    }
+
+    /// A base seed: the holds' base point `c` moved `dx` sideways and `dz` up the face, and
+    /// put `off_y` in front of the rings' plane.
+    fn seed_point(&self, c: Vector3<f64>, dx: f64, off_y: f64, dz: f64) -> Vector3<f64> {
+        let face = self.rules.face;
+        face.at_distance(c + face.offset(dx, 0.0, dz), self.rules.standoff_m + off_y)
     }
 
     /// A stance's pose with the base solved with the joints (six more unknowns) from `seed`,
