@@ -83,13 +83,10 @@ pub const STANCE_MAX_TESTED: usize = 8;
 pub const MIN_LIMB_SIGMA_M: f64 = 0.014;
 
 /// Base orientations of a stance's seeds, (roll, pitch, yaw) in the robot frame (x toward the
-/// wall, y left, z up), rad, tried in order; tilted ones give up sooner
-/// ([`TILT_MAX_TESTED`]). Only the upright, wall-facing base is listed: pitched (±0.15,
-/// 0.25 rad), rolled and yawed bases, and postures with the elbows or knees turned out, were
-/// tried on the generated walls and dropped. They found stances on two more random walls,
-/// but three of the climbs through them broke a hook in the simulator (the hands squeezed
-/// 8–12 N sideways during a swing, a load the planner's weight split does not see), where
-/// the same walls climbed through upright stances.
+/// wall, y left, z up), rad, tried in order; tilted ones give up sooner ([`TILT_MAX_TESTED`]).
+/// Only the upright, wall-facing base is listed: tilted bases and turned-out elbows or knees
+/// found stances on more random walls, but climbs through them broke hooks in the simulator
+/// (sideways hand loads the planner's weight split does not see).
 pub const STANCE_TILTS_RAD: [[f64; 3]; 1] = [[0.0, 0.0, 0.0]];
 
 /// A stance pose failing the clearance test is moved out from the wall by its depth plus

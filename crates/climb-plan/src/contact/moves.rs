@@ -45,13 +45,10 @@ pub const MAX_WAYPOINT_DT_S: f64 = 0.1;
 /// Shortest duration of a moving phase, s (the servos lag their setpoints under load).
 pub const MIN_PHASE_S: f64 = 0.4;
 /// Time the free limb waits on its new ring before the grip event, s. The simulator anchors a
-/// grip where the limb is when it engages, so a limb still short of its ring stays off
-/// centre and the body carries the offset into every later move. On a perturbed pegboard
-/// (seed 7) after a fast swing the hand was still 13.3, 7.9 and 6.2 mm short of the ring
-/// 0.3, 0.1 and 0 s before a 0.3 s dwell ended (joint errors decaying from 0.015 to
-/// 0.007 rad, a time constant of about 0.3 s); the offsets of the later grips added up
-/// to a 16.1 mm miss (capture radius 15 mm). With three time constants (and the slower
-/// approach, [`APPROACH_MIN_S`]) the grips of that climb engaged 0.0–1.8 mm off their rings.
+/// grip where the limb is when it engages, and the servos close their last millimetres with a
+/// time constant of about 0.3 s (measured on a perturbed pegboard, seed 7); three time
+/// constants, with the slower approach ([`APPROACH_MIN_S`]), put the grips 0–1.8 mm off their
+/// rings, where a 0.3 s dwell let the offsets add up to a missed ring.
 pub const GRIP_DWELL_S: f64 = 0.9;
 /// Shortest duration of the approach onto the new ring, s: twice [`MIN_PHASE_S`], so that
 /// the last millimetres come in slowly and the servos end it with little lag (see
