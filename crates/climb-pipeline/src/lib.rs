@@ -182,15 +182,6 @@ fn run_staged(
         Ok(p) => p,
         Err(NoPlan(why)) => return Ok(summary::no_plan(world, timings, why)),
     };
-    if !options.no_video {
-        // The run's length as the replay will set it (re-plans may extend it).
-        let end = prepared
-            .trajectory
-            .as_ref()
-            .map_or(0.0, |t| t.end_time() + climb_sim::replay::SETTLE_AFTER_S);
-        let duration = options.duration_s.unwrap_or(world.sim.duration_s.max(end));
-        world.check_video_work(duration)?;
-    }
     let sim_started = Instant::now();
     let sim = simulate(world, &robot, &prepared, options, progress)?;
     timings.planning_s += sim.replanning_s;
@@ -274,6 +265,11 @@ fn simulate(
         trace_rate_hz: world.outputs.trace_rate_hz,
         cancel: options.cancel.clone(),
     };
+    if !options.no_video {
+        // The video's work over the run's length as the replay sets it (re-plans may extend
+        // it), checked before the simulation spends its time.
+        world.check_video_work(run_options.duration_of(prepared.trajectory.as_ref()))?;
+    }
     recovery::simulate(
         world,
         robot,

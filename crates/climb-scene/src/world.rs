@@ -702,11 +702,7 @@ impl SimSettings {
                 .map(|f| HoldFault {
                     hold: f.hold.clone(),
                     // Wall y runs down the face, world z up.
-                    belief_offset_m: if face.vertical {
-                        Vector3::new(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1]))
-                    } else {
-                        face.offset(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1]))
-                    },
+                    belief_offset_m: face.offset(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1])),
                     breaks_at_s: f.breaks_at_s,
                 })
                 .collect(),

@@ -40,6 +40,17 @@ pub struct RunOptions {
     pub cancel: Option<CancelFlag>,
 }
 
+impl RunOptions {
+    /// How long a run replaying `trajectory` lasts: the given duration, or the default extended
+    /// to the trajectory's end plus [`SETTLE_AFTER_S`].
+    pub fn duration_of(&self, trajectory: Option<&Resolved>) -> f64 {
+        self.duration_s.unwrap_or_else(|| {
+            let end = trajectory.map_or(0.0, |t| t.end_time() + SETTLE_AFTER_S);
+            self.default_duration_s.max(end)
+        })
+    }
+}
+
 /// A flag another thread sets to stop a long call ([`run`], the pipeline's stages).
 pub type CancelFlag = Arc<AtomicBool>;
 
@@ -143,13 +154,7 @@ impl Replayer {
         let replay = trajectory.cloned();
         let mut sim = Sim::new(Arc::clone(model), start)?;
         let dt = sim.dt();
-        let duration = options.duration_s.unwrap_or_else(|| {
-            let end = replay
-                .as_ref()
-                .map(|r| r.end_time() + SETTLE_AFTER_S)
-                .unwrap_or(0.0);
-            options.default_duration_s.max(end)
-        });
+        let duration = options.duration_of(replay.as_ref());
         let total_steps = (duration / dt).round() as u64;
         let grip_time: [Option<f64>; 4] =
             std::array::from_fn(|k| start.grips[k].as_ref().map(|_| f64::NEG_INFINITY));

@@ -430,12 +430,7 @@ impl<'a> Checker<'a> {
             test: FailedTest::Reach,
             detail: "no base pose puts the four limbs on their holds".into(),
         };
-        let face = self.rules.face;
-        let facing = if face.vertical {
-            climb_robot::stance::facing_wall()
-        } else {
-            face.tilt() * climb_robot::stance::facing_wall()
-        };
+        let facing = self.rules.face.tilt() * climb_robot::stance::facing_wall();
         // The seed nearest the wall that the reach discs allow, for the free-base fallback.
         let mut first_seed: Option<Isometry3<f64>> = None;
         let mut clearance_failed: Vec<Pose> = Vec::new();
@@ -601,11 +596,8 @@ impl Checker<'_> {
     fn deepest_link(&self, poses: &[Isometry3<f64>]) -> Option<(f64, usize)> {
         let mut deepest: Option<(f64, usize)> = None;
         for (i, c) in crate::box_corners(self.model, poses, &self.engaging) {
-            let depth = if self.rules.face.vertical {
-                c.y + self.rules.wall_clearance_m
-            } else {
-                self.rules.wall_clearance_m - self.rules.face.distance_m(&c)
-            };
+            // On a vertical face exactly `c.y + clearance` (the distance is −y).
+            let depth = self.rules.wall_clearance_m - self.rules.face.distance_m(&c);
             if deepest.is_none_or(|(d, _)| depth > d) {
                 deepest = Some((depth, i));
             }
