@@ -17,8 +17,8 @@ pub fn kinect_holds(world: &World) -> Result<Vec<WorldHold>, PipelineError> {
         return Err(PipelineError::Kinect {
             path,
             message: format!(
-                "[wall] incline_deg = {}: the hold detection works on a vertical board only for now (its corners A–D and the wall plane are fitted square-on); use planning.holds_from = \"scene\"",
-                climb_scene::num(world.wall.incline_deg)
+                "the wall leans {}: the hold detection works on one vertical board only for now (its corners A–D and the wall plane are fitted square-on, and one plane cannot span several panels); use planning.holds_from = \"scene\"",
+                world.wall.incline_text()
             ),
         });
     }

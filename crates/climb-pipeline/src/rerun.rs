@@ -204,24 +204,18 @@ fn srgb8(linear: [f32; 3]) -> [u8; 4] {
 
 fn log_wall(rec: &RecordingStream, world: &World) -> LogResult {
     let w = &world.wall;
-    let (x0, z0, wd, ht) = climb_render::frame::board_rect_m(w);
-    let mut centre = nalgebra::Point3::new(x0 + 0.5 * wd, 0.5 * w.thickness_m, z0 + 0.5 * ht);
-    let mut board = Boxes3D::from_centers_and_sizes(
-        [[centre.x as f32, centre.y as f32, centre.z as f32]],
-        [[wd as f32, w.thickness_m as f32, ht as f32]],
-    );
-    // An inclined face: the board turned about its bottom edge, as the renderer draws it.
-    if let Some(t) = climb_render::frame::board_tilt(w) {
-        centre = t * centre;
-        let q = t.rotation.coords; // (i, j, k, w)
-        board = Boxes3D::from_centers_and_sizes(
-            [[centre.x as f32, centre.y as f32, centre.z as f32]],
-            [[wd as f32, w.thickness_m as f32, ht as f32]],
-        )
-        .with_quaternions([Quaternion::from_xyzw([
+    // Each panel's board, turned about its hinge as the renderer draws it.
+    let (mut centres, mut sizes, mut turns) = (Vec::new(), Vec::new(), Vec::new());
+    for b in w.boards() {
+        let pose = b.pose();
+        let (c, q) = (pose.translation.vector, pose.rotation.coords); // q: (i, j, k, w)
+        centres.push([c.x as f32, c.y as f32, c.z as f32]);
+        sizes.push([b.size_m.x as f32, b.size_m.y as f32, b.size_m.z as f32]);
+        turns.push(Quaternion::from_xyzw([
             q.x as f32, q.y as f32, q.z as f32, q.w as f32,
-        ])]);
+        ]));
     }
+    let board = Boxes3D::from_centers_and_sizes(centres, sizes).with_quaternions(turns);
     rec.log_static(
         "world/wall/board",
         &board

@@ -36,13 +36,19 @@ fn kinect_holds_are_the_scene_holds() {
 #[test]
 fn kinect_holds_refuse_an_inclined_wall() {
     let mut world = pegboard();
-    world.wall.incline_deg = 100.0;
+    world.wall.profile = climb_scene::Profile::new(
+        world.wall.bottom_m,
+        &[climb_scene::Panel {
+            length_m: world.wall.height_m,
+            incline_deg: 100.0,
+        }],
+    );
     let e = climb_pipeline::kinect_holds(&world)
         .expect_err("no detection on an inclined wall")
         .to_string();
     assert!(
         e.contains("pegboard_rhsa.toml")
-            && e.contains("incline_deg = 100")
+            && e.contains("leans 100°")
             && e.contains("vertical board only"),
         "{e}"
     );

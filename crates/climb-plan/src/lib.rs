@@ -278,9 +278,9 @@ fn plan_rhsa(
 ) -> Result<Result<Plan, NoPlan>, PlanError> {
     if !world.wall.is_vertical() {
         return Ok(Err(NoPlan(format!(
-            "{}: the RHSA planner and its local planner plan on a vertical wall only (wall.incline_deg = {}); use planning.planner = \"contact\"",
+            "{}: the RHSA planner and its local planner plan on one vertical face only (this wall leans {}); use planning.planner = \"contact\"",
             world.scene_path.display(),
-            climb_scene::num(world.wall.incline_deg)
+            world.wall.incline_text()
         ))));
     }
     let holds = wall_holds(world);

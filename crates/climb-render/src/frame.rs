@@ -253,11 +253,11 @@ impl Frame<'_> {
                 add(Point3::new(x0, -0.1, z0.min(0.0)));
                 add(Point3::new(x0 + wd, w.wall.thickness_m, z0 + ht));
             } else {
-                // The inclined board's corners, 0.1 m in front and its thickness behind.
-                let n = w.wall.face().normal;
-                for x in [0.0, wd * 1000.0] {
-                    for y in [0.0, ht * 1000.0] {
-                        let p = w.wall.face_point([x, y]);
+                // Each panel's board: its face corners, 0.1 m in front and its thickness
+                // behind.
+                for b in w.wall.boards() {
+                    let n = b.tilt.map_or(-Vector3::y(), |t| t * -Vector3::y());
+                    for p in b.face_corners_m() {
                         add(p + n * 0.1);
                         add(p - n * w.wall.thickness_m);
                     }
@@ -286,34 +286,23 @@ pub fn board_rect_m(w: &WallGeometry) -> (f64, f64, f64, f64) {
     (0.0, w.bottom_m, w.width_m, w.height_m)
 }
 
-/// The board's pose: the identity on a vertical face, else the turn about its bottom edge
-/// (the hinge) that lays the vertical board of [`board_rect_m`] onto the inclined face.
-pub fn board_tilt(w: &WallGeometry) -> Option<nalgebra::Isometry3<f64>> {
-    if w.is_vertical() {
-        return None;
-    }
-    let f = w.face();
-    let hinge = nalgebra::Translation3::from(f.origin_m.coords);
-    Some(hinge * f.tilt() * hinge.inverse())
-}
-
 fn wall_instances(w: &WallView, out: &mut Vec<Instance>) {
     let wall = w.wall;
-    let (x0, z0, wd, ht) = board_rect_m(&wall);
-    let th = wall.thickness_m;
-    // The board: its climbing face is y = 0, its back y = thickness (then turned about its
-    // bottom edge to the face's incline).
-    let board = Matrix4::new_translation(&Vector3::new(x0 + 0.5 * wd, 0.5 * th, z0 + 0.5 * ht))
-        * Matrix4::new_nonuniform_scaling(&Vector3::new(wd, th, ht));
-    out.push(Instance {
-        mesh: MeshKey::Box,
-        world_from_mesh: match board_tilt(&wall) {
-            Some(t) => t.to_homogeneous() * board,
-            None => board,
-        },
-        rgb: BOARD_RGB,
-        material: Material::Board,
-    });
+    // Each panel's board: its climbing face at the box's front (y = its corner), its back one
+    // thickness behind, turned about its hinge to the panel's incline.
+    for b in wall.boards() {
+        let upright = Matrix4::new_translation(&b.upright_centre_m().coords)
+            * Matrix4::new_nonuniform_scaling(&b.size_m);
+        out.push(Instance {
+            mesh: MeshKey::Box,
+            world_from_mesh: match b.tilt {
+                Some(t) => t.to_homogeneous() * upright,
+                None => upright,
+            },
+            rgb: BOARD_RGB,
+            material: Material::Board,
+        });
+    }
     let (major, minor) = (wall.ring_radius_m as f32, wall.wire_radius_m as f32);
     for c in &w.rings_m {
         // The ring lies level (axis z), like an eye bolt turned flat: the hooks drop into it

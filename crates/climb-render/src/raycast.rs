@@ -4,7 +4,7 @@
 use climb_scene::WallGeometry;
 use nalgebra::{Point3, Vector3};
 
-use crate::frame::{FLOOR_HALF_M, board_rect_m};
+use crate::frame::FLOOR_HALF_M;
 
 /// What a ray hit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,22 +90,15 @@ impl AnalyticScene<'_> {
                 best = Some((t, s));
             }
         };
-        let (x0, z0, w, h) = board_rect_m(self.wall);
-        let th = self.wall.thickness_m;
-        // An inclined board: the ray taken into the vertical board's frame (a rotation keeps t).
-        let (bo, bd) = match crate::frame::board_tilt(self.wall) {
-            Some(t) => (t.inverse() * o, t.inverse() * d),
-            None => (*o, *d),
-        };
-        take(
-            ray_box(
-                &bo,
-                &bd,
-                &Point3::new(x0, 0.0, z0),
-                &Point3::new(x0 + w, th, z0 + h),
-            ),
-            Surface::Board,
-        );
+        // Each panel's board: the ray taken into its upright box's frame (a rotation keeps t).
+        for b in self.wall.boards() {
+            let (bo, bd) = match b.tilt {
+                Some(t) => (t.inverse() * o, t.inverse() * d),
+                None => (*o, *d),
+            };
+            let hi = b.corner_m + b.size_m;
+            take(ray_box(&bo, &bd, &b.corner_m, &hi), Surface::Board);
+        }
         if self.floor && d.z < 0.0 && o.z > 0.0 {
             let t = -o.z / d.z;
             let p = o + d * t;

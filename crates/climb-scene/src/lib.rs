@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 pub mod depth;
 pub mod dotted;
 mod error;
+pub mod face;
 pub mod limits;
 pub mod rng;
 pub mod trajectory;
@@ -29,8 +30,8 @@ pub use error::{
     SceneError, line_col, num, read_file_bytes, read_text_file, shorten, text_from_bytes,
 };
 pub use world::{
-    ContactRules, FaceFrame, Hold as WorldHold, HoldFault, Holds, PlanSettings, SimSettings,
-    StartSpec, WallGeometry, World,
+    BoardBox, ContactRules, FaceFrame, Hold as WorldHold, HoldFault, Holds, Panel, PlanSettings,
+    Profile, SimSettings, StartSpec, WallGeometry, World,
 };
 
 /// The names of the four limbs in files, in [`Limb`] order (LH, RH, LF, RF).
@@ -101,6 +102,11 @@ pub struct Wall {
     /// edge; hold coordinates are measured along the face.
     #[serde(default = "default_incline")]
     pub incline_deg: f64,
+    /// Flat panels stacked from the bottom up instead of one face of `incline_deg`: a
+    /// vertical wall over an overhang, a slab under a headwall, a kicker. Their heights sum to
+    /// `height_mm`; hold coordinates run along the faces as if they were unfolded flat.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub panels: Vec<PanelSpec>,
     /// Height of the board's bottom edge above the floor, mm.
     #[serde(default)]
     pub bottom_mm: f64,
@@ -122,6 +128,17 @@ pub struct Wall {
     /// The ring holds.
     #[serde(default)]
     pub holds: Vec<HoldSpec>,
+}
+
+/// `[[wall.panels]]`: one flat panel of the wall, from the bottom up.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PanelSpec {
+    /// Length from its bottom edge to its top edge, along the face, mm.
+    pub height_mm: f64,
+    /// Angle from the horizontal, degrees (90 vertical, below a slab, above an overhang).
+    #[serde(default = "default_incline")]
+    pub incline_deg: f64,
 }
 
 fn default_thickness() -> f64 {
@@ -574,7 +591,7 @@ impl Wall {
     /// origin, y down): on a vertical face x = x_mm, z = bottom + height − y_mm, y = −standoff;
     /// on an inclined one [`WallGeometry::wall_to_world`].
     pub fn wall_to_world(&self, x_mm: f64, y_mm: f64) -> Point3<f64> {
-        if self.incline_deg != 90.0 {
+        if !self.is_vertical() {
             return WallGeometry::from_wall(self).wall_to_world([x_mm, y_mm]);
         }
         Point3::new(
@@ -586,11 +603,37 @@ impl Wall {
 
     /// Wall coordinates (mm) of a world point's projection onto the wall face.
     pub fn world_to_wall(&self, p: &Point3<f64>) -> (f64, f64) {
-        if self.incline_deg != 90.0 {
+        if !self.is_vertical() {
             let [x, y] = WallGeometry::from_wall(self).world_to_wall(p);
             return (x, y);
         }
         (p.x * 1000.0, self.bottom_mm + self.height_mm - p.z * 1000.0)
+    }
+
+    /// Whether the wall is one vertical face (`incline_deg` 90 and no panels but at most one
+    /// vertical one).
+    pub fn is_vertical(&self) -> bool {
+        self.incline_deg == 90.0
+            && self.panels.iter().all(|p| p.incline_deg == 90.0)
+            && self.panels.len() <= 1
+    }
+
+    /// The panels in metres, bottom first: `[[wall.panels]]`, else one face of the board's
+    /// height at `incline_deg`.
+    pub fn panels_m(&self) -> Vec<Panel> {
+        if self.panels.is_empty() {
+            return vec![Panel {
+                length_m: self.height_mm / 1000.0,
+                incline_deg: self.incline_deg,
+            }];
+        }
+        self.panels
+            .iter()
+            .map(|p| Panel {
+                length_m: p.height_mm / 1000.0,
+                incline_deg: p.incline_deg,
+            })
+            .collect()
     }
 
     /// Holds with ids: explicit ids kept, the others numbered H1, H2, … by the numbering rule

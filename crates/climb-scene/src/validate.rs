@@ -1,6 +1,7 @@
 //! Checks a parsed scene for values that parse but make no sense.
 
 use crate::error::{line_col, num};
+use crate::face::MAX_PANELS;
 use crate::limits::{self, above, below};
 use crate::{LIMBS, Scene, SceneError};
 
@@ -8,6 +9,10 @@ use crate::{LIMBS, Scene, SceneError};
 pub const INCLINE_MIN_DEG: f64 = 60.0;
 /// The steepest overhang a scene may ask for, degrees from the horizontal (issue 26).
 pub const INCLINE_MAX_DEG: f64 = 135.0;
+
+/// How far the panels' heights may sum from the board's height, mm (a hold's own tolerance on
+/// the hole grid is 0.5 mm by default; a panel list written in whole mm sums exactly).
+pub const PANEL_SUM_TOLERANCE_MM: f64 = 0.01;
 
 /// Finds where a key sits in the text, for errors.
 struct Locator<'a> {
@@ -361,6 +366,70 @@ impl Check<'_> {
             " mm (the ring radius)",
         )?;
         self.positive("wall.ring", "standoff_mm", ring.standoff_mm, 1000.0, " mm")
+    }
+
+    // [[wall.panels]]
+
+    /// The panels: in range each, heights summing to the board's, and not beside an incline.
+    fn panels(&self) -> Result<(), SceneError> {
+        let w = &self.scene.wall;
+        if w.panels.is_empty() {
+            return Ok(());
+        }
+        if w.incline_deg != 90.0 {
+            return Err(self.bad(
+                "wall",
+                "incline_deg",
+                num(w.incline_deg),
+                "give either `incline_deg` or `[[wall.panels]]` (each with its own incline), not both".into(),
+            ));
+        }
+        if w.panels.len() > MAX_PANELS {
+            return Err(self.bad(
+                "",
+                "wall.panels",
+                format!("{} panels", w.panels.len()),
+                format!("a wall stacks at most {MAX_PANELS} panels"),
+            ));
+        }
+        let mut sum = 0.0;
+        for (i, p) in w.panels.iter().enumerate() {
+            let at = |k: &str| self.loc.key_after(self.loc.table("[[wall.panels]]", i), k);
+            let key = |k: &str| format!("wall.panels[{i}].{k}");
+            if !(p.height_mm.is_finite() && p.height_mm > 0.0 && p.height_mm <= w.height_mm) {
+                let message = format!(
+                    "must be a positive number of mm, at most the board's height_mm ({} mm)",
+                    num(w.height_mm)
+                );
+                let k = "height_mm";
+                return Err(self.bad_at(at(k), &key(k), num(p.height_mm), &message));
+            }
+            let steep = INCLINE_MIN_DEG..=INCLINE_MAX_DEG;
+            if !(p.incline_deg.is_finite() && steep.contains(&p.incline_deg)) {
+                let message = format!(
+                    "must lie in {} to {}° (from the horizontal: 90 vertical, below a slab, above an overhang)",
+                    num(INCLINE_MIN_DEG),
+                    num(INCLINE_MAX_DEG)
+                );
+                let k = "incline_deg";
+                return Err(self.bad_at(at(k), &key(k), num(p.incline_deg), &message));
+            }
+            sum += p.height_mm;
+        }
+        if (sum - w.height_mm).abs() > PANEL_SUM_TOLERANCE_MM {
+            let heights: Vec<f64> = w.panels.iter().map(|p| p.height_mm).collect();
+            return Err(self.bad(
+                "",
+                "wall.panels",
+                format!("heights {} mm", vec_text(&heights)),
+                format!(
+                    "the panels' heights sum to {} mm, but the board's height_mm is {} mm; they must be equal (hold y is measured along the panels)",
+                    num(sum),
+                    num(w.height_mm)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     // [[wall.holds]]
@@ -777,6 +846,7 @@ impl Scene {
         };
         c.robot()?;
         c.wall()?;
+        c.panels()?;
         c.holds()?;
         c.start_holds()?;
         c.servos()?;

@@ -246,6 +246,7 @@ fn blank_scene(name: String, urdf: &Path, width_mm: f64, height_mm: f64, pitch_m
             height_mm,
             thickness_mm: 18.0,
             incline_deg: 90.0,
+            panels: Vec::new(),
             bottom_mm: 0.0,
             hole_pitch_mm: pitch_mm,
             hole_offset_mm: [0.0, 0.0],
@@ -779,6 +780,49 @@ pub fn inclined(mut scene: Scene, incline_deg: f64) -> Result<Scene, WallError> 
     }
     scene.wall.incline_deg = incline_deg;
     Ok(scene)
+}
+
+/// The generated `scene` on flat panels stacked from the bottom up, each `(incline_deg,
+/// height_mm)`; the last one's height may be `None`: the rest of the board. The holds keep
+/// their wall coordinates, measured along the faces unfolded flat. Checked by the scene file's
+/// own rules ([`Scene`] validation of `[[wall.panels]]`).
+pub fn panelled(mut scene: Scene, panels: &[(f64, Option<f64>)]) -> Result<Scene, WallError> {
+    let bad = |value: String, message: String| WallError::Argument {
+        generator: "panelled",
+        argument: "panels",
+        value,
+        message,
+    };
+    let mut specs = Vec::new();
+    let mut used = 0.0;
+    for (k, &(incline_deg, height)) in panels.iter().enumerate() {
+        let height_mm = match height {
+            Some(h) => h,
+            None if k + 1 == panels.len() => scene.wall.height_mm - used,
+            None => {
+                return Err(bad(
+                    format!("panel {}", k + 1),
+                    "only the top panel may leave out its height (it takes the rest)".into(),
+                ));
+            }
+        };
+        if !(height_mm.is_finite() && height_mm > 0.0) {
+            return Err(bad(
+                format!("panel {}: {} mm", k + 1, crate::num(height_mm)),
+                format!(
+                    "each panel needs a positive height, and together at most the board's {} mm",
+                    crate::num(scene.wall.height_mm)
+                ),
+            ));
+        }
+        used += height_mm;
+        specs.push(crate::PanelSpec {
+            height_mm,
+            incline_deg,
+        });
+    }
+    scene.wall.panels = specs;
+    validated(scene)
 }
 
 /// Keys that a scene file must carry even when they equal the parse defaults' placeholders.

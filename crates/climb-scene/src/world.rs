@@ -13,6 +13,7 @@ use climb_model::Model;
 use climb_robot::{HangRequest, Limb, RobotState, StartRequest, khr3hv};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
+pub use crate::face::{FaceFrame, MAX_PANELS, Panel, Profile};
 use crate::{
     Camera, Equilibrium, HoldsSource, Motion, Outputs, Planner, Planning, Robot, Scene, SceneError,
     SelfCollision, ServoIntegration, Servos, Simulation, Wall,
@@ -107,98 +108,16 @@ impl Holds {
     }
 }
 
-/// The climbing face's frame, world m: the hinge (the face's bottom-left corner C, where a
-/// tilted face turns about the wall's bottom edge), the outward normal (toward the climber) and
-/// the direction up along the face. On a vertical face the normal is −Y and up is +Z exactly,
-/// and every method uses the vertical wall's own formulas, so a vertical world is bit-identical
-/// to the one before walls could lean.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FaceFrame {
-    /// The hinge: the face's bottom-left corner C (x = 0, y = 0, z = bottom), m.
-    pub origin_m: Point3<f64>,
-    /// Unit outward normal, toward the climber: (0, −sin θ, cos θ) for incline θ.
-    pub normal: Vector3<f64>,
-    /// Unit direction up along the face: (0, cos θ, sin θ).
-    pub up: Vector3<f64>,
-    /// The face's angle from the horizontal, rad (π/2: vertical).
-    pub incline_rad: f64,
-    /// Whether the face is vertical (`incline_deg` = 90 exactly).
-    pub vertical: bool,
-}
-
-impl FaceFrame {
-    /// The face of incline `incline_deg` (from the horizontal) hinged at height `bottom_m`.
-    pub fn new(bottom_m: f64, incline_deg: f64) -> FaceFrame {
-        let vertical = incline_deg == 90.0;
-        let th = incline_deg.to_radians();
-        let (normal, up) = if vertical {
-            (Vector3::new(0.0, -1.0, 0.0), Vector3::new(0.0, 0.0, 1.0))
-        } else {
-            (
-                Vector3::new(0.0, -th.sin(), th.cos()),
-                Vector3::new(0.0, th.cos(), th.sin()),
-            )
-        };
-        FaceFrame {
-            origin_m: Point3::new(0.0, 0.0, bottom_m),
-            normal,
-            up,
-            incline_rad: th,
-            vertical,
-        }
-    }
-
-    /// Signed distance of a world point in front of the face plane, m (> 0: the climber's
-    /// side; on a vertical face −y).
-    pub fn distance_m(&self, p: &Point3<f64>) -> f64 {
-        if self.vertical {
-            -p.y
-        } else {
-            (p - self.origin_m).dot(&self.normal)
-        }
-    }
-
-    /// A displacement `side` along +X, `out` along the normal and `up` along the face, m (on a
-    /// vertical face exactly (side, −out, up)).
-    pub fn offset(&self, side: f64, out: f64, up: f64) -> Vector3<f64> {
-        if self.vertical {
-            Vector3::new(side, -out, up)
-        } else {
-            Vector3::new(side, 0.0, 0.0) + self.normal * out + self.up * up
-        }
-    }
-
-    /// `p` moved along the normal to `distance` in front of the face, m (vertical: y = −d).
-    pub fn at_distance(&self, p: Vector3<f64>, distance: f64) -> Vector3<f64> {
-        if self.vertical {
-            Vector3::new(p.x, -distance, p.z)
-        } else {
-            p + self.normal * (distance - self.distance_m(&Point3::from(p)))
-        }
-    }
-
-    /// The rotation that turns a body upright in front of a vertical face into the same body
-    /// lying along this face (about +X by incline − 90°; the identity on a vertical face).
-    pub fn tilt(&self) -> UnitQuaternion<f64> {
-        if self.vertical {
-            UnitQuaternion::identity()
-        } else {
-            UnitQuaternion::from_axis_angle(
-                &Vector3::x_axis(),
-                self.incline_rad - std::f64::consts::FRAC_PI_2,
-            )
-        }
-    }
-}
-
-/// The board, m. World frame: the climbing face is hinged at its bottom edge (left edge x = 0,
-/// bottom edge z = `bottom_m`, y = 0) and leans `incline_deg` from the horizontal: at 90° it is
-/// the plane y = 0 with the climber at y < 0; below 90 a slab leaning away (toward +Y), above
-/// an overhang over the climber. Wall coordinates are measured along the face from corner A.
+/// The board, m. World frame: the climbing surface is hinged at its bottom edge (left edge
+/// x = 0, bottom edge z = `bottom_m`, y = 0). One panel leans `incline_deg` from the horizontal:
+/// at 90° it is the plane y = 0 with the climber at y < 0; below 90 a slab leaning away (toward
+/// +Y), above an overhang over the climber. Several panels stack from the bottom up, each
+/// hinged on the top edge of the one below ([`Profile`]). Wall coordinates are measured along
+/// the faces from corner A, as if the panels were unfolded flat.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallGeometry {
     pub width_m: f64,
-    /// Length of the face from its bottom edge to its top edge, along the face, m.
+    /// Length of the surface from its bottom edge to its top edge, along the faces, m.
     pub height_m: f64,
     pub thickness_m: f64,
     pub bottom_m: f64,
@@ -209,10 +128,10 @@ pub struct WallGeometry {
     pub ring_radius_m: f64,
     /// Radius of a ring's wire, m.
     pub wire_radius_m: f64,
-    /// Distance of a ring's centre in front of the face (along its normal), m.
+    /// Distance of a ring's centre in front of its face (along its normal), m.
     pub standoff_m: f64,
-    /// The face's angle from the horizontal, degrees (90: vertical).
-    pub incline_deg: f64,
+    /// The panels' faces, bottom first.
+    pub profile: Profile,
 }
 
 impl WallGeometry {
@@ -225,18 +144,30 @@ impl WallGeometry {
         }
     }
 
-    /// Whether the face is vertical.
+    /// Whether the wall is one vertical panel.
     pub fn is_vertical(&self) -> bool {
-        self.incline_deg == 90.0
+        self.profile.single().is_some_and(|f| f.vertical)
     }
 
-    /// The face's frame.
-    pub fn face(&self) -> FaceFrame {
-        FaceFrame::new(self.bottom_m, self.incline_deg)
+    /// The one face of a single-panel wall, else `None`.
+    pub fn single_face(&self) -> Option<&FaceFrame> {
+        self.profile.single()
     }
 
-    /// World point on the face plane at wall coordinates (mm from the top-left corner A, y
-    /// down along the face), m.
+    /// How the wall leans, for messages: `90°`, `110°`, or the panels' inclines bottom first
+    /// (`120° under 90°`).
+    pub fn incline_text(&self) -> String {
+        let parts: Vec<String> = self
+            .profile
+            .panels()
+            .iter()
+            .map(|p| format!("{}°", crate::num(p.incline_deg)))
+            .collect();
+        parts.join(" under ")
+    }
+
+    /// World point on the surface at wall coordinates (mm from the top-left corner A, y down
+    /// along the faces), m.
     pub fn face_point(&self, wall_mm: [f64; 2]) -> Point3<f64> {
         if self.is_vertical() {
             return Point3::new(
@@ -245,13 +176,21 @@ impl WallGeometry {
                 self.bottom_m + self.height_m - wall_mm[1] / 1000.0,
             );
         }
-        let f = self.face();
         let along = self.height_m - wall_mm[1] / 1000.0;
-        f.origin_m + Vector3::new(wall_mm[0] / 1000.0, 0.0, 0.0) + f.up * along
+        self.profile.point_at(wall_mm[0] / 1000.0, along).0
+    }
+
+    /// The frame of the panel that wall coordinates (mm) lie on (a point on a panel edge
+    /// belongs to the panel above).
+    pub fn face_of(&self, wall_mm: [f64; 2]) -> &FaceFrame {
+        let i = self
+            .profile
+            .panel_at_along(self.height_m - wall_mm[1] / 1000.0);
+        &self.profile.faces()[i]
     }
 
     /// World position of a ring at wall coordinates (mm from the top-left corner, y down along
-    /// the face), m: the face point moved `standoff_m` out along the normal.
+    /// the faces), m: the surface point moved `standoff_m` out along its panel's normal.
     pub fn wall_to_world(&self, wall_mm: [f64; 2]) -> Point3<f64> {
         if self.is_vertical() {
             return Point3::new(
@@ -260,18 +199,76 @@ impl WallGeometry {
                 self.top_m() - wall_mm[1] / 1000.0,
             );
         }
-        self.face_point(wall_mm) + self.face().normal * self.standoff_m
+        self.face_point(wall_mm) + self.face_of(wall_mm).normal * self.standoff_m
     }
 
-    /// Wall coordinates (mm) of a world point's projection onto the face.
+    /// Each panel's board as a box: on a vertical panel as it stands, else the vertical box
+    /// turned about the panel's hinge. One box for a single-panel wall.
+    pub fn boards(&self) -> Vec<BoardBox> {
+        self.profile
+            .faces()
+            .iter()
+            .zip(self.profile.panels())
+            .map(|(f, p)| BoardBox {
+                corner_m: Point3::new(0.0, f.origin_m.y, f.origin_m.z),
+                size_m: Vector3::new(self.width_m, self.thickness_m, p.length_m),
+                tilt: (!f.vertical).then(|| {
+                    let hinge = nalgebra::Translation3::from(f.origin_m.coords);
+                    hinge * f.tilt() * hinge.inverse()
+                }),
+            })
+            .collect()
+    }
+
+    /// Wall coordinates (mm) of a world point's projection onto its nearest panel.
     pub fn world_to_wall(&self, p: &Point3<f64>) -> [f64; 2] {
-        let f = self.face();
         let along = if self.is_vertical() {
             p.z - self.bottom_m
         } else {
-            (p - f.origin_m).dot(&f.up)
+            self.profile.along_of(p)
         };
         [p.x * 1000.0, (self.height_m - along) * 1000.0]
+    }
+}
+
+/// One panel's board: the box of a vertical board from `corner_m` (its face's bottom-left
+/// corner: x across, y back through the thickness, z up) spanning `size_m`, then turned by
+/// `tilt` (about the panel's hinge, the box's bottom front edge) onto the panel's incline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoardBox {
+    pub corner_m: Point3<f64>,
+    /// Width (x), thickness (y) and length up the face (z), m.
+    pub size_m: Vector3<f64>,
+    /// `None` on a vertical panel.
+    pub tilt: Option<nalgebra::Isometry3<f64>>,
+}
+
+impl BoardBox {
+    /// The box's centre before the tilt.
+    pub fn upright_centre_m(&self) -> Point3<f64> {
+        self.corner_m + self.size_m * 0.5
+    }
+
+    /// The box's pose in the world (its centre and turn).
+    pub fn pose(&self) -> nalgebra::Isometry3<f64> {
+        let c = nalgebra::Translation3::from(self.upright_centre_m().coords);
+        match self.tilt {
+            Some(t) => t * c,
+            None => c.into(),
+        }
+    }
+
+    /// The world corners of the box's climbing face (the y = corner side), bottom-left,
+    /// bottom-right, top-left, top-right.
+    pub fn face_corners_m(&self) -> [Point3<f64>; 4] {
+        let (c, s) = (self.corner_m, self.size_m);
+        let up = [
+            c,
+            c + Vector3::new(s.x, 0.0, 0.0),
+            c + Vector3::new(0.0, 0.0, s.z),
+            c + Vector3::new(s.x, 0.0, s.z),
+        ];
+        up.map(|p| self.tilt.map_or(p, |t| t * p))
     }
 }
 
@@ -433,6 +430,7 @@ impl World {
                 .collect(),
         );
         World {
+            sim: SimSettings::from_simulation(&scene.simulation, &wall, &holds),
             name: scene.name.clone(),
             scene_path: scene.path.clone(),
             urdf_path: scene.urdf_path(),
@@ -441,7 +439,6 @@ impl World {
             holds,
             contact: ContactRules::from_simulation(&scene.simulation),
             servos: scene.servos.clone(),
-            sim: SimSettings::from_simulation(&scene.simulation, &wall.face()),
             planning: PlanSettings::from_planning(&scene.planning),
             camera: scene.camera.clone(),
             outputs: scene.outputs.clone(),
@@ -480,10 +477,11 @@ impl World {
                     .filter(|f| f.hold == h.id)
                     .map(|f| f.belief_offset_m)
                     .sum();
+                // Wall y runs down the face, world z up.
                 let down_mm = if self.wall.is_vertical() {
                     -d.z * 1000.0
                 } else {
-                    -d.dot(&self.wall.face().up) * 1000.0
+                    -d.dot(&self.wall.face_of(h.wall_mm).up) * 1000.0
                 };
                 Hold {
                     id: h.id.clone(),
@@ -523,7 +521,7 @@ impl World {
         }
         let grips = self.start.holds.clone();
         if !self.start.has_holds() {
-            let face = self.wall.face();
+            let face = self.wall.profile.faces()[0];
             let p = self.start.base_position_m.unwrap_or_else(|| {
                 if face.vertical {
                     Vector3::new(self.wall.width_m / 2.0, -0.15, 0.3)
@@ -561,10 +559,26 @@ impl World {
         })
     }
 
-    /// The start's root orientation: the scene's, tilted to lie along an inclined face
+    /// The face the robot starts on: the panel nearest the start holds' mean, else the bottom
+    /// panel.
+    pub fn start_face(&self) -> FaceFrame {
+        let ps: Vec<Vector3<f64>> = self
+            .start
+            .hold_pairs()
+            .iter()
+            .filter_map(|(_, id)| self.holds.get(id).map(|h| h.world_m.coords))
+            .collect();
+        if ps.is_empty() {
+            return self.wall.profile.faces()[0];
+        }
+        let mean = ps.iter().sum::<Vector3<f64>>() / ps.len() as f64;
+        *self.wall.profile.face_near(&Point3::from(mean))
+    }
+
+    /// The start's root orientation: the scene's, tilted to lie along the start's face
     /// ([`FaceFrame::tilt`]; exactly the scene's on a vertical face).
     pub fn base_rotation(&self) -> UnitQuaternion<f64> {
-        let face = self.wall.face();
+        let face = self.start_face();
         if face.vertical {
             self.start.base_rotation
         } else {
@@ -576,8 +590,7 @@ impl World {
     /// front of the face and 0.14 m up along it (the stance solver's vertical default, in the
     /// face's frame); `None` on a vertical face (the solver's own default).
     fn hang_seed(&self, holds: &[(Limb, Point3<f64>)]) -> Option<Vector3<f64>> {
-        let face = self.wall.face();
-        if face.vertical || holds.is_empty() {
+        if self.wall.is_vertical() || holds.is_empty() {
             return None;
         }
         let mean = |ps: Vec<Vector3<f64>>| ps.iter().sum::<Vector3<f64>>() / ps.len() as f64;
@@ -589,6 +602,7 @@ impl World {
             (mean(feet.iter().map(|(_, p)| p.coords).collect()), 0.14)
         };
         c.x = x;
+        let face = self.wall.profile.face_near(&Point3::from(c));
         Some(face.at_distance(c + face.up * up, 0.075))
     }
 
@@ -665,7 +679,7 @@ impl WallGeometry {
             ring_radius_m: mm(w.ring.radius_mm),
             wire_radius_m: mm(w.ring.wire_radius_mm),
             standoff_m: mm(w.ring.standoff_mm),
-            incline_deg: w.incline_deg,
+            profile: Profile::new(mm(w.bottom_mm), &w.panels_m()),
         }
     }
 }
@@ -688,7 +702,8 @@ impl ContactRules {
 
 impl SimSettings {
     /// `[simulation]` in SI, with its faults.
-    fn from_simulation(sim: &Simulation, face: &FaceFrame) -> SimSettings {
+    /// A fault's belief offset is along the face of its hold's panel.
+    fn from_simulation(sim: &Simulation, wall: &WallGeometry, holds: &Holds) -> SimSettings {
         SimSettings {
             duration_s: sim.duration_s,
             dt_s: sim.dt_s,
@@ -700,9 +715,14 @@ impl SimSettings {
                 .faults
                 .iter()
                 .map(|f| HoldFault {
+                    belief_offset_m: holds
+                        .get(&f.hold)
+                        .map_or_else(
+                            || *wall.face_of([0.0, wall.height_m * 1000.0]),
+                            |h| *wall.face_of(h.wall_mm),
+                        )
+                        .offset(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1])),
                     hold: f.hold.clone(),
-                    // Wall y runs down the face, world z up.
-                    belief_offset_m: face.offset(mm(f.offset_mm[0]), 0.0, -mm(f.offset_mm[1])),
                     breaks_at_s: f.breaks_at_s,
                 })
                 .collect(),

@@ -40,7 +40,7 @@ fn holds_lie_along_the_inclined_face() {
     for deg in [75.0f64, 110.0] {
         let s = scene(&format!("incline_deg = {deg}")).unwrap();
         let w = World::from_scene(&s);
-        let face = w.wall.face();
+        let face = w.wall.profile.faces()[0];
         let th = deg.to_radians();
         let up = Vector3::new(0.0, th.cos(), th.sin());
         let normal = Vector3::new(0.0, -th.sin(), th.cos());
@@ -81,7 +81,7 @@ fn a_vertical_face_is_today_bit_for_bit() {
     for text in ["", "incline_deg = 90", "incline_deg = 90.0"] {
         let s = scene(text).unwrap();
         let w = World::from_scene(&s);
-        assert!(w.wall.is_vertical() && w.wall.face().vertical);
+        assert!(w.wall.is_vertical() && w.wall.profile.faces()[0].vertical);
         for h in w.holds.all() {
             let want = Point3::new(
                 h.wall_mm[0] / 1000.0,
@@ -97,8 +97,11 @@ fn a_vertical_face_is_today_bit_for_bit() {
             );
             assert_eq!(g, old);
         }
-        assert_eq!(w.wall.face().normal, Vector3::new(0.0, -1.0, 0.0));
-        assert_eq!(w.wall.face().up, Vector3::new(0.0, 0.0, 1.0));
+        assert_eq!(
+            w.wall.profile.faces()[0].normal,
+            Vector3::new(0.0, -1.0, 0.0)
+        );
+        assert_eq!(w.wall.profile.faces()[0].up, Vector3::new(0.0, 0.0, 1.0));
     }
     // Written by the generators, a vertical wall carries no incline key.
     let text = walls::to_toml(&scene("").unwrap()).unwrap();
@@ -140,7 +143,7 @@ fn an_incline_out_of_range_is_refused_with_file_line_and_key() {
 #[test]
 fn the_face_frame_maps_offsets_out_and_up() {
     let s = scene("incline_deg = 120").unwrap();
-    let f = World::from_scene(&s).wall.face();
+    let f = World::from_scene(&s).wall.profile.faces()[0];
     let p = Point3::new(0.3, -0.2, 0.5);
     let q = p + f.offset(0.1, 0.05, 0.2);
     assert!((f.distance_m(&q) - f.distance_m(&p) - 0.05).abs() < 1e-12);

@@ -123,18 +123,9 @@ fn integration_parameters(m: &SimModel) -> Result<IntegrationParameters, SimErro
     Ok(params)
 }
 
-/// The board's centre pose: behind the face's middle by half its thickness, turned about
-/// the bottom edge to the face's incline (on a vertical face the translation
-/// (width/2, thickness/2, bottom + height/2)).
-pub fn board_pose(w: &climb_scene::WallGeometry) -> Isometry3<f64> {
-    let f = w.face();
-    let centre =
-        w.face_point([w.width_m * 500.0, w.height_m * 500.0]) - f.normal * (w.thickness_m / 2.0);
-    Isometry3::from_parts(Translation3::from(centre.coords), f.tilt())
-}
-
-/// The wall as one fixed body: the board behind the face (the plane y = 0 when vertical, else
-/// turned about its bottom edge), rings in front of it along the face's normal.
+/// The wall as one fixed body: each panel's board behind its face (the plane y = 0 when the
+/// wall is one vertical panel, else turned about the panel's bottom edge), rings in front of
+/// them along their faces' normals.
 fn insert_wall(
     m: &SimModel,
     bodies: &mut RigidBodySet,
@@ -143,24 +134,35 @@ fn insert_wall(
     let wall = bodies.insert(RigidBodyBuilder::fixed());
     let w = &m.wall;
     let (bw, bh, bt) = (w.width_m, w.height_m, w.thickness_m);
-    let board = ColliderBuilder::cuboid((bw / 2.0) as f32, (bt / 2.0) as f32, (bh / 2.0) as f32);
-    let board = if w.is_vertical() {
-        board.translation(Vector::new(
+    let boards = if w.is_vertical() {
+        let board =
+            ColliderBuilder::cuboid((bw / 2.0) as f32, (bt / 2.0) as f32, (bh / 2.0) as f32);
+        vec![board.translation(Vector::new(
             (bw / 2.0) as f32,
             (bt / 2.0) as f32,
             (w.bottom_m + bh / 2.0) as f32,
-        ))
+        ))]
     } else {
-        board.position(to_pose(&board_pose(w)))
+        // Each panel's board, turned about its hinge onto its incline.
+        w.boards()
+            .iter()
+            .map(|b| {
+                let half = b.size_m / 2.0;
+                ColliderBuilder::cuboid(half.x as f32, half.y as f32, half.z as f32)
+                    .position(to_pose(&b.pose()))
+            })
+            .collect()
     };
-    let board = board
-        .collision_groups(InteractionGroups::new(
-            BOARD_GROUP,
-            ROBOT_GROUP,
-            InteractionTestMode::And,
-        ))
-        .friction(0.5);
-    colliders.insert_with_parent(board, wall, bodies);
+    for board in boards {
+        let board = board
+            .collision_groups(InteractionGroups::new(
+                BOARD_GROUP,
+                ROBOT_GROUP,
+                InteractionTestMode::And,
+            ))
+            .friction(0.5);
+        colliders.insert_with_parent(board, wall, bodies);
+    }
     let ring_r = w.ring_radius_m;
     let wire_r = w.wire_radius_m;
     for c in m.holds.values().copied() {

@@ -5,7 +5,6 @@
 
 mod common;
 
-use climb_sim::engine::board_pose;
 use nalgebra::{Point3, Vector3};
 
 /// The grip forces sum to the weight within this fraction (as `tests/hang.rs`).
@@ -27,7 +26,7 @@ fn board_and_rings_are_where_world_says() {
         }
         // The board's front face: its corners on the face plane at the face points A–D.
         let w = &world.wall;
-        let pose = board_pose(w);
+        let pose = w.boards()[0].pose();
         let (hw, ht, hh) = (w.width_m / 2.0, w.thickness_m / 2.0, w.height_m / 2.0);
         for (sx, sz, wall_mm) in [
             (-1.0, 1.0, [0.0, 0.0]),
@@ -44,12 +43,12 @@ fn board_and_rings_are_where_world_says() {
         }
         // Its back lies one thickness behind the face.
         let back = pose * Point3::new(0.0, ht, 0.0);
-        assert!((w.face().distance_m(&back) + w.thickness_m).abs() < 1e-12);
+        assert!((w.profile.faces()[0].distance_m(&back) + w.thickness_m).abs() < 1e-12);
     }
     // Vertical: the board as before, translated and not turned.
     let (model, scene) = common::scene("scenes/hang.toml");
     let (world, _) = common::world(&model, &scene);
-    let pose = board_pose(&world.wall);
+    let pose = world.wall.boards()[0].pose();
     assert!((pose.translation.vector - Vector3::new(0.455, 0.009, 0.455)).norm() < 1e-12);
     assert_eq!(pose.rotation, nalgebra::UnitQuaternion::identity());
 }

@@ -58,17 +58,32 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         model.total_mass(),
         scene.urdf_path().display()
     );
-    let incline = if w.incline_deg == 90.0 {
+    let kind = |deg: f64| match deg {
+        d if d < 90.0 => "slab",
+        d if d > 90.0 => "overhang",
+        _ => "vertical",
+    };
+    let incline = if !w.panels.is_empty() {
+        let panels: Vec<String> = w
+            .panels
+            .iter()
+            .map(|p| {
+                format!(
+                    "{} mm at {}° ({})",
+                    climb_scene::num(p.height_mm),
+                    climb_scene::num(p.incline_deg),
+                    kind(p.incline_deg)
+                )
+            })
+            .collect();
+        format!(", panels from the bottom: {}", panels.join(", "))
+    } else if w.incline_deg == 90.0 {
         String::new()
     } else {
         format!(
             ", face at {}° ({})",
             climb_scene::num(w.incline_deg),
-            if w.incline_deg < 90.0 {
-                "slab"
-            } else {
-                "overhang"
-            }
+            kind(w.incline_deg)
         )
     };
     println!(

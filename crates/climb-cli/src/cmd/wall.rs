@@ -47,6 +47,30 @@ struct Output {
     /// above an overhang (60–135); the holds keep their wall coordinates along the face.
     #[arg(long, default_value_t = 90.0)]
     incline_deg: f64,
+    /// Flat panels from the bottom up instead of one face, each `INCLINE_DEG@HEIGHT_MM`, the
+    /// top one's height left out to take the rest: `120@600,90` is a 600 mm overhang of 30°
+    /// under a vertical headwall (a kicker). The holds keep their wall coordinates, measured
+    /// along the panels unfolded flat.
+    #[arg(long, conflicts_with = "incline_deg")]
+    panels: Option<String>,
+}
+
+/// `--panels`: `INCLINE_DEG@HEIGHT_MM` pairs separated by commas, the last height optional.
+fn parse_panels(text: &str) -> anyhow::Result<Vec<(f64, Option<f64>)>> {
+    let number = |s: &str, what: &str| -> anyhow::Result<f64> {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| anyhow::anyhow!("--panels `{text}`: `{s}` is not a number ({what})"))
+    };
+    text.split(',')
+        .map(|part| match part.split_once('@') {
+            Some((deg, h)) => Ok((
+                number(deg, "an incline, degrees")?,
+                Some(number(h, "a height, mm")?),
+            )),
+            None => Ok((number(part, "an incline, degrees")?, None)),
+        })
+        .collect()
 }
 
 /// The board's width and hole grid of the kinds that take a board size (after its height).
@@ -218,7 +242,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             (s, a.output, "from-holds".to_string())
         }
     };
-    let scene = walls::inclined(scene, output.incline_deg)?;
+    let scene = match &output.panels {
+        Some(p) => walls::panelled(scene, &parse_panels(p)?)?,
+        None => walls::inclined(scene, output.incline_deg)?,
+    };
     write(scene, &output, &what)
 }
 

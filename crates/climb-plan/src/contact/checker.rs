@@ -3,6 +3,7 @@
 use climb_model::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use climb_model::{LinkId, Model, ik};
 use climb_robot::{ClimbingRobot, Limb};
+use climb_scene::FaceFrame;
 use std::cell::RefCell;
 
 use super::outcome::{Check, ContactError, FailedTest};
@@ -430,11 +431,18 @@ impl<'a> Checker<'a> {
             test: FailedTest::Reach,
             detail: "no base pose puts the four limbs on their holds".into(),
         };
-        let facing = self.rules.face.tilt() * climb_robot::stance::facing_wall();
         // The seed nearest the wall that the reach discs allow, for the free-base fallback.
         let mut first_seed: Option<Isometry3<f64>> = None;
         let mut clearance_failed: Vec<Pose> = Vec::new();
-        for (k, tilt) in STANCE_TILTS_RAD.iter().enumerate() {
+        let tilts = self.stance_tilts(&pts, &c);
+        let leans = tilts.iter().flat_map(|lean| {
+            let facing = lean * climb_robot::stance::facing_wall();
+            STANCE_TILTS_RAD
+                .iter()
+                .enumerate()
+                .map(move |(k, t)| (facing, k, t))
+        });
+        for (facing, k, tilt) in leans {
             let posture = &self.posture;
             let rot = facing * UnitQuaternion::from_euler_angles(tilt[0], tilt[1], tilt[2]);
             let turn = rot * facing.inverse();
@@ -506,7 +514,7 @@ impl<'a> Checker<'a> {
     /// A base seed: the holds' base point `c` moved `dx` sideways and `dz` up the face, and
     /// put `off_y` in front of the rings' plane.
     fn seed_point(&self, c: Vector3<f64>, dx: f64, off_y: f64, dz: f64) -> Vector3<f64> {
-        let face = self.rules.face;
+        let face = self.face_at(&c);
         face.at_distance(c + face.offset(dx, 0.0, dz), self.rules.standoff_m + off_y)
     }
 
@@ -580,6 +588,10 @@ impl<'a> Checker<'a> {
     }
 }
 
+/// Two leans of a stance's body closer than this are one seed, rad (1°: it moves a hand
+/// 5 mm at the body's 0.3 m, a third of a ring's radius).
+const SAME_LEAN_RAD: f64 = 0.0175;
+
 impl Checker<'_> {
     /// How far the deepest corner of a link that does not grip comes into the clearance
     /// margin in front of the wall face, m (≤ 0: clear).
@@ -597,7 +609,7 @@ impl Checker<'_> {
         let mut deepest: Option<(f64, usize)> = None;
         for (i, c) in crate::box_corners(self.model, poses, &self.engaging) {
             // On a vertical face exactly `c.y + clearance` (the distance is −y).
-            let depth = self.rules.wall_clearance_m - self.rules.face.distance_m(&c);
+            let depth = self.rules.wall_clearance_m - self.rules.wall.distance_m(&c);
             if deepest.is_none_or(|(d, _)| depth > d) {
                 deepest = Some((depth, i));
             }
@@ -616,11 +628,47 @@ impl Checker<'_> {
                 return Some(pose);
             }
             let mut base = pose.base;
-            base.translation.vector += self.rules.face.offset(0.0, d + CLEARANCE_REPAIR_M, 0.0);
+            let face = self.face_at(&base.translation.vector);
+            base.translation.vector += face.offset(0.0, d + CLEARANCE_REPAIR_M, 0.0);
             let q = self.solve_fixed(&base, pts, &pose.q, &pose.q, STANCE_IK_ITERATIONS)?;
             pose = Pose { base, q };
         }
         (self.wall_depth_m(&pose) < 0.0).then_some(pose)
+    }
+
+    /// How a stance's body may lean: along the face nearest its base; on several panels also
+    /// about +X so that its up follows the line from the feet's holds to the hands' (a stance
+    /// across a panel edge leans between the two faces).
+    fn stance_tilts(
+        &self,
+        pts: &[(Limb, Point3<f64>)],
+        c: &Vector3<f64>,
+    ) -> Vec<UnitQuaternion<f64>> {
+        let along_face = self.face_at(c).tilt();
+        if self.rules.wall.single().is_some() {
+            return vec![along_face];
+        }
+        let mean = |hand: bool| {
+            let ps: Vec<Vector3<f64>> = pts
+                .iter()
+                .filter(|(l, _)| l.is_hand() == hand)
+                .map(|(_, p)| p.coords)
+                .collect();
+            ps.iter().sum::<Vector3<f64>>() / ps.len().max(1) as f64
+        };
+        let d = mean(true) - mean(false);
+        // A turn by α about +X takes +Z to (0, −sin α, cos α).
+        let between = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), (-d.y).atan2(d.z));
+        if between.angle_to(&along_face) < SAME_LEAN_RAD {
+            vec![along_face]
+        } else {
+            vec![along_face, between]
+        }
+    }
+
+    /// The frame of the wall's panel nearest to a world point.
+    pub fn face_at(&self, p: &Vector3<f64>) -> &FaceFrame {
+        self.rules.wall.face_near(&Point3::from(*p))
     }
 
     /// World position of a limb frame in a pose.

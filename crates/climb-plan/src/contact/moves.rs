@@ -309,15 +309,16 @@ impl MoveBuilder<'_, '_> {
         let Some(l) = self.free else {
             return Ok(());
         };
-        let face = self.c.rules.face;
+        let wall = &self.c.rules.wall;
+        let vertical = wall.single().is_some_and(|f| f.vertical);
         let p = self.c.frame_point(pose, l);
         // Distance of the frame in front of the rings' plane, m.
-        let gap = if face.vertical {
+        let gap = if vertical {
             -self.c.rules.standoff_m - p.y
         } else {
-            face.distance_m(&p) - self.c.rules.standoff_m
+            wall.distance_m(&p) - self.c.rules.standoff_m
         };
-        let blocked = if face.vertical {
+        let blocked = if vertical {
             p.y > -self.c.rules.standoff_m - SWING_CLEAR_M
         } else {
             gap < SWING_CLEAR_M
@@ -351,7 +352,11 @@ impl MoveBuilder<'_, '_> {
         let snap = (self.base, self.q.clone(), self.t, self.samples.len());
         let mut last = None;
         for (out, lateral) in SWING_MIDS_M {
-            let m = mid_p + self.c.rules.face.offset(side * lateral, out, 0.0);
+            let m = mid_p
+                + self
+                    .c
+                    .face_at(&mid_p.coords)
+                    .offset(side * lateral, out, 0.0);
             let mid_seed = lerp_q(&from.off, &to.off, 0.5);
             let Some(qm) =
                 self.c
@@ -424,7 +429,7 @@ impl Checker<'_> {
             detail: format!("{} cannot back off its ring", limb),
         };
         for (out, up) in BACK_OFF_M {
-            let d = self.rules.face.offset(0.0, out, up);
+            let d = self.face_at(&at.coords).offset(0.0, out, up);
             let mut pts = stay.to_vec();
             pts.push((limb, at + d));
             let Some(q2) = self.solve_fixed(base, &pts, q, q, STANCE_IK_ITERATIONS) else {
@@ -566,11 +571,12 @@ impl Checker<'_> {
         toward.y = 0.0;
         toward.z = 0.0;
         let mut cands: Vec<Vector3<f64>> = Vec::new();
+        let face = self.face_at(&ba);
         for (dy, dz) in BASE_NUDGES_M {
             for f in [0.0, 0.3, 0.6] {
-                cands.push(ba + toward * f + self.rules.face.offset(0.0, -dy, dz));
+                cands.push(ba + toward * f + face.offset(0.0, -dy, dz));
             }
-            cands.push(ba + (bb - ba) * 0.5 + self.rules.face.offset(0.0, -dy, dz));
+            cands.push(ba + (bb - ba) * 0.5 + face.offset(0.0, -dy, dz));
         }
         let cands = cands.into_iter().map(|cand| {
             let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
@@ -597,9 +603,10 @@ impl Checker<'_> {
         let bs = shift.base.translation.vector;
         let bb = pb.base.translation.vector;
         let mut cands = Vec::new();
+        let face = self.face_at(&bs);
         for (dy, dz) in BASE_NUDGES_M {
             for f in [0.0, 0.5, 1.0] {
-                cands.push((f, self.rules.face.offset(0.0, -dy, dz)));
+                cands.push((f, face.offset(0.0, -dy, dz)));
             }
         }
         let cands = cands.into_iter().map(|(f, nudge)| {

@@ -3,7 +3,7 @@
 use climb_model::nalgebra::{Point3, Vector3};
 pub use climb_robot::HoldId;
 use climb_robot::Limb;
-use climb_scene::{FaceFrame, Scene, World};
+use climb_scene::{Profile, Scene, World};
 use std::collections::BTreeMap;
 
 /// The holds of the four limbs, as indices into the planner's hold list, indexed by [`Limb`].
@@ -44,8 +44,9 @@ pub struct ContactRules {
     pub hook_seat_s: f64,
     /// Ring centres' distance in front of the wall face, m.
     pub standoff_m: f64,
-    /// The wall face's frame (the plane y = 0 facing −Y unless the wall leans).
-    pub face: FaceFrame,
+    /// The climbing surface: its panels' frames (one plane y = 0 facing −Y unless the wall
+    /// leans or has panels).
+    pub wall: Profile,
     /// Gravity, m/s².
     pub gravity_m_s2: Vector3<f64>,
 }
@@ -66,7 +67,7 @@ impl Default for ContactRules {
             load_ramp_s: climb_scene::world::LOAD_RAMP_S,
             hook_seat_s: climb_scene::world::HOOK_SEAT_S,
             standoff_m: 0.02,
-            face: FaceFrame::new(0.0, 90.0),
+            wall: Profile::new(0.0, &[]),
             gravity_m_s2: Vector3::new(0.0, 0.0, -9.80665),
         }
     }
@@ -91,7 +92,7 @@ impl ContactRules {
             stall_torque_nm: world.servos.stall_torque_nm,
             no_load_speed_rad_s: world.servos.no_load_speed_rad_s,
             standoff_m: world.wall.standoff_m,
-            face: world.wall.face(),
+            wall: world.wall.profile,
             gravity_m_s2: world.sim.gravity_m_s2,
             ..ContactRules::default()
         }
