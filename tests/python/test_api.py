@@ -299,4 +299,5 @@ def test_stub_matches_the_module():
             f = getattr(climb, node.name)
             assert f.__doc__, node.name
     names = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
-    assert set(climb.__all__) - {"__version__", "LIMBS"} == names
+    names |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign)}
+    assert set(climb.__all__) == names

@@ -9,6 +9,7 @@
 
 use pyo3::prelude::*;
 
+mod batch;
 mod convert;
 mod errors;
 mod model;
@@ -29,6 +30,7 @@ fn climb_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scene::register(m)?;
     plan::register(m)?;
     sim::register(m)?;
+    batch::register(m)?;
     render::register(m)?;
     pipeline::register(m)?;
     Ok(())

@@ -214,12 +214,12 @@ impl PyEvent {
     }
 }
 
-fn events_list(events: Vec<SimEvent>) -> Vec<PyEvent> {
+pub fn events_list(events: Vec<SimEvent>) -> Vec<PyEvent> {
     events.into_iter().map(|e| PyEvent { e }).collect()
 }
 
 /// Build the simulator's model of a world and the start state (given, or the scene's).
-fn model_and_start(
+pub fn model_and_start(
     world: &climb_scene::World,
     start: Option<&RobotState>,
 ) -> PyResult<(Arc<SimModel>, RobotState)> {
@@ -252,7 +252,7 @@ fn model_and_start(
     Ok((model, start))
 }
 
-fn names(model: &Model) -> Arc<Vec<String>> {
+pub fn names(model: &Model) -> Arc<Vec<String>> {
     Arc::new(model.dof_names().iter().map(|s| s.to_string()).collect())
 }
 

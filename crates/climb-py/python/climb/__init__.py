@@ -17,11 +17,16 @@ Quick start::
 Long calls (``simulate``, ``run_climb``, ``plan``, rendering, ``Simulator.step(n)``) release
 the GIL; Ctrl-C stops a run with ``KeyboardInterrupt``. Errors are subclasses of
 ``climb.Error`` carrying the CLI's messages; bad arguments are ``ValueError``/``KeyError``.
+``SimulatorBatch`` steps many worlds at once on every core; ``climb.gym`` (with the
+``gymnasium`` package: ``pip install climb[gym]``) registers Gymnasium environments over it.
 """
 
 from ._climb import (  # noqa: F401
     LIMBS,
     ClimbResult,
+    GRIP_GRIP,
+    GRIP_KEEP,
+    GRIP_RELEASE,
     Error,
     Event,
     Model,
@@ -38,6 +43,7 @@ from ._climb import (  # noqa: F401
     SceneError,
     SimError,
     Simulator,
+    SimulatorBatch,
     State,
     Trajectory,
     WallError,
@@ -56,6 +62,9 @@ from ._climb import (  # noqa: F401
 __all__ = [
     "LIMBS",
     "ClimbResult",
+    "GRIP_GRIP",
+    "GRIP_KEEP",
+    "GRIP_RELEASE",
     "Error",
     "Event",
     "Model",
@@ -72,6 +81,7 @@ __all__ = [
     "SceneError",
     "SimError",
     "Simulator",
+    "SimulatorBatch",
     "State",
     "Trajectory",
     "WallError",
