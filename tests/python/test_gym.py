@@ -1,5 +1,5 @@
 """climb.gym: the Gymnasium environments over SimulatorBatch (check_env, determinism, the
-reward terms, bad arguments)."""
+reward terms, bad arguments) and the planner as an expert replayed through the env."""
 
 import os
 
@@ -126,3 +126,21 @@ def test_bad_arguments_name_the_value():
         env.step({"joints": np.zeros(3), "grip": np.zeros(4)})
     with pytest.raises(ValueError, match=r"grips\[0, 1\]` = 5"):
         env.step({"joints": np.zeros(22), "grip": np.array([0, 5, 0, 0])})
+
+
+def test_expert_replay_reaches_the_top(pegboard_plan):
+    # The whole planned pegboard climb (81 s simulated, 16 limb moves) through the env's
+    # action space at its default control period (50 ms, 10 simulator steps): about 2 s.
+    env = gymnasium.make("climb/Pegboard-v0")
+    actions = cg.expert_actions(env, pegboard_plan)
+    env.reset(seed=0)
+    total = 0.0
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        total += r
+        if term or trunc:
+            break
+    assert info["reached_top"] and not info["fell"], info
+    assert term and not trunc
+    assert info["height_gain_m"] > 0.2
+    assert total > cg.REWARD_TOP

@@ -49,6 +49,7 @@ from ._climb import GRIP_GRIP, GRIP_KEEP, GRIP_RELEASE, SimulatorBatch
 __all__ = [
     "ClimbEnv",
     "WallEnv",
+    "expert_actions",
     "load_world",
     "REWARD_HEIGHT_PER_M",
     "REWARD_TOP",
@@ -388,6 +389,50 @@ class ClimbEnv(gymnasium.Env):
             return None
         w, h = self._render_px
         return render_frame(self.world, self._core.batch.state(0), width_px=w, height_px=h, cog=True, forces=True)
+
+
+def expert_actions(env, plan_=None, grip_lag_steps=1):
+    """The env actions that replay a plan (default: the plan of the env's world) open loop: per
+    env step the change of the targets to the trajectory's value at the step's end (clipped as
+    the env clips, so the targets follow the plan), a grip command at the first env step
+    ``grip_lag_steps`` after each grip event's time, a release command ``LOAD_RAMP_S`` before
+    each release (the env unloads the limb that long before letting go). Returns a list of
+    actions in the env's action format (``flat`` or ``Dict``)."""
+    core = env.unwrapped._core
+    if plan_ is None:
+        plan_ = _plan_of(env.unwrapped.world)
+    traj = plan_.trajectory
+    names = core.batch.joint_names
+    cols = {j: names.index(j) for j in traj.joints}
+    dt = core.control_dt_s
+    steps = int(np.ceil((traj.end_time_s + 1.0) / dt))
+    q = np.asarray(plan_.start.q_rad, np.float64).copy()
+    targets = np.clip(q, core.lo, core.hi)
+    grips = np.zeros((steps, 4), np.int64)
+    ramp = 0.5  # climb_sim::replay::LOAD_RAMP_S
+    for e in traj.events:
+        limb = LIMBS.index(e["limb"])
+        if e["kind"] == "grip":
+            k = int(np.ceil(e["t_s"] / dt - 1e-9)) + grip_lag_steps
+            grips[min(k, steps - 1), limb] = GRIP_GRIP
+        else:
+            k = int(np.round((e["t_s"] - ramp) / dt))
+            grips[max(0, min(k, steps - 1)), limb] = GRIP_RELEASE
+    actions = []
+    for i in range(steps):
+        want = targets.copy()
+        s = traj.sample(min((i + 1) * dt, traj.end_time_s))
+        for j, d in cols.items():
+            want[d] = s[traj.joints.index(j)]
+        # float32 as the action space holds it, so the targets here follow the env's exactly.
+        a = np.clip((want - targets) / core.max_delta, -1.0, 1.0).astype(np.float32)
+        targets = np.clip(targets + a * core.max_delta, core.lo, core.hi)
+        if env.unwrapped.flat:
+            g = np.where(grips[i] == GRIP_GRIP, 1.0, np.where(grips[i] == GRIP_RELEASE, -1.0, 0.0))
+            actions.append(np.concatenate([a, g]).astype(np.float32))
+        else:
+            actions.append({"joints": a, "grip": grips[i].copy()})
+    return actions
 
 
 class WallEnv(ClimbEnv):
