@@ -1,10 +1,13 @@
-"""climb.SimulatorBatch: N worlds stepped in one call on every core."""
+"""climb.SimulatorBatch (N worlds stepped in one call on every core) and the gymnasium vector
+env built on it."""
+
+import os
 
 import numpy as np
 import pytest
 
 import climb
-from conftest import ROOT
+from conftest import ROOT, STRICT
 
 HANG = ROOT / "scenes/hang.toml"
 
@@ -105,3 +108,46 @@ def test_bad_arguments(hang):
         b.step(None, 1, np.array([[0, 0, 0, 0], [0, 0, -1, 0]]))
     with pytest.raises(IndexError, match="world 5"):
         b.state(5)
+
+
+if STRICT:
+    import gymnasium  # noqa: F401
+gymnasium = pytest.importorskip("gymnasium")
+
+
+def test_vector_env_steps_and_autoresets():
+    import climb.gym as cg
+
+    os.environ.setdefault("CLIMB_ROOT", str(ROOT))
+    env = cg.ClimbVectorEnv(3, scene=HANG, max_episode_s=0.15, control_dt_s=0.05, reset_noise_rad=0.01)
+    obs, info = env.reset(seed=4)
+    assert obs["q_rad"].shape == (3, 22) and env.observation_space.contains(obs)
+    # One world per seed: seeds 4, 5, 6 draw different target noise.
+    assert not np.array_equal(obs["targets_rad"][0], obs["targets_rad"][1])
+    single = cg.ClimbEnv(scene=HANG, max_episode_s=0.15, control_dt_s=0.05, reset_noise_rad=0.01)
+    o1, _ = single.reset(seed=5)
+    assert np.array_equal(o1["targets_rad"], obs["targets_rad"][1])
+    act = env.action_space.sample()
+    act["grip"][:] = 0
+    o = [env.step(act) for _ in range(4)]
+    assert [bool(x[3][0]) for x in o] == [False, False, True, False]  # truncated at 0.15 s
+    assert o[3][0]["q_rad"].shape == (3, 22) and o[3][4]["t_s"].tolist() == [0.0] * 3
+    # Same actions, same seeds: the one-world env reproduces world 1 of the vector env.
+    env.reset(seed=4)
+    single.reset(seed=5)
+    for _ in range(2):
+        vo = env.step(act)[0]
+        so = single.step({"joints": act["joints"][1], "grip": act["grip"][1]})[0]
+    assert np.array_equal(vo["q_rad"][1], so["q_rad"])
+
+
+def test_vector_env_flat():
+    import climb.gym as cg
+
+    env = gymnasium.make_vec("climb/Wall-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                             scene=HANG, flat=True, max_episode_s=0.1)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (2, env.single_observation_space.shape[0])
+    obs, r, term, trunc, _ = env.step(np.zeros((2, 26), np.float32))
+    assert r.shape == (2,) and obs.dtype == np.float32
+    assert isinstance(env.unwrapped, cg.ClimbVectorEnv)

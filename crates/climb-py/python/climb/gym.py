@@ -9,7 +9,8 @@
   start holds).
 
 Every env steps ``climb.SimulatorBatch`` (the Rust simulator, N worlds at once);
-``ClimbEnv`` is its one-world case. One env step is ``control_dt_s`` of simulated time
+``ClimbEnv`` is its one-world case and ``ClimbVectorEnv`` (a ``gymnasium.vector.VectorEnv``)
+its N-world case, both from the same code. One env step is ``control_dt_s`` of simulated time
 (``round(control_dt_s / dt)`` simulator steps, the targets held meanwhile).
 
 Actions (``Dict``): ``joints`` in [-1, 1]^dof, the change of each joint target as a fraction of
@@ -48,7 +49,9 @@ from ._climb import GRIP_GRIP, GRIP_KEEP, GRIP_RELEASE, SimulatorBatch
 
 __all__ = [
     "ClimbEnv",
+    "ClimbVectorEnv",
     "WallEnv",
+    "WallVectorEnv",
     "expert_actions",
     "load_world",
     "REWARD_HEIGHT_PER_M",
@@ -391,6 +394,101 @@ class ClimbEnv(gymnasium.Env):
         return render_frame(self.world, self._core.batch.state(0), width_px=w, height_px=h, cog=True, forces=True)
 
 
+class ClimbVectorEnv(gymnasium.vector.VectorEnv):
+    """``num_envs`` copies of ``ClimbEnv`` (same arguments) stepped together by one
+    ``SimulatorBatch`` on every core (``threads``). Autoreset is Gymnasium's ``NEXT_STEP``
+    mode: the step after a world ends resets it (its action ignored, reward 0)."""
+
+    metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs, scene=None, generator=None, wall_seed=0, start=None,
+                 control_dt_s=CONTROL_DT_S, max_episode_s=120.0, nearest_holds=3,
+                 reset_noise_rad=0.0, flat=False, threads=None):
+        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+            raise ValueError(f"`num_envs` = {num_envs!r}: use a positive integer")
+        self.num_envs = int(num_envs)
+        self.world = load_world(scene, generator, wall_seed)
+        self.start_state = _start_of(self.world, start)
+        n = self.num_envs
+        self._core = _Core([self.world] * n, [self.start_state] * n, control_dt_s, max_episode_s,
+                           nearest_holds, reset_noise_rad, threads)
+        self._dict_obs, self._dict_act = self._core.spaces()
+        self.flat = bool(flat)
+        d = self._core.dof
+        if self.flat:
+            self.single_observation_space = spaces.flatten_space(self._dict_obs)
+            self.single_action_space = spaces.Box(-1.0, 1.0, (d + 4,), np.float32)
+        else:
+            self.single_observation_space = self._dict_obs
+            self.single_action_space = self._dict_act
+        self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, n)
+        self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, n)
+        self._autoreset = np.zeros(n, bool)
+        self._rngs = None
+
+    @property
+    def batch(self):
+        return self._core.batch
+
+    def _obs(self):
+        o = self._core.obs()
+        if not self.flat:
+            return o
+        return np.stack([spaces.flatten(self._dict_obs, {k: v[i] for k, v in o.items()}) for i in range(self.num_envs)])
+
+    def _infos(self, top):
+        return {
+            "t_s": self._core.out["t_s"].copy(),
+            "height_gain_m": self._core.out["cog_m"][:, 2] - self._core.h0,
+            "fell": self._core.out["fell"].copy(),
+            "reached_top": np.asarray(top, bool),
+            "breaks": self._core.out["breaks"].copy(),
+        }
+
+    def reset(self, *, seed=None, options=None):
+        if seed is None or isinstance(seed, (int, np.integer)):
+            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"`seed`: {len(seeds)} seeds for {self.num_envs} envs")
+        self._rngs = [np.random.default_rng(s) for s in seeds]
+        self._core.reset(list(range(self.num_envs)), self._rngs)
+        self._autoreset[:] = False
+        return self._obs(), self._infos(np.zeros(self.num_envs, bool))
+
+    def step(self, actions):
+        if self._rngs is None:
+            raise RuntimeError("call reset() before step()")
+        n, d = self.num_envs, self._core.dof
+        if self.flat:
+            a = np.asarray(actions, np.float64)
+            if a.shape != (n, d + 4):
+                raise ValueError(f"`actions`: expected shape ({n}, {d + 4}), got {a.shape}")
+            joints, grip = a[:, :d], _flat_grip(a[:, d:])
+        else:
+            joints = np.asarray(actions["joints"], np.float64)
+            grip = np.asarray(actions["grip"])
+            if joints.shape != (n, d) or grip.shape != (n, 4):
+                raise ValueError(f"`actions`: 'joints' must have shape ({n}, {d}) and 'grip' ({n}, 4), got {joints.shape} and {grip.shape}")
+        redo = np.flatnonzero(self._autoreset)
+        if len(redo):
+            joints = joints.copy()
+            grip = grip.copy()
+            joints[redo] = 0.0
+            grip[redo] = GRIP_KEEP
+        reward, term, trunc, top = self._core.step(joints, grip)
+        if len(redo):
+            # Worlds that ended last step start again now: their step is the reset.
+            self._core.reset(list(redo), [self._rngs[i] for i in redo])
+            reward[redo] = 0.0
+            term[redo] = False
+            trunc[redo] = False
+            top[redo] = False
+        self._autoreset = term | trunc
+        return self._obs(), reward, term, trunc, self._infos(top)
+
+
 def expert_actions(env, plan_=None, grip_lag_steps=1):
     """The env actions that replay a plan (default: the plan of the env's world) open loop: per
     env step the change of the targets to the trajectory's value at the step's end (clipped as
@@ -445,14 +543,23 @@ class WallEnv(ClimbEnv):
         super().__init__(scene=scene, generator=generator, **kw)
 
 
+class WallVectorEnv(ClimbVectorEnv):
+    """The vector form of ``climb/Wall-v0``."""
+
+    def __init__(self, num_envs, scene=None, generator=None, **kw):
+        if scene is None and generator is None:
+            generator = "perturbed_pegboard"
+        super().__init__(num_envs, scene=scene, generator=generator, **kw)
+
+
 def _register():
     ids = gymnasium.registry
     if "climb/Pegboard-v0" not in ids:
         gymnasium.register("climb/Pegboard-v0", entry_point="climb.gym:ClimbEnv",
-                           kwargs={})
+                           vector_entry_point="climb.gym:ClimbVectorEnv", kwargs={})
     if "climb/Wall-v0" not in ids:
         gymnasium.register("climb/Wall-v0", entry_point="climb.gym:WallEnv",
-                           kwargs={})
+                           vector_entry_point="climb.gym:WallVectorEnv", kwargs={})
 
 
 _register()
