@@ -39,3 +39,8 @@ def test_grip_forces_example(tmp_path):
 def test_bench_runs(tmp_path):
     out = run("bench_step.py", "--steps", 50, "--repeats", 1, cwd=tmp_path)
     assert "climb step(1) loop" in out and "climb step(n)" in out
+
+
+def test_bench_batch_runs(tmp_path):
+    out = run("bench_batch.py", "--worlds", 1, 2, "--steps", 20, "--repeats", 1, cwd=tmp_path)
+    assert "climb SimulatorBatch" in out
