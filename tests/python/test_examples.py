@@ -44,3 +44,14 @@ def test_bench_runs(tmp_path):
 def test_bench_batch_runs(tmp_path):
     out = run("bench_batch.py", "--worlds", 1, 2, "--steps", 20, "--repeats", 1, cwd=tmp_path)
     assert "climb SimulatorBatch" in out
+
+
+def test_learn_reach_improves(tmp_path):
+    # A tiny search (3 iterations of 6 policies, a few seconds): deterministic for its seed,
+    # so the rise of the population's mean return is a fixed fact, not a flaky speed.
+    out = run("learn_reach.py", "--iterations", 3, "--population", 6, "--elite", 2,
+              "--out", tmp_path / "curve.png", cwd=tmp_path)
+    line = [x for x in out.splitlines() if x.startswith("first iteration mean")][0]
+    first, last = (float(v) for v in line.split("mean ")[1].split("; ")[0].split(" → last "))
+    assert last > first, out
+    assert (tmp_path / "curve.png").read_bytes()[:8] == PNG_MAGIC

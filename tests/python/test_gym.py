@@ -144,3 +144,16 @@ def test_expert_replay_reaches_the_top(pegboard_plan):
     assert term and not trunc
     assert info["height_gain_m"] > 0.2
     assert total > cg.REWARD_TOP
+
+
+@pytest.mark.filterwarnings("ignore:.*infinity")
+def test_reach_env():
+    env = gymnasium.make("climb/Reach-v0")
+    u = env.unwrapped
+    assert u.limb == "r_hand" and u.target_hold == "H18"  # the nearest hold the arm's IK reaches
+    assert dict(u.start_state.grips).keys() == {"l_hand", "l_foot", "r_foot"}
+    check_env(u)
+    with pytest.raises(ValueError, match="`limb` = 'tail'"):
+        cg.ReachEnv(limb="tail")
+    with pytest.raises(ValueError, match="`hold` = 'H99'"):
+        cg.ReachEnv(hold="H99")

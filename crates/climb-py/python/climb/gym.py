@@ -44,7 +44,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from . import LIMBS, NoPlan, Scene, World, plan, render_frame
+from . import LIMBS, NoPlan, RobotState, Scene, World, plan, render_frame
 from ._climb import GRIP_GRIP, GRIP_KEEP, GRIP_RELEASE, SimulatorBatch
 
 __all__ = [
@@ -52,6 +52,9 @@ __all__ = [
     "ClimbVectorEnv",
     "WallEnv",
     "WallVectorEnv",
+    "ReachEnv",
+    "ReachVectorEnv",
+    "REWARD_REACH_PER_M",
     "expert_actions",
     "load_world",
     "REWARD_HEIGHT_PER_M",
@@ -76,6 +79,9 @@ PENALTY_TORQUE = 0.01
 # The torque fraction from which the servo counts as near its line (the planner keeps stances
 # below about 0.6 of stall; 0.8 leaves the climb's own peaks unpenalised).
 TORQUE_KNEE = 0.8
+# The reach sub-task (climb/Reach-v0): 10 a metre the free limb comes nearer its target ring;
+# REWARD_TOP when it grips it.
+REWARD_REACH_PER_M = 10.0
 # Flat actions: a grip channel above this grips, below its negative releases.
 GRIP_THRESHOLD = 1.0 / 3.0
 # The default control period, s: 10 simulator steps at the pegboard's dt = 5 ms.
@@ -196,6 +202,9 @@ class _Core:
         self.targets = np.zeros((self.n, self.dof))
         self.h0 = np.zeros(self.n)
         self.h_prev = np.zeros(self.n)
+        # The reach sub-task (``ReachEnv``): (limb index, target hold index) or None (climb).
+        self.reach = None
+        self.d_prev = np.zeros(self.n)
         self.out = None
 
     def spaces(self):
@@ -253,6 +262,13 @@ class _Core:
             self.targets[i] = np.clip(q, self.lo, self.hi)
             h = self.out["cog_m"][i, 2]
             self.h0[i] = self.h_prev[i] = h
+            if self.reach is not None:
+                self.d_prev[i] = self.reach_distance()[i]
+
+    def reach_distance(self):
+        """The reach limb's distance to its target ring, m: shape (n,)."""
+        k, h = self.reach
+        return np.linalg.norm(self.out["limb_points_m"][:, k] - self.holds[:, h], axis=-1)
 
     def step(self, joints, grips):
         """One env step of every world: ``joints`` (n, dof) in [-1, 1], ``grips`` (n, 4) ints."""
@@ -264,8 +280,17 @@ class _Core:
         hands = o["grip_hold"][:, :2]  # l_hand, r_hand; -1 indexes the "no hold" column
         on_top = np.take_along_axis(self.top, hands, axis=1).any(axis=1) & (~o["fell"])
         fell = o["fell"] | o["failed"]
+        if self.reach is None:
+            progress = REWARD_HEIGHT_PER_M * (h - self.h_prev)
+        else:
+            # The reach: progress toward the target ring, the goal its grip.
+            k, hold = self.reach
+            d = self.reach_distance()
+            progress = REWARD_REACH_PER_M * (self.d_prev - d)
+            self.d_prev = d
+            on_top = (o["grip_hold"][:, k] == hold) & (~o["fell"])
         reward = (
-            REWARD_HEIGHT_PER_M * (h - self.h_prev)
+            progress
             - PENALTY_FALL * fell
             - PENALTY_BREAK * o["breaks"]
             - PENALTY_TORQUE * near_line.sum(axis=1)
@@ -533,6 +558,68 @@ def expert_actions(env, plan_=None, grip_lag_steps=1):
     return actions
 
 
+def _reach_setup(world, limb, hold):
+    """The reach sub-task's start (the world's start with ``limb`` free) and target hold."""
+    if limb not in LIMBS:
+        raise ValueError(f"`limb` = {limb!r}: use one of {', '.join(LIMBS)}")
+    st = world.start_state()
+    grips = dict(st.grips)
+    if limb not in grips:
+        raise ValueError(f"`limb` = {limb!r}: the scene's start does not grip with it")
+    ids = world.hold_ids
+    pos = world.holds_world_m
+    held = pos[ids.index(grips.pop(limb))]
+    if hold is None:
+        # The nearest other hold that the limb's IK (climb-model's analytic arm IK, from the
+        # chest as the start holds it) reaches: a reach the arm alone can make.
+        if not limb.endswith("hand"):
+            raise ValueError(f"`hold`: name the target hold of {limb} (a default exists for hands only)")
+        b = SimulatorBatch([world], [RobotState(st.root_pose, st.q_rad, grips)])
+        chest = b.step(None, 0)["chest_pose"][0]
+        model = world.model()
+        local = (np.linalg.inv(chest) @ np.c_[pos, np.ones(len(pos))].T).T[:, :3]
+        order = np.argsort(np.linalg.norm(pos - held, axis=1))
+        reach = [i for i in order[1:] if len(model.limb_ik(limb, local[i])) > 0]
+        if not reach:
+            raise ValueError(f"`hold`: no hold within {limb}'s reach from the start; name one")
+        hold = ids[reach[0]]
+    elif hold not in ids:
+        raise ValueError(f"`hold` = {hold!r}: not a hold of the wall ({len(ids)} holds)")
+    return RobotState(st.root_pose, st.q_rad, grips), hold
+
+
+def _reach_core(core, limb, hold):
+    core.reach = (LIMBS.index(limb), core.batch.hold_ids(0).index(hold))
+
+
+class ReachEnv(ClimbEnv):
+    """``climb/Reach-v0``, a sub-task: from the scene's four-grip start with ``limb`` free (a
+    three-limb stance; default ``scenes/hang.toml``, ``r_hand``), bring the free limb onto
+    ``hold`` (default: the nearest other hold its IK reaches from the start's chest pose) and
+    grip it. Reward
+    ``REWARD_REACH_PER_M`` × the step's approach to the ring, the climb's penalties, and
+    ``REWARD_TOP`` on the grip, which ends the episode (``info["reached_top"]``); truncated at
+    ``max_episode_s`` (default 2 s)."""
+
+    def __init__(self, scene=None, limb="r_hand", hold=None, max_episode_s=2.0, **kw):
+        world = load_world(scene if scene is not None else _repo_file("scenes/hang.toml"))
+        start, self.target_hold = _reach_setup(world, limb, hold)
+        self.limb = limb
+        super().__init__(scene=world, start=start, max_episode_s=max_episode_s, **kw)
+        _reach_core(self._core, limb, self.target_hold)
+
+
+class ReachVectorEnv(ClimbVectorEnv):
+    """The vector form of ``climb/Reach-v0``."""
+
+    def __init__(self, num_envs, scene=None, limb="r_hand", hold=None, max_episode_s=2.0, **kw):
+        world = load_world(scene if scene is not None else _repo_file("scenes/hang.toml"))
+        start, self.target_hold = _reach_setup(world, limb, hold)
+        self.limb = limb
+        super().__init__(num_envs, scene=world, start=start, max_episode_s=max_episode_s, **kw)
+        _reach_core(self._core, limb, self.target_hold)
+
+
 class WallEnv(ClimbEnv):
     """``climb/Wall-v0``: ``ClimbEnv`` on a generated wall (default ``generator=
     "perturbed_pegboard"``, ``wall_seed=0``) unless a ``scene`` is given."""
@@ -560,6 +647,9 @@ def _register():
     if "climb/Wall-v0" not in ids:
         gymnasium.register("climb/Wall-v0", entry_point="climb.gym:WallEnv",
                            vector_entry_point="climb.gym:WallVectorEnv", kwargs={})
+    if "climb/Reach-v0" not in ids:
+        gymnasium.register("climb/Reach-v0", entry_point="climb.gym:ReachEnv",
+                           vector_entry_point="climb.gym:ReachVectorEnv", kwargs={})
 
 
 _register()
