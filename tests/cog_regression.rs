@@ -159,3 +159,54 @@ fn ladder_3_m_climb_cog_trace_matches_golden() {
         "a servo was asked past its torque-speed line: {summary}"
     );
 }
+
+/// A climb that summary and golden both pin: to the top, no fall, every servo inside its line.
+fn assert_climbed(summary: &Summary) {
+    assert_eq!(summary["reached_top"], true, "{summary}");
+    assert!(
+        summary["max_demand_fraction"].as_f64().unwrap() <= 1.0,
+        "a servo was asked past its torque-speed line: {summary}"
+    );
+}
+
+/// The pegboard's holds on a 110° overhang (`scenes/overhang.toml`), climbed to the top row:
+/// the hooks carry the weight, the feet push.
+#[test]
+fn overhang_climb_cog_trace_matches_golden() {
+    assert_climbed(&check_run("overhang", &["--no-frames"], Some(0)));
+}
+
+/// The pegboard's holds on a kicker (`scenes/kicker.toml`: 350 mm of 120° under a vertical
+/// headwall), climbed to the top row across the lip.
+#[test]
+fn kicker_climb_cog_trace_matches_golden() {
+    assert_climbed(&check_run("kicker", &["--no-frames"], Some(0)));
+}
+
+/// A 910 mm ladder written by `climb wall ladder --incline-deg 75` (pairs, seed 1): a slab,
+/// the feet carrying more of the weight, climbed to the top.
+#[test]
+fn slab_ladder_climb_cog_trace_matches_golden() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_regression_walls");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("slab_ladder_75.toml");
+    let wall = Command::new(env!("CARGO_BIN_EXE_climb"))
+        .args(["wall", "ladder", "--height-mm", "910", "--seed", "1"])
+        .args(["--incline-deg", "75", "--out"])
+        .arg(&scene)
+        .current_dir(repo())
+        .output()
+        .expect("climb runs");
+    assert!(
+        wall.status.success(),
+        "climb wall: {}",
+        String::from_utf8_lossy(&wall.stderr)
+    );
+    let summary = check_run_scene(
+        "slab_ladder_75",
+        scene.to_str().unwrap(),
+        &["--no-frames"],
+        Some(0),
+    );
+    assert_climbed(&summary);
+}

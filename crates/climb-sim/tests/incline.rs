@@ -53,11 +53,14 @@ fn board_and_rings_are_where_world_says() {
     assert_eq!(pose.rotation, nalgebra::UnitQuaternion::identity());
 }
 
-/// The four-grip hang on an inclined face: the start solves on the tilted holds, every limb
-/// frame starts on its ring, no grip lets go, and the grip forces sum to the weight.
+/// The four-grip hang on a slab, a vertical face and an overhang: the start solves on the
+/// tilted holds, every limb frame starts on its ring, no grip lets go, the grip forces sum to
+/// the weight, and the load moves as physics says: the feet carry more of it the more the face
+/// lies back, the hooks pull in harder the more it overhangs.
 #[test]
 fn a_hang_on_an_inclined_face_carries_the_weight() {
-    for deg in [75.0, 110.0] {
+    let (mut shares, mut pulls) = (Vec::new(), Vec::new());
+    for deg in [75.0, 90.0, 110.0] {
         let (model, mut scene) = common::scene("scenes/hang.toml");
         scene.wall.incline_deg = deg;
         let (world, robot) = common::world(&model, &scene);
@@ -89,6 +92,8 @@ fn a_hang_on_an_inclined_face_carries_the_weight() {
         let weight = model.total_mass() * Vector3::from(scene.simulation.gravity_m_s2);
         let mut worst: f64 = 0.0;
         let mut feet_share: f64 = 0.0;
+        let n = world.wall.profile.faces()[0].normal;
+        let (mut hands_out, mut feet_out) = (0.0, 0.0);
         for s in out.samples.iter().filter(|s| s.t_s >= SETTLE_S) {
             assert!(
                 s.grips.iter().all(|g| g.active),
@@ -99,7 +104,18 @@ fn a_hang_on_an_inclined_face_carries_the_weight() {
             worst = worst.max((sum + weight).norm() / weight.norm());
             let feet: f64 = s.grips[2..].iter().map(|g| g.force_n[2]).sum();
             feet_share = feet / -weight.z;
+            // The holds' forces on the robot along the face's outward normal, N.
+            let out_of = |g: &[climb_sim::GripState]| -> f64 {
+                g.iter().map(|g| Vector3::from(g.force_n).dot(&n)).sum()
+            };
+            hands_out = out_of(&s.grips[..2]);
+            feet_out = out_of(&s.grips[2..]);
         }
+        shares.push(feet_share);
+        println!(
+            "hang at {deg}°: holds' force along the normal: hands {hands_out:.2} N, feet {feet_out:.2} N"
+        );
+        pulls.push(hands_out);
         println!(
             "hang at {deg}°: worst weight mismatch {:.3} %, feet carry {:.0} % of the weight at the end, fell {}",
             worst * 100.0,
@@ -113,4 +129,16 @@ fn a_hang_on_an_inclined_face_carries_the_weight() {
         );
         assert!(!out.summary.fell);
     }
+    // The feet carry more of the weight on the slab than on the vertical face, and more there
+    // than on the overhang.
+    assert!(
+        shares[0] > shares[1] && shares[1] > shares[2],
+        "feet's shares {shares:?}"
+    );
+    // The hooks pull the body in toward the face, and the harder the more it overhangs
+    // (measured 21 Dec 2026: 0.7, 2.8 and 5.1 N).
+    assert!(
+        pulls[0] < 0.0 && pulls[1] < pulls[0] && pulls[2] < pulls[1],
+        "hands' pull along the normal {pulls:?}"
+    );
 }
