@@ -125,19 +125,28 @@ fn pegboard_rhsa_climb_cog_trace_matches_golden() {
 /// contact planner and climbed to the top in simulation; its CoG trace matches its golden.
 #[test]
 fn ladder_3_m_climb_cog_trace_matches_golden() {
+    let scene = generated_wall(
+        "ladder_3000",
+        &["ladder", "--height-mm", "3000", "--seed", "1"],
+    );
+    let summary = check_run_scene(
+        "ladder_3000",
+        scene.to_str().unwrap(),
+        &["--no-frames"],
+        Some(0),
+    );
+    assert_climbed(&summary);
+}
+
+/// `climb wall <args> --out <tmp>/<name>.toml`: the scene file written.
+fn generated_wall(name: &str, args: &[&str]) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_regression_walls");
     std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("ladder_3000.toml");
+    let scene = dir.join(format!("{name}.toml"));
     let wall = Command::new(env!("CARGO_BIN_EXE_climb"))
-        .args([
-            "wall",
-            "ladder",
-            "--height-mm",
-            "3000",
-            "--seed",
-            "1",
-            "--out",
-        ])
+        .arg("wall")
+        .args(args)
+        .arg("--out")
         .arg(&scene)
         .current_dir(repo())
         .output()
@@ -147,17 +156,7 @@ fn ladder_3_m_climb_cog_trace_matches_golden() {
         "climb wall: {}",
         String::from_utf8_lossy(&wall.stderr)
     );
-    let summary = check_run_scene(
-        "ladder_3000",
-        scene.to_str().unwrap(),
-        &["--no-frames"],
-        Some(0),
-    );
-    assert_eq!(summary["reached_top"], true, "{summary}");
-    assert!(
-        summary["max_demand_fraction"].as_f64().unwrap() <= 1.0,
-        "a servo was asked past its torque-speed line: {summary}"
-    );
+    scene
 }
 
 /// A climb that summary and golden both pin: to the top, no fall, every servo inside its line.
@@ -187,20 +186,17 @@ fn kicker_climb_cog_trace_matches_golden() {
 /// the feet carrying more of the weight, climbed to the top.
 #[test]
 fn slab_ladder_climb_cog_trace_matches_golden() {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_regression_walls");
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("slab_ladder_75.toml");
-    let wall = Command::new(env!("CARGO_BIN_EXE_climb"))
-        .args(["wall", "ladder", "--height-mm", "910", "--seed", "1"])
-        .args(["--incline-deg", "75", "--out"])
-        .arg(&scene)
-        .current_dir(repo())
-        .output()
-        .expect("climb runs");
-    assert!(
-        wall.status.success(),
-        "climb wall: {}",
-        String::from_utf8_lossy(&wall.stderr)
+    let scene = generated_wall(
+        "slab_ladder_75",
+        &[
+            "ladder",
+            "--height-mm",
+            "910",
+            "--seed",
+            "1",
+            "--incline-deg",
+            "75",
+        ],
     );
     let summary = check_run_scene(
         "slab_ladder_75",
