@@ -464,6 +464,37 @@ fn a_folder_that_is_not_a_run_is_refused_and_kept() {
     );
 }
 
+/// A run whose video would pass the pixel limit (here by its `--duration`, the scene's own
+/// 10 s being within it) is refused before it simulates, naming the key, the limit and its
+/// `CLIMB_LIMIT_*`, and writes nothing; a short run of the same scene goes ahead.
+#[test]
+fn a_run_whose_video_is_too_large_is_refused_before_it_simulates() {
+    let d = scratch("video_pixels");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let (code, err) = climb(&["run", "scenes/hang.toml", "--out", o, "--duration", "3000"]);
+    assert_eq!(code, 2, "{err}");
+    for w in [
+        "outputs.video_fps",
+        "3000 s run",
+        "video_pixels",
+        "CLIMB_LIMIT_VIDEO_PIXELS",
+    ] {
+        assert!(err.contains(w), "no `{w}` in: {err}");
+    }
+    assert!(!out.exists(), "{:?}", tree(&d));
+    let (code, err) = climb(&[
+        "run",
+        "scenes/hang.toml",
+        "--out",
+        o,
+        "--duration",
+        "0.2",
+        "--no-video",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
 #[test]
 fn a_failed_run_leaves_the_earlier_run_untouched() {
     let d = scratch("failed");
