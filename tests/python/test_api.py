@@ -301,3 +301,20 @@ def test_stub_matches_the_module():
     names = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
     names |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign)}
     assert set(climb.__all__) == names
+
+
+def test_panels_from_python():
+    # The pegboard's holds on a kicker: 350 mm of 120° overhang under 560 mm of vertical wall.
+    s = climb.Scene.load(ROOT / "scenes/pegboard.toml")
+    s.set("wall.panels", [{"height_mm": 350, "incline_deg": 120}, {"height_mm": 560}])
+    w = s.validate()
+    kicker = climb.World.load(ROOT / "scenes/kicker.toml")
+    assert w.hold_ids == kicker.hold_ids
+    np.testing.assert_array_equal(w.holds_world_m, kicker.holds_world_m)
+    # The bottom rows stand off the overhang (out toward y < 0), the top rows off the headwall,
+    # which starts at the lip, 175 mm out.
+    ys = w.holds_world_m[:, 1]
+    assert ys.min() < -0.175 and np.allclose(ys[w.holds_wall_mm[:, 1] < 560], -0.175 - 0.02)
+    s.set("wall.panels", [{"height_mm": 350, "incline_deg": 120}, {"height_mm": 500}])
+    with pytest.raises(climb.SceneError, match="wall.panels"):
+        s.validate()
