@@ -190,6 +190,8 @@ pub fn write_video(
         camera: crate::frames::scene_camera(scene)?,
     };
     let mut renderer = Renderer::new(&video_renderer_options())?;
+    // One light for the whole video, so that every frame is drawn over one background.
+    renderer.set_shadow_bounds(frames.shadow_bounds(&times));
     report.adapter = renderer.adapter().to_string();
     report.msaa = renderer.msaa_samples();
 
@@ -267,6 +269,24 @@ struct VideoFrames<'a> {
 }
 
 impl VideoFrames<'_> {
+    /// The sphere that holds the light's view of every frame at `times`.
+    fn shadow_bounds(&self, times: &[f64]) -> Option<(nalgebra::Point3<f64>, f64)> {
+        times
+            .iter()
+            .map(|t| {
+                let state = &self.samples[sample_index(self.samples, *t)];
+                frame_at(
+                    self.scene,
+                    &self.camera,
+                    self.model,
+                    state,
+                    Default::default(),
+                )
+                .shadow_bounds()
+            })
+            .reduce(climb_render::enclosing_sphere)
+    }
+
     /// Render the frame at each of `times` (time-stamped) and queue it for the encoder, until
     /// the encoder closes its input. Returns the frames queued.
     fn render(
@@ -286,7 +306,9 @@ impl VideoFrames<'_> {
             let state = &self.samples[i];
             let overlays = overlays_at(self.samples, i);
             let frame = frame_at(self.scene, &self.camera, self.model, state, overlays);
-            let mut img = renderer.render(&frame)?;
+            // The writer hands back the frames it has written: no frame allocates.
+            let memory = encoder.written.try_recv().unwrap_or_default();
+            let mut img = renderer.render_into(&frame, memory)?;
             text.draw(&mut img, &climb_render::time_stamp(state.t_s));
             if encoder.send.send(img.into_raw()).is_err() {
                 // The writer stopped: ffmpeg closed its input (its error says why).
@@ -298,12 +320,15 @@ impl VideoFrames<'_> {
     }
 }
 
-/// An ffmpeg process encoding raw frames into a file: frames go through a short queue to a
-/// writer thread feeding its stdin, so the next frame renders while ffmpeg encodes this one;
-/// its stderr is read while it runs so a full pipe never stalls it.
+/// An ffmpeg process encoding raw frames into a file: RGBA frames go through a short queue to
+/// a writer thread that converts them to YUV 4:2:0 ([`rgba_to_yuv420`]) and feeds ffmpeg's
+/// stdin, so the next frame renders while this one is converted and encoded; its stderr is
+/// read while it runs so a full pipe never stalls it.
 struct Encoder {
     child: std::process::Child,
     send: std::sync::mpsc::SyncSender<Vec<u8>>,
+    /// The frames written, for the renderer to draw the next ones into.
+    written: std::sync::mpsc::Receiver<Vec<u8>>,
     writer: std::thread::JoinHandle<std::io::Result<()>>,
     errors: std::thread::JoinHandle<String>,
 }
@@ -338,17 +363,23 @@ impl Encoder {
             s
         });
         let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(QUEUE_FRAMES);
+        let (give_back, written) = std::sync::mpsc::channel::<Vec<u8>>();
         // Dropping stdin at the end tells ffmpeg to finish.
         let writer = std::thread::spawn(move || -> std::io::Result<()> {
             let mut stdin = stdin;
+            let mut yuv = Vec::new();
             for frame in receive {
-                stdin.write_all(&frame)?;
+                rgba_to_yuv420(&frame, width, height, &mut yuv);
+                stdin.write_all(&yuv)?;
+                // The renderer may have stopped; then the frame is dropped here.
+                let _ = give_back.send(frame);
             }
             stdin.flush()
         });
         Ok(Encoder {
             child,
             send,
+            written,
             writer,
             errors,
         })
@@ -362,6 +393,7 @@ impl Encoder {
             send,
             writer,
             errors,
+            ..
         } = self;
         drop(send);
         let written = writer.join();
@@ -381,9 +413,71 @@ impl Encoder {
     }
 }
 
-/// ffmpeg's arguments before the output name: raw RGBA frames on stdin, H.264 in MP4 out
-/// (yuv420p, which every player reads; an odd width or height is padded by one pixel, as
-/// 4:2:0 needs even sizes).
+/// The size of a `width` × `height` frame in 4:2:0, which needs even sizes: an odd width or
+/// height gains a black column or row.
+fn yuv420_size(width: u32, height: u32) -> (u32, u32) {
+    (width.div_ceil(2) * 2, height.div_ceil(2) * 2)
+}
+
+/// Convert a `width` × `height` RGBA frame (sRGB bytes) into planar YUV 4:2:0 in `out` (the
+/// Y plane, then U, then V, each row tight) at [`yuv420_size`]: ITU-R BT.601 in the limited
+/// range (Y 16–235), each chroma sample the mean of its 2 × 2 pixels, as ffmpeg converts
+/// RGBA for x264 by default (unlike ffmpeg's own conversion this one costs the encoder's
+/// process no time; the frame's pixels beyond the image are black).
+pub fn rgba_to_yuv420(rgba: &[u8], width: u32, height: u32, out: &mut Vec<u8>) {
+    let (w, h) = (width as usize, height as usize);
+    let (pw, ph) = yuv420_size(width, height);
+    let (pw, ph) = (pw as usize, ph as usize);
+    let (cw, ch) = (pw / 2, ph / 2);
+    out.clear();
+    out.resize(pw * ph + 2 * cw * ch, 0);
+    let (y_plane, chroma) = out.split_at_mut(pw * ph);
+    let (u_plane, v_plane) = chroma.split_at_mut(cw * ch);
+    y_plane.fill(16);
+    u_plane.fill(128);
+    v_plane.fill(128);
+    // BT.601 limited range, coefficients × 256 (the Y row sums to 220 = 219/255 · 256).
+    let luma = |p: &[u8]| {
+        (((66 * p[0] as i32 + 129 * p[1] as i32 + 25 * p[2] as i32 + 128) >> 8) + 16) as u8
+    };
+    // Chroma of a 2 × 2 block's channel sums (4 × the mean: shift by 2 more).
+    let chroma = |r: i32, g: i32, b: i32| {
+        (
+            (((-38 * r - 74 * g + 112 * b + 512) >> 10) + 128) as u8,
+            (((112 * r - 94 * g - 18 * b + 512) >> 10) + 128) as u8,
+        )
+    };
+    let row = |y: usize| &rgba[4 * y * w..4 * (y + 1) * w];
+    for y in 0..h {
+        for (dst, p) in y_plane[y * pw..y * pw + w]
+            .iter_mut()
+            .zip(row(y).chunks_exact(4))
+        {
+            *dst = luma(p);
+        }
+    }
+    for cy in 0..h.div_ceil(2) {
+        let top = row(2 * cy);
+        // A missing last row (odd height) is black.
+        let bottom = (2 * cy + 1 < h).then(|| row(2 * cy + 1));
+        let (u_row, v_row) = (
+            &mut u_plane[cy * cw..(cy + 1) * cw],
+            &mut v_plane[cy * cw..(cy + 1) * cw],
+        );
+        for cx in 0..w.div_ceil(2) {
+            let mut sum = [0i32; 3];
+            for x in [2 * cx, 2 * cx + 1].into_iter().filter(|&x| x < w) {
+                for (k, s) in sum.iter_mut().enumerate() {
+                    *s += top[4 * x + k] as i32 + bottom.map_or(0, |b| b[4 * x + k] as i32);
+                }
+            }
+            (u_row[cx], v_row[cx]) = chroma(sum[0], sum[1], sum[2]);
+        }
+    }
+}
+
+/// ffmpeg's arguments before the output name: raw YUV 4:2:0 frames ([`rgba_to_yuv420`]) on
+/// stdin, H.264 in MP4 out (yuv420p, which every player reads).
 fn ffmpeg_args(width: u32, height: u32, fps: f64) -> Vec<String> {
     let mut a: Vec<String> = [
         "-hide_banner",
@@ -392,22 +486,20 @@ fn ffmpeg_args(width: u32, height: u32, fps: f64) -> Vec<String> {
         "-f",
         "rawvideo",
         "-pix_fmt",
-        "rgba",
+        "yuv420p",
         "-video_size",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
-    a.push(format!("{width}x{height}"));
+    let (w, h) = yuv420_size(width, height);
+    a.push(format!("{w}x{h}"));
     a.extend([
         "-framerate".into(),
         format!("{fps}"),
         "-i".into(),
         "pipe:0".into(),
     ]);
-    if width % 2 == 1 || height % 2 == 1 {
-        a.extend(["-vf".into(), "pad=ceil(iw/2)*2:ceil(ih/2)*2".into()]);
-    }
     a.extend(
         [
             "-c:v",
@@ -448,10 +540,55 @@ mod tests {
 
     #[test]
     fn odd_sizes_are_padded_for_yuv420() {
-        assert!(!ffmpeg_args(640, 480, 30.0).iter().any(|a| a == "-vf"));
-        assert!(ffmpeg_args(641, 480, 30.0).iter().any(|a| a == "-vf"));
+        let size = |a: &[String]| a[a.iter().position(|x| x == "-video_size").unwrap() + 1].clone();
+        assert_eq!(size(&ffmpeg_args(640, 480, 30.0)), "640x480");
+        assert_eq!(size(&ffmpeg_args(641, 479, 30.0)), "642x480");
         let a = ffmpeg_args(640, 480, 25.0);
         let i = a.iter().position(|x| x == "-framerate").unwrap();
         assert_eq!(a[i + 1], "25");
+    }
+
+    #[test]
+    fn rgba_converts_to_bt601_limited_range_yuv420() {
+        // 3 × 1: white, red, blue; padded to 4 × 2 with black.
+        let rgba = [255, 255, 255, 255, 255, 0, 0, 255, 0, 0, 255, 255];
+        let mut out = Vec::new();
+        rgba_to_yuv420(&rgba, 3, 1, &mut out);
+        assert_eq!(out.len(), 4 * 2 + 2 * 2);
+        let (y, u, v) = (&out[..8], &out[8..10], &out[10..12]);
+        // BT.601's definition in the limited range, in floating point (R, G, B in 0–255).
+        let reference = |[r, g, b]: [f64; 3]| {
+            let k = 219.0 / 255.0;
+            let c = 224.0 / 255.0;
+            (
+                16.0 + k * (0.299 * r + 0.587 * g + 0.114 * b),
+                128.0 + c * (-0.168736 * r - 0.331264 * g + 0.5 * b),
+                128.0 + c * (0.5 * r - 0.418688 * g - 0.081312 * b),
+            )
+        };
+        // Within a level: the integer coefficients and rounding.
+        let near = |got: u8, want: f64| (f64::from(got) - want).abs() <= 1.0;
+        for (k, rgb) in [[255.0; 3], [255.0, 0.0, 0.0], [0.0, 0.0, 255.0]]
+            .iter()
+            .enumerate()
+        {
+            assert!(near(y[k], reference(*rgb).0), "Y of pixel {k}: {}", y[k]);
+        }
+        assert_eq!([y[3], y[4], y[5], y[6], y[7]], [16; 5]);
+        // Each chroma sample is the mean of its 2 × 2 pixels, the padding black.
+        let (_, u0, v0) = reference([127.5, 63.75, 63.75]);
+        let (_, u1, v1) = reference([0.0, 0.0, 63.75]);
+        assert!(
+            near(u[0], u0) && near(v[0], v0),
+            "chroma 0: {} {}",
+            u[0],
+            v[0]
+        );
+        assert!(
+            near(u[1], u1) && near(v[1], v1),
+            "chroma 1: {} {}",
+            u[1],
+            v[1]
+        );
     }
 }

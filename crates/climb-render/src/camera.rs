@@ -204,6 +204,22 @@ pub fn light_clip_from_world(
     clip_from_light * world_from_light.inverse().to_homogeneous()
 }
 
+/// The smallest sphere (centre, radius) holding the spheres `a` and `b`: the light's view of a
+/// sequence of frames from each frame's own.
+pub fn enclosing_sphere(a: (Point3<f64>, f64), b: (Point3<f64>, f64)) -> (Point3<f64>, f64) {
+    let d = b.0 - a.0;
+    let dist = d.norm();
+    if dist + b.1 <= a.1 {
+        return a;
+    }
+    if dist + a.1 <= b.1 {
+        return b;
+    }
+    let r = 0.5 * (dist + a.1 + b.1);
+    // The centre lies on the line between the two, r from the far side of each.
+    (a.0 + d * ((r - a.1) / dist), r)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -243,6 +259,19 @@ mod tests {
         let (_, vt, _) = cam.project(&Point3::new(0.45, 0.0, 0.9)).unwrap();
         let (_, vb, _) = cam.project(&Point3::new(0.45, 0.0, 0.0)).unwrap();
         assert!(ul < ur && vt < vb);
+    }
+
+    #[test]
+    fn enclosing_spheres_hold_both() {
+        let (a, b) = (
+            (Point3::new(0.0, 0.0, 0.0), 1.0),
+            (Point3::new(3.0, 0.0, 0.0), 1.0),
+        );
+        let (c, r) = enclosing_sphere(a, b);
+        assert!((c - Point3::new(1.5, 0.0, 0.0)).norm() < 1e-12 && (r - 2.5).abs() < 1e-12);
+        let inner = (Point3::new(0.5, 0.0, 0.0), 0.2);
+        assert_eq!(enclosing_sphere(a, inner), a);
+        assert_eq!(enclosing_sphere(inner, a), a);
     }
 
     #[test]

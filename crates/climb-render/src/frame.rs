@@ -50,7 +50,7 @@ pub struct Frame<'a> {
 }
 
 /// The wall of a scene and where its rings are.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct WallView {
     pub wall: WallGeometry,
     /// Ring centres in the world, m (`World::holds`).

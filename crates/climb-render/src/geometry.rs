@@ -229,6 +229,40 @@ pub fn torus(major: f32, minor: f32) -> Vec<Vertex> {
     out
 }
 
+/// `mesh` as its distinct vertices and, three per triangle, their indices: a rasteriser
+/// then shades a vertex that several triangles share once (Mesa's CPU rasterisers run the
+/// vertex shader per vertex fetched; a ring's 1,152 become 225).
+pub fn indexed(mesh: &[Vertex]) -> (Vec<Vertex>, Vec<u32>) {
+    let mut seen = std::collections::HashMap::with_capacity(mesh.len());
+    let mut vertices = Vec::new();
+    let indices = mesh
+        .iter()
+        .map(|v| {
+            let key: [u32; 6] = bytemuck::cast(*v);
+            *seen.entry(key).or_insert_with(|| {
+                vertices.push(*v);
+                (vertices.len() - 1) as u32
+            })
+        })
+        .collect();
+    (vertices, indices)
+}
+
+/// The bounding box of `mesh` (lowest and highest corner); zeros for no vertices.
+pub fn bounds(mesh: &[Vertex]) -> ([f32; 3], [f32; 3]) {
+    let Some(first) = mesh.first() else {
+        return ([0.0; 3], [0.0; 3]);
+    };
+    mesh.iter()
+        .fold((first.position, first.position), |(lo, hi), v| {
+            let p = v.position;
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+            )
+        })
+}
+
 /// A file mesh as flat-shaded vertices (each triangle's normal from its winding).
 pub fn from_trimesh(mesh: &TriMesh) -> Vec<Vertex> {
     let mut out = Vec::with_capacity(mesh.triangles.len() * 3);
@@ -263,6 +297,18 @@ mod tests {
     // torus tube's 8 (with its 24 around, 12 % bounds it).
     const FACET_VOLUME_REL: f32 = 0.02;
     const TUBE_VOLUME_REL: f32 = 0.12;
+
+    #[test]
+    fn indexed_meshes_draw_the_same_triangles_from_fewer_vertices() {
+        for mesh in [unit_box(), torus(2.0, 0.5), sphere_with(THIN_SEGMENTS)] {
+            let (vertices, indices) = indexed(&mesh);
+            assert_eq!(indices.len(), mesh.len());
+            assert!(vertices.len() < mesh.len());
+            for (v, i) in mesh.iter().zip(&indices) {
+                assert_eq!(*v, vertices[*i as usize]);
+            }
+        }
+    }
 
     #[test]
     fn primitives_wind_outward_with_their_exact_volumes() {

@@ -49,6 +49,9 @@ pub struct RendererOptions {
     pub shadows: bool,
     /// Shadow-map edge, texels.
     pub shadow_map_px: u32,
+    /// Draw the static part of single-sampled frames once and copy it under each frame (see
+    /// [`Renderer::render`]); off, every frame is drawn whole (the same image, for tests).
+    pub reuse_background: bool,
 }
 
 impl Default for RendererOptions {
@@ -58,6 +61,7 @@ impl Default for RendererOptions {
             msaa_samples: 4,
             shadows: true,
             shadow_map_px: 1024,
+            reuse_background: true,
         }
     }
 }
@@ -127,7 +131,23 @@ fn mat(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
 
 struct GpuMesh {
     buffer: wgpu::Buffer,
+    /// Three indices into `buffer` per triangle ([`geometry::indexed`]).
+    indices: wgpu::Buffer,
+    /// Indices to draw (0: an empty mesh).
     vertices: u32,
+    /// The mesh's bounding box in its own frame (corners lo, hi), for the screen region a
+    /// moving instance can change.
+    bounds: ([f32; 3], [f32; 3]),
+}
+
+/// What the static part of a frame (the wall, its rings, the floor) looks like from one
+/// camera under one light: drawn once and copied under every frame that shares them (see
+/// [`Renderer::render`]).
+struct Background {
+    /// What it shows: the camera, the wall, the floor, the light's clip transform.
+    key: (Pinhole, Option<crate::frame::WallView>, bool, Matrix4<f64>),
+    color: wgpu::Texture,
+    depth: wgpu::Texture,
 }
 
 /// Off-screen targets for one image size.
@@ -136,6 +156,7 @@ struct Targets {
     color_msaa: Option<wgpu::TextureView>,
     color: wgpu::Texture,
     color_view: wgpu::TextureView,
+    depth: wgpu::Texture,
     depth_view: wgpu::TextureView,
     readback: wgpu::Buffer,
 }
@@ -156,6 +177,8 @@ pub struct Renderer {
     summary: AdapterSummary,
     samples: u32,
     shadows: bool,
+    /// Whether single-sampled frames reuse their background (`RendererOptions`).
+    reuse_background: bool,
     bindings: Bindings,
     pipelines: Pipelines,
     meshes: HashMap<MeshKey, GpuMesh>,
@@ -163,6 +186,10 @@ pub struct Renderer {
     instance_capacity: usize,
     targets: Option<Targets>,
     range_targets: Option<RangeTargets>,
+    /// The static part of the last single-sampled frame (see [`Renderer::render`]).
+    background: Option<Background>,
+    /// The sphere the light's view holds, when a caller fixes it for a sequence of frames.
+    shadow_bounds: Option<(nalgebra::Point3<f64>, f64)>,
 }
 
 fn padded_row(width: u32, bytes_per_px: u32) -> u32 {
@@ -479,10 +506,15 @@ struct Pipelines {
     lit: PipelinePair,
     /// For the floor, which receives no shadows (see `Renderer::render`).
     lit_unshadowed: PipelinePair,
+    /// `lit` passing equal depths too: the static scene drawn again over its own copy, where
+    /// the robot's shadow may fall.
+    reshade: PipelinePair,
     /// Overlays, drawn over everything.
     overlay: PipelinePair,
     /// The light's depth-only pass into the shadow map.
     shadow: PipelinePair,
+    /// The far plane written over the shadow map inside a scissor rectangle (`vs_clear`).
+    shadow_clear: wgpu::RenderPipeline,
     /// The depth camera's range pass.
     range: PipelinePair,
 }
@@ -546,12 +578,24 @@ impl Pipelines {
                     "fs_lit_unshadowed"
                 },
             )),
+            reshade: pair(PipelineSpec {
+                depth_compare: wgpu::CompareFunction::LessEqual,
+                ..lit(
+                    "reshade",
+                    if shadows {
+                        "fs_lit"
+                    } else {
+                        "fs_lit_unshadowed"
+                    },
+                )
+            }),
             overlay: pair(PipelineSpec {
                 depth_write: false,
                 depth_compare: wgpu::CompareFunction::Always,
                 ..lit("overlay", "fs_overlay")
             }),
             shadow: pair(depth_only),
+            shadow_clear: clear_pipeline(device, shader),
             range: pair(PipelineSpec {
                 label: "depth camera",
                 fragment: Some(("fs_depth", RANGE_FORMAT)),
@@ -559,6 +603,37 @@ impl Pipelines {
             }),
         }
     }
+}
+
+/// The depth-only pipeline of `vs_clear`: no buffers, no bindings, every fragment passes.
+fn clear_pipeline(device: &wgpu::Device, shader: &wgpu::ShaderModule) -> wgpu::RenderPipeline {
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("shadow clear"),
+        bind_group_layouts: &[],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shadow clear"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_clear"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: Default::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: Default::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// `spec` built with back faces culled and without culling.
@@ -621,6 +696,166 @@ fn render_pipeline(
     })
 }
 
+/// How far the robot's shadow may reach past its own outline, m: the shadow map's 2 × 2
+/// filter and its texel (2.6 mm at 1024² over the pegboard scene's 2.7 m light view), the
+/// 2 mm normal offset of the shadow lookup and the 1 mm depth bias, rounded up.
+const SHADOW_REACH_M: f64 = 0.01;
+/// Pixels added around the moving region: the rasteriser's coverage of a pixel whose centre
+/// lies just outside a projected edge, and the holes' anti-aliasing footprint.
+const REGION_MARGIN_PX: f64 = 2.0;
+
+/// The planes that take the robot's shadow: each board's climbing face (a point on it and its
+/// unit normal); the rings stand in front of them.
+fn shadow_receivers(frame: &Frame<'_>) -> Vec<(nalgebra::Point3<f64>, Vector3<f64>)> {
+    frame
+        .wall
+        .iter()
+        .map(|w| {
+            let f = w.wall.face();
+            (f.origin_m, f.normal)
+        })
+        .collect()
+}
+
+/// The pixel rectangle (x, y, width, height) outside which a frame equals its background: the
+/// screen box of the moving instances' world boxes (`boxes`, corners, m) and of their shadows
+/// cast along `light` (the direction light travels) onto the `receivers` planes (point, unit
+/// normal; whatever stands between a box and its shadow on a plane is inside the hull of the
+/// two). `None` when nothing moves or all of it is off screen; the whole image when a box
+/// reaches behind the camera or a plane is edge-on to the light.
+fn moving_region(
+    camera: &Pinhole,
+    boxes: &[[nalgebra::Point3<f64>; 8]],
+    receivers: &[(nalgebra::Point3<f64>, Vector3<f64>)],
+    light: &Vector3<f64>,
+) -> Option<[u32; 4]> {
+    let (w, h) = (camera.width_px, camera.height_px);
+    let whole = Some([0, 0, w, h]);
+    let light = light.normalize();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for corners in boxes {
+        let centre = corners
+            .iter()
+            .fold(nalgebra::Point3::origin(), |c, p| c + p.coords / 8.0);
+        for p in corners {
+            // The corner pushed out from the box's centre by the shadow's reach.
+            let out = p - centre;
+            let p = p + out.try_normalize(1e-12).unwrap_or_default() * SHADOW_REACH_M * 3f64.sqrt();
+            let mut points = vec![p];
+            for (o, n) in receivers {
+                let along = n.dot(&light);
+                if along.abs() < 1e-3 {
+                    return whole;
+                }
+                // Light travels from p a distance s to the plane; behind it, no shadow there.
+                let s = n.dot(&(o - p)) / along;
+                if s > 0.0 {
+                    points.push(p + light * s);
+                }
+            }
+            for q in points {
+                let Some((u, v, _)) = camera.project(&q) else {
+                    return whole;
+                };
+                lo = [lo[0].min(u), lo[1].min(v)];
+                hi = [hi[0].max(u), hi[1].max(v)];
+            }
+        }
+    }
+    let clamp = |x: f64, max: u32| x.clamp(0.0, f64::from(max)) as u32;
+    let (x0, y0) = (
+        clamp((lo[0] - REGION_MARGIN_PX).floor(), w),
+        clamp((lo[1] - REGION_MARGIN_PX).floor(), h),
+    );
+    let (x1, y1) = (
+        clamp((hi[0] + REGION_MARGIN_PX).ceil(), w),
+        clamp((hi[1] + REGION_MARGIN_PX).ceil(), h),
+    );
+    (x1 > x0 && y1 > y0).then(|| [x0, y0, x1 - x0, y1 - y0])
+}
+
+/// Bytes of free memory glibc's malloc keeps at the top of a heap before it hands them back
+/// to the system: Mesa's CPU rasteriser frees and allocates a few megabytes a frame in its
+/// threads' heaps, and at glibc's default (128 KiB) every frame paid for them again in page
+/// faults (about 940 a frame, 3 ms of system time at 640 × 480, measured with getrusage).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const MALLOC_TRIM_THRESHOLD_BYTES: i32 = 32 << 20;
+
+/// Set [`MALLOC_TRIM_THRESHOLD_BYTES`] (once per process; glibc only, a no-op elsewhere).
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            // SAFETY: mallopt only changes a setting of the allocator, which it locks.
+            unsafe { libc::mallopt(libc::M_TRIM_THRESHOLD, MALLOC_TRIM_THRESHOLD_BYTES) };
+        });
+    }
+}
+
+/// The texel rectangle (x, y, width, height) of a `map_px`² shadow map that the pixels of
+/// `region` read: the light's view (`light_clip`) of where the rays through the region's
+/// corners meet the `receivers` planes and of `points` (the corners of what is drawn there),
+/// grown by `reach_m` (what takes shadows off the planes, such as a board's edge faces) and
+/// the lookup's filter texel. The whole map when a corner ray does not meet a plane.
+fn shadow_window(
+    camera: &Pinhole,
+    region: [u32; 4],
+    receivers: &[(nalgebra::Point3<f64>, Vector3<f64>)],
+    points: &[nalgebra::Point3<f64>],
+    light_clip: &Matrix4<f64>,
+    map_px: u32,
+    reach_m: f64,
+) -> [u32; 4] {
+    let whole = [0, 0, map_px, map_px];
+    let [x, y, w, h] = region.map(f64::from);
+    let mut seen = points.to_vec();
+    for (u, v) in [(x, y), (x + w, y), (x, y + h), (x + w, y + h)] {
+        let (eye, dir) = camera.ray(u, v);
+        for (o, n) in receivers {
+            let t = n.dot(&(o - eye)) / n.dot(&dir);
+            if !(t.is_finite() && t > 0.0) {
+                return whole;
+            }
+            seen.push(eye + dir * t);
+        }
+    }
+    // The light's clip x, y are world distances over its view's radius (see
+    // `light_clip_from_world`): a texel is 2 / (map_px · |row 0|) m.
+    let per_m = light_clip.fixed_view::<1, 3>(0, 0).norm();
+    let texel_m = 2.0 / (f64::from(map_px) * per_m);
+    let margin = (reach_m / texel_m).ceil() + 1.0;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &seen {
+        let c = light_clip * p.to_homogeneous();
+        let uv = [
+            (c.x * 0.5 + 0.5) * f64::from(map_px),
+            (0.5 - c.y * 0.5) * f64::from(map_px),
+        ];
+        lo = [lo[0].min(uv[0]), lo[1].min(uv[1])];
+        hi = [hi[0].max(uv[0]), hi[1].max(uv[1])];
+    }
+    let clamp = |v: f64| v.clamp(0.0, f64::from(map_px)) as u32;
+    let (x0, y0) = (
+        clamp((lo[0] - margin).floor()),
+        clamp((lo[1] - margin).floor()),
+    );
+    let (x1, y1) = (
+        clamp((hi[0] + margin).ceil()),
+        clamp((hi[1] + margin).ceil()),
+    );
+    if x1 > x0 && y1 > y0 {
+        [x0, y0, x1 - x0, y1 - y0]
+    } else {
+        whole
+    }
+}
+
+/// Whether two pixel rectangles (x, y, width, height) share a pixel.
+fn overlap(a: [u32; 4], b: [u32; 4]) -> bool {
+    a[0] < b[0] + b[2] && b[0] < a[0] + a[2] && a[1] < b[1] + b[3] && b[1] < a[1] + a[3]
+}
+
 impl Renderer {
     /// Open an adapter as `options.backend` asks and build the pipelines.
     pub fn new(options: &RendererOptions) -> Result<Renderer, RenderError> {
@@ -628,6 +863,7 @@ impl Renderer {
     }
 
     async fn new_async(options: &RendererOptions) -> Result<Renderer, RenderError> {
+        keep_freed_memory();
         let adapter = choose_adapter(options.backend).await?;
         let summary = AdapterSummary::of(&adapter.get_info());
         let (device, queue) = open_device(&adapter, &summary).await?;
@@ -661,6 +897,7 @@ impl Renderer {
             summary,
             samples,
             shadows: options.shadows,
+            reuse_background: options.reuse_background,
             bindings,
             pipelines,
             meshes: HashMap::new(),
@@ -668,6 +905,8 @@ impl Renderer {
             instance_capacity,
             targets: None,
             range_targets: None,
+            background: None,
+            shadow_bounds: None,
         })
     }
 
@@ -709,23 +948,40 @@ impl Renderer {
                             usage: wgpu::BufferUsages::VERTEX,
                             mapped_at_creation: false,
                         }),
+                        indices: self.device.create_buffer(&wgpu::BufferDescriptor {
+                            label: None,
+                            size: 64,
+                            usage: wgpu::BufferUsages::INDEX,
+                            mapped_at_creation: false,
+                        }),
                         vertices: 0,
+                        bounds: ([0.0; 3], [0.0; 3]),
                     },
                 );
                 continue;
             }
+            let (distinct, indices) = geometry::indexed(&verts);
             let buffer = self
                 .device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("mesh"),
-                    contents: bytemuck::cast_slice(&verts),
+                    contents: bytemuck::cast_slice(&distinct),
                     usage: wgpu::BufferUsages::VERTEX,
+                });
+            let index_buffer = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("mesh indices"),
+                    contents: bytemuck::cast_slice(&indices),
+                    usage: wgpu::BufferUsages::INDEX,
                 });
             self.meshes.insert(
                 inst.mesh.clone(),
                 GpuMesh {
                     buffer,
-                    vertices: verts.len() as u32,
+                    indices: index_buffer,
+                    vertices: indices.len() as u32,
+                    bounds: geometry::bounds(&verts),
                 },
             );
         }
@@ -782,7 +1038,8 @@ impl Renderer {
                 current = Some(culled);
             }
             pass.set_vertex_buffer(0, mesh.buffer.slice(..));
-            pass.draw(0..mesh.vertices, *first..first + count);
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.vertices, 0, *first..first + count);
         }
     }
 
@@ -851,16 +1108,22 @@ impl Renderer {
                 texture_2d(&self.device, label, (w, h), format, samples, usage)
             };
             let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
+            // Single-sampled targets take the background's copy (see `render`).
+            let copied = if self.samples == 1 {
+                wgpu::TextureUsages::COPY_DST
+            } else {
+                wgpu::TextureUsages::empty()
+            };
             let color = tex(
                 "color",
                 COLOR_FORMAT,
                 1,
-                att | wgpu::TextureUsages::COPY_SRC,
+                att | wgpu::TextureUsages::COPY_SRC | copied,
             );
             let color_msaa = (self.samples > 1).then(|| {
                 tex("color msaa", COLOR_FORMAT, self.samples, att).create_view(&Default::default())
             });
-            let depth = tex("depth", DEPTH_FORMAT, self.samples, att);
+            let depth = tex("depth", DEPTH_FORMAT, self.samples, att | copied);
             let readback = readback_buffer(&self.device, "readback", w, h);
             self.targets = Some(Targets {
                 size: (w, h),
@@ -868,6 +1131,7 @@ impl Renderer {
                 color_view: color.create_view(&Default::default()),
                 color,
                 depth_view: depth.create_view(&Default::default()),
+                depth,
                 readback,
             });
         }
@@ -893,31 +1157,94 @@ impl Renderer {
         self.range_targets.as_ref().expect("targets were just made")
     }
 
-    /// The frame's instances, robot visuals coloured by the URDF's named materials too.
-    fn frame_instances(&mut self, frame: &Frame<'_>) -> (Vec<Instance>, Vec<Instance>) {
-        frame.instances()
+    /// Fix the sphere the light's view holds (centre, radius, m) for the frames that follow,
+    /// or with `None` fit it to each frame ([`Frame::shadow_bounds`]). A video fixes it to
+    /// the union of its frames' so that they all share one background (see [`Renderer::render`]).
+    pub fn set_shadow_bounds(&mut self, bounds: Option<(nalgebra::Point3<f64>, f64)>) {
+        self.shadow_bounds = bounds;
     }
 
     /// Render a frame to an RGBA image (sRGB, `frame.camera`'s size).
+    ///
+    /// Without multisampling the static part of the frame (the wall, its rings and the floor)
+    /// is drawn once per camera and light and copied under each frame; the robot is drawn over
+    /// it, and the static part again only inside the screen rectangle where the robot or its
+    /// shadow may be ([`moving_region`]). A CPU rasteriser then shades a fraction of the
+    /// pixels of a frame.
     pub fn render(&mut self, frame: &Frame<'_>) -> Result<image::RgbaImage, RenderError> {
-        let (lit, mut overlays) = self.frame_instances(frame);
-        self.ensure_meshes(&lit)?;
-        self.ensure_meshes(&overlays)?;
+        self.render_into(frame, Vec::new())
+    }
+
+    /// [`Renderer::render`] into the memory of `buffer` (its contents do not matter): a
+    /// caller rendering many frames hands back the last one's so that no frame allocates.
+    pub fn render_into(
+        &mut self,
+        frame: &Frame<'_>,
+        buffer: Vec<u8>,
+    ) -> Result<image::RgbaImage, RenderError> {
+        let (w, h) = (frame.camera.width_px, frame.camera.height_px);
+        self.check_size(w, h)?;
+        // What moves (the robot, the overlays) and what stays (the wall, the floor).
+        let moving = Frame {
+            wall: None,
+            floor: false,
+            ..frame.clone()
+        };
+        let still = Frame {
+            robot: None,
+            overlays: Default::default(),
+            ..frame.clone()
+        };
+        let (mut robot, mut overlays) = moving.instances();
+        let (still, _) = still.instances();
+        for group in [&robot, &overlays, &still] {
+            self.ensure_meshes(group)?;
+        }
         // Only the robot and the rings cast shadows worth drawing (the light comes from the
         // climber's side, so the board's own shadow falls behind it); leaving the board and
         // the floor out of the shadow map keeps the shadow pass cheap.
-        let (mut casters, rest): (Vec<Instance>, Vec<Instance>) = lit
-            .into_iter()
-            .partition(|i| !matches!(i.material, Material::Board | Material::Floor));
         // The floor is shaded without shadows: it covers half the image and a CPU rasteriser
         // pays the shadow-map tap for every fragment (about 4 ms of a 640 × 480 frame), while
         // on a climbing wall the robot's shadow falls on the board.
-        let (mut floor, mut board): (Vec<Instance>, Vec<Instance>) = rest
+        let (mut floor, rest): (Vec<Instance>, Vec<Instance>) = still
             .into_iter()
             .partition(|i| i.material == Material::Floor);
-        let ranges =
-            self.upload_instances(&mut [&mut casters, &mut board, &mut floor, &mut overlays]);
-        let (centre, radius) = frame.shadow_bounds();
+        let (mut board, mut all_rings): (Vec<Instance>, Vec<Instance>) = rest
+            .into_iter()
+            .partition(|i| i.material == Material::Board);
+        // Multisampled targets are not copied: those frames are drawn whole.
+        let cached = self.samples == 1 && self.reuse_background;
+        let receivers = shadow_receivers(frame);
+        let light = Vector3::from(LIGHT_TRAVEL);
+        let region_of = |instances: &[Instance]| {
+            let boxes: Vec<_> = instances.iter().map(|i| self.world_box(i)).collect();
+            moving_region(&frame.camera, &boxes, &receivers, &light)
+        };
+        let region = if cached { region_of(&robot) } else { None };
+        // Over a background only the rings whose pixels or shadows meet the robot's region
+        // are drawn again (a CPU rasteriser pays for every ring's 384 triangles in each pass).
+        let mut rings: Vec<Instance> = if cached {
+            all_rings
+                .iter()
+                .filter(|ring| {
+                    region.is_some_and(|r| {
+                        region_of(std::slice::from_ref(ring)).is_some_and(|q| overlap(r, q))
+                    })
+                })
+                .cloned()
+                .collect()
+        } else {
+            std::mem::take(&mut all_rings)
+        };
+        let ranges = self.upload_instances(&mut [
+            &mut robot,
+            &mut rings,
+            &mut board,
+            &mut floor,
+            &mut overlays,
+            &mut all_rings,
+        ]);
+        let (centre, radius) = self.shadow_bounds.unwrap_or_else(|| frame.shadow_bounds());
         let light_clip = light_clip_from_world(&Vector3::from(LIGHT_TRAVEL), &centre, radius);
         let globals = self.globals(&frame.camera, frame, &light_clip);
         let mut light_globals = globals;
@@ -929,24 +1256,71 @@ impl Renderer {
             0,
             bytemuck::bytes_of(&light_globals),
         );
+        if cached {
+            self.ensure_background(frame, light_clip, &ranges)?;
+        }
 
-        let (w, h) = (frame.camera.width_px, frame.camera.height_px);
-        self.check_size(w, h)?;
+        // Over a background only the shadow map's texels that the region's pixels read are
+        // drawn again (clearing all of its 1024² cost lavapipe 3 ms a frame).
+        let window = match region {
+            Some(r) if cached => {
+                let points: Vec<_> = robot
+                    .iter()
+                    .chain(&rings)
+                    .flat_map(|i| self.world_box(i))
+                    .collect();
+                let reach =
+                    frame.wall.as_ref().map_or(0.0, |w| w.wall.thickness_m) + SHADOW_REACH_M;
+                Some(shadow_window(
+                    &frame.camera,
+                    r,
+                    &receivers,
+                    &points,
+                    &light_clip,
+                    self.bindings.shadow_px,
+                    reach,
+                ))
+            }
+            _ => None,
+        };
         self.targets(w, h);
         let t = self.targets.as_ref().expect("targets exist");
         let mut enc = self.device.create_command_encoder(&Default::default());
-        if self.shadows {
+        if self.shadows && (!cached || window.is_some()) {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow"),
                 color_attachments: &[],
-                depth_stencil_attachment: Some(cleared_depth(
-                    &self.bindings.shadow_view,
-                    wgpu::StoreOp::Store,
-                )),
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.bindings.shadow_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: if cached {
+                            wgpu::LoadOp::Load
+                        } else {
+                            wgpu::LoadOp::Clear(1.0)
+                        },
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
                 ..Default::default()
             });
+            if let Some([x, y, sw, sh]) = window {
+                pass.set_scissor_rect(x, y, sw, sh);
+                pass.set_pipeline(&self.pipelines.shadow_clear);
+                pass.draw(0..3, 0..1);
+            }
             pass.set_bind_group(0, &self.bindings.bg_light, &[]);
             self.draw(&mut pass, &self.pipelines.shadow, &ranges[0]);
+            self.draw(&mut pass, &self.pipelines.shadow, &ranges[1]);
+        }
+        if let Some(bg) = self.background.as_ref().filter(|_| cached) {
+            let size = wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            };
+            enc.copy_texture_to_texture(bg.color.as_image_copy(), t.color.as_image_copy(), size);
+            enc.copy_texture_to_texture(bg.depth.as_image_copy(), t.depth.as_image_copy(), size);
         }
         {
             let (view, resolve) = match &t.color_msaa {
@@ -960,12 +1334,16 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target: resolve,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: CLEAR_RGB[0],
-                            g: CLEAR_RGB[1],
-                            b: CLEAR_RGB[2],
-                            a: 1.0,
-                        }),
+                        load: if cached {
+                            wgpu::LoadOp::Load
+                        } else {
+                            wgpu::LoadOp::Clear(wgpu::Color {
+                                r: CLEAR_RGB[0],
+                                g: CLEAR_RGB[1],
+                                b: CLEAR_RGB[2],
+                                a: 1.0,
+                            })
+                        },
                         store: if resolve.is_some() {
                             wgpu::StoreOp::Discard
                         } else {
@@ -973,21 +1351,139 @@ impl Renderer {
                         },
                     },
                 })],
-                depth_stencil_attachment: Some(cleared_depth(
-                    &t.depth_view,
-                    wgpu::StoreOp::Discard,
-                )),
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &t.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: if cached {
+                            wgpu::LoadOp::Load
+                        } else {
+                            wgpu::LoadOp::Clear(1.0)
+                        },
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
                 ..Default::default()
             });
             pass.set_bind_group(0, &self.bindings.bg_main, &[]);
             pass.set_bind_group(1, &self.bindings.bg_shadow, &[]);
+            // Nearest first (see `MeshKey`): the robot, the rings, the board, the floor.
             self.draw(&mut pass, &self.pipelines.lit, &ranges[0]);
-            self.draw(&mut pass, &self.pipelines.lit, &ranges[1]);
-            self.draw(&mut pass, &self.pipelines.lit_unshadowed, &ranges[2]);
-            self.draw(&mut pass, &self.pipelines.overlay, &ranges[3]);
+            if !cached {
+                self.draw(&mut pass, &self.pipelines.lit, &ranges[1]);
+                self.draw(&mut pass, &self.pipelines.lit, &ranges[2]);
+                self.draw(&mut pass, &self.pipelines.lit_unshadowed, &ranges[3]);
+            } else if let Some([x, y, rw, rh]) = region.filter(|_| self.shadows) {
+                // The robot's shadow on the rings and the board (the floor takes none).
+                pass.set_scissor_rect(x, y, rw, rh);
+                self.draw(&mut pass, &self.pipelines.reshade, &ranges[1]);
+                self.draw(&mut pass, &self.pipelines.reshade, &ranges[2]);
+                pass.set_scissor_rect(0, 0, w, h);
+            }
+            self.draw(&mut pass, &self.pipelines.overlay, &ranges[4]);
         }
-        let bytes = self.read_back(enc, &t.color, &t.readback, w, h)?;
+        let bytes = self.read_back(enc, &t.color, &t.readback, w, h, buffer)?;
         image::RgbaImage::from_raw(w, h, bytes).ok_or(RenderError::ImageSize)
+    }
+
+    /// Draw the static part of `frame` (groups 5, 2 and 3 of `ranges`: all its rings, the
+    /// board, the floor) into the background, unless it already shows it under `light_clip`.
+    fn ensure_background(
+        &mut self,
+        frame: &Frame<'_>,
+        light_clip: Matrix4<f64>,
+        ranges: &[Vec<(MeshKey, u32, u32)>],
+    ) -> Result<(), RenderError> {
+        let key = (
+            frame.camera.clone(),
+            frame.wall.clone(),
+            frame.floor,
+            light_clip,
+        );
+        if self.background.as_ref().is_some_and(|b| b.key == key) {
+            return Ok(());
+        }
+        let size = (frame.camera.width_px, frame.camera.height_px);
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        let color = texture_2d(&self.device, "background", size, COLOR_FORMAT, 1, usage);
+        let depth = texture_2d(
+            &self.device,
+            "background depth",
+            size,
+            DEPTH_FORMAT,
+            1,
+            usage,
+        );
+        let (color_view, depth_view) = (
+            color.create_view(&Default::default()),
+            depth.create_view(&Default::default()),
+        );
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        if self.shadows {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("background shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(cleared_depth(
+                    &self.bindings.shadow_view,
+                    wgpu::StoreOp::Store,
+                )),
+                ..Default::default()
+            });
+            pass.set_bind_group(0, &self.bindings.bg_light, &[]);
+            self.draw(&mut pass, &self.pipelines.shadow, &ranges[5]);
+        }
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("background"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: CLEAR_RGB[0],
+                            g: CLEAR_RGB[1],
+                            b: CLEAR_RGB[2],
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(cleared_depth(&depth_view, wgpu::StoreOp::Store)),
+                ..Default::default()
+            });
+            pass.set_bind_group(0, &self.bindings.bg_main, &[]);
+            pass.set_bind_group(1, &self.bindings.bg_shadow, &[]);
+            self.draw(&mut pass, &self.pipelines.lit, &ranges[5]);
+            self.draw(&mut pass, &self.pipelines.lit, &ranges[2]);
+            self.draw(&mut pass, &self.pipelines.lit_unshadowed, &ranges[3]);
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        self.queue.submit([enc.finish()]);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Gpu(e));
+        }
+        self.background = Some(Background { key, color, depth });
+        Ok(())
+    }
+
+    /// The eight corners of an instance's mesh box in the world, m.
+    fn world_box(&self, inst: &Instance) -> [nalgebra::Point3<f64>; 8] {
+        let (lo, hi) = self
+            .meshes
+            .get(&inst.mesh)
+            .map_or(([0.0; 3], [0.0; 3]), |m| m.bounds);
+        std::array::from_fn(|k| {
+            let pick = |axis: usize| {
+                f64::from(if k >> axis & 1 == 0 {
+                    lo[axis]
+                } else {
+                    hi[axis]
+                })
+            };
+            let p = inst.world_from_mesh * nalgebra::Vector4::new(pick(0), pick(1), pick(2), 1.0);
+            nalgebra::Point3::new(p.x, p.y, p.z)
+        })
     }
 
     /// Render the depth camera's view: distance along its optical axis per pixel, m, in the
@@ -1025,7 +1521,7 @@ impl Renderer {
             pass.set_bind_group(0, &self.bindings.bg_main, &[]);
             self.draw(&mut pass, &self.pipelines.range, &ranges[0]);
         }
-        let bytes = self.read_back(enc, &t.range, &t.readback, w, h)?;
+        let bytes = self.read_back(enc, &t.range, &t.readback, w, h, Vec::new())?;
         Ok(bytes
             .chunks_exact(4)
             .map(|b| f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
@@ -1053,6 +1549,7 @@ impl Renderer {
         buffer: &wgpu::Buffer,
         w: u32,
         h: u32,
+        mut out: Vec<u8>,
     ) -> Result<Vec<u8>, RenderError> {
         let row = padded_row(w, 4);
         enc.copy_texture_to_buffer(
@@ -1095,7 +1592,8 @@ impl Renderer {
         rx.recv()
             .map_err(RenderError::MapLost)?
             .map_err(RenderError::Map)?;
-        let mut out = Vec::with_capacity((w * h * 4) as usize);
+        out.clear();
+        out.reserve((w * h * 4) as usize);
         {
             let data = slice.get_mapped_range().map_err(RenderError::MappedRange)?;
             for r in 0..h as usize {

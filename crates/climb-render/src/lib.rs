@@ -18,7 +18,7 @@ pub mod raycast;
 pub mod snapshot;
 pub mod text;
 
-pub use camera::{CameraError, Intrinsics, Pinhole};
+pub use camera::{CameraError, Intrinsics, Pinhole, enclosing_sphere};
 pub use depth::{Corners, DepthImage, DepthInfo, KinectCamera, depth_preview};
 pub use frame::{Frame, GripForce, Overlays, RobotView, WallView};
 pub use gpu::{AdapterSummary, BackendPreference, Renderer, RendererOptions};

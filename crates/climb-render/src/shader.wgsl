@@ -42,7 +42,8 @@ struct VsIn {
 };
 
 struct VsOut {
-    @builtin(position) clip: vec4<f32>,
+    // Invariant: the background and the frame drawn over it must agree on every depth.
+    @builtin(position) @invariant clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,
@@ -66,6 +67,14 @@ fn vs_main(v: VsIn) -> VsOut {
     out.color = v.color;
     out.material = v.params.x;
     return out;
+}
+
+// A triangle over the whole target at the far plane: with depth compare Always it clears the
+// depth inside the pass's scissor rectangle (a load-op clear clears all of it).
+@vertex
+fn vs_clear(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(xy * 2.0 - 1.0, 1.0, 1.0);
 }
 
 // Fraction of light reaching `world` (1 = lit): one tap of the comparison sampler, which
