@@ -1,9 +1,9 @@
 //! The video of a run: `climb.mp4`, H.264, one frame every `1 / outputs.video_fps` of
 //! simulated time, each the sampled state at that time rendered off-screen with the
-//! snapshots' overlays (the CoG and its path) and a time stamp, piped as raw RGBA to an
-//! `ffmpeg` process found on the PATH (no temporary frame files). Rendering (this thread)
-//! and encoding (ffmpeg, its own process, fed by a writer thread through a short queue)
-//! overlap. The file is written under a temporary name and renamed when ffmpeg succeeds.
+//! snapshots' overlays (the CoG and its path) and a time stamp, converted to raw YUV 4:2:0
+//! and piped to an `ffmpeg` process found on the PATH (no temporary frame files). Rendering
+//! (this thread, over the wall's background drawn once: `Renderer::render`), conversion (a
+//! writer thread fed through a short queue) and encoding (ffmpeg, its own process) overlap. The file is written under a temporary name and renamed when ffmpeg succeeds.
 //!
 //! Plain values in: the scene, the model and the sampled states; [`write_video`] returns a
 //! [`VideoReport`] for the summary, which says why no video was made when `ffmpeg` is missing.
@@ -437,8 +437,9 @@ pub fn rgba_to_yuv420(rgba: &[u8], width: u32, height: u32, out: &mut Vec<u8>) {
     u_plane.fill(128);
     v_plane.fill(128);
     // BT.601 limited range, coefficients × 256 (the Y row sums to 220 = 219/255 · 256).
+    // In 16 bits: 220 · 255 + 128 < 2¹⁶.
     let luma = |p: &[u8]| {
-        (((66 * p[0] as i32 + 129 * p[1] as i32 + 25 * p[2] as i32 + 128) >> 8) + 16) as u8
+        (((66 * p[0] as u16 + 129 * p[1] as u16 + 25 * p[2] as u16 + 128) >> 8) + 16) as u8
     };
     // Chroma of a 2 × 2 block's channel sums (4 × the mean: shift by 2 more).
     let chroma = |r: i32, g: i32, b: i32| {
@@ -448,12 +449,24 @@ pub fn rgba_to_yuv420(rgba: &[u8], width: u32, height: u32, out: &mut Vec<u8>) {
         )
     };
     let row = |y: usize| &rgba[4 * y * w..4 * (y + 1) * w];
+    // Eight pixels at a time (fixed-size loops the compiler turns into vector code: a 640 ×
+    // 480 frame converts in a fraction of a millisecond).
     for y in 0..h {
-        for (dst, p) in y_plane[y * pw..y * pw + w]
+        let (src, dst) = (row(y), &mut y_plane[y * pw..y * pw + w]);
+        let mut d = dst.chunks_exact_mut(8);
+        let mut s = src.chunks_exact(32);
+        for (d, s) in (&mut d).zip(&mut s) {
+            for k in 0..8 {
+                let (r, g, b) = (s[4 * k] as u16, s[4 * k + 1] as u16, s[4 * k + 2] as u16);
+                d[k] = (((66 * r + 129 * g + 25 * b + 128) >> 8) + 16) as u8;
+            }
+        }
+        for (d, s) in d
+            .into_remainder()
             .iter_mut()
-            .zip(row(y).chunks_exact(4))
+            .zip(s.remainder().chunks_exact(4))
         {
-            *dst = luma(p);
+            *d = luma(s);
         }
     }
     for cy in 0..h.div_ceil(2) {
@@ -464,7 +477,31 @@ pub fn rgba_to_yuv420(rgba: &[u8], width: u32, height: u32, out: &mut Vec<u8>) {
             &mut u_plane[cy * cw..(cy + 1) * cw],
             &mut v_plane[cy * cw..(cy + 1) * cw],
         );
-        for cx in 0..w.div_ceil(2) {
+        // Whole 2 × 2 blocks, four at a time, then what is left (with black beyond the image).
+        let fast = match bottom {
+            Some(bottom) => {
+                let blocks = top
+                    .chunks_exact(32)
+                    .zip(bottom.chunks_exact(32))
+                    .zip(u_row.chunks_exact_mut(4).zip(v_row.chunks_exact_mut(4)));
+                let mut n = 0;
+                for ((t, b), (u, v)) in blocks {
+                    for k in 0..4 {
+                        let s = |c: usize| {
+                            t[8 * k + c] as i32
+                                + t[8 * k + 4 + c] as i32
+                                + b[8 * k + c] as i32
+                                + b[8 * k + 4 + c] as i32
+                        };
+                        (u[k], v[k]) = chroma(s(0), s(1), s(2));
+                    }
+                    n += 4;
+                }
+                n
+            }
+            None => 0,
+        };
+        for cx in fast..w.div_ceil(2) {
             let mut sum = [0i32; 3];
             for x in [2 * cx, 2 * cx + 1].into_iter().filter(|&x| x < w) {
                 for (k, s) in sum.iter_mut().enumerate() {

@@ -1,7 +1,8 @@
 //! Frames per second at 640 × 480 for the pegboard scene with the robot, on each backend
 //! found (Vulkan, GL), for the full renderer and with its costly parts off; and the Kinect
 //! depth camera. Each frame includes building the draw list from link poses, the shadow and
-//! main passes, MSAA resolve and the readback into an `RgbaImage` (PNG encoding excluded,
+//! main passes (without MSAA over the reused background of the wall, see `Renderer::render`),
+//! MSAA resolve and the readback into an `RgbaImage` (PNG encoding excluded,
 //! reported separately). Prints medians of wall time, and the process's CPU time per frame
 //! (all threads; the mean, PNG encoding of every tenth frame included), which competing
 //! processes on a shared machine barely change.
@@ -73,6 +74,14 @@ fn main() {
                     break;
                 }
             };
+            // One light for every frame, as the video fixes it, so that single-sampled frames
+            // are drawn over one background.
+            let wall_only = Frame::of_wall(
+                camera.clone(),
+                climb_render::scene_wall(&climb_scene::World::from_scene(&scene)),
+            );
+            let (centre, radius) = wall_only.shadow_bounds();
+            r.set_shadow_bounds(Some((centre, radius + 0.3)));
             let mut times = Vec::with_capacity(frames);
             let mut text = climb_render::TextOverlay::new(480);
             let mut png_ms = Vec::new();
