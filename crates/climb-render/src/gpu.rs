@@ -704,15 +704,18 @@ const SHADOW_REACH_M: f64 = 0.01;
 /// lies just outside a projected edge, and the holes' anti-aliasing footprint.
 const REGION_MARGIN_PX: f64 = 2.0;
 
-/// The planes that take the robot's shadow: each board's climbing face (a point on it and its
+/// The planes that take the robot's shadow: each panel's climbing face (a point on it and its
 /// unit normal); the rings stand in front of them.
 fn shadow_receivers(frame: &Frame<'_>) -> Vec<(nalgebra::Point3<f64>, Vector3<f64>)> {
     frame
         .wall
         .iter()
-        .map(|w| {
-            let f = w.wall.face();
-            (f.origin_m, f.normal)
+        .flat_map(|w| {
+            w.wall
+                .profile
+                .faces()
+                .iter()
+                .map(|f| (f.origin_m, f.normal))
         })
         .collect()
 }

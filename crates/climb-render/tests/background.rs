@@ -28,7 +28,19 @@ fn frames_over_a_reused_background_equal_frames_drawn_whole() {
     let Some(mut whole) = common::renderer(BackendPreference::Auto, options(false)) else {
         return;
     };
-    let scene = Scene::from_file(common::root().join("scenes/pegboard_rhsa.toml")).unwrap();
+    // A vertical board, and a kicker (two panels, each taking the robot's shadow).
+    for name in ["pegboard_rhsa", "kicker"] {
+        compare_poses(&mut reused, &mut whole, name);
+    }
+}
+
+/// Six poses of the robot on `scenes/<name>.toml`, drawn by both renderers.
+fn compare_poses(
+    reused: &mut climb_render::Renderer,
+    whole: &mut climb_render::Renderer,
+    name: &str,
+) {
+    let scene = Scene::from_file(common::root().join(format!("scenes/{name}.toml"))).unwrap();
     let world = climb_scene::World::from_scene(&scene);
     let model = Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).unwrap();
     let pose = climb_render::initial_pose(&world, &model).unwrap();
@@ -72,14 +84,14 @@ fn frames_over_a_reused_background_equal_frames_drawn_whole() {
         let c = climb_render::snapshot::compare(&a, &b, 0);
         if std::env::var("CLIMB_RENDER_DUMP").is_ok() {
             let dir = std::env::temp_dir();
-            a.save(dir.join(format!("background-reused-{k}.png")))
+            a.save(dir.join(format!("background-{name}-reused-{k}.png")))
                 .unwrap();
-            b.save(dir.join(format!("background-whole-{k}.png")))
+            b.save(dir.join(format!("background-{name}-whole-{k}.png")))
                 .unwrap();
         }
         assert!(
             c.differing as f64 <= MAX_DIFFERING * c.total as f64,
-            "frame {k}: {} of {} pixels differ (by up to {})",
+            "{name}, frame {k}: {} of {} pixels differ (by up to {})",
             c.differing,
             c.total,
             c.max_channel_diff
