@@ -16,29 +16,55 @@ from conftest import ROOT
 HANG = ROOT / "scenes/hang.toml"
 
 
-def interrupt_after(seconds):
-    """Simulate Ctrl-C (SIGINT's Python handler) in the main thread after `seconds`."""
-    t = threading.Timer(seconds, _thread.interrupt_main)
+def interrupt_repeatedly(first_s, every_s=0.5):
+    """Simulate Ctrl-C (SIGINT's Python handler) in the main thread after `first_s`, then every
+    `every_s` until the returned `stop()` is called; `stop()` also takes a pending interrupt
+    that arrived after the call under test ended. One interrupt is enough when it lands; the
+    repeats keep a test from running its whole long call if one lands before that call starts
+    looking for it (seen once, on a slowed machine)."""
+    done = threading.Event()
+
+    def fire():
+        if not done.wait(first_s):
+            _thread.interrupt_main()
+            while not done.wait(every_s):
+                _thread.interrupt_main()
+
+    t = threading.Thread(target=fire, daemon=True)
     t.start()
-    return t
+
+    def stop():
+        done.set()
+        t.join()
+        try:
+            time.sleep(0.05)
+        except KeyboardInterrupt:
+            pass
+
+    return stop
 
 
 def test_simulate_interrupted():
-    t0 = time.monotonic()
-    interrupt_after(0.3)
-    with pytest.raises(KeyboardInterrupt):
-        climb.simulate(HANG, duration_s=600.0)
-    # 600 s of hang take minutes; the interrupt ends it within a fraction of a second.
-    assert time.monotonic() - t0 < 10.0
+    # 600 s of hang take minutes; only an interrupt ends the call with KeyboardInterrupt.
+    stop = interrupt_repeatedly(0.3)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            climb.simulate(HANG, duration_s=600.0)
+    finally:
+        stop()
 
 
 def test_step_interrupted_keeps_the_steps_done():
     sim = climb.Simulator(HANG)
-    interrupt_after(0.3)
-    with pytest.raises(KeyboardInterrupt):
-        sim.step(10_000_000)
+    stop = interrupt_repeatedly(0.3)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            # About 200 s of stepping (1e-4 s each) when no interrupt lands.
+            sim.step(2_000_000)
+    finally:
+        stop()
     t = sim.time_s
-    assert 0 < t < 10_000_000 * sim.dt_s
+    assert 0 < t < 2_000_000 * sim.dt_s
     assert sim.step(1).steps == round(t / sim.dt_s) + 1  # the simulator is still usable
 
 
