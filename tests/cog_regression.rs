@@ -175,6 +175,20 @@ fn overhang_climb_cog_trace_matches_golden() {
     assert_climbed(&check_run("overhang", &["--no-frames"], Some(0)));
 }
 
+/// The pegboard's holds as jugs on a 75° slab with rubber hands (`scenes/slab_jugs.toml`):
+/// every limb presses on its jug inside the friction cone, none slips, and the climb reaches
+/// the top row.
+#[test]
+fn slab_jugs_climb_cog_trace_matches_golden() {
+    let summary = check_run("slab_jugs", &["--no-frames"], Some(0));
+    assert_climbed(&summary);
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_regression_slab_jugs");
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    for bad in ["\"break\"", "\"grip_missed\""] {
+        assert!(!events.contains(bad), "a {bad} event: {events}");
+    }
+}
+
 /// The pegboard's holds on a kicker (`scenes/kicker.toml`: 350 mm of 120° under a vertical
 /// headwall), climbed to the top row across the lip.
 #[test]

@@ -278,11 +278,13 @@ fn from_holds_keeps_ids_and_refuses_off_grid_or_shared_holes() {
             id: Some("A1".into()),
             x_mm: 420.0,
             y_mm: 175.0,
+            kind: Default::default(),
         },
         HoldSpec {
             id: None,
             x_mm: 490.2,
             y_mm: 1190.0,
+            kind: Default::default(),
         },
     ];
     let s = walls::from_holds(1300.0, 910.0, 35.0, &holds, &urdf()).unwrap();

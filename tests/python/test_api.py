@@ -318,3 +318,16 @@ def test_panels_from_python():
     s.set("wall.panels", [{"height_mm": 350, "incline_deg": 120}, {"height_mm": 500}])
     with pytest.raises(climb.SceneError, match="wall.panels"):
         s.validate()
+
+
+def test_hold_kinds_from_python():
+    # The slab of jugs: every hold a jug, rubber hands; a peg added, a bad kind refused.
+    s = climb.Scene.load(ROOT / "scenes/slab_jugs.toml")
+    assert set(s.hold_kinds.values()) == {"jug"}
+    hid = s.add_hold(455.0, 840.0, kind="peg")
+    assert s.hold_kinds[hid] == "peg"
+    with pytest.raises(ValueError, match="crimp"):
+        s.add_hold(490.0, 840.0, kind="crimp")
+    s.validate()
+    s.set("robot.hands", "hooks")
+    s.validate()  # the peg leaves the hooks a hold

@@ -22,6 +22,15 @@ pub fn kinect_holds(world: &World) -> Result<Vec<WorldHold>, PipelineError> {
             ),
         });
     }
+    if let Some(h) = world.holds.all().iter().find(|h| !h.kind.is_ring()) {
+        return Err(PipelineError::Kinect {
+            path,
+            message: format!(
+                "hold {} is a {}: the hold detection finds rings only for now; use planning.holds_from = \"scene\"",
+                h.id, h.kind
+            ),
+        });
+    }
     let mut kinect = climb_render::KinectCamera::from_scene(&world.camera).map_err(|source| {
         PipelineError::Camera {
             path: path.clone(),
@@ -65,11 +74,11 @@ pub fn kinect_holds(world: &World) -> Result<Vec<WorldHold>, PipelineError> {
                 ),
             });
         };
-        out.push(WorldHold {
-            id: h.id.clone(),
-            wall_mm: [d.x_mm, d.y_mm],
-            world_m: world.wall_to_world([d.x_mm, d.y_mm]),
-        });
+        out.push(WorldHold::ring(
+            h.id.clone(),
+            [d.x_mm, d.y_mm],
+            world.wall_to_world([d.x_mm, d.y_mm]),
+        ));
     }
     Ok(out)
 }

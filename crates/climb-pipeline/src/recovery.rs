@@ -116,7 +116,7 @@ fn hold_breaks(world: &World) -> Vec<HoldBreak> {
 
 /// The planner's belief of the wall: the holds it planned on (belief errors included).
 fn believed_holds(world: &World) -> Vec<Hold> {
-    Hold::all_of(&world.believed().holds)
+    Hold::of_world(&world.believed())
 }
 
 /// The state of the recovery loop across the triggers of one run.

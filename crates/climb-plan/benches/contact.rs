@@ -22,10 +22,10 @@ fn ladder(height_m: f64, stagger_m: f64) -> Vec<Hold> {
     while y <= height_m - 0.07 + 1e-9 {
         let dx = if k % 2 == 1 { stagger_m } else { 0.0 };
         for x in [0.42, 0.49] {
-            v.push(Hold {
-                id: format!("H{}", v.len() + 1).into(),
-                p: Point3::new(x + dx, -0.02, height_m - y),
-            });
+            v.push(Hold::ring(
+                format!("H{}", v.len() + 1),
+                Point3::new(x + dx, -0.02, height_m - y),
+            ));
         }
         y += 0.07;
         k += 1;

@@ -52,6 +52,7 @@ fn synthetic(n: usize, seed: u64) -> (Vec<WallHold>, f64) {
                 id: format!("H{}", holds.len() + 1),
                 x_mm: i as f64 * 35.0,
                 y_mm: j as f64 * 35.0,
+                kind: Default::default(),
             });
         }
     }

@@ -80,6 +80,7 @@ pub fn wall_holds(world: &World) -> Vec<rhsa::WallHold> {
             id: h.id.clone(),
             x_mm: h.wall_mm[0],
             y_mm: h.wall_mm[1],
+            kind: h.kind,
         })
         .collect()
 }
@@ -281,6 +282,22 @@ fn plan_rhsa(
             "{}: the RHSA planner and its local planner plan on one vertical face only (this wall leans {}); use planning.planner = \"contact\"",
             world.scene_path.display(),
             world.wall.incline_text()
+        ))));
+    }
+    if let Some(h) = world.holds.all().iter().find(|h| !h.kind.is_ring()) {
+        return Ok(Err(NoPlan(format!(
+            "{}: the RHSA planner and its local planner plan on ring holds only (hold {} is a {}); use planning.planner = \"contact\"",
+            world.scene_path.display(),
+            h.id,
+            h.kind
+        ))));
+    }
+    if let Some(h) = world.holds.all().iter().find(|h| !h.kind.is_ring()) {
+        return Ok(Err(NoPlan(format!(
+            "{}: the RHSA planner and its local planner plan on ring holds only (hold {} is a {}); use planning.planner = \"contact\"",
+            world.scene_path.display(),
+            h.id,
+            h.kind
         ))));
     }
     let holds = wall_holds(world);

@@ -290,10 +290,7 @@ fn regrip(
     let mut with_virtual = holds.to_vec();
     let poses = robot.model().link_poses(&pose_now.base, &pose_now.q)?;
     let here: Point3<f64> = robot.limb_point(&poses, free);
-    with_virtual.push(Hold {
-        id: "(free limb)".into(),
-        p: here,
-    });
+    with_virtual.push(Hold::ring("(free limb)", here));
     let virt = holds.len();
     let c = contact::Checker::new(robot, &with_virtual, rules.clone()).map_err(|e| match e {
         ContactError::Plan(e) => e,

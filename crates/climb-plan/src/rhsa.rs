@@ -683,6 +683,7 @@ mod tests {
                 id: format!("H{}", i + 1),
                 x_mm: x as f64 * 35.0,
                 y_mm: y as f64 * 35.0,
+                kind: Default::default(),
             })
             .collect()
     }
@@ -880,6 +881,7 @@ mod tests {
                     id: format!("H{}", holds.len() + 1),
                     x_mm: x,
                     y_mm: 70.0 + 70.0 * j as f64,
+                    kind: Default::default(),
                 });
             }
         }

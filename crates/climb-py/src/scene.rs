@@ -219,9 +219,27 @@ impl PyScene {
             .collect()
     }
 
-    /// Add a hold at wall coordinates (mm); returns its id. The other holds keep their ids.
-    #[pyo3(signature = (x_mm, y_mm, id = None))]
-    fn add_hold(&mut self, x_mm: f64, y_mm: f64, id: Option<String>) -> PyResult<String> {
+    /// The kind of each hold (``"ring"``, ``"peg"`` or ``"jug"``), by id.
+    #[getter]
+    fn hold_kinds(&self) -> std::collections::BTreeMap<String, &'static str> {
+        self.scene
+            .holds()
+            .into_iter()
+            .map(|h| (h.id, h.kind.name()))
+            .collect()
+    }
+
+    /// Add a hold of ``kind`` (``"ring"``, ``"peg"`` or ``"jug"``) at wall coordinates (mm);
+    /// returns its id. The other holds keep their ids.
+    #[pyo3(signature = (x_mm, y_mm, id = None, kind = "ring"))]
+    fn add_hold(
+        &mut self,
+        x_mm: f64,
+        y_mm: f64,
+        id: Option<String>,
+        kind: &str,
+    ) -> PyResult<String> {
+        let kind: climb_scene::HoldKind = kind.parse().map_err(value_error)?;
         if !(x_mm.is_finite() && y_mm.is_finite()) {
             return Err(value_error(format!(
                 "hold position ({x_mm}, {y_mm}) mm: not finite"
@@ -242,6 +260,7 @@ impl PyScene {
             id: id.clone(),
             x_mm,
             y_mm,
+            kind,
         });
         self.pin_ids();
         Ok(self
@@ -400,12 +419,14 @@ impl PyScene {
                     id: None,
                     x_mm,
                     y_mm,
+                    kind: Default::default(),
                 }
             } else if let Ok((id, x_mm, y_mm)) = h.extract::<(String, f64, f64)>() {
                 HoldSpec {
                     id: Some(id),
                     x_mm,
                     y_mm,
+                    kind: Default::default(),
                 }
             } else {
                 return Err(value_error(format!(
@@ -567,10 +588,8 @@ impl PyWorld {
     fn with_holds(&self, holds: Vec<(String, f64, f64)>) -> PyWorld {
         let list = holds
             .into_iter()
-            .map(|(id, x, y)| climb_scene::WorldHold {
-                id,
-                wall_mm: [x, y],
-                world_m: self.world.wall_to_world([x, y]),
+            .map(|(id, x, y)| {
+                climb_scene::WorldHold::ring(id, [x, y], self.world.wall_to_world([x, y]))
             })
             .collect();
         PyWorld {

@@ -53,8 +53,12 @@ pub struct Frame<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct WallView {
     pub wall: WallGeometry,
-    /// Ring centres in the world, m (`World::holds`).
+    /// Ring centres in the world, m (`World::holds` of kind ring).
     pub rings_m: Vec<Point3<f64>>,
+    /// Pegs: the point of the face each stands out of and the face's outward normal, world.
+    pub pegs_m: Vec<(Point3<f64>, Vector3<f64>)>,
+    /// Jugs: the centre of each half-sphere (on its face), world, m.
+    pub jugs_m: Vec<Point3<f64>>,
 }
 
 /// Drawn radius of a drilled hole, m. The scene does not give one; 3 mm (an M6 bolt's
@@ -75,6 +79,9 @@ pub const COG_PATH_RADIUS_M: f64 = 0.003;
 pub const BOARD_RGB: [f32; 3] = [0.62, 0.42, 0.22];
 pub const FLOOR_RGB: [f32; 3] = [0.55, 0.56, 0.58];
 pub const RING_RGB: [f32; 3] = [0.70, 0.71, 0.74];
+/// Colour of a peg (a light hardwood dowel) and of a jug (a resin hold).
+pub const PEG_RGB: [f32; 3] = [0.86, 0.74, 0.52];
+pub const JUG_RGB: [f32; 3] = [0.85, 0.33, 0.12];
 pub const DEFAULT_LINK_RGB: [f32; 3] = [0.5, 0.5, 0.5];
 pub const COG_RGB: [f32; 3] = [1.0, 0.85, 0.0];
 pub const COG_PATH_RGB: [f32; 3] = [1.0, 0.45, 0.0];
@@ -312,6 +319,27 @@ fn wall_instances(w: &WallView, out: &mut Vec<Instance>) {
             mesh: MeshKey::Torus(major.to_bits(), minor.to_bits()),
             world_from_mesh: Matrix4::new_translation(&c.coords),
             rgb: RING_RGB,
+            material: Material::Plain,
+        });
+    }
+    for (p, n) in &w.pegs_m {
+        let tip = p + n * wall.peg_length_m;
+        if let Some(m) = along(p, &tip, wall.peg_radius_m, true) {
+            out.push(Instance {
+                mesh: MeshKey::Cylinder,
+                world_from_mesh: m,
+                rgb: PEG_RGB,
+                material: Material::Plain,
+            });
+        }
+    }
+    for c in &w.jugs_m {
+        // A whole sphere: its back half lies inside the board.
+        out.push(Instance {
+            mesh: MeshKey::Sphere,
+            world_from_mesh: Matrix4::new_translation(&c.coords)
+                * Matrix4::new_scaling(wall.jug_radius_m),
+            rgb: JUG_RGB,
             material: Material::Plain,
         });
     }

@@ -87,9 +87,16 @@ pub fn scene_camera(camera: &climb_scene::Camera) -> Result<Pinhole, CameraError
 
 /// The wall of a world with its rings placed.
 pub fn scene_wall(world: &climb_scene::World) -> WallView {
+    use climb_scene::HoldKind;
+    let of = |kind: HoldKind| world.holds.all().iter().filter(move |h| h.kind == kind);
+    let w = &world.wall;
     WallView {
         wall: world.wall,
-        rings_m: world.holds.all().iter().map(|h| h.world_m).collect(),
+        rings_m: of(HoldKind::Ring).map(|h| h.world_m).collect(),
+        pegs_m: of(HoldKind::Peg)
+            .map(|h| (w.face_point(h.wall_mm), w.face_of(h.wall_mm).normal))
+            .collect(),
+        jugs_m: of(HoldKind::Jug).map(|h| w.jug_centre(h)).collect(),
     }
 }
 

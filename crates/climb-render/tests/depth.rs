@@ -41,6 +41,7 @@ fn check_backend_at(backend: BackendPreference, incline_deg: f64) {
         id: Some("LEFT".into()),
         x_mm: 105.0,
         y_mm: 455.0,
+        kind: Default::default(),
     });
     let kinect = KinectCamera::from_scene(&scene.camera).unwrap();
     let wall = climb_render::scene_wall(&climb_scene::World::from_scene(&scene));

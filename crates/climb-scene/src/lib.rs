@@ -30,8 +30,8 @@ pub use error::{
     SceneError, line_col, num, read_file_bytes, read_text_file, shorten, text_from_bytes,
 };
 pub use world::{
-    BoardBox, ContactRules, FaceFrame, Hold as WorldHold, HoldFault, Holds, Panel, PlanSettings,
-    Profile, SimSettings, StartSpec, WallGeometry, World,
+    BoardBox, ContactRules, FaceFrame, GripRule, Hold as WorldHold, HoldFault, Holds, Panel,
+    PlanSettings, Profile, SimSettings, StartSpec, WallGeometry, World,
 };
 
 /// The names of the four limbs in files, in [`Limb`] order (LH, RH, LF, RF).
@@ -80,6 +80,78 @@ pub struct Robot {
     /// Initial orientation of the root link as roll, pitch, yaw in degrees (default: facing the wall, yaw 90°).
     #[serde(default = "default_base_rpy")]
     pub base_rpy_deg: [f64; 3],
+    /// The hands: `hooks` (the default, §3.1.3: they hang on rings and pegs) or `rubber`
+    /// (§7.2: hooks wrapped in rubber, which press on jugs as well).
+    #[serde(default, skip_serializing_if = "Hands::is_hooks")]
+    pub hands: Hands,
+}
+
+/// What the robot's hands are (`[robot] hands`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Hands {
+    /// Bare hooks: rings and pegs.
+    #[default]
+    Hooks,
+    /// Hooks wrapped in rubber: rings, pegs and jugs (friction contact, §7.2).
+    Rubber,
+}
+
+impl Hands {
+    pub fn is_hooks(&self) -> bool {
+        *self == Hands::Hooks
+    }
+}
+
+/// What a hold is (`kind` of a `[[wall.holds]]` entry).
+#[derive(
+    Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default, PartialOrd, Ord, Hash,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum HoldKind {
+    /// A metal ring standing out of the board (`[wall.ring]`): a hook hangs in it, a foot
+    /// stands in it.
+    #[default]
+    Ring,
+    /// A horizontal cylinder square to the face (`[wall.peg]`): a hook hangs on it and a foot
+    /// stands on it, both by friction along the peg.
+    Peg,
+    /// A rounded hold (`[wall.jug]`, a half-sphere on the face): a limb presses on its upper
+    /// surface inside a friction cone; it cannot be pulled.
+    Jug,
+}
+
+impl HoldKind {
+    pub const ALL: [HoldKind; 3] = [HoldKind::Ring, HoldKind::Peg, HoldKind::Jug];
+
+    pub fn is_ring(&self) -> bool {
+        *self == HoldKind::Ring
+    }
+
+    /// The name in files: `ring`, `peg` or `jug`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            HoldKind::Ring => "ring",
+            HoldKind::Peg => "peg",
+            HoldKind::Jug => "jug",
+        }
+    }
+}
+
+impl std::str::FromStr for HoldKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<HoldKind, String> {
+        HoldKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("unknown hold kind {s:?} (use ring, peg or jug)"))
+    }
+}
+
+impl std::fmt::Display for HoldKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 fn default_base_rpy() -> [f64; 3] {
@@ -121,6 +193,12 @@ pub struct Wall {
     /// Ring geometry shared by all holds.
     #[serde(default)]
     pub ring: Ring,
+    /// Peg geometry and friction, shared by the holds of kind `peg`.
+    #[serde(default, skip_serializing_if = "Peg::is_default")]
+    pub peg: Peg,
+    /// Jug geometry and friction, shared by the holds of kind `jug`.
+    #[serde(default, skip_serializing_if = "Jug::is_default")]
+    pub jug: Jug,
     /// Numbering of holds without an explicit id: `distance` (§6.3.3: by distance from the
     /// top-left corner, nearest is H1) or `file` (in the order written).
     #[serde(default)]
@@ -182,6 +260,66 @@ impl Default for Ring {
     }
 }
 
+/// Peg geometry (a steel or wooden dowel square to the face) and the friction along it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Peg {
+    /// Radius, mm.
+    pub radius_mm: f64,
+    /// Length out of the face, mm; a limb grips it on its axis at the ring's `standoff_mm`.
+    pub length_mm: f64,
+    /// Coulomb friction of a hook or a foot along the peg (aluminium on a wooden dowel).
+    pub friction: f64,
+    /// Largest force the peg holds, N.
+    pub max_force_n: f64,
+}
+
+impl Default for Peg {
+    fn default() -> Self {
+        Peg {
+            radius_mm: 6.0,
+            length_mm: 40.0,
+            friction: 0.5,
+            max_force_n: 40.0,
+        }
+    }
+}
+
+impl Peg {
+    pub fn is_default(&self) -> bool {
+        *self == Peg::default()
+    }
+}
+
+/// Jug geometry (a half-sphere on the face) and the friction of a limb pressing on it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Jug {
+    /// Radius of the half-sphere, mm. A limb presses on it near its top, where its surface
+    /// faces 60° from the face's normal toward the face's up (`world::JUG_GRIP_RAD`).
+    pub radius_mm: f64,
+    /// Coulomb friction of a limb on it (rubber on a resin hold, §7.2).
+    pub friction: f64,
+    /// Largest force the jug takes, N.
+    pub max_force_n: f64,
+}
+
+impl Default for Jug {
+    fn default() -> Self {
+        Jug {
+            radius_mm: 30.0,
+            friction: 1.0,
+            max_force_n: 40.0,
+        }
+    }
+}
+
+impl Jug {
+    pub fn is_default(&self) -> bool {
+        *self == Jug::default()
+    }
+}
+
 /// One `[[wall.holds]]` entry.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -193,14 +331,19 @@ pub struct HoldSpec {
     pub x_mm: f64,
     /// Position from the top-left corner, y downwards, mm.
     pub y_mm: f64,
+    /// `ring` (the default), `peg` or `jug`.
+    #[serde(default, skip_serializing_if = "HoldKind::is_ring")]
+    pub kind: HoldKind,
 }
 
-/// A validated hold: id and wall position in mm (top-left origin, y down).
+/// A validated hold: id, wall position in mm (top-left origin, y down) and kind.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Hold {
     pub id: String,
     pub x_mm: f64,
     pub y_mm: f64,
+    #[serde(default, skip_serializing_if = "HoldKind::is_ring")]
+    pub kind: HoldKind,
 }
 
 /// `[servos]`: the servo model (§4.4.3.2) and its gains, for every joint unless overridden.
@@ -671,6 +814,7 @@ impl Wall {
                 id,
                 x_mm: h.x_mm,
                 y_mm: h.y_mm,
+                kind: h.kind,
             });
         }
         out.sort_by(|a, b| {

@@ -3,10 +3,13 @@
 use crate::error::{line_col, num};
 use crate::face::MAX_PANELS;
 use crate::limits::{self, above, below};
-use crate::{LIMBS, Scene, SceneError};
+use crate::{HoldKind, LIMBS, Scene, SceneError};
 
 /// The shallowest slab a scene may ask for, degrees from the horizontal (issue 26).
 pub const INCLINE_MIN_DEG: f64 = 60.0;
+/// Largest friction coefficient a peg or jug may give: 2 is past any rubber on a climbing
+/// hold (climbing-shoe rubber on rock is about 1 to 1.5).
+pub const MAX_FRICTION: f64 = 2.0;
 /// The steepest overhang a scene may ask for, degrees from the horizontal (issue 26).
 pub const INCLINE_MAX_DEG: f64 = 135.0;
 
@@ -284,15 +287,22 @@ impl Check<'_> {
     /// `robot.start_holds`: known limbs on holds the wall has.
     fn start_holds(&self) -> Result<(), SceneError> {
         let loc = &self.loc;
-        let ids: Vec<String> = self.scene.holds().into_iter().map(|h| h.id).collect();
+        let holds = self.scene.holds();
+        let ids: Vec<&str> = holds.iter().map(|h| h.id.as_str()).collect();
+        let hooks = self.scene.robot.hands == crate::Hands::Hooks;
         for (limb, hold) in &self.scene.robot.start_holds {
+            let jug = holds
+                .iter()
+                .any(|h| &h.id == hold && h.kind == HoldKind::Jug);
             let at = loc
                 .key_after(loc.table("[robot.start_holds]", 0), limb)
                 .or_else(|| loc.key_after(loc.table("[robot]", 0), "start_holds"));
             let message = if !LIMBS.contains(&limb.as_str()) {
                 "unknown limb (use l_hand, r_hand, l_foot or r_foot)"
-            } else if !ids.contains(hold) {
+            } else if !ids.contains(&hold.as_str()) {
                 "no hold has this id"
+            } else if jug && hooks && limb.ends_with("_hand") {
+                "the hold is a jug, and a bare hook cannot press on it (set `[robot] hands = \"rubber\"`)"
             } else {
                 continue;
             };
@@ -365,7 +375,56 @@ impl Check<'_> {
             ring.radius_mm,
             " mm (the ring radius)",
         )?;
-        self.positive("wall.ring", "standoff_mm", ring.standoff_mm, 1000.0, " mm")
+        self.positive("wall.ring", "standoff_mm", ring.standoff_mm, 1000.0, " mm")?;
+        self.hold_kinds()
+    }
+
+    /// `[wall.peg]` and `[wall.jug]`: sizes, friction and force limits.
+    fn hold_kinds(&self) -> Result<(), SceneError> {
+        let (peg, jug) = (&self.scene.wall.peg, &self.scene.wall.jug);
+        let standoff = self.scene.wall.ring.standoff_mm;
+        self.positive("wall.peg", "radius_mm", peg.radius_mm, 100.0, " mm")?;
+        if !(peg.length_mm.is_finite() && peg.length_mm > standoff && peg.length_mm <= 1000.0) {
+            return Err(self.bad(
+                "wall.peg",
+                "length_mm",
+                num(peg.length_mm),
+                format!(
+                    "must be longer than the ring's standoff_mm ({} mm), where a limb grips the peg, and at most 1000 mm",
+                    num(standoff)
+                ),
+            ));
+        }
+        self.positive("wall.jug", "radius_mm", jug.radius_mm, 500.0, " mm")?;
+        for (table, friction, force) in [
+            ("wall.peg", peg.friction, peg.max_force_n),
+            ("wall.jug", jug.friction, jug.max_force_n),
+        ] {
+            self.positive(
+                table,
+                "friction",
+                friction,
+                MAX_FRICTION,
+                " (a Coulomb coefficient)",
+            )?;
+            self.positive(table, "max_force_n", force, 1e4, " N")?;
+        }
+        Ok(())
+    }
+
+    /// Every limb has a hold it can use: bare hooks cannot press on jugs.
+    fn usable_holds(&self) -> Result<(), SceneError> {
+        let holds = &self.scene.wall.holds;
+        let hooks = self.scene.robot.hands == crate::Hands::Hooks;
+        if holds.is_empty() || !hooks || holds.iter().any(|h| h.kind != HoldKind::Jug) {
+            return Ok(());
+        }
+        Err(self.bad(
+            "robot",
+            "hands",
+            "\"hooks\"".into(),
+            "every hold of the wall is a jug, and bare hooks cannot press on a jug; set `hands = \"rubber\"` (§7.2) or give the hands rings or pegs".into(),
+        ))
     }
 
     // [[wall.panels]]
@@ -848,6 +907,7 @@ impl Scene {
         c.wall()?;
         c.panels()?;
         c.holds()?;
+        c.usable_holds()?;
         c.start_holds()?;
         c.servos()?;
         c.simulation()?;

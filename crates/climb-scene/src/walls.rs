@@ -215,6 +215,7 @@ impl Grid {
                     id: None,
                     x_mm,
                     y_mm,
+                    kind: Default::default(),
                 }
             })
             .collect()
@@ -240,6 +241,7 @@ fn blank_scene(name: String, urdf: &Path, width_mm: f64, height_mm: f64, pitch_m
             start_holds: Default::default(),
             base_position_m: None,
             base_rpy_deg: [0.0, 0.0, 90.0],
+            hands: Default::default(),
         },
         wall: Wall {
             width_mm,
@@ -252,6 +254,8 @@ fn blank_scene(name: String, urdf: &Path, width_mm: f64, height_mm: f64, pitch_m
             hole_offset_mm: [0.0, 0.0],
             hole_tolerance_mm: 0.5,
             ring: Default::default(),
+            peg: Default::default(),
+            jug: Default::default(),
             numbering: Default::default(),
             holds: Vec::new(),
         },
@@ -408,6 +412,7 @@ pub fn perturbed_pegboard(
                 id: h.id.clone(),
                 x_mm,
                 y_mm,
+                kind: h.kind,
             }
         })
         .collect();
@@ -745,6 +750,7 @@ pub fn from_holds(
             id: h.id.clone(),
             x_mm,
             y_mm,
+            kind: h.kind,
         });
     }
     let mut scene = blank_scene(

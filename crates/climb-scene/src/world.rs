@@ -15,8 +15,8 @@ use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 pub use crate::face::{FaceFrame, MAX_PANELS, Panel, Profile};
 use crate::{
-    Camera, Equilibrium, HoldsSource, Motion, Outputs, Planner, Planning, Robot, Scene, SceneError,
-    SelfCollision, ServoIntegration, Servos, Simulation, Wall,
+    Camera, Equilibrium, HoldKind, HoldsSource, Motion, Outputs, Planner, Planning, Robot, Scene,
+    SceneError, SelfCollision, ServoIntegration, Servos, Simulation, Wall,
 };
 
 /// A hook lets go of its ring when the part of its load outside the hook cone exceeds this,
@@ -40,19 +40,46 @@ pub const FOOT_WEIGHT_SHARE: f64 = 0.25;
 pub const LOAD_RAMP_S: f64 = 0.5;
 /// Friction coefficient of a foot (aluminium sole) on a ring.
 pub const FOOT_FRICTION: f64 = 0.5;
+/// Where a limb presses on a jug: the point of its half-sphere this far from the face's
+/// normal toward the face's up, rad (60°: near the top, where a climber presses; on a vertical
+/// face its normal is 30° from up, so a friction coefficient over tan 30° holds a load straight
+/// down; a slab turns the point further up, an overhang down). At 45° the hands on a 75° slab
+/// needed 44–80° from the normal, outside rubber's cone.
+pub const JUG_GRIP_RAD: f64 = std::f64::consts::FRAC_PI_3;
+/// The planner keeps forces on pegs and jugs inside this fraction of their friction
+/// coefficient, so a planned stance does not sit on the edge of the cone that slips.
+pub const PLAN_FRICTION_FRACTION: f64 = 0.8;
 /// The planner keeps a hook's force this far inside the simulator's hook cone, degrees, so a
 /// planned stance does not sit on the edge of the rule that unhooks it.
 pub const PLAN_HOOK_MARGIN_DEG: f64 = 10.0;
 
-/// One ring hold: its id (numbered once), wall coordinates and world position.
+/// One hold: its id (numbered once), wall coordinates, world position and kind.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hold {
     /// `H1`, `H2`, … (or the file's own id).
     pub id: String,
     /// Wall coordinates from the top-left corner A, x right, y down, mm (eq. 6.2).
     pub wall_mm: [f64; 2],
-    /// Ring centre in the world, m.
+    /// Where a limb's engagement frame grips it, world, m: a ring's centre, a point on a
+    /// peg's axis at the ring's standoff, a point on a jug's surface (see [`WallGeometry::grip_point`]).
     pub world_m: Point3<f64>,
+    pub kind: HoldKind,
+    /// Axis of the hold's friction cone, world, unit: square to a peg's axis and up along the
+    /// face; a jug's surface normal at the grip point; +z for a ring.
+    pub axis: Vector3<f64>,
+}
+
+impl Hold {
+    /// A ring hold at `world_m`.
+    pub fn ring(id: impl Into<String>, wall_mm: [f64; 2], world_m: Point3<f64>) -> Hold {
+        Hold {
+            id: id.into(),
+            wall_mm,
+            world_m,
+            kind: HoldKind::Ring,
+            axis: Vector3::z(),
+        }
+    }
 }
 
 /// The holds of a wall, sorted by id number, with lookup by id.
@@ -130,6 +157,11 @@ pub struct WallGeometry {
     pub wire_radius_m: f64,
     /// Distance of a ring's centre in front of its face (along its normal), m.
     pub standoff_m: f64,
+    /// A peg's radius and length out of the face, m.
+    pub peg_radius_m: f64,
+    pub peg_length_m: f64,
+    /// A jug's radius (a half-sphere on the face), m.
+    pub jug_radius_m: f64,
     /// The panels' faces, bottom first.
     pub profile: Profile,
 }
@@ -200,6 +232,32 @@ impl WallGeometry {
             );
         }
         self.face_point(wall_mm) + self.face_of(wall_mm).normal * self.standoff_m
+    }
+
+    /// Where a limb grips a hold of `kind` at wall coordinates (mm), and the axis of its
+    /// friction cone (see [`Hold`]), given the point `standoff` the hold's wall coordinates
+    /// put at the ring's standoff. A jug's grip point lies on its surface [`JUG_GRIP_RAD`] from
+    /// the face's normal toward the face's up.
+    pub fn grip_point(
+        &self,
+        wall_mm: [f64; 2],
+        kind: HoldKind,
+        standoff: Point3<f64>,
+    ) -> (Point3<f64>, Vector3<f64>) {
+        match kind {
+            HoldKind::Ring => (standoff, Vector3::z()),
+            HoldKind::Peg => (standoff, self.face_of(wall_mm).up),
+            HoldKind::Jug => {
+                let f = self.face_of(wall_mm);
+                let n = f.normal * JUG_GRIP_RAD.cos() + f.up * JUG_GRIP_RAD.sin();
+                (self.face_point(wall_mm) + n * self.jug_radius_m, n)
+            }
+        }
+    }
+
+    /// The centre of a jug's half-sphere (on its face) from its grip point and axis.
+    pub fn jug_centre(&self, hold: &Hold) -> Point3<f64> {
+        hold.world_m - hold.axis * self.jug_radius_m
     }
 
     /// Each panel's board as a box: on a vertical panel as it stands, else the vertical box
@@ -287,10 +345,86 @@ pub struct ContactRules {
     pub hook_slip_n: f64,
     /// See [`HOOK_SEAT_S`].
     pub hook_seat_s: f64,
-    /// Coulomb friction of a foot on a ring.
+    /// Coulomb friction of a foot on a ring or a peg.
     pub foot_friction: f64,
     /// See [`PLAN_HOOK_MARGIN_DEG`], rad.
     pub plan_hook_margin_rad: f64,
+    /// Coulomb friction of a hook along a peg (`[wall.peg] friction`).
+    pub peg_friction: f64,
+    /// Coulomb friction of a limb on a jug (`[wall.jug] friction`).
+    pub jug_friction: f64,
+    /// Largest force a peg and a jug hold, N (a ring's is `break_force_n`).
+    pub peg_force_n: f64,
+    pub jug_force_n: f64,
+    /// The hands are wrapped in rubber (`[robot] hands = "rubber"`): they press on jugs too.
+    pub rubber_hands: bool,
+}
+
+/// The rule a grip of one limb on one hold obeys: the simulator lets go of a grip that breaks
+/// it, and the planner keeps every planned force inside it with a margin. The force is the
+/// hold's on the limb.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GripRule {
+    /// A hook in a ring: within `hook_cone_rad` of +z (it can only hang).
+    Hook,
+    /// A foot in a ring: the ring holds it (the simulator's ball joint); only the force limit.
+    Seated,
+    /// Coulomb friction: within atan(`mu`) of `axis` (a hook or a foot on a peg, any limb on a
+    /// jug); a force outside slips.
+    Friction { axis: Vector3<f64>, mu: f64 },
+}
+
+impl GripRule {
+    /// How far a force `f` lies outside a friction cone of coefficient `mu` about `axis`, N:
+    /// |f|·sin(θ − atan μ) for a force at θ from the axis beyond the cone (|f| past 90° more).
+    pub fn friction_excess(f: &Vector3<f64>, axis: &Vector3<f64>, mu: f64) -> f64 {
+        let mag = f.norm();
+        if mag == 0.0 {
+            return 0.0;
+        }
+        let theta = (f.dot(axis) / mag).clamp(-1.0, 1.0).acos();
+        let cone = mu.atan();
+        if theta <= cone {
+            0.0
+        } else {
+            mag * (theta - cone).min(std::f64::consts::FRAC_PI_2).sin()
+        }
+    }
+}
+
+impl ContactRules {
+    /// The rule of `limb` on `hold`, or `None` where the limb cannot use it (a bare hook on a
+    /// jug). Hooks hang in rings and on pegs; feet stand in rings, on pegs and on jugs; rubber
+    /// hands press on jugs as well.
+    pub fn grip_rule(&self, limb: Limb, hold: &Hold) -> Option<GripRule> {
+        let hand = limb.is_hand();
+        match hold.kind {
+            HoldKind::Ring if hand => Some(GripRule::Hook),
+            HoldKind::Ring => Some(GripRule::Seated),
+            HoldKind::Peg => Some(GripRule::Friction {
+                axis: hold.axis,
+                mu: if hand {
+                    self.peg_friction
+                } else {
+                    self.foot_friction
+                },
+            }),
+            HoldKind::Jug if hand && !self.rubber_hands => None,
+            HoldKind::Jug => Some(GripRule::Friction {
+                axis: hold.axis,
+                mu: self.jug_friction,
+            }),
+        }
+    }
+
+    /// Largest force a hold of `kind` takes, N.
+    pub fn force_limit_n(&self, kind: HoldKind) -> f64 {
+        match kind {
+            HoldKind::Ring => self.break_force_n,
+            HoldKind::Peg => self.peg_force_n,
+            HoldKind::Jug => self.jug_force_n,
+        }
+    }
 }
 
 impl ContactRules {
@@ -422,10 +556,16 @@ impl World {
             scene
                 .holds()
                 .into_iter()
-                .map(|h| Hold {
-                    world_m: w.wall_to_world(h.x_mm, h.y_mm),
-                    wall_mm: [h.x_mm, h.y_mm],
-                    id: h.id,
+                .map(|h| {
+                    let at = w.wall_to_world(h.x_mm, h.y_mm);
+                    let (world_m, axis) = wall.grip_point([h.x_mm, h.y_mm], h.kind, at);
+                    Hold {
+                        world_m,
+                        wall_mm: [h.x_mm, h.y_mm],
+                        id: h.id,
+                        kind: h.kind,
+                        axis,
+                    }
                 })
                 .collect(),
         );
@@ -437,7 +577,7 @@ impl World {
             start: StartSpec::from_robot(&scene.robot),
             wall,
             holds,
-            contact: ContactRules::from_simulation(&scene.simulation),
+            contact: ContactRules::from_scene(scene),
             servos: scene.servos.clone(),
             planning: PlanSettings::from_planning(&scene.planning),
             camera: scene.camera.clone(),
@@ -487,6 +627,7 @@ impl World {
                     id: h.id.clone(),
                     wall_mm: [h.wall_mm[0] + d.x * 1000.0, h.wall_mm[1] + down_mm],
                     world_m: h.world_m + d,
+                    ..h.clone()
                 }
             })
             .collect();
@@ -679,16 +820,25 @@ impl WallGeometry {
             ring_radius_m: mm(w.ring.radius_mm),
             wire_radius_m: mm(w.ring.wire_radius_mm),
             standoff_m: mm(w.ring.standoff_mm),
+            peg_radius_m: mm(w.peg.radius_mm),
+            peg_length_m: mm(w.peg.length_mm),
+            jug_radius_m: mm(w.jug.radius_mm),
             profile: Profile::new(mm(w.bottom_mm), &w.panels_m()),
         }
     }
 }
 
 impl ContactRules {
-    /// The contact rules: the scene's capture radius, break force and hook cone, and the
-    /// constants of this module.
-    fn from_simulation(sim: &Simulation) -> ContactRules {
+    /// The contact rules: the scene's capture radius, break force and hook cone, its pegs',
+    /// jugs' and hands' friction, and the constants of this module.
+    fn from_scene(scene: &crate::Scene) -> ContactRules {
+        let (sim, w) = (&scene.simulation, &scene.wall);
         ContactRules {
+            peg_friction: w.peg.friction,
+            jug_friction: w.jug.friction,
+            peg_force_n: w.peg.max_force_n,
+            jug_force_n: w.jug.max_force_n,
+            rubber_hands: scene.robot.hands == crate::Hands::Rubber,
             capture_radius_m: mm(sim.capture_radius_mm),
             break_force_n: sim.grip_break_force_n,
             hook_cone_rad: sim.hook_cone_deg.to_radians(),

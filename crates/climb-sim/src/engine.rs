@@ -165,7 +165,11 @@ fn insert_wall(
     }
     let ring_r = w.ring_radius_m;
     let wire_r = w.wire_radius_m;
-    for c in m.holds.values().copied() {
+    let rings = m
+        .holds
+        .iter()
+        .filter(|(id, _)| m.hold_grips.get(*id).is_none_or(|g| g.kind.is_ring()));
+    for c in rings.map(|(_, c)| *c) {
         // The ring stands in the plane normal to the wall (x = const), on any incline.
         let seg_half = ring_r * (std::f64::consts::PI / RING_SEGMENTS as f64).tan();
         for k in 0..RING_SEGMENTS {

@@ -6,7 +6,9 @@ use std::sync::Arc;
 
 use climb_model::{LinkId, Model};
 use climb_robot::{ClimbingRobot, Limb};
-use climb_scene::{ContactRules, SelfCollision, ServoIntegration, WallGeometry, World};
+use climb_scene::{
+    ContactRules, GripRule, HoldKind, SelfCollision, ServoIntegration, WallGeometry, World,
+};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::error::SimError;
@@ -76,14 +78,35 @@ pub struct SimModel {
     pub servo_integration: ServoIntegration,
     /// The board.
     pub wall: WallGeometry,
-    /// Ring centres by hold id, world, m.
+    /// Grip points (a ring's centre) by hold id, world, m.
     pub holds: BTreeMap<String, Point3<f64>>,
+    /// Each hold's kind, the rule of each limb's grip on it (`None`: the limb cannot grip it)
+    /// and its force limit, by hold id.
+    pub hold_grips: BTreeMap<String, HoldGrips>,
     /// Engagement frames merged onto movable links, by `Limb::index`.
     pub limb_frames: [LimbFrame; 4],
     /// For every model link: the link whose rigid body carries it and its pose there (fixed
     /// joints merged away; a movable link maps to itself with the identity).
     pub merged_into: Vec<(LinkId, Isometry3<f64>)>,
     pub options: SimOptions,
+}
+
+/// How the limbs grip one hold (from the world's [`ContactRules`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoldGrips {
+    pub kind: HoldKind,
+    pub rules: [Option<GripRule>; 4],
+    pub force_limit_n: f64,
+}
+
+impl HoldGrips {
+    pub fn of(contact: &ContactRules, h: &climb_scene::WorldHold) -> HoldGrips {
+        HoldGrips {
+            kind: h.kind,
+            rules: Limb::ALL.map(|l| contact.grip_rule(l, h)),
+            force_limit_n: contact.force_limit_n(h.kind),
+        }
+    }
 }
 
 impl SimModel {
@@ -129,6 +152,12 @@ impl SimModel {
                 .all()
                 .iter()
                 .map(|h| (h.id.clone(), h.world_m))
+                .collect(),
+            hold_grips: world
+                .holds
+                .all()
+                .iter()
+                .map(|h| (h.id.clone(), HoldGrips::of(&world.contact, h)))
                 .collect(),
             limb_frames,
             merged_into,

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use climb_robot::{Limb, RobotState};
-use climb_scene::ServoIntegration;
+use climb_scene::{GripRule, ServoIntegration};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::controller::{MotorCommand, ServoController};
@@ -146,6 +146,9 @@ struct Grip {
     filtered: Vector3<f64>,
     /// Simulated time the grip was made, s.
     since_s: f64,
+    /// The rule it obeys and its hold's force limit, N.
+    rule: Option<GripRule>,
+    limit_n: f64,
 }
 
 /// The running simulation.
@@ -321,9 +324,25 @@ impl Sim {
         if self.grips[k].joint.is_some() {
             self.release_index(k, SimEventKind::Release, None);
         }
+        let grips = self.model.hold_grips[hold];
+        let Some(rule) = grips.rules[k] else {
+            self.events.push(SimEvent {
+                t_s: self.t,
+                kind: SimEventKind::GripMissed,
+                limb: Some(limb),
+                hold: Some(hold.into()),
+                detail: Some(format!("{limb} cannot grip a {} (bare hooks)", grips.kind)),
+            });
+            return Ok(false);
+        };
         let p = self.limb_point(limb);
         let dist = (p - centre).norm();
         let capture = self.model.contact.capture_radius_m;
+        let what = if grips.kind.is_ring() {
+            "the ring centre".to_string()
+        } else {
+            format!("the {}'s grip point", grips.kind)
+        };
         if dist > capture {
             self.events.push(SimEvent {
                 t_s: self.t,
@@ -331,7 +350,7 @@ impl Sim {
                 limb: Some(limb),
                 hold: Some(hold.into()),
                 detail: Some(format!(
-                    "limb frame {:.1} mm from the ring centre (capture radius {:.1} mm)",
+                    "limb frame {:.1} mm from {what} (capture radius {:.1} mm)",
                     dist * 1000.0,
                     capture * 1000.0
                 )),
@@ -345,13 +364,15 @@ impl Sim {
             force: Vector3::zeros(),
             filtered: Vector3::zeros(),
             since_s: self.t,
+            rule: Some(rule),
+            limit_n: grips.force_limit_n,
         };
         self.events.push(SimEvent {
             t_s: self.t,
             kind: SimEventKind::Grip,
             limb: Some(limb),
             hold: Some(hold.into()),
-            detail: Some(format!("{:.2} mm from the ring centre", dist * 1000.0)),
+            detail: Some(format!("{:.2} mm from {what}", dist * 1000.0)),
         });
         Ok(true)
     }
@@ -552,13 +573,21 @@ impl Sim {
                 g.force = self.engine.grip_force(j, h);
                 g.filtered += (g.force - g.filtered) * alpha;
                 let mag = g.filtered.norm();
-                if mag > rules.break_force_n {
-                    breaks.push((
-                        k,
-                        format!("over the hold's limit of {} N", rules.break_force_n),
-                    ));
-                } else if Limb::ALL[k].is_hand()
-                    && self.t - g.since_s > rules.hook_seat_s
+                let seated = self.t - g.since_s > rules.hook_seat_s;
+                if mag > g.limit_n {
+                    breaks.push((k, format!("over the hold's limit of {} N", g.limit_n)));
+                } else if let Some(GripRule::Friction { axis, mu }) = g.rule
+                    && seated
+                    && GripRule::friction_excess(&g.filtered, &axis, mu) > rules.hook_slip_n
+                {
+                    let why = if g.filtered.dot(&axis) < 0.0 {
+                        "let go: pulled off the hold, which can only push"
+                    } else {
+                        "slipped: outside the hold's friction cone"
+                    };
+                    breaks.push((k, format!("{why} (μ {mu})")));
+                } else if g.rule == Some(GripRule::Hook)
+                    && seated
                     && hook_excess(&g.filtered, rules.hook_cone_rad) > rules.hook_slip_n
                 {
                     breaks.push((

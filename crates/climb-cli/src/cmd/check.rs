@@ -86,12 +86,28 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             kind(w.incline_deg)
         )
     };
+    // `34 ring holds`, or the count of each kind: `20 ring, 14 jug holds`.
+    let counts: Vec<String> = climb_scene::HoldKind::ALL
+        .iter()
+        .map(|k| (k, holds.iter().filter(|h| h.kind == *k).count()))
+        .filter(|(_, n)| *n > 0)
+        .map(|(k, n)| format!("{n} {k}"))
+        .collect();
+    let hands = if scene.robot.hands == climb_scene::Hands::Rubber {
+        "; rubber hands"
+    } else {
+        ""
+    };
     println!(
-        "wall       {} × {} mm, hole pitch {} mm, {} ring holds{incline}",
+        "wall       {} × {} mm, hole pitch {} mm, {} holds{incline}{hands}",
         w.width_mm,
         w.height_mm,
         w.hole_pitch_mm,
-        holds.len()
+        if counts.is_empty() {
+            "0 ring".to_string()
+        } else {
+            counts.join(", ")
+        }
     );
     if !scene.robot.start_holds.is_empty() {
         let s: Vec<String> = scene

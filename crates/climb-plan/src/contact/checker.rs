@@ -7,7 +7,13 @@ use climb_scene::FaceFrame;
 use std::cell::RefCell;
 
 use super::outcome::{Check, ContactError, FailedTest};
-use super::rules::{ContactRules, HOOK_SLIP_N, Hold, Stance};
+use super::rules::{ContactRules, GRIP_FORCE_FRACTION, HOOK_SLIP_N, Hold, Stance};
+use climb_scene::world::PLAN_FRICTION_FRACTION;
+use climb_scene::{GripRule, HoldKind};
+
+/// A held limb's frame grips the hold within this distance of it, m: the IK puts it within
+/// [`IK_TOL_M`]; the next hold is a hole pitch (35 mm) away.
+pub const GRIP_MATCH_M: f64 = 1e-3;
 
 /// The posture the stance search is pulled toward: the robot's hang posture
 /// ([`climb_robot::khr3hv::HANG_POSTURE`], the one the simulator's start and the motion
@@ -135,6 +141,8 @@ pub struct Checker<'a> {
     pub joint_offsets: [Vector3<f64>; 4],
     pub reach_m: [f64; 4],
     pub stance_checks: RefCell<usize>,
+    /// Every hold is a ring: the grips follow the ring's rules without a look-up.
+    rings_only: bool,
 }
 
 /// The simulator's gravity-compensation force split: weighted least-norm contact forces that
@@ -198,6 +206,9 @@ impl<'a> Checker<'a> {
             joint_offsets,
             reach_m,
             stance_checks: RefCell::new(0),
+            rings_only: holds
+                .iter()
+                .all(|h| h.kind == HoldKind::Ring && h.grips == Hold::ring("", h.p).grips),
         })
     }
 
@@ -252,7 +263,7 @@ impl<'a> Checker<'a> {
             .collect();
         let weight = r.gravity_m_s2 * self.model.total_mass();
         let forces = distribute_weight(&points, &weights, &com, &weight);
-        self.check_forces(held, &forces)?;
+        self.check_forces(held, &points, &forces)?;
         let torque_ratio = self.check_torques(&poses, held, &forces)?;
         Ok(Verdict {
             forces_n: forces.iter().map(|f| [f.x, f.y, f.z]).collect(),
@@ -260,22 +271,65 @@ impl<'a> Checker<'a> {
         })
     }
 
-    /// The force tests of the `held` contacts' planned `forces`: every grip below the force
-    /// limit, every hook's force inside its cone, every foot's inside its friction cone.
-    fn check_forces(&self, held: &[Held], forces: &[Vector3<f64>]) -> Result<(), Check> {
+    /// The hold a limb's frame at `p` grips: `None` on a wall of rings only (every grip then
+    /// follows the ring's rules), else the hold within [`GRIP_MATCH_M`].
+    fn hold_at(&self, p: &Point3<f64>) -> Option<&Hold> {
+        if self.rings_only {
+            return None;
+        }
+        self.holds
+            .iter()
+            .find(|h| (h.p - p).norm_squared() <= GRIP_MATCH_M * GRIP_MATCH_M)
+    }
+
+    /// The force tests of the `held` contacts' (at `points`) planned `forces`: every grip
+    /// below its hold's force limit and inside its rule (a hook's cone, a foot's friction in a
+    /// ring, the friction cone on a peg or a jug).
+    fn check_forces(
+        &self,
+        held: &[Held],
+        points: &[Point3<f64>],
+        forces: &[Vector3<f64>],
+    ) -> Result<(), Check> {
         let r = &self.rules;
-        for (&(l, _), f) in held.iter().zip(forces) {
+        for ((&(l, _), f), p) in held.iter().zip(forces).zip(points) {
             let mag = f.norm();
-            if mag > r.grip_force_max_n {
+            let hold = self.hold_at(p);
+            let rule = match hold {
+                Some(h) => h.grips[l].ok_or_else(|| Check {
+                    test: FailedTest::Reach,
+                    detail: format!("{l} cannot grip {} {}", h.kind, h.id),
+                })?,
+                None if l.is_hand() => GripRule::Hook,
+                None => GripRule::Seated,
+            };
+            let limit = match hold {
+                Some(h) if h.kind != HoldKind::Ring => h.force_limit_n * GRIP_FORCE_FRACTION,
+                _ => r.grip_force_max_n,
+            };
+            if mag > limit {
                 return Err(Check {
                     test: FailedTest::GripForce,
-                    detail: format!(
-                        "{} carries {mag:.1} N (limit {:.1} N)",
-                        l, r.grip_force_max_n
-                    ),
+                    detail: format!("{} carries {mag:.1} N (limit {:.1} N)", l, limit),
                 });
             }
-            if l.is_hand() {
+            if let GripRule::Friction { axis, mu } = rule {
+                let mu = mu * PLAN_FRICTION_FRACTION;
+                if GripRule::friction_excess(f, &axis, mu) > HOOK_SLIP_N {
+                    let h = hold.expect("a friction rule comes from a hold");
+                    let theta = (f.dot(&axis) / mag.max(1e-12)).clamp(-1.0, 1.0).acos();
+                    return Err(Check {
+                        test: FailedTest::Balance,
+                        detail: format!(
+                            "{l} force {mag:.2} N at {:.0}° from the {} {}'s cone axis (friction cone {:.0}°)",
+                            theta.to_degrees(),
+                            h.kind,
+                            h.id,
+                            mu.atan().to_degrees()
+                        ),
+                    });
+                }
+            } else if rule == GripRule::Hook {
                 // The simulator's rule (`hook_excess` over 0.5 N lets go) with the narrower
                 // cone and a fifth of its slip allowance.
                 let theta = (f.z / mag.max(1e-12)).clamp(-1.0, 1.0).acos();
@@ -539,8 +593,9 @@ impl<'a> Checker<'a> {
         Some(self.test(&pose, &ALL_HELD).map(|v| (pose, v)))
     }
 
-    /// Cheap geometric test of a stance: distinct holds, hands above feet, left and right not
-    /// crossed, and one pelvis position (on a 1 cm grid) inside all four reach discs.
+    /// Cheap geometric test of a stance: distinct holds each usable by its limb, hands above
+    /// feet, left and right not crossed, and one pelvis position (on a 1 cm grid) inside all
+    /// four reach discs.
     pub fn prefilter(&self, s: &Stance) -> bool {
         self.prefilter_span(s, MIN_HAND_FOOT_SPAN_M)
     }
@@ -553,6 +608,9 @@ impl<'a> Checker<'a> {
                     return false;
                 }
             }
+        }
+        if !self.rings_only && Limb::ALL.iter().any(|&l| !self.holds[s[l]].usable_by(l)) {
+            return false;
         }
         let p = s.map(|h| self.hold(h));
         use Limb::{LFoot, LHand, RFoot, RHand};

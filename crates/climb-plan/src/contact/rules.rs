@@ -3,7 +3,7 @@
 use climb_model::nalgebra::{Point3, Vector3};
 pub use climb_robot::HoldId;
 use climb_robot::Limb;
-use climb_scene::{Profile, Scene, World};
+use climb_scene::{GripRule, HoldKind, Profile, Scene, World};
 use std::collections::BTreeMap;
 
 /// The holds of the four limbs, as indices into the planner's hold list, indexed by [`Limb`].
@@ -137,21 +137,53 @@ pub fn top_row_ids(scene: &Scene) -> Vec<HoldId> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hold {
     pub id: HoldId,
-    /// Ring centre, world frame, m.
+    /// Where a limb's frame grips it (a ring's centre), world frame, m.
     pub p: Point3<f64>,
+    pub kind: HoldKind,
+    /// The rule each limb's grip on it obeys, by [`Limb`]; `None` where the limb cannot use
+    /// it (the world's one set of rules, [`climb_scene::ContactRules::grip_rule`]).
+    pub grips: [Option<GripRule>; 4],
+    /// Largest force the hold takes, N (the planner allows [`GRIP_FORCE_FRACTION`] of it).
+    pub force_limit_n: f64,
 }
 
 impl Hold {
-    /// The planner's holds of a world's hold set, in its order.
-    pub fn all_of(holds: &climb_scene::Holds) -> Vec<Hold> {
+    /// A ring at `p`: hooks hang in it, feet stand in it.
+    pub fn ring(id: impl Into<HoldId>, p: Point3<f64>) -> Hold {
+        let hand = Some(GripRule::Hook);
+        let foot = Some(GripRule::Seated);
+        Hold {
+            id: id.into(),
+            p,
+            kind: HoldKind::Ring,
+            grips: [hand, hand, foot, foot],
+            force_limit_n: f64::INFINITY,
+        }
+    }
+
+    /// The planner's holds of a hold set under a world's contact rules, in its order.
+    pub fn all_of(holds: &climb_scene::Holds, rules: &climb_scene::ContactRules) -> Vec<Hold> {
         holds
             .all()
             .iter()
             .map(|h| Hold {
                 id: HoldId::from(h.id.as_str()),
                 p: h.world_m,
+                kind: h.kind,
+                grips: Limb::ALL.map(|l| rules.grip_rule(l, h)),
+                force_limit_n: rules.force_limit_n(h.kind),
             })
             .collect()
+    }
+
+    /// The planner's holds of a world.
+    pub fn of_world(world: &World) -> Vec<Hold> {
+        Hold::all_of(&world.holds, &world.contact)
+    }
+
+    /// Whether `limb` can grip it.
+    pub fn usable_by(&self, limb: Limb) -> bool {
+        self.grips[limb].is_some()
     }
 }
 
@@ -215,5 +247,5 @@ pub fn hold_ids(holds: &[Hold], s: &Stance) -> BTreeMap<Limb, HoldId> {
 
 /// The holds of a scene as the contact planner sees them (those of its world).
 pub fn scene_holds(scene: &Scene) -> Vec<Hold> {
-    Hold::all_of(&World::from_scene(scene).holds)
+    Hold::of_world(&World::from_scene(scene))
 }

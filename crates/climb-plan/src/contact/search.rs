@@ -34,7 +34,7 @@ impl PartialOrd for Open {
 
 /// Plan a climb on a world's holds with the world's rules and search settings.
 pub fn plan_world(robot: &ClimbingRobot, world: &World) -> Result<ContactPlan, ContactError> {
-    let holds = Hold::all_of(&world.holds);
+    let holds = Hold::of_world(world);
     plan(
         robot,
         &holds,

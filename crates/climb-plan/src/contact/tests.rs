@@ -8,10 +8,10 @@ fn ladder_holds() -> Vec<Hold> {
     let mut v = Vec::new();
     for k in 0..10 {
         for x in [0.42, 0.49] {
-            v.push(Hold {
-                id: format!("H{}", v.len() + 1).into(),
-                p: Point3::new(x, -0.02, 0.075 + 0.07 * k as f64),
-            });
+            v.push(Hold::ring(
+                format!("H{}", v.len() + 1),
+                Point3::new(x, -0.02, 0.075 + 0.07 * k as f64),
+            ));
         }
     }
     v
