@@ -77,8 +77,15 @@ pub enum WallError {
     #[error("cannot write the scene as TOML: {0}")]
     Serialise(String),
     /// The generated scene failed the scene file's own validation (a bug in a generator).
+    /// (Not a `#[source]`: the message carries the scene error, so a printed chain says it once.)
     #[error("the generated wall is not a valid scene: {0}")]
-    Scene(#[from] SceneError),
+    Scene(SceneError),
+}
+
+impl From<SceneError> for WallError {
+    fn from(e: SceneError) -> WallError {
+        WallError::Scene(e)
+    }
 }
 
 /// How many holds a random wall gets.
@@ -828,6 +835,47 @@ pub fn panelled(mut scene: Scene, panels: &[(f64, Option<f64>)]) -> Result<Scene
         });
     }
     scene.wall.panels = specs;
+    validated(scene)
+}
+
+/// `scene` with each hold's kind drawn from `mix` (kinds with positive weights, any scale) by a
+/// stream seeded with `seed`, and the hands given: the same seed gives the same kinds. One
+/// kind with any weight makes every hold that kind.
+pub fn with_kinds(
+    mut scene: Scene,
+    mix: &[(crate::HoldKind, f64)],
+    hands: crate::Hands,
+    seed: u64,
+) -> Result<Scene, WallError> {
+    let bad = |value: String, message: &str| WallError::Argument {
+        generator: "with_kinds",
+        argument: "kinds",
+        value,
+        message: message.into(),
+    };
+    if mix.is_empty() {
+        return Err(bad("(none)".into(), "give at least one hold kind"));
+    }
+    if let Some((k, w)) = mix.iter().find(|(_, w)| !(w.is_finite() && *w > 0.0)) {
+        return Err(bad(
+            format!("{k}:{w}"),
+            "a kind's weight must be a positive number",
+        ));
+    }
+    let total: f64 = mix.iter().map(|(_, w)| w).sum();
+    let stream = crate::rng::Stream::new(seed, 0, "hold_kinds");
+    for (i, h) in scene.wall.holds.iter_mut().enumerate() {
+        let mut u = stream.uniform_at(i as u64) * total;
+        h.kind = mix[mix.len() - 1].0;
+        for (k, w) in mix {
+            if u < *w {
+                h.kind = *k;
+                break;
+            }
+            u -= w;
+        }
+    }
+    scene.robot.hands = hands;
     validated(scene)
 }
 

@@ -255,12 +255,17 @@ impl<'c, 'a> Search<'c, 'a> {
     /// and hands on the lowest holds they reach.
     fn start(&mut self, given: Option<Stance>) -> Result<Stance, ContactError> {
         let order = self.by_height();
-        let mut start_fail = None;
+        // The failed tests of the stances tried: how often each, and its first detail.
+        let mut fails: BTreeMap<String, (usize, String)> = BTreeMap::new();
+        let mut note = |e: Check| {
+            let f = fails.entry(e.test.to_string()).or_insert((0, e.detail));
+            f.0 += 1;
+        };
         let foot_pairs = match given {
             Some(s) => match self.stance(&s) {
                 Ok(_) => return Ok(s),
                 Err(e) => {
-                    start_fail = Some(e);
+                    note(e);
                     Vec::new()
                 }
             },
@@ -271,10 +276,22 @@ impl<'c, 'a> Search<'c, 'a> {
                 let s = [lh, rh, lf, rf];
                 match self.stance(&s) {
                     Ok(_) => return Ok(s),
-                    Err(e) => start_fail = Some(e),
+                    Err(e) => note(e),
                 }
             }
         }
+        let tried: usize = fails.values().map(|f| f.0).sum();
+        let why = if tried == 0 {
+            " (no four distinct holds the limbs can use and reach)".to_string()
+        } else {
+            let mut by_count: Vec<_> = fails.into_iter().collect();
+            by_count.sort_by(|a, b| b.1.0.cmp(&a.1.0));
+            let parts: Vec<String> = by_count
+                .iter()
+                .map(|(test, (n, first))| format!("{test} test ×{n}, first: {first}"))
+                .collect();
+            format!(" ({tried} stances tried: {})", parts.join("; "))
+        };
         Err(ContactError::NoPlan(Box::new(ContactFailure {
             highest: None,
             highest_hand_z_m: f64::NAN,
@@ -282,12 +299,7 @@ impl<'c, 'a> Search<'c, 'a> {
             blocked: None,
             expanded: 0,
             failures: BTreeMap::new(),
-            note: format!(
-                "no start stance on the lowest holds{}",
-                start_fail
-                    .map(|e| format!(" (last: {} test, {})", e.test, e.detail))
-                    .unwrap_or_default()
-            ),
+            note: format!("no start stance on the lowest holds{why}"),
         })))
     }
 
