@@ -4,7 +4,8 @@
 //! (random walls and ladders of that height: random walls keep the pegboard's density of
 //! holds per square metre, 30–45 on 910 mm; ladders default to 1500 mm). For surveying the
 //! planner's success rate on held-out seeds quickly; the `generated_walls` test also climbs
-//! each plan.
+//! each plan. Each plan's digest (its waypoints, events and stances, bit for bit) tells
+//! whether a change to the planner left the plan as it was.
 
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact;
@@ -68,10 +69,12 @@ fn main() {
                         .map_or(f64::NAN, |h| h.p.z)
                 };
                 let low = holds.iter().map(|h| h.p.z).fold(f64::INFINITY, f64::min);
+                let torque = p.stances.iter().map(|s| s.torque_ratio).fold(0.0, f64::max);
                 println!(
-                    "{family} {seed}: {} holds, {} moves, {dt:.2} s, start feet {:.0} mm and hands {:.0} mm above the lowest hold",
+                    "{family} {seed}: {} holds, {} moves, {dt:.2} s, torque ratio {torque:.3}, digest {:016x}, start feet {:.0} mm and hands {:.0} mm above the lowest hold",
                     scene.holds().len(),
                     p.stances.len() - 1,
+                    digest(&p),
                     (hz("l_foot").max(hz("r_foot")) - low) * 1e3,
                     (hz("l_hand").min(hz("r_hand")) - low) * 1e3,
                 );
@@ -83,4 +86,27 @@ fn main() {
         }
     }
     println!("{family}: {planned}/{total} planned, {secs:.1} s planning");
+}
+
+/// FNV-1a over a plan's waypoints, events and stances, bit for bit.
+fn digest(p: &contact::ContactPlan) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |x: f64| {
+        for b in x.to_bits().to_le_bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for w in &p.trajectory.waypoints {
+        eat(w.t_s);
+        w.q_rad.iter().for_each(|&q| eat(q));
+    }
+    for e in &p.trajectory.events {
+        eat(e.t_s);
+    }
+    for s in &p.stances {
+        eat(s.torque_ratio);
+        s.base_position_m.iter().for_each(|&x| eat(x));
+        s.forces_n.iter().flatten().for_each(|&f| eat(f));
+    }
+    h
 }
