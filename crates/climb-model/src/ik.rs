@@ -12,6 +12,8 @@ use crate::error::ModelError;
 use crate::kinematics::Twist;
 use crate::model::{LinkId, Model};
 
+mod fixed;
+
 /// Two axes count as intersecting, and a point as lying on an axis, within this distance, m.
 /// Set by the URDF's 6 printed decimals: a generated axis is exact to about 1e-7 m.
 pub const AXIS_INTERSECTION_TOL_M: f64 = 1e-6;
@@ -544,7 +546,23 @@ const POSTURE_TASK_UNTIL_M: f64 = 1e-4;
 
 /// Solve a whole-body stance by damped least squares with a null-space posture task; joint
 /// limits are enforced by clamping. Fails when the targets are not reached within tolerance.
+/// Up to four targets are solved in fixed-size storage, with the same result to the bit.
 pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelError> {
+    let cols = model.dof() + if req.free_base { 6 } else { 0 };
+    if cols <= fixed::MAX_COLUMNS {
+        match req.targets.len() {
+            1 => return fixed::solve::<3>(model, req),
+            2 => return fixed::solve::<6>(model, req),
+            3 => return fixed::solve::<9>(model, req),
+            4 => return fixed::solve::<12>(model, req),
+            _ => {}
+        }
+    }
+    solve_stance_dense(model, req)
+}
+
+/// [`solve_stance`] in dynamic-size storage, any number of targets.
+fn solve_stance_dense(model: &Model, req: &StanceRequest) -> Result<Stance, ModelError> {
     model.check_q(&req.q_seed)?;
     let nb = if req.free_base { 6 } else { 0 };
     let limits = model.position_limits();
@@ -578,7 +596,7 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
     };
     let mut it = 0;
     while it < req.max_iterations {
-        let err = largest_target_error(&e);
+        let err = largest_target_error(e.as_slice());
         if err < req.tolerance_m {
             break;
         }
@@ -623,7 +641,7 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
             break;
         }
     }
-    let max_error_m = largest_target_error(&e);
+    let max_error_m = largest_target_error(e.as_slice());
     if max_error_m > req.tolerance_m {
         return Err(ModelError::Kinematics(format!(
             "stance not reachable: a limb frame stays {:.3e} m from its target after {it} iterations",
@@ -639,9 +657,9 @@ pub fn solve_stance(model: &Model, req: &StanceRequest) -> Result<Stance, ModelE
 }
 
 /// The largest target distance in a stance residual (3 rows per target), m.
-fn largest_target_error(e: &DVector<f64>) -> f64 {
-    (0..e.len() / 3)
-        .map(|k| e.fixed_rows::<3>(3 * k).norm())
+fn largest_target_error(e: &[f64]) -> f64 {
+    e.chunks_exact(3)
+        .map(|d| Vector3::new(d[0], d[1], d[2]).norm())
         .fold(0.0, f64::max)
 }
 
@@ -697,4 +715,118 @@ fn posture_pull(
         pref.fixed_rows_mut::<3>(3).copy_from(&(0.1 * dr));
     }
     pref
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::LoadOptions;
+
+    /// A small deterministic generator (SplitMix64), uniform in [lo, hi).
+    struct Rng(u64);
+
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The fixed-size solve returns exactly what the dense one does: the same joint angles,
+    /// base and residual to the bit, the same iterations, the same failures. Requests of one
+    /// to four limb-frame targets near and beyond reach, base fixed or free, a DOF locked or
+    /// not, from perturbed seeds.
+    #[test]
+    fn fixed_stance_solve_matches_the_dense_one_bit_for_bit() {
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/khr3hv.urdf");
+        let model = Model::from_urdf_file(urdf, &LoadOptions::default()).unwrap();
+        let frames: Vec<LinkId> = ["l_hand_hook", "r_hand_hook", "l_foot_sole", "r_foot_sole"]
+            .iter()
+            .map(|n| model.link_id(n).unwrap())
+            .collect();
+        let limits = model.position_limits();
+        let mut rng = Rng(7);
+        let (mut solved, mut failed) = (0, 0);
+        for trial in 0..600 {
+            let count = 1 + trial % 4;
+            let q_true: Vec<f64> = limits
+                .iter()
+                .map(|&(lo, hi)| rng.uniform(lo.max(-1.0), hi.min(1.0)))
+                .collect();
+            let base_true = Isometry3::from_parts(
+                Translation3::new(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0.3),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, rng.uniform(-0.3, 0.3)),
+            );
+            let poses = model.link_poses(&base_true, &q_true).unwrap();
+            // A tenth of the targets pushed out of reach.
+            let push = if trial % 10 == 0 { 0.3 } else { 0.01 };
+            let targets = frames[..count]
+                .iter()
+                .map(|&link| StanceTarget {
+                    link,
+                    point_in_link: Point3::new(rng.uniform(-0.01, 0.01), 0.0, 0.0),
+                    world_target: poses[link.0] * Point3::origin()
+                        + Vector3::new(
+                            rng.uniform(-push, push),
+                            rng.uniform(-push, push),
+                            rng.uniform(-push, push),
+                        ),
+                })
+                .collect();
+            let q_seed: Vec<f64> = q_true
+                .iter()
+                .zip(&limits)
+                .map(|(q, &(lo, hi))| (q + rng.uniform(-0.4, 0.4)).clamp(lo, hi))
+                .collect();
+            let req = StanceRequest {
+                targets,
+                world_from_root_seed: base_true
+                    * Translation3::new(rng.uniform(-0.02, 0.02), 0.0, rng.uniform(-0.02, 0.02)),
+                q_preferred: if trial % 3 == 0 {
+                    Vec::new()
+                } else {
+                    model.zero_q()
+                },
+                q_seed,
+                locked_dofs: if trial % 2 == 0 {
+                    vec![trial % model.dof()]
+                } else {
+                    vec![]
+                },
+                free_base: trial % 5 < 2,
+                tolerance_m: 1e-5,
+                max_iterations: 20 + trial % 5 * 30,
+            };
+            let fixed = solve_stance(&model, &req);
+            let dense = solve_stance_dense(&model, &req);
+            match (fixed, dense) {
+                (Ok(f), Ok(d)) => {
+                    let bits = |s: &Stance| -> Vec<u64> {
+                        s.q.iter()
+                            .chain(s.world_from_root.translation.vector.iter())
+                            .chain(s.world_from_root.rotation.coords.iter())
+                            .chain([s.max_error_m].iter())
+                            .map(|x| x.to_bits())
+                            .collect()
+                    };
+                    assert_eq!(bits(&f), bits(&d), "trial {trial}: results differ");
+                    assert_eq!(f.iterations, d.iterations, "trial {trial}");
+                    solved += 1;
+                }
+                (Err(f), Err(d)) => {
+                    assert_eq!(f.to_string(), d.to_string(), "trial {trial}");
+                    failed += 1;
+                }
+                (f, d) => panic!("trial {trial}: fixed {f:?}, dense {d:?}"),
+            }
+        }
+        assert!(
+            solved > 150 && failed > 25,
+            "{solved} solved, {failed} failed"
+        );
+    }
 }

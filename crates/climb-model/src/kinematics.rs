@@ -79,14 +79,27 @@ impl Model {
         world_from_root: &Isometry3<f64>,
         q: &[f64],
     ) -> Result<Vec<Isometry3<f64>>, ModelError> {
+        let mut poses = Vec::with_capacity(self.links.len());
+        self.link_poses_into(world_from_root, q, &mut poses)?;
+        Ok(poses)
+    }
+
+    /// [`Model::link_poses`] into `poses` (cleared first), reusing its allocation.
+    pub fn link_poses_into(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+        poses: &mut Vec<Isometry3<f64>>,
+    ) -> Result<(), ModelError> {
         self.check_q(q)?;
-        let mut poses = vec![*world_from_root; self.links.len()];
+        poses.clear();
+        poses.resize(self.links.len(), *world_from_root);
         for j in &self.joints {
             let qj = j.dof.map(|d| q[d]).unwrap_or(0.0);
             poses[j.child.0] =
                 poses[j.parent.0] * j.parent_from_joint * joint_motion(j.kind, &j.axis, qj);
         }
-        Ok(poses)
+        Ok(())
     }
 
     /// Unit twists of every DOF in the root frame at q = 0 (the ξ_i of eq. 4.4–4.5).
@@ -174,17 +187,26 @@ impl Model {
 
     /// World position and unit axis of every DOF's joint.
     pub fn joint_axes(&self, poses: &[Isometry3<f64>]) -> Vec<(Point3<f64>, Vector3<f64>)> {
-        self.dof_joints
-            .iter()
-            .map(|&jid| {
-                let j = &self.joints[jid.0];
-                let frame = poses[j.parent.0] * j.parent_from_joint;
-                (
-                    Point3::from(frame.translation.vector),
-                    frame.rotation * j.axis.into_inner(),
-                )
-            })
-            .collect()
+        let mut axes = Vec::with_capacity(self.dof());
+        self.joint_axes_into(poses, &mut axes);
+        axes
+    }
+
+    /// [`Model::joint_axes`] into `axes` (cleared first), reusing its allocation.
+    pub fn joint_axes_into(
+        &self,
+        poses: &[Isometry3<f64>],
+        axes: &mut Vec<(Point3<f64>, Vector3<f64>)>,
+    ) {
+        axes.clear();
+        axes.extend(self.dof_joints.iter().map(|&jid| {
+            let j = &self.joints[jid.0];
+            let frame = poses[j.parent.0] * j.parent_from_joint;
+            (
+                Point3::from(frame.translation.vector),
+                frame.rotation * j.axis.into_inner(),
+            )
+        }));
     }
 
     /// Geometric Jacobian (6 × dof, world frame, base fixed) of a point on a link: rows 0–2
@@ -245,8 +267,9 @@ impl Model {
         self.gravity_torques_with_axes(poses, &self.joint_axes(poses), g)
     }
 
-    /// [`Model::gravity_torques_from_poses`] with the joint axes already computed.
-    fn gravity_torques_with_axes(
+    /// [`Model::gravity_torques_from_poses`] with the joint axes ([`Model::joint_axes`])
+    /// already computed.
+    pub fn gravity_torques_with_axes(
         &self,
         poses: &[Isometry3<f64>],
         axes: &[(Point3<f64>, Vector3<f64>)],
