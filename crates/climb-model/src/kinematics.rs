@@ -102,6 +102,29 @@ impl Model {
         Ok(())
     }
 
+    /// [`Model::link_poses_into`], also leaving every joint's frame in the world
+    /// (`world_from_joint[j]`, its parent link's pose times `parent_from_joint`) in `frames`
+    /// for [`Model::joint_axes_from_frames`].
+    pub fn link_poses_and_frames_into(
+        &self,
+        world_from_root: &Isometry3<f64>,
+        q: &[f64],
+        poses: &mut Vec<Isometry3<f64>>,
+        frames: &mut Vec<Isometry3<f64>>,
+    ) -> Result<(), ModelError> {
+        self.check_q(q)?;
+        poses.clear();
+        poses.resize(self.links.len(), *world_from_root);
+        frames.clear();
+        for j in &self.joints {
+            let qj = j.dof.map(|d| q[d]).unwrap_or(0.0);
+            let frame = poses[j.parent.0] * j.parent_from_joint;
+            frames.push(frame);
+            poses[j.child.0] = frame * joint_motion(j.kind, &j.axis, qj);
+        }
+        Ok(())
+    }
+
     /// Unit twists of every DOF in the root frame at q = 0 (the ξ_i of eq. 4.4–4.5).
     pub fn twists(&self) -> Vec<Twist> {
         let zero = self
@@ -190,6 +213,22 @@ impl Model {
         let mut axes = Vec::with_capacity(self.dof());
         self.joint_axes_into(poses, &mut axes);
         axes
+    }
+
+    /// [`Model::joint_axes`] from the joint frames of [`Model::link_poses_and_frames_into`].
+    pub fn joint_axes_from_frames(
+        &self,
+        frames: &[Isometry3<f64>],
+        axes: &mut Vec<(Point3<f64>, Vector3<f64>)>,
+    ) {
+        axes.clear();
+        axes.extend(self.dof_joints.iter().map(|&jid| {
+            let frame = &frames[jid.0];
+            (
+                Point3::from(frame.translation.vector),
+                frame.rotation * self.joints[jid.0].axis.into_inner(),
+            )
+        }));
     }
 
     /// [`Model::joint_axes`] into `axes` (cleared first), reusing its allocation.

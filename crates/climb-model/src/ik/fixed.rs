@@ -87,12 +87,18 @@ pub(super) fn solve<const R: usize>(
     let fuse = normal_matrix_fuses(R, cols);
     let mut base = req.world_from_root_seed;
     let mut q = req.q_seed.clone();
-    let mut poses = Vec::with_capacity(model.links.len());
-    let mut e = residual::<R>(model, req, &base, &q, &mut poses)?;
+    let (links, joints) = (model.links.len(), model.joints.len());
+    let (mut poses, mut frames) = (Vec::with_capacity(links), Vec::with_capacity(joints));
+    let mut e = residual::<R>(model, req, &base, &q, &mut poses, &mut frames)?;
     let mut q2 = q.clone();
-    let mut poses2 = Vec::with_capacity(model.links.len());
+    let (mut poses2, mut frames2) = (Vec::with_capacity(links), Vec::with_capacity(joints));
     let mut axes = Vec::with_capacity(n);
     let mut jac: Jacobian<R> = [[0.0; R]; MAX_COLUMNS];
+    let mut jjt: Square<R> = [[0.0; R]; R];
+    let mut pref = [0.0; MAX_COLUMNS];
+    let mut jac_pref = SVector::<f64, R>::zeros();
+    // Whether the pose changed since the Jacobian was filled.
+    let mut fresh = true;
     let mut damping = Damping {
         lambda: 1e-2,
         floor: 1e-6,
@@ -106,18 +112,24 @@ pub(super) fn solve<const R: usize>(
             break;
         }
         it += 1;
-        model.joint_axes_into(&poses, &mut axes);
-        fill_jacobian(req, &chains, &poses, &axes, &base, nb, &mut jac);
+        // What depends on the pose alone, kept while steps are rejected.
+        if fresh {
+            model.joint_axes_from_frames(&frames, &mut axes);
+            fill_jacobian(req, &chains, &poses, &axes, &base, nb, &mut jac);
+            jjt = normal_matrix(&jac, &shared, fuse);
+            pref = posture_pull(req, q_pref, &q, &base, &unlocked);
+            jac_pref = mul(&jac, &pref, cols);
+            fresh = false;
+        }
         // Primary: damped pseudo-inverse step; secondary: posture in the null space.
-        let lu = Lu::new(normal_matrix(&jac, &shared, fuse, damping.lambda));
+        let lu = Lu::new(damped(&jjt, damping.lambda));
         let Some(lu_step) = lu.solve(&e) else {
             break;
         };
         let mut dx = tr_mul(&jac, &lu_step, cols);
-        let pref = posture_pull(req, q_pref, &q, &base, &unlocked);
         // The posture task only shapes the approach (see the dense form).
         let posture = (err > POSTURE_TASK_UNTIL_M)
-            .then(|| lu.solve(&mul(&jac, &pref, cols)))
+            .then(|| lu.solve(&jac_pref))
             .flatten();
         if let Some(proj) = posture {
             let t = tr_mul(&jac, &proj, cols);
@@ -138,12 +150,14 @@ pub(super) fn solve<const R: usize>(
         for i in 0..n {
             q2[i] = (q[i] + dx[nb + i]).clamp(limits[i].0, limits[i].1);
         }
-        let e2 = residual::<R>(model, req, &base2, &q2, &mut poses2)?;
+        let e2 = residual::<R>(model, req, &base2, &q2, &mut poses2, &mut frames2)?;
         if e2.norm() < e.norm() || e2.norm() < req.tolerance_m {
             base = base2;
             std::mem::swap(&mut q, &mut q2);
             std::mem::swap(&mut poses, &mut poses2);
+            std::mem::swap(&mut frames, &mut frames2);
             e = e2;
+            fresh = true;
             damping.accept();
         } else if damping.reject() {
             break;
@@ -164,15 +178,17 @@ pub(super) fn solve<const R: usize>(
     })
 }
 
-/// The targets' residual (3 rows per target) at `base`, `q`, the link poses left in `poses`.
+/// The targets' residual (3 rows per target) at `base`, `q`, the link poses and joint frames
+/// left in `poses` and `frames`.
 fn residual<const R: usize>(
     model: &Model,
     req: &StanceRequest,
     base: &Isometry3<f64>,
     q: &[f64],
     poses: &mut Vec<Isometry3<f64>>,
+    frames: &mut Vec<Isometry3<f64>>,
 ) -> Result<SVector<f64, R>, ModelError> {
-    model.link_poses_into(base, q, poses)?;
+    model.link_poses_and_frames_into(base, q, poses, frames)?;
     let mut e = SVector::<f64, R>::zeros();
     for (k, t) in req.targets.iter().enumerate() {
         let p = poses[t.link.0] * t.point_in_link;
@@ -253,21 +269,21 @@ fn shared_columns(req: &StanceRequest, chains: &[ChainDofs], nb: usize) -> Share
     shared
 }
 
-/// `J Jᵀ + λ² I` as the dense form computes it: each entry a sum over the columns in order
-/// from zero (fused where [`normal_matrix_fuses`]), over the columns its two rows share
-/// (adding a zero product to a sum that started at +0 leaves it unchanged).
+/// `J Jᵀ` as the dense form computes it, its off-diagonal entries with the `+ 0` of
+/// `+ λ² I` already added (their bits do not depend on λ): each entry a sum over the columns
+/// in order from zero (fused where [`normal_matrix_fuses`]), over the columns its two rows
+/// share (adding a zero product to a sum that started at +0 leaves it unchanged).
 fn normal_matrix<const R: usize>(
     jac: &Jacobian<R>,
     shared: &SharedColumns,
     fuse: bool,
-    lambda: f64,
 ) -> Square<R> {
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
     if fuse {
         // SAFETY: `fuse` is true only where the CPU has FMA (`normal_matrix_fuses`).
-        return unsafe { normal_matrix_fma(jac, shared, lambda) };
+        return unsafe { normal_matrix_fma(jac, shared) };
     }
-    normal_matrix_with(jac, shared, fuse, lambda)
+    normal_matrix_with(jac, shared, fuse)
 }
 
 /// [`normal_matrix`] fused, compiled for FMA so that `mul_add` is one instruction.
@@ -276,9 +292,8 @@ fn normal_matrix<const R: usize>(
 unsafe fn normal_matrix_fma<const R: usize>(
     jac: &Jacobian<R>,
     shared: &SharedColumns,
-    lambda: f64,
 ) -> Square<R> {
-    normal_matrix_with(jac, shared, true, lambda)
+    normal_matrix_with(jac, shared, true)
 }
 
 #[inline(always)]
@@ -286,11 +301,8 @@ fn normal_matrix_with<const R: usize>(
     jac: &Jacobian<R>,
     shared: &SharedColumns,
     fuse: bool,
-    lambda: f64,
 ) -> Square<R> {
     let mut m = [[0.0; R]; R];
-    // λ²I as `DMatrix::identity * λ * λ`: λ² on the diagonal, +0 off it.
-    let lambda2 = lambda * lambda;
     for i in 0..R {
         for j in 0..=i {
             let (k, l) = (i / 3, j / 3);
@@ -299,10 +311,19 @@ fn normal_matrix_with<const R: usize>(
                 let (a, b) = (jac[c][i], jac[c][j]);
                 acc = if fuse { a.mul_add(b, acc) } else { acc + a * b };
             }
-            let v = acc + if i == j { lambda2 } else { 0.0 };
+            let v = if i == j { acc } else { acc + 0.0 };
             m[i][j] = v;
             m[j][i] = v;
         }
+    }
+    m
+}
+
+/// `J Jᵀ + λ² I` from [`normal_matrix`]: λ² (`DMatrix::identity * λ * λ`) on the diagonal.
+fn damped<const R: usize>(jjt: &Square<R>, lambda: f64) -> Square<R> {
+    let mut m = *jjt;
+    for (i, col) in m.iter_mut().enumerate() {
+        col[i] += lambda * lambda;
     }
     m
 }

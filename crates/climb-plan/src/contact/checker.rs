@@ -1,7 +1,7 @@
 //! Stance feasibility: the robot's IK over the holds and the contact tests of a pose.
 
-use climb_model::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use climb_model::{LinkId, Model, ik};
+use climb_model::nalgebra::{DMatrix, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use climb_model::{JointKind, LinkId, Model, ik};
 use climb_robot::{ClimbingRobot, Limb};
 use climb_scene::FaceFrame;
 use std::cell::RefCell;
@@ -323,17 +323,35 @@ impl<'a> Checker<'a> {
         forces: &[Vector3<f64>],
     ) -> Result<f64, Check> {
         let r = &self.rules;
-        let mut tau = self
-            .model
-            .gravity_torques_from_poses(poses, &r.gravity_m_s2);
+        let model = self.model;
+        let axes = model.joint_axes(poses);
+        let mut tau = model.gravity_torques_with_axes(poses, &axes, &r.gravity_m_s2);
         for (&(l, share), f) in held.iter().zip(forces) {
-            let jac = self
-                .model
-                .jacobian_from_poses(poses, self.frames[l], &Point3::origin());
-            let j3 = jac.rows(0, 3);
+            // The linear rows of the limb frame's Jacobian, along its chain (the other
+            // columns are zero): a × (p − o) for a rotary joint, a for a prismatic one.
+            let link = self.frames[l];
+            let p = poses[link.0] * Point3::origin();
+            let chain: Vec<(usize, Vector3<f64>)> = model
+                .chain_to(link)
+                .into_iter()
+                .map(|jid| {
+                    let j = model.joint(jid);
+                    let d = j.dof.expect("movable");
+                    let (o, a) = axes[d];
+                    let lin = match j.kind {
+                        JointKind::Prismatic => a,
+                        _ => a.cross(&(p - o)),
+                    };
+                    (d, lin)
+                })
+                .collect();
             // A limb being unloaded for its release near a singular (stretched) posture.
             let sigma = if share < 1.0 {
-                j3.clone_owned().svd(false, false).singular_values.min()
+                let mut j3 = DMatrix::zeros(3, model.dof());
+                for &(d, lin) in &chain {
+                    j3.fixed_view_mut::<3, 1>(0, d).copy_from(&lin);
+                }
+                j3.svd(false, false).singular_values.min()
             } else {
                 f64::INFINITY
             };
@@ -346,7 +364,10 @@ impl<'a> Checker<'a> {
                     ),
                 });
             }
-            tau -= j3.transpose() * f;
+            // τ −= Jᵀ f, column by column.
+            for &(d, lin) in &chain {
+                tau[d] -= lin.dot(f);
+            }
         }
         let tmax = r.torque_max_nm();
         let (j, worst) =
