@@ -1,48 +1,103 @@
 //! Contact-planner benchmark (harness = false): planning time of `climb_plan::contact::plan`
-//! against wall height (ladders of 70 mm rows, two holds a row, at 0.9, 1.5 and 3 m) and hold
-//! count (the same and random walls of the pegboard's size with 30, 45 and 60 holds), on one
-//! core, with the stances expanded and the stance and move checks run, and the planned climb's
-//! simulated time per metre the pelvis rises (the trajectory's length over the rise from the
-//! first stance to the last).
+//! against wall height (the generated ladders of `climb wall ladder`, 70 mm rows, of the three
+//! row patterns, seed 1, at 0.9, 1.5 and 3 m) and against hold count (random walls of the
+//! pegboard's size with 30, 45 and 60 holds, seed 1). Each wall is planned three times on the
+//! calling thread (the planner uses one core); it prints the median time, the peak heap the
+//! plan allocated (a counting allocator: the largest live heap during the plan less the heap
+//! live before it), the stances expanded, the stance and move checks run, and the planned
+//! climb's simulated time per metre the pelvis rises (the trajectory's length over the rise
+//! from the first stance to the last).
 //! Run: `cargo bench -p climb-plan --bench contact` (add `-- --quick` for one run per wall).
 
-use climb_model::nalgebra::Point3;
 use climb_model::{LoadOptions, Model};
 use climb_plan::contact::{self, ContactRules, Hold, SearchParams};
-use climb_scene::walls::{self, HoldCount, RandomWall};
+use climb_scene::walls::{self, HoldCount, LadderPattern, RandomWall};
+use climb_scene::{Scene, World};
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 use std::time::{Duration, Instant};
 
-/// A ladder as world-frame holds: rows 70 mm apart from 105 mm below the top down to 70 mm
-/// above the floor, holds at x = 420 and 490 mm (plus `stagger` on every other row).
-fn ladder(height_m: f64, stagger_m: f64) -> Vec<Hold> {
-    let mut v = Vec::new();
-    let mut y = 0.105;
-    let mut k = 0;
-    while y <= height_m - 0.07 + 1e-9 {
-        let dx = if k % 2 == 1 { stagger_m } else { 0.0 };
-        for x in [0.42, 0.49] {
-            v.push(Hold {
-                id: format!("H{}", v.len() + 1).into(),
-                p: Point3::new(x + dx, -0.02, height_m - y),
-            });
+/// The system allocator, counting the live heap and its peak.
+struct Counting;
+
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: forwarded as is.
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            let live = LIVE.fetch_add(layout.size(), Relaxed) + layout.size();
+            PEAK.fetch_max(live, Relaxed);
         }
-        y += 0.07;
-        k += 1;
+        p
     }
-    v
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded as is.
+        unsafe { System.dealloc(ptr, layout) };
+        LIVE.fetch_sub(layout.size(), Relaxed);
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// A wall to plan: its name, height, holds and the scene's rules and search settings.
+struct Wall {
+    name: String,
+    height_m: f64,
+    holds: Vec<Hold>,
+    rules: ContactRules,
+    sp: SearchParams,
+}
+
+impl Wall {
+    /// A scene's wall as `climb plan` plans it.
+    fn of(name: String, scene: &Scene) -> Wall {
+        let world = World::from_scene(scene);
+        Wall {
+            name,
+            height_m: scene.wall.height_mm / 1000.0,
+            holds: Hold::all_of(&world.holds),
+            rules: ContactRules::from_world(&world),
+            sp: SearchParams::from_world(&world),
+        }
+    }
 }
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let model = Model::from_urdf_file(root.join("urdf/khr3hv.urdf"), &LoadOptions::default())
-        .expect("the shipped URDF loads");
+    let urdf = root.join("urdf/khr3hv.urdf");
+    let model =
+        Model::from_urdf_file(&urdf, &LoadOptions::default()).expect("the shipped URDF loads");
     let model = climb_robot::ClimbingRobot::new(model).expect("a climbing robot");
-    let rules = ContactRules::default();
-    let sp = SearchParams::default();
+    let mut walls = Vec::new();
+    // Wall height: the three ladder patterns.
+    for (pattern, name) in [
+        (LadderPattern::Pairs, "pairs"),
+        (LadderPattern::Staggered, "staggered"),
+        (LadderPattern::Triples, "triples"),
+    ] {
+        for h_mm in [900.0, 1500.0, 3000.0] {
+            let scene = walls::ladder(h_mm, 70.0, pattern, 1, &urdf).expect("the ladder generates");
+            walls.push(Wall::of(name.to_string(), &scene));
+        }
+    }
+    // Hold count on one board: random walls of the pegboard's size and band.
+    for n in [30, 45, 60] {
+        let spec = RandomWall {
+            holds: HoldCount::Range { min: n, max: n },
+            ..RandomWall::default()
+        };
+        let scene = walls::random_wall(&spec, 1, &urdf).expect("the random wall generates");
+        walls.push(Wall::of(format!("random{n}"), &scene));
+    }
     println!(
-        "{:>10} {:>8} {:>6} {:>6} {:>9} {:>9} {:>7} {:>12} {:>10}",
+        "{:>10} {:>8} {:>6} {:>6} {:>9} {:>9} {:>7} {:>9} {:>8} {:>11}",
         "wall",
         "height_m",
         "holds",
@@ -51,64 +106,33 @@ fn main() {
         "stances",
         "moves?",
         "median_s",
+        "peak_mb",
         "sim_s_per_m"
     );
-    let mut walls: Vec<(String, f64, Vec<Hold>, ContactRules, SearchParams)> = [
-        ("ladder", 0.9, 0.0),
-        ("ladder", 1.5, 0.0),
-        ("ladder", 3.0, 0.0),
-        ("staggered", 1.5, 0.035),
-    ]
-    .iter()
-    .map(|&(name, h, stagger)| {
-        (
-            name.to_string(),
-            h,
-            ladder(h, stagger),
-            rules.clone(),
-            sp.clone(),
-        )
-    })
-    .collect();
-    // Hold count on one board: random walls of the pegboard's size and band, seed 1.
-    let urdf = root.join("urdf/khr3hv.urdf");
-    for n in [30, 45, 60] {
-        let spec = RandomWall {
-            holds: HoldCount::Range { min: n, max: n },
-            ..RandomWall::default()
-        };
-        let scene = walls::random_wall(&spec, 1, &urdf).expect("the random wall generates");
-        let sp = SearchParams {
-            hole_pitch_m: scene.wall.hole_pitch_mm / 1000.0,
-            ..sp.clone()
-        };
-        walls.push((
-            format!("random{n}"),
-            scene.wall.height_mm / 1000.0,
-            contact::scene_holds(&scene),
-            ContactRules::from_scene(&scene),
-            sp,
-        ));
-    }
-    for (name, h, holds, rules, sp) in &walls {
+    for w in &walls {
         let runs = if quick { 1 } else { 3 };
         let mut times: Vec<Duration> = Vec::new();
+        let mut peak_bytes = 0;
         let mut last = None;
         for _ in 0..runs {
+            let before = LIVE.load(Relaxed);
+            PEAK.store(before, Relaxed);
             let t = Instant::now();
-            let r = contact::plan(&model, holds, rules, sp);
+            let r = contact::plan(&model, &w.holds, &w.rules, &w.sp);
             times.push(t.elapsed());
+            peak_bytes = peak_bytes.max(PEAK.load(Relaxed) - before);
             last = Some(r);
         }
         times.sort();
         let med = times[times.len() / 2].as_secs_f64();
+        let peak_mb = peak_bytes as f64 / 1e6;
+        let (name, h, holds) = (&w.name, w.height_m, w.holds.len());
         match last.expect("at least one run") {
             Ok(p) => {
                 let z = |i: usize| p.stances[i].base_position_m[2];
                 let rise = z(p.stances.len() - 1) - z(0);
                 println!(
-                    "{name:>10} {h:>8.2} {:>6} {:>6} {:>9} {:>9} {:>7} {med:>12.3} {:>10.1}",
-                    holds.len(),
+                    "{name:>10} {h:>8.2} {holds:>6} {:>6} {:>9} {:>9} {:>7} {med:>9.3} {peak_mb:>8.1} {:>11.1}",
                     p.stances.len() - 1,
                     p.expanded,
                     p.stance_checks,
@@ -116,10 +140,11 @@ fn main() {
                     p.trajectory.end_time() / rise
                 )
             }
-            Err(e) => println!(
-                "{name:>10} {h:>8.2} {:>6}  no plan ({med:.3} s): {e}",
-                holds.len()
-            ),
+            Err(e) => {
+                println!(
+                    "{name:>10} {h:>8.2} {holds:>6}  no plan ({med:.3} s, {peak_mb:.1} MB): {e}"
+                )
+            }
         }
     }
 }
