@@ -5,7 +5,9 @@ use climb_model::{JointKind, LinkId, Model, ik};
 use climb_robot::{ClimbingRobot, Limb};
 use climb_scene::FaceFrame;
 use std::cell::RefCell;
+use std::collections::HashMap;
 
+use super::moves::{CandidateKey, CandidateOutcome};
 use super::outcome::{Check, ContactError, FailedTest};
 use super::rules::{ContactRules, HOOK_SLIP_N, Hold, Stance};
 
@@ -135,6 +137,8 @@ pub struct Checker<'a> {
     pub joint_offsets: [Vector3<f64>; 4],
     pub reach_m: [f64; 4],
     pub stance_checks: RefCell<usize>,
+    /// The outcomes of the shift candidates shared by a limb's moves from one stance.
+    pub(super) unloaded: RefCell<HashMap<CandidateKey, CandidateOutcome>>,
 }
 
 /// The simulator's gravity-compensation force split: weighted least-norm contact forces that
@@ -198,6 +202,7 @@ impl<'a> Checker<'a> {
             joint_offsets,
             reach_m,
             stance_checks: RefCell::new(0),
+            unloaded: RefCell::new(HashMap::new()),
         })
     }
 

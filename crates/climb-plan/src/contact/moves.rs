@@ -499,7 +499,7 @@ impl Checker<'_> {
         };
         // 1. The shift pose: a base from which the three others carry the body.
         let shift = self
-            .shift_pose(&ml, pa, pb, old)
+            .shift_pose(&ml, a, pa, pb, old)
             .map_err(|e| mb.fail("shift", e))?;
         // 2. The reach pose: the limb on its new ring, unloaded.
         let reach = self
@@ -560,6 +560,7 @@ impl Checker<'_> {
     fn shift_pose(
         &self,
         ml: &MovingLimb,
+        a: &Stance,
         pa: &Pose,
         pb: &Pose,
         old: Point3<f64>,
@@ -570,17 +571,22 @@ impl Checker<'_> {
         let mut toward = stay_c - ba;
         toward.y = 0.0;
         toward.z = 0.0;
-        let mut cands: Vec<Vector3<f64>> = Vec::new();
+        // Candidates toward the staying holds depend on stance `a` and the limb alone: their
+        // outcomes are kept for the limb's other moves from `a`; those halfway to the next
+        // stance are not.
+        let mut cands: Vec<(Vector3<f64>, bool)> = Vec::new();
         let face = self.face_at(&ba);
         for (dy, dz) in BASE_NUDGES_M {
             for f in [0.0, 0.3, 0.6] {
-                cands.push(ba + toward * f + face.offset(0.0, -dy, dz));
+                cands.push((ba + toward * f + face.offset(0.0, -dy, dz), true));
             }
-            cands.push(ba + (bb - ba) * 0.5 + face.offset(0.0, -dy, dz));
+            cands.push((ba + (bb - ba) * 0.5 + face.offset(0.0, -dy, dz), false));
         }
-        let cands = cands.into_iter().map(|cand| {
+        let start = start_key(a, pa);
+        let cands = cands.into_iter().enumerate().map(|(k, (cand, shared))| {
             let base = Isometry3::from_parts(Translation3::from(cand), pa.base.rotation);
-            (base, pa.q.clone())
+            let key = shared.then(|| (ml.limb, k, start.clone()));
+            (base, pa.q.clone(), key)
         });
         let last = Check {
             test: FailedTest::Reach,
@@ -614,7 +620,7 @@ impl Checker<'_> {
                 Translation3::from(bs + (bb - bs) * f + nudge),
                 pa.base.rotation.slerp(&pb.base.rotation, f),
             );
-            (base, lerp_q(&shift.q, &pb.q, 0.5 + 0.5 * f))
+            (base, lerp_q(&shift.q, &pb.q, 0.5 + 0.5 * f), None)
         });
         let last = Check {
             test: FailedTest::Reach,
@@ -627,46 +633,64 @@ impl Checker<'_> {
     /// `ring` with the three others on theirs, unloads it there and backs it off; else the
     /// failure of the first candidate that reached its holds (the later ones are farther
     /// from the stance pose), `last` when none did (its detail `no_ik` when set and an IK
-    /// failed).
+    /// failed). A candidate with a key is evaluated once per plan ([`Checker::unloaded`]).
     fn first_unloaded(
         &self,
         ml: &MovingLimb,
-        cands: impl Iterator<Item = (Isometry3<f64>, Vec<f64>)>,
+        cands: impl Iterator<Item = (Isometry3<f64>, Vec<f64>, Option<CandidateKey>)>,
         ring: Point3<f64>,
         mut last: Check,
         no_ik: Option<&str>,
     ) -> Result<Unloaded, Check> {
-        for (base, seed) in cands {
-            let Some(q) =
-                self.solve_fixed(&base, &ml.with(ring), &seed, &seed, STANCE_IK_ITERATIONS)
-            else {
-                if let Some(d) = no_ik
-                    && last.test == FailedTest::Reach
-                {
-                    last.detail = d.into();
+        for (base, seed, key) in cands {
+            let kept = key
+                .as_ref()
+                .and_then(|k| self.unloaded.borrow().get(k).cloned());
+            let outcome = kept.unwrap_or_else(|| {
+                let o = self.unload_at(ml, base, &seed, ring);
+                if let Some(k) = key {
+                    self.unloaded.borrow_mut().insert(k, o.clone());
                 }
-                continue;
-            };
-            let pose = Pose { base, q };
-            // Unloaded on its ring, and free just off it.
-            let r = self
-                .test(&pose, &ml.three)
-                .and_then(|_| self.test(&pose, &ml.half))
-                .and_then(|_| self.hover(&pose.base, &ml.stay, ml.limb, ring, &pose.q, &ml.held3));
-            match r {
-                Ok((back, off)) => {
-                    return Ok(Unloaded {
-                        pose,
-                        ring,
-                        back,
-                        off,
-                    });
+                o
+            });
+            match outcome {
+                None => {
+                    if let Some(d) = no_ik
+                        && last.test == FailedTest::Reach
+                    {
+                        last.detail = d.into();
+                    }
                 }
-                Err(e) if last.test == FailedTest::Reach => last = e,
-                Err(_) => {}
+                Some(Ok(u)) => return Ok(u),
+                Some(Err(e)) if last.test == FailedTest::Reach => last = e,
+                Some(Err(_)) => {}
             }
         }
         Err(last)
+    }
+
+    /// One candidate of [`Checker::first_unloaded`]: the pose from `base` and `seed` with the
+    /// moving limb on `ring`, unloaded there and backed off; `None` when the IK fails.
+    fn unload_at(
+        &self,
+        ml: &MovingLimb,
+        base: Isometry3<f64>,
+        seed: &[f64],
+        ring: Point3<f64>,
+    ) -> CandidateOutcome {
+        let q = self.solve_fixed(&base, &ml.with(ring), seed, seed, STANCE_IK_ITERATIONS)?;
+        let pose = Pose { base, q };
+        // Unloaded on its ring, and free just off it.
+        let r = self
+            .test(&pose, &ml.three)
+            .and_then(|_| self.test(&pose, &ml.half))
+            .and_then(|_| self.hover(&pose.base, &ml.stay, ml.limb, ring, &pose.q, &ml.held3));
+        Some(r.map(|(back, off)| Unloaded {
+            pose,
+            ring,
+            back,
+            off,
+        }))
     }
 }
 
@@ -710,9 +734,26 @@ impl MovingLimb {
 
 /// A pose with the moving limb unloaded on its ring, and its hover off the ring: the offset
 /// from the ring and the joint angles there.
-struct Unloaded {
+#[derive(Debug, Clone)]
+pub(super) struct Unloaded {
     pose: Pose,
     ring: Point3<f64>,
     back: Vector3<f64>,
     off: Vec<f64>,
 }
+
+/// A shift candidate that depends on its move's start alone: the limb, the candidate's place
+/// in the list and the start ([`start_key`]).
+pub(super) type CandidateKey = (Limb, usize, Vec<u64>);
+
+/// A move's start as a key: the stance's holds and its pose's bits.
+fn start_key(a: &Stance, pa: &Pose) -> Vec<u64> {
+    let (t, r) = (&pa.base.translation.vector, &pa.base.rotation.coords);
+    a.iter()
+        .map(|&h| h as u64)
+        .chain(t.iter().chain(r.iter()).chain(&pa.q).map(|x| x.to_bits()))
+        .collect()
+}
+
+/// What a candidate of [`Checker::first_unloaded`] gave: `None` when the IK failed.
+pub(super) type CandidateOutcome = Option<Result<Unloaded, Check>>;
