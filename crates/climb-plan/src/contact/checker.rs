@@ -1,11 +1,13 @@
 //! Stance feasibility: the robot's IK over the holds and the contact tests of a pose.
 
-use climb_model::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use climb_model::{LinkId, Model, ik};
+use climb_model::nalgebra::{DMatrix, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use climb_model::{JointKind, LinkId, Model, ik};
 use climb_robot::{ClimbingRobot, Limb};
 use climb_scene::FaceFrame;
 use std::cell::RefCell;
+use std::collections::HashMap;
 
+use super::moves::{CandidateKey, CandidateOutcome};
 use super::outcome::{Check, ContactError, FailedTest};
 use super::rules::{ContactRules, GRIP_FORCE_FRACTION, HOOK_SLIP_N, Hold, Stance};
 use climb_scene::world::PLAN_FRICTION_FRACTION;
@@ -143,6 +145,8 @@ pub struct Checker<'a> {
     pub stance_checks: RefCell<usize>,
     /// Every hold is a ring: the grips follow the ring's rules without a look-up.
     rings_only: bool,
+    /// The outcomes of the shift candidates shared by a limb's moves from one stance.
+    pub(super) unloaded: RefCell<HashMap<CandidateKey, CandidateOutcome>>,
 }
 
 /// The simulator's gravity-compensation force split: weighted least-norm contact forces that
@@ -209,6 +213,7 @@ impl<'a> Checker<'a> {
             rings_only: holds
                 .iter()
                 .all(|h| h.kind == HoldKind::Ring && h.grips == Hold::ring("", h.p).grips),
+            unloaded: RefCell::new(HashMap::new()),
         })
     }
 
@@ -377,17 +382,35 @@ impl<'a> Checker<'a> {
         forces: &[Vector3<f64>],
     ) -> Result<f64, Check> {
         let r = &self.rules;
-        let mut tau = self
-            .model
-            .gravity_torques_from_poses(poses, &r.gravity_m_s2);
+        let model = self.model;
+        let axes = model.joint_axes(poses);
+        let mut tau = model.gravity_torques_with_axes(poses, &axes, &r.gravity_m_s2);
         for (&(l, share), f) in held.iter().zip(forces) {
-            let jac = self
-                .model
-                .jacobian_from_poses(poses, self.frames[l], &Point3::origin());
-            let j3 = jac.rows(0, 3);
+            // The linear rows of the limb frame's Jacobian, along its chain (the other
+            // columns are zero): a × (p − o) for a rotary joint, a for a prismatic one.
+            let link = self.frames[l];
+            let p = poses[link.0] * Point3::origin();
+            let chain: Vec<(usize, Vector3<f64>)> = model
+                .chain_to(link)
+                .into_iter()
+                .map(|jid| {
+                    let j = model.joint(jid);
+                    let d = j.dof.expect("movable");
+                    let (o, a) = axes[d];
+                    let lin = match j.kind {
+                        JointKind::Prismatic => a,
+                        _ => a.cross(&(p - o)),
+                    };
+                    (d, lin)
+                })
+                .collect();
             // A limb being unloaded for its release near a singular (stretched) posture.
             let sigma = if share < 1.0 {
-                j3.clone_owned().svd(false, false).singular_values.min()
+                let mut j3 = DMatrix::zeros(3, model.dof());
+                for &(d, lin) in &chain {
+                    j3.fixed_view_mut::<3, 1>(0, d).copy_from(&lin);
+                }
+                j3.svd(false, false).singular_values.min()
             } else {
                 f64::INFINITY
             };
@@ -400,7 +423,10 @@ impl<'a> Checker<'a> {
                     ),
                 });
             }
-            tau -= j3.transpose() * f;
+            // τ −= Jᵀ f, column by column.
+            for &(d, lin) in &chain {
+                tau[d] -= lin.dot(f);
+            }
         }
         let tmax = r.torque_max_nm();
         let (j, worst) =

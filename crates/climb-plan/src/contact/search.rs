@@ -285,7 +285,7 @@ impl<'c, 'a> Search<'c, 'a> {
             " (no four distinct holds the limbs can use and reach)".to_string()
         } else {
             let mut by_count: Vec<_> = fails.into_iter().collect();
-            by_count.sort_by(|a, b| b.1.0.cmp(&a.1.0));
+            by_count.sort_by_key(|f| std::cmp::Reverse(f.1.0));
             let parts: Vec<String> = by_count
                 .iter()
                 .map(|(test, (n, first))| format!("{test} test ×{n}, first: {first}"))
