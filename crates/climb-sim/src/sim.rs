@@ -568,6 +568,7 @@ impl Sim {
         let alpha = (dt / BREAK_FILTER_S).min(1.0);
         let rules = m.contact;
         let mut breaks = Vec::new();
+        let mut lifted = Vec::new();
         for (k, g) in self.grips.iter_mut().enumerate() {
             if let Some(j) = g.joint {
                 g.force = self.engine.grip_force(j, h);
@@ -585,7 +586,12 @@ impl Sim {
                     } else {
                         "slipped: outside the hold's friction cone"
                     };
-                    breaks.push((k, format!("{why} (μ {mu})")));
+                    if self.controller.load_shares[k] < UNLOADED_SHARE {
+                        // Unloaded for its release: the limb lifts off a little early.
+                        lifted.push((k, format!("lifted off while unloaded ({why}, μ {mu})")));
+                    } else {
+                        breaks.push((k, format!("{why} (μ {mu})")));
+                    }
                 } else if g.rule == Some(GripRule::Hook)
                     && seated
                     && hook_excess(&g.filtered, rules.hook_cone_rad) > rules.hook_slip_n
@@ -602,6 +608,9 @@ impl Sim {
         }
         for (k, why) in breaks {
             self.release_index(k, SimEventKind::Break, Some(why));
+        }
+        for (k, why) in lifted {
+            self.release_index(k, SimEventKind::Release, Some(why));
         }
     }
 
@@ -715,6 +724,12 @@ pub fn target_sample_time(t_end_s: f64, dt_s: f64, theta: f64) -> f64 {
 /// (1.09 → 0.281 mm at dt = 5 ms, 0.436 → 0.114 mm at 2 ms, against each one's dt = 0.25 ms
 /// run); sampled at the step's end, θ = ½, 0.6 and 0.75 gave 0.59, 0.69 and 0.84 mm at 5 ms.
 pub const TRAPEZOIDAL_THETA: f64 = 0.5;
+
+/// A friction grip (peg, jug) whose limb's load share is below this is being unloaded for its
+/// release: leaving its cone lifts the limb off (a `release` event) instead of breaking the
+/// grip. On an 80° ladder of jugs a foot ramped to zero was pulled off by 0.6–1.0 N, past the
+/// slip allowance, at four releases, and each set off a re-plan.
+pub const UNLOADED_SHARE: f64 = 0.05;
 
 /// How far a hook's load lies outside its cone of half-angle `cone` about +z, N:
 /// |F|·sin(θ − cone) for a force at angle θ from +z beyond the cone, else 0.
