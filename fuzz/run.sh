@@ -6,6 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
-# One test binary of climb-cli: the build shares the workspace's release artefacts.
-cargo test --release -p climb-cli --test fuzz --no-run
-CLIMB_FUZZ_SECONDS="$seconds" cargo test --release -p climb-cli --test fuzz
+# One test binary of climb-cli, built with the workspace's features (`--workspace`, as the
+# README's test command builds): `-p climb-cli` alone resolves other features for some
+# dependencies and rebuilt them, 6-7 min of CI.
+cargo test --release --workspace --test fuzz --no-run
+CLIMB_FUZZ_SECONDS="$seconds" cargo test --release --workspace --test fuzz
