@@ -292,14 +292,6 @@ fn plan_rhsa(
             h.kind
         ))));
     }
-    if let Some(h) = world.holds.all().iter().find(|h| !h.kind.is_ring()) {
-        return Ok(Err(NoPlan(format!(
-            "{}: the RHSA planner and its local planner plan on ring holds only (hold {} is a {}); use planning.planner = \"contact\"",
-            world.scene_path.display(),
-            h.id,
-            h.kind
-        ))));
-    }
     let holds = wall_holds(world);
     let params = rhsa_params(robot, world)?;
     let (global, map, route) = global_plan(world, robot)?;

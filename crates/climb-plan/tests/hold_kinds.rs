@@ -71,3 +71,13 @@ fn a_ladder_of_jugs_on_a_slab_climbs_with_rubber_hands() {
 
 /// The ladder's seed.
 const SEED: u64 = 1;
+
+#[test]
+fn rhsa_refuses_a_wall_with_other_holds_than_rings() {
+    let mut scene = Scene::from_file(repo("scenes/pegboard_rhsa.toml")).unwrap();
+    scene.wall.holds[0].kind = HoldKind::Peg;
+    let world = climb_scene::World::from_scene(&scene);
+    let r = climb_plan::plan(&world, &robot(), world.planning.equilibrium).unwrap();
+    let e = r.expect_err("no RHSA plan with a peg").to_string();
+    assert!(e.contains("ring holds only") && e.contains("peg"), "{e}");
+}
