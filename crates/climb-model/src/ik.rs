@@ -641,11 +641,22 @@ fn solve_stance_dense(model: &Model, req: &StanceRequest) -> Result<Stance, Mode
             break;
         }
     }
-    let max_error_m = largest_target_error(e.as_slice());
-    if max_error_m > req.tolerance_m {
+    finished(base, q, e.as_slice(), it, req.tolerance_m)
+}
+
+/// The stance a solver ends on after `it` iterations: an error when a limb frame stays farther
+/// than `tolerance_m` from its target (`e`, 3 rows per target).
+fn finished(
+    base: Isometry3<f64>,
+    q: Vec<f64>,
+    e: &[f64],
+    it: usize,
+    tolerance_m: f64,
+) -> Result<Stance, ModelError> {
+    let max_error_m = largest_target_error(e);
+    if max_error_m > tolerance_m {
         return Err(ModelError::Kinematics(format!(
-            "stance not reachable: a limb frame stays {:.3e} m from its target after {it} iterations",
-            max_error_m
+            "stance not reachable: a limb frame stays {max_error_m:.3e} m from its target after {it} iterations"
         )));
     }
     Ok(Stance {

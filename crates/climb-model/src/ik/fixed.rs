@@ -7,7 +7,7 @@
 
 use nalgebra::{Isometry3, Point3, SVector, Translation3, UnitQuaternion, Vector3};
 
-use super::{Damping, POSTURE_TASK_UNTIL_M, Stance, StanceRequest, largest_target_error};
+use super::{Damping, POSTURE_TASK_UNTIL_M, Stance, StanceRequest, finished, largest_target_error};
 use crate::error::ModelError;
 use crate::kinematics::skew;
 use crate::model::{JointKind, Model};
@@ -163,19 +163,7 @@ pub(super) fn solve<const R: usize>(
             break;
         }
     }
-    let max_error_m = largest_target_error(e.as_slice());
-    if max_error_m > req.tolerance_m {
-        return Err(ModelError::Kinematics(format!(
-            "stance not reachable: a limb frame stays {:.3e} m from its target after {it} iterations",
-            max_error_m
-        )));
-    }
-    Ok(Stance {
-        world_from_root: base,
-        q,
-        max_error_m,
-        iterations: it,
-    })
+    finished(base, q, e.as_slice(), it, req.tolerance_m)
 }
 
 /// The targets' residual (3 rows per target) at `base`, `q`, the link poses and joint frames
