@@ -40,8 +40,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         traj.resolve(model, &world.holds)
             .with_context(|| format!("{}: simulation.trajectory", args.scene.display()))?;
     }
-    let holds = scene.holds();
-    let w = &scene.wall;
     println!(
         "scene      {} ({})",
         if scene.name.is_empty() {
@@ -58,6 +56,28 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         model.total_mass(),
         scene.urdf_path().display()
     );
+    println!("{}", wall_line(&scene));
+    if !scene.robot.start_holds.is_empty() {
+        let s: Vec<String> = scene
+            .robot
+            .start_holds
+            .iter()
+            .map(|(l, h)| format!("{l}={h}"))
+            .collect();
+        println!("start      {}", s.join(", "));
+    }
+    println!(
+        "simulate   {} s at dt {} s ({} substeps)",
+        scene.simulation.duration_s, scene.simulation.dt_s, scene.simulation.substeps
+    );
+    println!("ok");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `climb check`'s wall line: the board, its hold count by kind, its incline or panels, and
+/// rubber hands when the robot has them.
+fn wall_line(scene: &climb_scene::Scene) -> String {
+    let (w, holds) = (&scene.wall, scene.holds());
     let kind = |deg: f64| match deg {
         d if d < 90.0 => "slab",
         d if d > 90.0 => "overhang",
@@ -98,7 +118,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ""
     };
-    println!(
+    format!(
         "wall       {} × {} mm, hole pitch {} mm, {} holds{incline}{hands}",
         w.width_mm,
         w.height_mm,
@@ -108,20 +128,5 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         } else {
             counts.join(", ")
         }
-    );
-    if !scene.robot.start_holds.is_empty() {
-        let s: Vec<String> = scene
-            .robot
-            .start_holds
-            .iter()
-            .map(|(l, h)| format!("{l}={h}"))
-            .collect();
-        println!("start      {}", s.join(", "));
-    }
-    println!(
-        "simulate   {} s at dt {} s ({} substeps)",
-        scene.simulation.duration_s, scene.simulation.dt_s, scene.simulation.substeps
-    );
-    println!("ok");
-    Ok(ExitCode::SUCCESS)
+    )
 }
