@@ -101,10 +101,13 @@ pub fn top_row(world: &World) -> Vec<String> {
 }
 
 /// Load a world's robot: the URDF (`package://` resolved against `ROS_PACKAGE_PATH` as well, as
-/// every command does) checked for the climbing robot's engagement frames.
+/// every command does) with the world's climbing description checked against it.
 pub fn load_robot(world: &World) -> Result<ClimbingRobot, PipelineError> {
     let model = Model::from_urdf_file(&world.urdf_path, &LoadOptions::from_env())?;
-    Ok(ClimbingRobot::new(model)?)
+    Ok(ClimbingRobot::with_description(
+        std::sync::Arc::new(model),
+        world.description.clone(),
+    )?)
 }
 
 /// Run a climb and write its outputs into `options.out_dir`: `trace.csv`, `events.jsonl`,

@@ -67,7 +67,8 @@ fn main() {
     let model =
         Model::from_urdf_file(scene.urdf_path(), &LoadOptions::default()).expect("robot model");
     let pl = &scene.planning;
-    let body = BodyGeometry::from_model(&model, pl.arm_reach_mm, pl.leg_reach_mm).expect("reach");
+    let robot = climb_robot::ClimbingRobot::new(model.clone()).expect("robot");
+    let body = BodyGeometry::from_model(&robot, pl.arm_reach_mm, pl.leg_reach_mm).expect("reach");
     let params = |side: f64| RhsaParams {
         width_mm: side,
         height_mm: side,

@@ -48,7 +48,7 @@ pub fn planar(com: [f64; 2], contacts: &[(ContactKind, [f64; 2])], mg_n: f64) ->
         .map(|(k, p)| {
             let d = match k {
                 ContactKind::Hook => [p[0] - com[0], p[1] - com[1]],
-                ContactKind::Foot => [com[0] - p[0], com[1] - p[1]],
+                ContactKind::Foot | ContactKind::Pad => [com[0] - p[0], com[1] - p[1]],
             };
             let n = d[0].hypot(d[1]).max(1e-12);
             [d[0] / n, d[1] / n]
@@ -213,7 +213,7 @@ impl Rows {
         for c in contacts {
             let (axis, mu) = match c.kind {
                 ContactKind::Hook => (cones.hook_axis.normalize(), cones.hook_mu),
-                ContactKind::Foot => (Vector3::from(FOOT_AXIS), cones.foot_mu),
+                ContactKind::Foot | ContactKind::Pad => (Vector3::from(FOOT_AXIS), cones.foot_mu),
             };
             let t1 = axis
                 .cross(&Vector3::x())

@@ -96,7 +96,7 @@ pub fn rhsa_params(robot: &ClimbingRobot, world: &World) -> Result<rhsa::RhsaPar
         scan_step_mm: mm(pl.scan_step_m),
         top_margin_mm: mm(pl.top_margin_m),
         body: rhsa::BodyGeometry::from_model(
-            robot.model(),
+            robot,
             pl.arm_reach_m.map_or(0.0, mm),
             pl.leg_reach_m.map_or(0.0, mm),
         )?,

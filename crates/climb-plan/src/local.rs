@@ -27,7 +27,7 @@ use climb_model::{
     LinkId, Model, ik,
     nalgebra::{Isometry3, Point3, Translation3, Vector3},
 };
-use climb_robot::{ClimbingRobot, Limb, khr3hv};
+use climb_robot::{ClimbingRobot, Limb};
 use climb_scene::trajectory::{Event, EventKind, Trajectory, Waypoint};
 use climb_scene::{Equilibrium, WallGeometry};
 use serde::{Deserialize, Serialize};
@@ -274,6 +274,12 @@ struct Solver<'a> {
     p: &'a LocalParams,
     limb_links: [LinkId; 4],
     posture: Vec<f64>,
+    /// How each limb holds (the robot's description).
+    contacts: [ContactKind; 4],
+    /// Which limbs have the KHR-3HV arm's structure (solved analytically).
+    arms: [bool; 4],
+    /// The root's orientation facing the wall.
+    facing: nalgebra::UnitQuaternion<f64>,
 }
 
 /// A solved pose.
@@ -310,10 +316,7 @@ impl Solver<'_> {
 
     fn body_world(&self, body_mm: [f64; 2], off_m: f64) -> Isometry3<f64> {
         let p = self.p.wall.wall_to_world(body_mm);
-        Isometry3::from_parts(
-            Translation3::new(p.x, p.y - off_m, p.z),
-            climb_robot::stance::facing_wall(),
-        )
+        Isometry3::from_parts(Translation3::new(p.x, p.y - off_m, p.z), self.facing)
     }
 
     /// Solve the limbs for `targets` (limb index → world point) with the base at `body_mm`,
@@ -377,7 +380,7 @@ impl Solver<'_> {
                     .sum::<f64>()
             };
             let mut best: Option<Vec<f64>> = None;
-            if Limb::ALL[l].is_hand() {
+            if self.arms[l] {
                 for yaw in [0.0, 0.4, -0.4, 0.8, -0.8, 1.2, -1.2, 1.5, -1.5] {
                     if let Ok(branches) = ik::arm_position(limb, &t, yaw) {
                         for br in branches {
@@ -421,7 +424,7 @@ impl Solver<'_> {
             .iter()
             .map(|&(l, h)| {
                 let p = self.hold_world(h);
-                (Limb::ALL[l].contact(), [p.x, p.z])
+                (self.contacts[l], [p.x, p.z])
             })
             .collect();
         let paper = equilibrium::planar([com.x, com.z], &contacts, mg);
@@ -434,7 +437,7 @@ impl Solver<'_> {
                 let cs: Vec<Contact> = loaded
                     .iter()
                     .map(|&(l, _)| Contact {
-                        kind: Limb::ALL[l].contact(),
+                        kind: self.contacts[l],
                         link: self.limb_links[l],
                         point_in_link: Point3::origin(),
                     })
@@ -546,7 +549,7 @@ impl<'a> Solver<'a> {
     ) -> Result<Solver<'a>, PlanError> {
         let model = robot.model();
         let limb_links = Limb::ALL.map(|l| robot.frame(l));
-        let posture = khr3hv::reach_posture(model);
+        let posture = robot.description().reach_q(model);
         let limbs: Vec<ik::Chain> = Limb::ALL
             .iter()
             .map(|l| robot.chain(*l))
@@ -556,6 +559,7 @@ impl<'a> Solver<'a> {
             .iter()
             .map(|l| zero[model.root().0].inverse() * zero[l.root.0])
             .collect();
+        let arms = [0, 1, 2, 3].map(|l| limbs[l].structure() == ik::ChainStructure::Khr3hvArm);
         Ok(Solver {
             model,
             limbs,
@@ -564,6 +568,9 @@ impl<'a> Solver<'a> {
             p,
             limb_links,
             posture,
+            contacts: Limb::ALL.map(|l| robot.contact(l)),
+            arms,
+            facing: robot.facing_wall(),
         })
     }
 }
@@ -879,7 +886,7 @@ mod tests {
             let cs: Vec<Contact> = loaded
                 .iter()
                 .map(|l| Contact {
-                    kind: l.contact(),
+                    kind: robot.contact(*l),
                     link: link(l),
                     point_in_link: Point3::origin(),
                 })

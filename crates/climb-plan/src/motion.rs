@@ -444,6 +444,7 @@ fn plan_start(
     // Start where the plan starts: its first stance's holds, root pose and joint angles,
     // polished by the stance solver to its tolerance (the plan's IK stops at 0.1 mm).
     let mut hang = HangRequest::new(
+        robot,
         start_holds
             .iter()
             .map(|(l, h)| {

@@ -25,8 +25,8 @@
 //!   cost staying "no edge"; Dijkstra from all of St finds the least complemented cost to any
 //!   node of Fi. Ties go to the smaller node index (deterministic).
 
-use climb_model::{Model, nalgebra::Isometry3};
-use climb_robot::Limb;
+use climb_model::nalgebra::Isometry3;
+use climb_robot::{ClimbingRobot, Limb};
 use serde::{Deserialize, Serialize};
 use std::collections::BinaryHeap;
 
@@ -70,30 +70,27 @@ impl BodyGeometry {
     /// frame for the arms, hip pitch point → sole frame for the legs; reach = length ×
     /// [`REACH_MARGIN`]. `arm_reach_mm`/`leg_reach_mm` > 0 override the measured reach.
     pub fn from_model(
-        model: &Model,
+        robot: &ClimbingRobot,
         arm_reach_mm: f64,
         leg_reach_mm: f64,
     ) -> Result<BodyGeometry, PlanError> {
-        let base = Isometry3::from_parts(Default::default(), climb_robot::stance::facing_wall());
+        let model = robot.model();
+        let base = Isometry3::from_parts(Default::default(), robot.facing_wall());
         let q = model.zero_q();
         let poses = model.link_poses(&base, &q)?;
-        let at = |name: &str| -> Result<climb_model::nalgebra::Point3<f64>, PlanError> {
-            Ok(poses[model.link_id(name)?.0].translation.vector.into())
-        };
-        let frame = |limb: Limb| limb.frame_link();
-        let root = at(&model.link(model.root()).name)?;
+        let at =
+            |id: climb_model::LinkId| -> Result<climb_model::nalgebra::Point3<f64>, PlanError> {
+                Ok(poses[id.0].translation.vector.into())
+            };
+        let frame = |limb: Limb| robot.frame(limb);
+        let root = at(model.root())?;
         // Wall mm of a world point relative to the root: x = world x, y down = −world z.
         let wall = |p: climb_model::nalgebra::Point3<f64>| {
             [(p.x - root.x) * 1000.0, -(p.z - root.z) * 1000.0]
         };
-        let (ls, rs) = (
-            at(Limb::LHand.reach_origin_link())?,
-            at(Limb::RHand.reach_origin_link())?,
-        );
-        let (lh, rh) = (
-            at(Limb::LFoot.reach_origin_link())?,
-            at(Limb::RFoot.reach_origin_link())?,
-        );
+        let origin = |limb: Limb| at(robot.reach_origin(limb));
+        let (ls, rs) = (origin(Limb::LHand)?, origin(Limb::RHand)?);
+        let (lh, rh) = (origin(Limb::LFoot)?, origin(Limb::RFoot)?);
         let arm = (at(frame(Limb::RHand))? - rs)
             .norm()
             .min((at(frame(Limb::LHand))? - ls).norm())

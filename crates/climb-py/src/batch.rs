@@ -551,13 +551,11 @@ impl PyBatch {
             }
             slots.push(py.detach(|| Slot::new(world, model, start))?);
         }
-        let chest = slots[0]
-            .model
+        let robot = &slots[0].model.robot;
+        let chest = robot
             .model()
-            .links
-            .iter()
-            .position(|l| l.name == "chest")
-            .unwrap_or(0);
+            .link_id(&robot.description().imu_link)
+            .map_or(0, |l| l.0);
         Ok(PyBatch {
             slots,
             names: names_all.expect("one world at least"),

@@ -45,7 +45,7 @@ impl PyModel {
     }
 
     fn robot(&self) -> PyResult<ClimbingRobot> {
-        ClimbingRobot::from_shared(Arc::clone(&self.model)).py_err()
+        ClimbingRobot::for_model(Arc::clone(&self.model)).py_err()
     }
 }
 
@@ -283,10 +283,12 @@ impl PyModel {
         Ok(chain.dofs.iter().map(|d| names[*d].to_string()).collect())
     }
 
-    /// Analytic limb IK (§4.3.2): every branch inside the joint limits, as an array of shape
-    /// (branches, joints of the limb). A hand (4 joints) takes ``target`` as a position (3,)
-    /// in its chain root's frame with the upper-arm yaw held at ``yaw_rad``; a foot (6 joints)
-    /// takes a 4x4 pose of the sole frame in its chain root's frame.
+    /// Limb IK: every branch inside the joint limits, as an array of shape (branches, joints
+    /// of the limb). A chain of the KHR-3HV arm's structure (4 joints, §4.3.2) takes
+    /// ``target`` as a position (3,) in its chain root's frame with the upper-arm yaw held at
+    /// ``yaw_rad``; one of its leg's structure (6 joints) takes a 4x4 pose of the frame in its
+    /// chain root's frame; any other chain takes a position (3,) and is solved numerically
+    /// (damped least squares from several seeds).
     #[pyo3(signature = (limb_name, target, yaw_rad = 0.0))]
     fn limb_ik<'py>(
         &self,
@@ -297,12 +299,20 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let l = limb(limb_name)?;
         let chain = self.robot()?.chain(l).py_err()?;
-        let branches = if l.is_hand() {
-            let p = point3(target, "target")?;
-            climb_model::ik::arm_position(&chain, &p, yaw_rad).py_err()?
-        } else {
-            let t = pose(target, "target")?;
-            climb_model::ik::leg_pose(&chain, &t).py_err()?
+        use climb_model::ik::{ChainStructure, NumericOptions, Target, solve_limb};
+        let branches = match chain.structure() {
+            ChainStructure::Khr3hvArm => {
+                let p = point3(target, "target")?;
+                climb_model::ik::arm_position(&chain, &p, yaw_rad).py_err()?
+            }
+            ChainStructure::Khr3hvLeg => {
+                let t = pose(target, "target")?;
+                climb_model::ik::leg_pose(&chain, &t).py_err()?
+            }
+            ChainStructure::General => {
+                let p = point3(target, "target")?;
+                solve_limb(&chain, &Target::Position(p), &NumericOptions::default())
+            }
         };
         let n = chain.dofs.len();
         let v: Vec<f64> = branches.iter().flatten().copied().collect();

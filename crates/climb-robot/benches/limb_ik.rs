@@ -59,7 +59,7 @@ fn main() {
                     .map(|(lo, hi)| rng.uniform(*lo, *hi))
                     .collect();
                 let g = chain.fk(&a);
-                let t = if limb.is_hand() {
+                let t = if limb.is_upper() {
                     Target::Position(g.translation.vector.into())
                 } else {
                     Target::Pose(g)

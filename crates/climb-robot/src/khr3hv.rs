@@ -550,66 +550,31 @@ pub(crate) fn box_meshes(links: &[LinkSpec]) -> Vec<(String, TriMesh)> {
     out
 }
 
-/// The posture the simulator's hang holds with the least servo torque (arms raised forward,
-/// elbows and knees slightly bent), by joint name, rad; joints not listed prefer 0. The stance
-/// solver is pulled toward it when the robot is hung on its start holds and when the motion
-/// between stances is re-solved.
-pub const HANG_POSTURE: [(&str, f64); 14] = [
-    ("r_shoulder_pitch", 2.6),
-    ("l_shoulder_pitch", 2.6),
-    ("r_shoulder_roll", 0.15),
-    ("l_shoulder_roll", 0.15),
-    ("r_elbow_pitch", -0.4),
-    ("l_elbow_pitch", -0.4),
-    ("r_hip_pitch", 0.35),
-    ("l_hip_pitch", 0.35),
-    ("r_knee_pitch", 0.7),
-    ("l_knee_pitch", 0.7),
-    ("r_ankle_pitch", 0.35),
-    ("l_ankle_pitch", 0.35),
-    ("r_hip_roll", 0.05),
-    ("l_hip_roll", 0.05),
-];
+/// The KHR-3HV's climbing description, `urdf/khr3hv.climb.toml` (limbs, frames, reach
+/// origins, postures), built into the library: the default of a URDF without its own.
+pub const DESCRIPTION_TOML: &str = include_str!("../../../urdf/khr3hv.climb.toml");
 
-/// The posture the dissertation's local planner seeds its base-fixed limb IK with: arms
-/// raised forward (shoulder pitch 150°, elbows slightly bent), thighs forward and shanks down
-/// (hip pitch 90°, knee 90°) so that hands and feet both reach forward to the wall; degrees.
-pub const REACH_POSTURE_DEG: [(&str, f64); 12] = [
-    ("r_shoulder_pitch", 150.0),
-    ("l_shoulder_pitch", 150.0),
-    ("r_shoulder_roll", 10.0),
-    ("l_shoulder_roll", 10.0),
-    ("r_elbow_pitch", -20.0),
-    ("l_elbow_pitch", -20.0),
-    ("r_hip_pitch", 90.0),
-    ("l_hip_pitch", 90.0),
-    ("r_hip_roll", 5.0),
-    ("l_hip_roll", 5.0),
-    ("r_knee_pitch", 90.0),
-    ("l_knee_pitch", 90.0),
-];
-
-/// A posture table as a joint vector of `model` (joints the model lacks are skipped, the rest 0).
-pub fn posture_q(model: &climb_model::Model, table: &[(&str, f64)]) -> Vec<f64> {
-    let mut q = model.zero_q();
-    for (name, v) in table {
-        if let Ok(d) = model.dof_index(name) {
-            q[d] = *v;
-        }
-    }
-    q
+/// [`DESCRIPTION_TOML`], parsed once.
+pub fn description() -> std::sync::Arc<crate::Description> {
+    static PARSED: std::sync::OnceLock<std::sync::Arc<crate::Description>> =
+        std::sync::OnceLock::new();
+    PARSED
+        .get_or_init(|| {
+            let path = std::path::Path::new("urdf/khr3hv.climb.toml");
+            std::sync::Arc::new(
+                crate::Description::parse(path, DESCRIPTION_TOML)
+                    .expect("the built-in KHR-3HV description parses (tested)"),
+            )
+        })
+        .clone()
 }
 
-/// [`HANG_POSTURE`] as a joint vector.
+/// The hang posture of [`description`] as a joint vector of `model`.
 pub fn hang_posture(model: &climb_model::Model) -> Vec<f64> {
-    posture_q(model, &HANG_POSTURE)
+    description().hang_q(model)
 }
 
-/// [`REACH_POSTURE_DEG`] as a joint vector, rad.
+/// The reach posture of [`description`] as a joint vector of `model`, rad.
 pub fn reach_posture(model: &climb_model::Model) -> Vec<f64> {
-    let rad: Vec<(&str, f64)> = REACH_POSTURE_DEG
-        .iter()
-        .map(|(n, d)| (*n, d.to_radians()))
-        .collect();
-    posture_q(model, &rad)
+    description().reach_q(model)
 }

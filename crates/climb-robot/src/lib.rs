@@ -13,16 +13,20 @@ use climb_model::{LinkId, Model, ModelError, ik};
 use nalgebra::{Isometry3, Point3};
 use serde::{Deserialize, Serialize};
 
+pub mod description;
 pub mod khr3hv;
 pub mod quadruped;
 pub mod stance;
 pub mod start;
 
+pub use description::{Description, DescriptionError, LimbSpec};
 pub use stance::{HangRequest, STANCE_TOLERANCE_M, hang};
 pub use start::{StartRequest, solve_start};
 
-/// A limb that grips holds. The order is the dissertation's (LH, RH, LF, RF) and is the order of
-/// every per-limb array in the workspace (`[T; 4]` indexed by [`Limb::index`]).
+/// A limb slot. A robot's [`Description`] fills the four slots with its limbs: upper left,
+/// upper right, lower left, lower right (the dissertation's LH, RH, LF, RF; a quadruped's
+/// front and hind limbs). The order is that of every per-limb array in the workspace (`[T; 4]`
+/// indexed by [`Limb::index`]); the slots' names (`l_hand`, …) are those files use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Limb {
@@ -32,12 +36,15 @@ pub enum Limb {
     RFoot,
 }
 
-/// How a limb holds a ring: a hand's hook hangs in it (it can only pull), a foot stands on it.
+/// How a limb holds (a robot's description says it per limb): a hook hangs in rings and on
+/// pegs (it can only pull), a foot stands in rings and on pegs and jugs, a pad presses on
+/// pegs and jugs inside their friction cones (it cannot use rings).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactKind {
     Hook,
     Foot,
+    Pad,
 }
 
 impl Limb {
@@ -64,46 +71,14 @@ impl Limb {
             .map(|i| Limb::ALL[i])
     }
 
-    /// Whether the limb is a hand (a hook).
-    pub fn is_hand(self) -> bool {
+    /// Whether the limb is in an upper slot (a humanoid's hands, a quadruped's front limbs).
+    pub fn is_upper(self) -> bool {
         matches!(self, Limb::LHand | Limb::RHand)
     }
 
     /// Whether the limb is on the robot's left.
     pub fn is_left(self) -> bool {
         matches!(self, Limb::LHand | Limb::LFoot)
-    }
-
-    /// How the limb holds a ring.
-    pub fn contact(self) -> ContactKind {
-        if self.is_hand() {
-            ContactKind::Hook
-        } else {
-            ContactKind::Foot
-        }
-    }
-
-    /// The fixed link whose origin engages a ring: `l_hand_hook`, `r_hand_hook`, `l_foot_sole`,
-    /// `r_foot_sole`. A climbing robot's URDF must have these four links.
-    pub fn frame_link(self) -> &'static str {
-        ["l_hand_hook", "r_hand_hook", "l_foot_sole", "r_foot_sole"][self.index()]
-    }
-
-    /// The link whose origin is the limb's reach origin for the dissertation's reach discs
-    /// (§6.4): the shoulder for an arm, the hip pitch point for a leg.
-    pub fn reach_origin_link(self) -> &'static str {
-        [
-            "l_shoulder_link",
-            "r_shoulder_link",
-            "l_thigh_link",
-            "r_thigh_link",
-        ][self.index()]
-    }
-
-    /// The link the limb's kinematic chain starts from: the arms hang from `chest`, the legs
-    /// from `pelvis`.
-    pub fn chain_root(self) -> &'static str {
-        if self.is_hand() { "chest" } else { "pelvis" }
     }
 }
 
@@ -193,14 +168,10 @@ pub struct RobotState {
 pub enum RobotError {
     #[error("unknown limb `{0}` (use l_hand, r_hand, l_foot or r_foot)")]
     UnknownLimb(String),
-    /// The URDF lacks links the grips need.
-    #[error(
-        "robot `{robot}` has no link{} {}: a climbing robot needs the engagement frames l_hand_hook, r_hand_hook (where a hook takes a ring) and l_foot_sole, r_foot_sole",
-        if missing.len() > 1 { "s" } else { "" },
-        missing.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ")
-    )]
-    MissingFrames { robot: String, missing: Vec<String> },
-    /// A limb's kinematic chain cannot be built (no `chest`/`pelvis` link above its frame).
+    /// The climbing description does not fit the model (or cannot be read).
+    #[error(transparent)]
+    Description(Box<DescriptionError>),
+    /// A limb's kinematic chain cannot be built.
     #[error("limb `{limb}`")]
     Chain {
         limb: Limb,
@@ -218,45 +189,107 @@ pub enum RobotError {
     Model(Box<ModelError>),
 }
 
+impl From<DescriptionError> for RobotError {
+    fn from(e: DescriptionError) -> RobotError {
+        RobotError::Description(Box::new(e))
+    }
+}
+
 impl From<ModelError> for RobotError {
     fn from(e: ModelError) -> RobotError {
         RobotError::Model(Box::new(e))
     }
 }
 
-/// A URDF model with the four engagement frames of a climbing robot resolved. Cheap to clone
-/// (the model is shared).
+/// A URDF model with its climbing [`Description`] checked and the limbs' engagement frames
+/// resolved. Cheap to clone (model and description are shared).
 #[derive(Debug, Clone)]
 pub struct ClimbingRobot {
     model: Arc<Model>,
+    description: Arc<Description>,
     frames: [LinkId; 4],
 }
 
 impl ClimbingRobot {
-    /// Check that `model` has the engagement frames of every limb; the error lists the missing ones.
+    /// `model` with the KHR-3HV's description ([`khr3hv::description`]), the default of a
+    /// URDF that has no description of its own.
     pub fn new(model: Model) -> Result<ClimbingRobot, RobotError> {
-        ClimbingRobot::from_shared(Arc::new(model))
+        ClimbingRobot::with_description(Arc::new(model), khr3hv::description())
     }
 
     /// [`ClimbingRobot::new`] for an already shared model.
     pub fn from_shared(model: Arc<Model>) -> Result<ClimbingRobot, RobotError> {
-        let missing: Vec<String> = Limb::ALL
-            .iter()
-            .filter(|l| model.link_id(l.frame_link()).is_err())
-            .map(|l| l.frame_link().to_string())
-            .collect();
-        if !missing.is_empty() {
-            return Err(RobotError::MissingFrames {
-                robot: model.name.clone(),
-                missing,
-            });
-        }
+        ClimbingRobot::with_description(model, khr3hv::description())
+    }
+
+    /// `model` with the description beside its URDF (`<stem>.climb.toml`) when there is one,
+    /// else the KHR-3HV's.
+    pub fn for_model(model: Arc<Model>) -> Result<ClimbingRobot, RobotError> {
+        let beside = model
+            .source
+            .as_deref()
+            .map(Description::path_for_urdf)
+            .filter(|p| p.is_file());
+        let description = match beside {
+            Some(p) => Arc::new(Description::from_file(&p)?),
+            None => khr3hv::description(),
+        };
+        ClimbingRobot::with_description(model, description)
+    }
+
+    /// `model` climbing as `description` says, once [`Description::check`] passes.
+    pub fn with_description(
+        model: Arc<Model>,
+        description: Arc<Description>,
+    ) -> Result<ClimbingRobot, RobotError> {
+        description.check(&model)?;
         let frames = Limb::ALL.map(|l| {
             model
-                .link_id(l.frame_link())
-                .expect("checked above: every frame exists")
+                .link_id(&description.limb(l).frame)
+                .expect("checked by Description::check")
         });
-        Ok(ClimbingRobot { model, frames })
+        Ok(ClimbingRobot {
+            model,
+            description,
+            frames,
+        })
+    }
+
+    /// How the robot climbs.
+    pub fn description(&self) -> &Description {
+        &self.description
+    }
+
+    /// The shared description.
+    pub fn shared_description(&self) -> &Arc<Description> {
+        &self.description
+    }
+
+    /// How a limb holds.
+    pub fn contact(&self, limb: Limb) -> ContactKind {
+        self.description.limb(limb).contact
+    }
+
+    /// The robot's own name for a limb.
+    pub fn limb_name(&self, limb: Limb) -> &str {
+        &self.description.limb(limb).name
+    }
+
+    /// The link whose origin centres a limb's reach disc (§6.4).
+    pub fn reach_origin(&self, limb: Limb) -> LinkId {
+        self.model
+            .link_id(&self.description.limb(limb).reach_origin)
+            .expect("checked by Description::check")
+    }
+
+    /// The hang posture as a joint vector.
+    pub fn hang_q(&self) -> Vec<f64> {
+        self.description.hang_q(&self.model)
+    }
+
+    /// The root's orientation facing the wall, upright.
+    pub fn facing_wall(&self) -> nalgebra::UnitQuaternion<f64> {
+        self.description.facing_wall
     }
 
     /// The URDF model.
@@ -280,25 +313,21 @@ impl ClimbingRobot {
         poses[self.frame(limb).0] * Point3::origin()
     }
 
-    /// The kinematic chain of a limb, from [`Limb::chain_root`] to its engagement frame (for
-    /// the analytic limb IK).
+    /// The kinematic chain of a limb, from its root to its engagement frame (for the limb IK).
     pub fn chain(&self, limb: Limb) -> Result<ik::Chain, RobotError> {
-        ik::Chain::new(
-            &self.model,
-            limb.name(),
-            limb.chain_root(),
-            limb.frame_link(),
-        )
-        .map_err(|source| RobotError::Chain {
-            limb,
-            source: Box::new(source),
+        let spec = self.description.limb(limb);
+        ik::Chain::new(&self.model, &spec.name, &spec.root, &spec.frame).map_err(|source| {
+            RobotError::Chain {
+                limb,
+                source: Box::new(source),
+            }
         })
     }
 
-    /// The movable joints the stance solver keeps still: the neck and the waist (a climbing
-    /// posture does not turn the head or twist the body), where the model has them.
+    /// The movable joints the stance solver keeps still (the description's `locked_joints`).
     pub fn locked_dofs(&self) -> Vec<usize> {
-        ["neck_yaw", "waist_yaw"]
+        self.description
+            .locked_joints
             .iter()
             .filter_map(|n| self.model.dof_index(n).ok())
             .collect()
@@ -316,9 +345,8 @@ mod tests {
             assert_eq!(Limb::from_name(l.name()), Some(*l));
             assert_eq!(l.name().parse::<Limb>().unwrap(), *l);
         }
-        assert!(Limb::LHand.is_hand() && Limb::RHand.is_hand());
-        assert!(!Limb::LFoot.is_hand() && !Limb::RFoot.is_hand());
-        assert_eq!(Limb::RFoot.contact(), ContactKind::Foot);
+        assert!(Limb::LHand.is_upper() && Limb::RHand.is_upper());
+        assert!(!Limb::LFoot.is_upper() && !Limb::RFoot.is_upper());
         assert!("left_hand".parse::<Limb>().is_err());
         assert_eq!(serde_json::to_string(&Limb::RHand).unwrap(), "\"r_hand\"");
     }

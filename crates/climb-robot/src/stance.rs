@@ -13,23 +13,18 @@ use crate::{ClimbingRobot, Limb, RobotError};
 pub const STANCE_TOLERANCE_M: f64 = 1e-5;
 /// Iteration cap (the solver converges in tens of iterations when the stance is reachable).
 pub const STANCE_MAX_ITERATIONS: usize = 500;
-/// Default seed distance of the pelvis from the wall face y = 0, m (the torso's half depth is
-/// 0.033 m).
-const SEED_WALL_DISTANCE_M: f64 = 0.075;
-/// Default seed height of the pelvis above the mean foot hold, m (thigh + shank bent).
-const SEED_ABOVE_FEET_M: f64 = 0.14;
-/// Default seed depth of the pelvis below the mean hand hold when no foot holds, m.
-const SEED_BELOW_HANDS_M: f64 = 0.33;
 
 /// A hang problem.
 #[derive(Debug, Clone)]
 pub struct HangRequest {
     /// Limbs and the world points (ring centres) their engagement frames must reach.
     pub holds: Vec<(Limb, Point3<f64>)>,
-    /// Orientation of the root (and of the seed); [`facing_wall`] for a climber.
+    /// Orientation of the root (and of the seed); the description's `facing_wall_rpy_deg`
+    /// for a climber.
     pub base_rotation: UnitQuaternion<f64>,
-    /// Seed position of the root; `None`: in front of the holds (x at their mean, the pelvis
-    /// 75 mm off the wall face, 0.14 m above the mean foot hold or 0.33 m below the hands).
+    /// Seed position of the root; `None`: in front of the holds (x at their mean, off the wall
+    /// face and above the mean lower-limb hold, or below the upper ones, by the description's
+    /// `stance_seed`).
     pub base_seed: Option<Vector3<f64>>,
     /// Preferred posture (and seed), rad in `q` order.
     pub posture: Vec<f64>,
@@ -38,21 +33,21 @@ pub struct HangRequest {
 }
 
 impl HangRequest {
-    /// A request facing the wall, default seed, [`STANCE_TOLERANCE_M`].
-    pub fn new(holds: Vec<(Limb, Point3<f64>)>, posture: Vec<f64>) -> HangRequest {
+    /// A request facing the wall as the robot's description says, default seed,
+    /// [`STANCE_TOLERANCE_M`].
+    pub fn new(
+        robot: &ClimbingRobot,
+        holds: Vec<(Limb, Point3<f64>)>,
+        posture: Vec<f64>,
+    ) -> HangRequest {
         HangRequest {
             holds,
-            base_rotation: facing_wall(),
+            base_rotation: robot.facing_wall(),
             base_seed: None,
             posture,
             tolerance_m: STANCE_TOLERANCE_M,
         }
     }
-}
-
-/// The orientation of a root facing the wall (+Y world) upright: yaw 90°.
-pub fn facing_wall() -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2)
 }
 
 /// Solve a hang: the root pose and joint angles that put each limb frame on its point.
@@ -87,21 +82,22 @@ pub fn hang(robot: &ClimbingRobot, req: &HangRequest) -> Result<ik::Stance, Robo
         let hands: Vec<f64> = req
             .holds
             .iter()
-            .filter(|(l, _)| l.is_hand())
+            .filter(|(l, _)| l.is_upper())
             .map(|(_, p)| p.z)
             .collect();
         let feet: Vec<f64> = req
             .holds
             .iter()
-            .filter(|(l, _)| !l.is_hand())
+            .filter(|(l, _)| !l.is_upper())
             .map(|(_, p)| p.z)
             .collect();
+        let seed = &robot.description().stance_seed;
         let z = if !feet.is_empty() {
-            mean(&feet) + SEED_ABOVE_FEET_M
+            mean(&feet) + seed.above_lower_m
         } else {
-            mean(&hands) - SEED_BELOW_HANDS_M
+            mean(&hands) - seed.below_upper_m
         };
-        Vector3::new(mean(&xs), -SEED_WALL_DISTANCE_M, z)
+        Vector3::new(mean(&xs), -seed.wall_distance_m, z)
     });
     let stance_req = StanceRequest {
         targets,

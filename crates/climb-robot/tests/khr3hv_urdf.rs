@@ -166,7 +166,5 @@ fn visuals_are_package_meshes_that_resolve() {
         }
     }
     assert_eq!(n, 23);
-    for frame in climb_robot::Limb::ALL.map(|l| l.frame_link()) {
-        m.link_id(frame).unwrap();
-    }
+    climb_robot::khr3hv::description().check(&m).unwrap();
 }

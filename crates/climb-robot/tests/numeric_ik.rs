@@ -40,7 +40,7 @@ fn random_angles(limb: &Chain, rng: &mut Rng) -> Vec<f64> {
 /// The target a limb's angles reach: the hook's position for a hand, the sole's pose for a foot.
 fn target_of(limb: Limb, chain: &Chain, a: &[f64]) -> Target {
     let g = chain.fk(a);
-    if limb.is_hand() {
+    if limb.is_upper() {
         Target::Position(g.translation.vector.into())
     } else {
         Target::Pose(g)
@@ -76,7 +76,7 @@ fn chains() -> Vec<(Limb, Chain)> {
 #[test]
 fn khr3hv_limbs_have_the_analytic_structure() {
     for (limb, chain) in chains() {
-        let want = if limb.is_hand() {
+        let want = if limb.is_upper() {
             ChainStructure::Khr3hvArm
         } else {
             ChainStructure::Khr3hvLeg
@@ -149,7 +149,7 @@ fn numeric_search_finds_the_analytic_branches() {
         for _ in 0..FULL_SEARCH_SAMPLES {
             let a = random_angles(&chain, &mut rng);
             let g = chain.fk(&a);
-            let (pinned, analytic, numeric) = if limb.is_hand() {
+            let (pinned, analytic, numeric) = if limb.is_upper() {
                 let mut pinned = chain.clone();
                 pinned.limits[2] = (a[2], a[2]);
                 let p: Point3<f64> = g.translation.vector.into();
@@ -201,7 +201,7 @@ fn solve_any_picks_the_solver() {
             preferred: a.clone(),
             ..NumericOptions::default()
         };
-        if limb.is_hand() {
+        if limb.is_upper() {
             let r = ik::solve_any(&chain, &Target::Position(p), &preferred);
             assert_eq!(r.solver, Solver::Analytic, "{limb}");
             assert!(r.branches.iter().any(|s| same_branch(s, &a)), "{limb}");

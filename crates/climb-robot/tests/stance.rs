@@ -8,7 +8,7 @@ mod common;
 const TIGHT_TOL_M: f64 = 1e-9;
 
 use climb_model::nalgebra::Point3;
-use climb_robot::{ClimbingRobot, HangRequest, Limb, khr3hv};
+use climb_robot::{ClimbingRobot, HangRequest, Limb};
 use common::khr3hv;
 
 #[test]
@@ -22,7 +22,7 @@ fn four_limb_stance_on_rings() {
         (Limb::RFoot, Point3::new(0.490, -0.02, 0.245)),
     ];
     let robot = ClimbingRobot::new(m.clone()).unwrap();
-    let mut req = HangRequest::new(limbs.to_vec(), khr3hv::hang_posture(&m));
+    let mut req = HangRequest::new(&robot, limbs.to_vec(), robot.hang_q());
     req.tolerance_m = TIGHT_TOL_M;
     let s = climb_robot::hang(&robot, &req).unwrap();
     assert!(s.max_error_m <= TIGHT_TOL_M);
@@ -57,7 +57,7 @@ fn unreachable_stance_is_an_error() {
         (Limb::LFoot, Point3::new(0.2, -0.02, 0.1)),
     ];
     let robot = ClimbingRobot::new(m.clone()).unwrap();
-    let req = HangRequest::new(limbs, khr3hv::hang_posture(&m));
+    let req = HangRequest::new(&robot, limbs, robot.hang_q());
     let e = climb_robot::hang(&robot, &req).unwrap_err();
     let cause = std::error::Error::source(&e).map(|s| s.to_string());
     assert!(

@@ -55,6 +55,9 @@ pub enum SceneError {
     /// A depth image that cannot be decoded or has the wrong format.
     #[error("`{}`: {message}", path.display())]
     Image { path: PathBuf, message: String },
+    /// The robot's climbing description cannot be read or parsed.
+    #[error(transparent)]
+    Description(Box<climb_robot::DescriptionError>),
     /// The scene asks the robot for something it cannot do (a start stance out of reach, an
     /// engagement frame the URDF lacks).
     #[error("{}", path.display())]

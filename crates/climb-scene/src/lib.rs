@@ -15,6 +15,7 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 pub mod depth;
 pub mod dotted;
@@ -67,6 +68,10 @@ pub struct Scene {
     /// The file the scene was read from (not a key of the file).
     #[serde(skip)]
     pub path: PathBuf,
+    /// The robot's climbing description (`robot.description`, else `<urdf stem>.climb.toml`
+    /// beside the URDF, else the KHR-3HV's), read with the scene (not a key of the file).
+    #[serde(skip, default = "climb_robot::khr3hv::description")]
+    pub description: Arc<climb_robot::Description>,
 }
 
 /// `[robot]`: which URDF, and where it starts.
@@ -75,19 +80,25 @@ pub struct Scene {
 pub struct Robot {
     /// URDF path, relative to the scene file.
     pub urdf: PathBuf,
+    /// The robot's climbing description, relative to the scene file (default:
+    /// `<urdf stem>.climb.toml` beside the URDF when there is one, else the KHR-3HV's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<PathBuf>,
     /// Initial joint angles, degrees, by joint name; joints not named start at 0.
     #[serde(default)]
     pub joints_deg: BTreeMap<String, f64>,
-    /// Holds gripped at the start, by limb (`l_hand`, `r_hand`, `l_foot`, `r_foot`) → hold id.
+    /// Holds gripped at the start, by limb (the description's limb names, or the slots'
+    /// `l_hand`, `r_hand`, `l_foot`, `r_foot`) → hold id.
     /// The simulator solves the initial pose from these when given.
     #[serde(default)]
     pub start_holds: BTreeMap<String, String>,
     /// Initial position of the root link in the world, m (optional: derived from the start holds).
     #[serde(default)]
     pub base_position_m: Option<[f64; 3]>,
-    /// Initial orientation of the root link as roll, pitch, yaw in degrees (default: facing the wall, yaw 90°).
-    #[serde(default = "default_base_rpy")]
-    pub base_rpy_deg: [f64; 3],
+    /// Initial orientation of the root link as roll, pitch, yaw in degrees (default: facing
+    /// the wall as the description says; the KHR-3HV's yaw 90°).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_rpy_deg: Option<[f64; 3]>,
     /// The hands: `hooks` (the default, §3.1.3: they hang on rings and pegs) or `rubber`
     /// (§7.2: hooks wrapped in rubber, which press on jugs as well).
     #[serde(default, skip_serializing_if = "Hands::is_hooks")]
@@ -160,10 +171,6 @@ impl std::fmt::Display for HoldKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
     }
-}
-
-fn default_base_rpy() -> [f64; 3] {
-    [0.0, 0.0, 90.0]
 }
 
 /// `[wall]`: the pegboard and its ring holds.
@@ -501,8 +508,10 @@ pub struct Control {
     /// The feedback in use: `head_camera` (before each grip the head camera sees the hold and
     /// the reach is re-solved to where it is seen). Empty: open loop.
     pub feedback: Vec<Feedback>,
-    /// The link the head camera is fixed to (its origin is the camera's centre).
-    pub head_camera_link: String,
+    /// The link the head camera is fixed to (its origin is the camera's centre; default: the
+    /// description's `camera_link`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub head_camera_link: Option<String>,
     /// The head camera's noise σ at 1 m, per axis, mm; it grows with the square of the
     /// distance (the Kinect's law, Khoshelham & Oude Elberink 2012: about 1.6 mm at 1 m).
     pub camera_sigma_mm_at_1m: f64,
@@ -514,7 +523,7 @@ impl Default for Control {
     fn default() -> Self {
         Control {
             feedback: Vec::new(),
-            head_camera_link: "head".into(),
+            head_camera_link: None,
             camera_sigma_mm_at_1m: 1.6,
             seed: 0,
         }
@@ -779,8 +788,26 @@ impl Scene {
         let mut scene: Scene =
             toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, &e))?;
         scene.path = path.to_path_buf();
+        scene.description = scene.read_description()?;
         scene.validate(text)?;
         Ok(scene)
+    }
+
+    /// The climbing description the scene names, or the one beside its URDF, or the KHR-3HV's.
+    pub fn read_description(&self) -> Result<Arc<climb_robot::Description>, SceneError> {
+        let path = match &self.robot.description {
+            Some(p) => self.resolve(p),
+            None => {
+                let beside = climb_robot::Description::path_for_urdf(&self.urdf_path());
+                if !beside.is_file() {
+                    return Ok(climb_robot::khr3hv::description());
+                }
+                beside
+            }
+        };
+        climb_robot::Description::from_file(&path)
+            .map(Arc::new)
+            .map_err(|e| SceneError::Description(Box::new(e)))
     }
 
     /// The URDF path resolved against the scene's folder.

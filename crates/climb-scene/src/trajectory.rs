@@ -450,10 +450,10 @@ impl Trajectory {
                     ),
                 ));
             }
-            if e.kind == EventKind::Grip && e.limb.is_hand() {
+            if e.kind == EventKind::Grip && e.limb.is_upper() {
                 let hold = e.hold.as_ref();
                 if let Some((limb, (_, k, _))) = state.iter().find(|(l, (kind, _, h))| {
-                    l.is_hand() && **l != e.limb && *kind == EventKind::Grip && *h == hold
+                    l.is_upper() && **l != e.limb && *kind == EventKind::Grip && *h == hold
                 }) {
                     return Err(invalid(
                         path,

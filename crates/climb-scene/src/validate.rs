@@ -3,7 +3,9 @@
 use crate::error::{line_col, num};
 use crate::face::MAX_PANELS;
 use crate::limits::{self, above, below};
-use crate::{HoldKind, LIMBS, Scene, SceneError};
+use climb_robot::ContactKind;
+
+use crate::{HoldKind, Scene, SceneError};
 
 /// The shallowest slab a scene may ask for, degrees from the horizontal (issue 26).
 pub const INCLINE_MIN_DEG: f64 = 60.0;
@@ -267,7 +269,9 @@ impl Check<'_> {
             let far = limits::value(limits::POSITION_M);
             self.vec3("robot", "base_position_m", p, far, " m")?;
         }
-        self.vec3("robot", "base_rpy_deg", &r.base_rpy_deg, 360.0, "°")?;
+        if let Some(rpy) = &r.base_rpy_deg {
+            self.vec3("robot", "base_rpy_deg", rpy, 360.0, "°")?;
+        }
         for (j, v) in &r.joints_deg {
             if !(v.is_finite() && v.abs() <= 360.0) {
                 let at = self
@@ -290,19 +294,33 @@ impl Check<'_> {
         let holds = self.scene.holds();
         let ids: Vec<&str> = holds.iter().map(|h| h.id.as_str()).collect();
         let hooks = self.scene.robot.hands == crate::Hands::Hooks;
+        let d = &self.scene.description;
+        let names = d
+            .limbs
+            .iter()
+            .map(|l| l.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
         for (limb, hold) in &self.scene.robot.start_holds {
+            let slot = d.limb_named(limb);
+            let contact = slot.map(|l| d.limb(l).contact);
+            let ring = holds
+                .iter()
+                .any(|h| &h.id == hold && h.kind == HoldKind::Ring);
             let jug = holds
                 .iter()
                 .any(|h| &h.id == hold && h.kind == HoldKind::Jug);
             let at = loc
                 .key_after(loc.table("[robot.start_holds]", 0), limb)
                 .or_else(|| loc.key_after(loc.table("[robot]", 0), "start_holds"));
-            let message = if !LIMBS.contains(&limb.as_str()) {
-                "unknown limb (use l_hand, r_hand, l_foot or r_foot)"
+            let message = if slot.is_none() {
+                format!("unknown limb (the robot's limbs: {names})")
             } else if !ids.contains(&hold.as_str()) {
-                "no hold has this id"
-            } else if jug && hooks && limb.ends_with("_hand") {
-                "the hold is a jug, and a bare hook cannot press on it (set `[robot] hands = \"rubber\"`)"
+                "no hold has this id".into()
+            } else if jug && hooks && contact == Some(ContactKind::Hook) {
+                "the hold is a jug, and a bare hook cannot press on it (set `[robot] hands = \"rubber\"`)".into()
+            } else if ring && contact == Some(ContactKind::Pad) {
+                "the hold is a ring, and this limb's pad cannot use rings (it presses on pegs and jugs)".into()
             } else {
                 continue;
             };
@@ -310,7 +328,7 @@ impl Check<'_> {
                 at,
                 &format!("robot.start_holds.{limb}"),
                 format!("{hold:?}"),
-                message,
+                &message,
             ));
         }
         Ok(())
@@ -944,8 +962,10 @@ impl Check<'_> {
             100.0,
             " mm",
         )?;
-        if c.head_camera_link.trim().is_empty() {
-            let (value, message) = (format!("{:?}", c.head_camera_link), "must name a link");
+        if let Some(link) = &c.head_camera_link
+            && link.trim().is_empty()
+        {
+            let (value, message) = (format!("{link:?}"), "must name a link");
             return Err(self.bad("control", "head_camera_link", value, message.into()));
         }
         Ok(())

@@ -247,7 +247,8 @@ fn blank_scene(name: String, urdf: &Path, width_mm: f64, height_mm: f64, pitch_m
             joints_deg: Default::default(),
             start_holds: Default::default(),
             base_position_m: None,
-            base_rpy_deg: [0.0, 0.0, 90.0],
+            base_rpy_deg: None,
+            description: None,
             hands: Default::default(),
         },
         wall: Wall {
@@ -281,6 +282,7 @@ fn blank_scene(name: String, urdf: &Path, width_mm: f64, height_mm: f64, pitch_m
         sensors: None,
         control: Default::default(),
         path: PathBuf::new(),
+        description: climb_robot::khr3hv::description(),
     }
 }
 

@@ -8,9 +8,10 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use climb_model::Model;
-use climb_robot::{HangRequest, Limb, RobotState, StartRequest, khr3hv};
+use climb_robot::{ContactKind, Description, HangRequest, Limb, RobotState, StartRequest};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 pub use crate::face::{FaceFrame, MAX_PANELS, Panel, Profile};
@@ -361,6 +362,8 @@ pub struct ContactRules {
     pub jug_force_n: f64,
     /// The hands are wrapped in rubber (`[robot] hands = "rubber"`): they press on jugs too.
     pub rubber_hands: bool,
+    /// How each limb holds (the description's `contact`), in [`Limb`] order.
+    pub limb_contacts: [ContactKind; 4],
 }
 
 /// The rule a grip of one limb on one hold obeys: the simulator lets go of a grip that breaks
@@ -400,20 +403,21 @@ impl ContactRules {
     /// jug). Hooks hang in rings and on pegs; feet stand in rings, on pegs and on jugs; rubber
     /// hands press on jugs as well.
     pub fn grip_rule(&self, limb: Limb, hold: &Hold) -> Option<GripRule> {
-        let hand = limb.is_hand();
-        match hold.kind {
-            HoldKind::Ring if hand => Some(GripRule::Hook),
-            HoldKind::Ring => Some(GripRule::Seated),
-            HoldKind::Peg => Some(GripRule::Friction {
+        let contact = self.limb_contacts[limb.index()];
+        match (hold.kind, contact) {
+            (HoldKind::Ring, ContactKind::Hook) => Some(GripRule::Hook),
+            (HoldKind::Ring, ContactKind::Foot) => Some(GripRule::Seated),
+            (HoldKind::Ring, ContactKind::Pad) => None,
+            (HoldKind::Peg, _) => Some(GripRule::Friction {
                 axis: hold.axis,
-                mu: if hand {
-                    self.peg_friction
-                } else {
+                mu: if contact == ContactKind::Foot {
                     self.foot_friction
+                } else {
+                    self.peg_friction
                 },
             }),
-            HoldKind::Jug if hand && !self.rubber_hands => None,
-            HoldKind::Jug => Some(GripRule::Friction {
+            (HoldKind::Jug, ContactKind::Hook) if !self.rubber_hands => None,
+            (HoldKind::Jug, _) => Some(GripRule::Friction {
                 axis: hold.axis,
                 mu: self.jug_friction,
             }),
@@ -547,6 +551,8 @@ pub struct World {
     pub control: crate::Control,
     /// The trajectory to replay, when the scene names one.
     pub trajectory_path: Option<PathBuf>,
+    /// How the robot climbs (the scene's climbing description).
+    pub description: Arc<Description>,
 }
 
 impl World {
@@ -581,7 +587,8 @@ impl World {
             name: scene.name.clone(),
             scene_path: scene.path.clone(),
             urdf_path: scene.urdf_path(),
-            start: StartSpec::from_robot(&scene.robot),
+            start: StartSpec::from_robot(&scene.robot, &scene.description),
+            description: scene.description.clone(),
             wall,
             holds,
             contact: ContactRules::from_scene(scene),
@@ -649,13 +656,13 @@ impl World {
     }
 
     /// The robot's start as the scene asks for it, for [`climb_robot::solve_start`]: a hang on
-    /// `robot.start_holds` (pulled toward the KHR-3HV hang posture with `robot.joints_deg` on
+    /// `robot.start_holds` (pulled toward the description's hang posture with `robot.joints_deg` on
     /// top, the root seeded at `robot.base_position_m` when given), or, without start holds, the
     /// scene's base pose (default: in front of the board's middle, 0.15 m off the face, 0.3 m
     /// up) and joint angles. Checks the joint names against `model` and the hold ids against
     /// the wall; solves nothing. A solver error belongs to the scene: [`SceneError::robot`].
     pub fn start_request(&self, model: &Model) -> Result<StartRequest, SceneError> {
-        let mut q = khr3hv::hang_posture(model);
+        let mut q = self.description.hang_q(model);
         for (name, v) in &self.start.joints_rad {
             let d = model.dof_index(name).map_err(|_| SceneError::Invalid {
                 path: self.scene_path.clone(),
@@ -696,14 +703,17 @@ impl World {
             })?;
             holds.push((limb, h.world_m));
         }
+        let base_seed = self
+            .start
+            .base_position_m
+            .or_else(|| self.hang_seed(&holds));
         Ok(StartRequest::Hang {
             request: HangRequest {
                 base_rotation: self.base_rotation(),
-                base_seed: self
-                    .start
-                    .base_position_m
-                    .or_else(|| self.hang_seed(&holds)),
-                ..HangRequest::new(holds, q)
+                base_seed,
+                holds,
+                posture: q,
+                tolerance_m: climb_robot::STANCE_TOLERANCE_M,
             },
             grips,
         })
@@ -736,24 +746,32 @@ impl World {
         }
     }
 
-    /// The hang solver's root seed on an inclined face: the holds' mean moved out to 75 mm in
-    /// front of the face and 0.14 m up along it (the stance solver's vertical default, in the
-    /// face's frame); `None` on a vertical face (the solver's own default).
+    /// The hang solver's root seed on an inclined face: the holds' mean moved out in front of
+    /// the face and up along it by the description's `stance_seed` (the stance solver's
+    /// vertical default, in the face's frame); `None` on a vertical face (the solver's own
+    /// default).
     fn hang_seed(&self, holds: &[(Limb, Point3<f64>)]) -> Option<Vector3<f64>> {
         if self.wall.is_vertical() || holds.is_empty() {
             return None;
         }
         let mean = |ps: Vec<Vector3<f64>>| ps.iter().sum::<Vector3<f64>>() / ps.len() as f64;
         let x = mean(holds.iter().map(|(_, p)| p.coords).collect()).x;
-        let feet: Vec<_> = holds.iter().filter(|(l, _)| !l.is_hand()).collect();
+        let feet: Vec<_> = holds.iter().filter(|(l, _)| !l.is_upper()).collect();
+        let seed = &self.description.stance_seed;
         let (mut c, up) = if feet.is_empty() {
-            (mean(holds.iter().map(|(_, p)| p.coords).collect()), -0.33)
+            (
+                mean(holds.iter().map(|(_, p)| p.coords).collect()),
+                -seed.below_upper_m,
+            )
         } else {
-            (mean(feet.iter().map(|(_, p)| p.coords).collect()), 0.14)
+            (
+                mean(feet.iter().map(|(_, p)| p.coords).collect()),
+                seed.above_lower_m,
+            )
         };
         c.x = x;
         let face = self.wall.profile.face_near(&Point3::from(c));
-        Some(face.at_distance(c + face.up * up, 0.075))
+        Some(face.at_distance(c + face.up * up, seed.wall_distance_m))
     }
 
     /// The top-row hold ids ([`Holds::top_row`]).
@@ -791,22 +809,23 @@ fn mm(v: f64) -> f64 {
 
 impl StartSpec {
     /// The start of `[robot]`: limbs on holds, base pose in SI, joint angles in radians.
-    fn from_robot(robot: &Robot) -> StartSpec {
+    fn from_robot(robot: &Robot, description: &Description) -> StartSpec {
         let mut holds: [Option<String>; 4] = Default::default();
         for (limb, hold) in &robot.start_holds {
-            if let Some(l) = Limb::from_name(limb) {
+            if let Some(l) = description.limb_named(limb) {
                 holds[l.index()] = Some(hold.clone());
             }
         }
-        let [r, p, y] = robot.base_rpy_deg;
+        let base_rotation = match robot.base_rpy_deg {
+            Some([r, p, y]) => {
+                UnitQuaternion::from_euler_angles(r.to_radians(), p.to_radians(), y.to_radians())
+            }
+            None => description.facing_wall,
+        };
         StartSpec {
             holds,
             base_position_m: robot.base_position_m.map(Vector3::from),
-            base_rotation: UnitQuaternion::from_euler_angles(
-                r.to_radians(),
-                p.to_radians(),
-                y.to_radians(),
-            ),
+            base_rotation,
             joints_rad: robot
                 .joints_deg
                 .iter()
@@ -848,6 +867,7 @@ impl ContactRules {
             peg_force_n: w.peg.max_force_n,
             jug_force_n: w.jug.max_force_n,
             rubber_hands: scene.robot.hands == crate::Hands::Rubber,
+            limb_contacts: Limb::ALL.map(|l| scene.description.limb(l).contact),
             engagement: sim.grip_engagement,
             capture_radius_m: mm(sim.capture_radius_mm),
             break_force_n: sim.grip_break_force_n,

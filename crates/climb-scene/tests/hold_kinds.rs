@@ -49,7 +49,7 @@ fn each_limb_grips_each_kind_by_one_rule() {
         let c = &w.contact;
         for l in Limb::ALL {
             // Pegs: friction along the peg, a hook's own coefficient or a foot's.
-            let mu = if l.is_hand() {
+            let mu = if l.is_upper() {
                 c.peg_friction
             } else {
                 c.foot_friction
@@ -59,7 +59,7 @@ fn each_limb_grips_each_kind_by_one_rule() {
                 Some(GripRule::Friction { axis: peg.axis, mu })
             );
             // Jugs: feet always, hands only in rubber.
-            let want = (!l.is_hand() || rubber).then_some(GripRule::Friction {
+            let want = (!l.is_upper() || rubber).then_some(GripRule::Friction {
                 axis: jug.axis,
                 mu: c.jug_friction,
             });

@@ -331,7 +331,7 @@ fn mujoco_input(model: &Model, scene: &Scene) -> serde_json::Value {
             "world_m": [centre.x, centre.y, centre.z],
         }));
         points.push(centre);
-        weights.push(if limb.is_hand() { 1.0 } else { FOOT_SHARE });
+        weights.push(if limb.is_upper() { 1.0 } else { FOOT_SHARE });
         comp_grips.push(robot.frame(limb));
     }
     let weight_force = model.total_mass() * nalgebra::Vector3::from(scene.simulation.gravity_m_s2);

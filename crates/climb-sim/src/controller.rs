@@ -122,7 +122,7 @@ impl ServoController {
         let shares: Vec<f64> = active
             .iter()
             .map(|&k| {
-                let limb_weight = if climb_robot::Limb::ALL[k].is_hand() {
+                let limb_weight = if climb_robot::Limb::ALL[k].is_upper() {
                     1.0
                 } else {
                     FOOT_WEIGHT_SHARE

@@ -55,14 +55,16 @@ impl HeadCamera {
             return Ok(None);
         }
         let model = robot.model();
-        let link = model
-            .link_id(&control.head_camera_link)
-            .map_err(|_| SimError::BadInput {
-                path: scene.to_path_buf(),
-                key: "control.head_camera_link".into(),
-                value: format!("{:?}", control.head_camera_link),
-                message: format!("the robot `{}` has no link of this name", model.name),
-            })?;
+        let name = control
+            .head_camera_link
+            .clone()
+            .unwrap_or_else(|| robot.description().camera_link.clone());
+        let link = model.link_id(&name).map_err(|_| SimError::BadInput {
+            path: scene.to_path_buf(),
+            key: "control.head_camera_link".into(),
+            value: format!("{name:?}"),
+            message: format!("the robot `{}` has no link of this name", model.name),
+        })?;
         Ok(Some(HeadCamera {
             link,
             sigma_at_1m_m: control.camera_sigma_mm_at_1m / 1000.0,

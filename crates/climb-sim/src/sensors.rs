@@ -14,7 +14,7 @@
 //!   history and reads the robot at rest.
 
 use climb_model::LinkId;
-use climb_robot::{ClimbingRobot, Limb};
+use climb_robot::ClimbingRobot;
 use climb_scene::Sensors;
 use climb_scene::rng::SplitMix64;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
@@ -52,7 +52,7 @@ impl SensorModel {
         let name = spec
             .imu_link
             .clone()
-            .unwrap_or_else(|| Limb::RHand.chain_root().to_string());
+            .unwrap_or_else(|| robot.description().imu_link.clone());
         let imu_link = model.link_id(&name).map_err(|_| SimError::BadInput {
             path: scene.to_path_buf(),
             key: "sensors.imu_link".into(),

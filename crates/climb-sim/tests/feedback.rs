@@ -46,7 +46,7 @@ fn a_correction_moves_the_planned_end_onto_the_seen_hold() {
             assert!(off < offset.norm(), "{limb}: the correction made it worse");
             // The hang's arms are nearly straight up: along them (+x of the chest, the last
             // two offsets) a hand cannot go much farther, and the damped steps stop short.
-            let along_arm = limb.is_hand() && offset.x != 0.0;
+            let along_arm = limb.is_upper() && offset.x != 0.0;
             assert!(
                 along_arm || off < REACH_TOL_M,
                 "{limb}: ends {:.2e} m off",
@@ -70,7 +70,7 @@ fn a_correction_moves_the_planned_end_onto_the_seen_hold() {
 fn a_camera_on_a_missing_link_names_the_key() {
     let (model, mut scene) = common::scene("scenes/hang.toml");
     scene.control.feedback = vec![climb_scene::Feedback::HeadCamera];
-    scene.control.head_camera_link = "eye".into();
+    scene.control.head_camera_link = Some("eye".into());
     let (world, robot) = common::world(&model, &scene);
     let e = SimModel::new(&world, &robot, Default::default())
         .unwrap_err()
@@ -80,7 +80,7 @@ fn a_camera_on_a_missing_link_names_the_key() {
         "{e}"
     );
     // Feedback needs the encoders: the sensors come on with their defaults.
-    scene.control.head_camera_link = "head".into();
+    scene.control.head_camera_link = None;
     let (world, robot) = common::world(&model, &scene);
     let m = SimModel::new(&world, &robot, Default::default()).unwrap();
     assert!(m.sensors.is_some() && m.head_camera.is_some());

@@ -2,7 +2,7 @@
 
 use climb_model::nalgebra::{DMatrix, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use climb_model::{JointKind, LinkId, Model, ik};
-use climb_robot::{ClimbingRobot, Limb};
+use climb_robot::{ClimbingRobot, ContactKind, Limb};
 use climb_scene::FaceFrame;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -16,11 +16,6 @@ use climb_scene::{GripRule, HoldKind};
 /// A held limb's frame grips the hold within this distance of it, m: the IK puts it within
 /// [`IK_TOL_M`]; the next hold is a hole pitch (35 mm) away.
 pub const GRIP_MATCH_M: f64 = 1e-3;
-
-/// The posture the stance search is pulled toward: the robot's hang posture
-/// ([`climb_robot::khr3hv::HANG_POSTURE`], the one the simulator's start and the motion
-/// generation use). The servos hold it with little torque.
-pub use climb_robot::khr3hv::HANG_POSTURE as PREFERRED_POSTURE;
 
 /// Limb frames reach their targets within this distance, m: the simulator's own stance
 /// tolerance (`climb_sim::stance::STANCE_TOLERANCE_M`), so the start pose is used as is.
@@ -178,22 +173,14 @@ impl<'a> Checker<'a> {
             .filter_map(|&l| model.parent_link(l))
             .collect();
         let locked = robot.locked_dofs();
-        let mut posture = model.zero_q();
-        for (name, v) in PREFERRED_POSTURE {
-            if let Ok(d) = model.dof_index(name) {
-                posture[d] = v;
-            }
-        }
-        let root =
-            Isometry3::from_parts(Translation3::identity(), climb_robot::stance::facing_wall());
+        let posture = robot.hang_q();
+        let root = Isometry3::from_parts(Translation3::identity(), robot.facing_wall());
         let poses = model.link_poses(&root, &posture)?;
         let frame_offsets = frames.map(|f| poses[f.0].translation.vector);
         let zero = model.link_poses(&root, &model.zero_q())?;
         let mut joint_offsets = [Vector3::zeros(); 4];
         for l in Limb::ALL {
-            joint_offsets[l] = zero[model.link_id(l.reach_origin_link())?.0]
-                .translation
-                .vector;
+            joint_offsets[l] = zero[robot.reach_origin(l).0].translation.vector;
         }
         let reach_m =
             Limb::ALL.map(|l| (zero[frames[l].0].translation.vector - joint_offsets[l]).norm());
@@ -258,7 +245,7 @@ impl<'a> Checker<'a> {
         let weights: Vec<f64> = held
             .iter()
             .map(|&(l, s)| {
-                let w = if l.is_hand() {
+                let w = if l.is_upper() {
                     r.hand_weight
                 } else {
                     r.foot_weight
@@ -305,8 +292,16 @@ impl<'a> Checker<'a> {
                     test: FailedTest::Reach,
                     detail: format!("{l} cannot grip {} {}", h.kind, h.id),
                 })?,
-                None if l.is_hand() => GripRule::Hook,
-                None => GripRule::Seated,
+                None => match self.robot.contact(l) {
+                    ContactKind::Hook => GripRule::Hook,
+                    ContactKind::Foot => GripRule::Seated,
+                    ContactKind::Pad => {
+                        return Err(Check {
+                            test: FailedTest::Reach,
+                            detail: format!("{l} cannot grip a ring"),
+                        });
+                    }
+                },
             };
             let limit = match hold {
                 Some(h) if h.kind != HoldKind::Ring => h.force_limit_n * GRIP_FORCE_FRACTION,
@@ -516,7 +511,7 @@ impl<'a> Checker<'a> {
         let mut clearance_failed: Vec<Pose> = Vec::new();
         let tilts = self.stance_tilts(&pts, &c);
         let leans = tilts.iter().flat_map(|lean| {
-            let facing = lean * climb_robot::stance::facing_wall();
+            let facing = lean * self.robot.facing_wall();
             STANCE_TILTS_RAD
                 .iter()
                 .enumerate()
@@ -735,7 +730,7 @@ impl Checker<'_> {
         let mean = |hand: bool| {
             let ps: Vec<Vector3<f64>> = pts
                 .iter()
-                .filter(|(l, _)| l.is_hand() == hand)
+                .filter(|(l, _)| l.is_upper() == hand)
                 .map(|(_, p)| p.coords)
                 .collect();
             ps.iter().sum::<Vector3<f64>>() / ps.len().max(1) as f64

@@ -1,0 +1,462 @@
+//! A robot's climbing description: the data beside its URDF that says how it climbs (its
+//! limbs, each limb's chain root, engagement frame, reach origin and contact kind, the joints
+//! kept still, the preferred postures, where it faces the wall and where its sensors sit).
+//! Read from a TOML file (`<urdf stem>.climb.toml` beside the URDF by convention, e.g.
+//! `urdf/khr3hv.climb.toml`) and checked against the model; every error names the file, the
+//! line and the value.
+//!
+//! The workspace climbs with four limbs in fixed slots ([`Limb`]): upper left, upper right,
+//! lower left, lower right. A description's limbs fill them in that order and name them.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use climb_model::{LinkId, Model};
+use nalgebra::UnitQuaternion;
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::{ContactKind, Limb};
+
+/// Limbs a description must have at least (a climber hangs on three while the fourth moves).
+pub const MIN_LIMBS: usize = 3;
+/// Limbs this workspace climbs with: every per-limb array is `[T; 4]`.
+pub const LIMB_SLOTS: usize = 4;
+
+/// A description that cannot be used, with where it says so.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{}: {key}{}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default(), if value.is_empty() { String::new() } else { format!(" = {value}") })]
+pub struct DescriptionError {
+    /// The description file (`<built-in>` for one given as text).
+    pub path: PathBuf,
+    /// 1-based line of the offending value, when known.
+    pub line: Option<usize>,
+    /// The key, as written (`limbs[2].frame`).
+    pub key: String,
+    /// The offending value, as written (empty when the key is missing).
+    pub value: String,
+    pub message: String,
+}
+
+/// One limb of a description (SI, names as in the URDF).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimbSpec {
+    /// The limb's name in the robot's own terms (`l_hand`, `lf`, …).
+    pub name: String,
+    /// The link the limb's kinematic chain hangs from.
+    pub root: String,
+    /// The fixed link whose origin engages a hold.
+    pub frame: String,
+    /// The link whose origin centres the limb's reach disc (§6.4).
+    pub reach_origin: String,
+    /// How the limb holds.
+    pub contact: ContactKind,
+}
+
+/// Where the stance solver seeds the root, m: off the wall face, above the mean lower-limb
+/// hold, below the mean upper-limb hold (when no lower limb holds).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StanceSeed {
+    pub wall_distance_m: f64,
+    pub above_lower_m: f64,
+    pub below_upper_m: f64,
+}
+
+/// A robot's climbing description, parsed; [`Description::check`] ties it to a model. Two
+/// descriptions are equal when they say the same, wherever they were read from.
+#[derive(Debug, Clone)]
+pub struct Description {
+    /// The file it came from.
+    pub path: PathBuf,
+    /// The URDF robot name it is written for, when it says.
+    pub robot: Option<String>,
+    /// The four limbs in slot order ([`Limb::ALL`]).
+    pub limbs: [LimbSpec; LIMB_SLOTS],
+    /// Limbs that end a climb asking for the goal limb on a top-row hold.
+    pub goal_limbs: Vec<Limb>,
+    /// Joints the stance solver keeps still, by name.
+    pub locked_joints: Vec<String>,
+    /// The root's orientation facing the wall (world +Y), upright.
+    pub facing_wall: UnitQuaternion<f64>,
+    pub imu_link: String,
+    pub camera_link: String,
+    pub stance_seed: StanceSeed,
+    /// The hang posture, rad by joint name.
+    pub hang_posture: Vec<(String, f64)>,
+    /// The local planner's reach posture, rad by joint name.
+    pub reach_posture: Vec<(String, f64)>,
+    /// Where each checked value sits in the file: key → (line, value as shown in errors).
+    places: BTreeMap<String, (usize, String)>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimb {
+    name: Spanned<String>,
+    root: Spanned<String>,
+    frame: Spanned<String>,
+    reach_origin: Spanned<String>,
+    contact: Spanned<ContactKind>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    robot: Option<String>,
+    goal_limbs: Spanned<Vec<Spanned<String>>>,
+    #[serde(default)]
+    locked_joints: Vec<Spanned<String>>,
+    facing_wall_rpy_deg: [f64; 3],
+    imu_link: Spanned<String>,
+    camera_link: Spanned<String>,
+    stance_seed: StanceSeed,
+    limbs: Spanned<Vec<RawLimb>>,
+    #[serde(default)]
+    hang_posture_rad: BTreeMap<Spanned<String>, f64>,
+    #[serde(default)]
+    reach_posture_deg: BTreeMap<Spanned<String>, f64>,
+}
+
+impl PartialEq for Description {
+    fn eq(&self, o: &Description) -> bool {
+        self.robot == o.robot
+            && self.limbs == o.limbs
+            && self.goal_limbs == o.goal_limbs
+            && self.locked_joints == o.locked_joints
+            && self.facing_wall == o.facing_wall
+            && self.imu_link == o.imu_link
+            && self.camera_link == o.camera_link
+            && self.stance_seed == o.stance_seed
+            && self.hang_posture == o.hang_posture
+            && self.reach_posture == o.reach_posture
+    }
+}
+
+/// 1-based line of a byte offset.
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+impl Description {
+    /// Read and parse a description file (not yet checked against a model).
+    pub fn from_file(path: &Path) -> Result<Description, DescriptionError> {
+        let text = std::fs::read_to_string(path).map_err(|e| DescriptionError {
+            path: path.to_path_buf(),
+            line: None,
+            key: "file".into(),
+            value: String::new(),
+            message: format!("cannot read the climbing description: {e}"),
+        })?;
+        Description::parse(path, &text)
+    }
+
+    /// The description beside a URDF by convention: `<dir>/<stem>.climb.toml`.
+    pub fn path_for_urdf(urdf: &Path) -> PathBuf {
+        let stem = urdf.file_stem().map(|s| s.to_string_lossy().into_owned());
+        urdf.with_file_name(format!("{}.climb.toml", stem.unwrap_or_default()))
+    }
+
+    /// Parse description text; `path` names it in errors.
+    pub fn parse(path: &Path, text: &str) -> Result<Description, DescriptionError> {
+        let err = |line, key: &str, value: String, message: String| DescriptionError {
+            path: path.to_path_buf(),
+            line,
+            key: key.to_string(),
+            value,
+            message,
+        };
+        let raw: Raw = toml::from_str(text).map_err(|e| {
+            err(
+                e.span().map(|s| line_of(text, s.start)),
+                "toml",
+                String::new(),
+                e.message().to_string(),
+            )
+        })?;
+        let mut places = BTreeMap::new();
+        let mut place = |key: String, s: &Spanned<String>| {
+            places.insert(
+                key,
+                (line_of(text, s.span().start), format!("{:?}", s.get_ref())),
+            );
+        };
+        let n = raw.limbs.get_ref().len();
+        if n != LIMB_SLOTS {
+            let why = if n < MIN_LIMBS {
+                format!(
+                    "a climber needs at least {MIN_LIMBS} limbs (it hangs on three while one moves)"
+                )
+            } else {
+                format!(
+                    "this workbench climbs with {LIMB_SLOTS} limbs (upper left, upper right, lower left, lower right); more or fewer is not supported yet"
+                )
+            };
+            return Err(err(
+                Some(line_of(text, raw.limbs.span().start)),
+                "limbs",
+                format!("{n} limbs"),
+                why,
+            ));
+        }
+        let mut limbs = Vec::new();
+        for (i, l) in raw.limbs.into_inner().into_iter().enumerate() {
+            let k = |f: &str| format!("limbs[{i}].{f}");
+            if let Some(j) = limbs
+                .iter()
+                .position(|o: &LimbSpec| o.name == *l.name.get_ref())
+            {
+                return Err(err(
+                    Some(line_of(text, l.name.span().start)),
+                    &k("name"),
+                    format!("{:?}", l.name.get_ref()),
+                    format!("limbs[{j}] has the same name"),
+                ));
+            }
+            place(k("name"), &l.name);
+            place(k("root"), &l.root);
+            place(k("frame"), &l.frame);
+            place(k("reach_origin"), &l.reach_origin);
+            limbs.push(LimbSpec {
+                name: l.name.into_inner(),
+                root: l.root.into_inner(),
+                frame: l.frame.into_inner(),
+                reach_origin: l.reach_origin.into_inner(),
+                contact: l.contact.into_inner(),
+            });
+        }
+        let limbs: [LimbSpec; LIMB_SLOTS] = limbs.try_into().expect("four limbs checked above");
+        let mut goal_limbs = Vec::new();
+        for g in raw.goal_limbs.get_ref() {
+            let Some(i) = limbs.iter().position(|l| l.name == *g.get_ref()) else {
+                return Err(err(
+                    Some(line_of(text, g.span().start)),
+                    "goal_limbs",
+                    format!("{:?}", g.get_ref()),
+                    format!(
+                        "no limb has this name (limbs: {})",
+                        limbs
+                            .iter()
+                            .map(|l| l.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            };
+            goal_limbs.push(Limb::ALL[i]);
+        }
+        if goal_limbs.is_empty() {
+            return Err(err(
+                Some(line_of(text, raw.goal_limbs.span().start)),
+                "goal_limbs",
+                "[]".into(),
+                "name at least one limb".into(),
+            ));
+        }
+        for (i, j) in raw.locked_joints.iter().enumerate() {
+            place(format!("locked_joints[{i}]"), j);
+        }
+        place("imu_link".into(), &raw.imu_link);
+        place("camera_link".into(), &raw.camera_link);
+        let posture = |table: BTreeMap<Spanned<String>, f64>,
+                       section: &str,
+                       degrees: bool,
+                       places: &mut BTreeMap<String, (usize, String)>| {
+            table
+                .into_iter()
+                .map(|(name, v)| {
+                    places.insert(
+                        format!("{section}.{}", name.get_ref()),
+                        (line_of(text, name.span().start), format!("{v}")),
+                    );
+                    let v = if degrees { v.to_radians() } else { v };
+                    (name.into_inner(), v)
+                })
+                .collect::<Vec<_>>()
+        };
+        let hang_posture = posture(raw.hang_posture_rad, "hang_posture_rad", false, &mut places);
+        let reach_posture = posture(
+            raw.reach_posture_deg,
+            "reach_posture_deg",
+            true,
+            &mut places,
+        );
+        let [r, p, y] = raw.facing_wall_rpy_deg;
+        Ok(Description {
+            path: path.to_path_buf(),
+            robot: raw.robot,
+            limbs,
+            goal_limbs,
+            locked_joints: raw
+                .locked_joints
+                .into_iter()
+                .map(|j| j.into_inner())
+                .collect(),
+            facing_wall: UnitQuaternion::from_euler_angles(
+                r.to_radians(),
+                p.to_radians(),
+                y.to_radians(),
+            ),
+            imu_link: raw.imu_link.into_inner(),
+            camera_link: raw.camera_link.into_inner(),
+            stance_seed: raw.stance_seed,
+            hang_posture,
+            reach_posture,
+            places,
+        })
+    }
+
+    /// An error about `key` at its place in the file.
+    fn error(&self, key: &str, message: String) -> DescriptionError {
+        let (line, value) = self
+            .places
+            .get(key)
+            .map(|(l, v)| (Some(*l), v.clone()))
+            .unwrap_or((None, String::new()));
+        DescriptionError {
+            path: self.path.clone(),
+            line,
+            key: key.to_string(),
+            value,
+            message,
+        }
+    }
+
+    /// Check the description against a model: every link and joint it names exists, each
+    /// limb's root is an ancestor of its frame, no two limbs share a joint, locked joints
+    /// move, and the robot name matches when given.
+    pub fn check(&self, model: &Model) -> Result<(), DescriptionError> {
+        if let Some(name) = &self.robot
+            && *name != model.name
+        {
+            return Err(DescriptionError {
+                path: self.path.clone(),
+                line: Some(1),
+                key: "robot".into(),
+                value: format!("{name:?}"),
+                message: format!("the URDF's robot is `{}`", model.name),
+            });
+        }
+        let link = |key: String, name: &str| -> Result<LinkId, DescriptionError> {
+            model.link_id(name).map_err(|_| {
+                self.error(
+                    &key,
+                    format!("the robot `{}` has no link of this name", model.name),
+                )
+            })
+        };
+        let mut chains: Vec<Vec<usize>> = Vec::new();
+        for (i, l) in self.limbs.iter().enumerate() {
+            let k = |f: &str| format!("limbs[{i}].{f}");
+            let root = link(k("root"), &l.root)?;
+            let frame = link(k("frame"), &l.frame)?;
+            link(k("reach_origin"), &l.reach_origin)?;
+            if !model.is_ancestor(root, frame) {
+                return Err(self.error(
+                    &k("root"),
+                    format!("is not an ancestor of the limb's frame `{}`", l.frame),
+                ));
+            }
+            let above: Vec<_> = model.chain_to(root);
+            let dofs: Vec<usize> = model
+                .chain_to(frame)
+                .into_iter()
+                .filter(|j| !above.contains(j))
+                .filter_map(|j| model.joint(j).dof)
+                .collect();
+            if dofs.is_empty() {
+                return Err(self.error(
+                    &k("frame"),
+                    format!("no movable joint lies between `{}` and this frame", l.root),
+                ));
+            }
+            if let Some((o, d)) = chains
+                .iter()
+                .enumerate()
+                .find_map(|(o, c)| c.iter().find(|d| dofs.contains(d)).map(|d| (o, *d)))
+            {
+                return Err(self.error(
+                    &k("frame"),
+                    format!(
+                        "shares the joint `{}` with limbs[{o}] (`{}`): limbs need their own joints",
+                        model.dof_names()[d],
+                        self.limbs[o].name
+                    ),
+                ));
+            }
+            chains.push(dofs);
+        }
+        link("imu_link".into(), &self.imu_link)?;
+        link("camera_link".into(), &self.camera_link)?;
+        for (i, j) in self.locked_joints.iter().enumerate() {
+            if model.dof_index(j).is_err() {
+                return Err(self.error(
+                    &format!("locked_joints[{i}]"),
+                    format!(
+                        "the robot `{}` has no movable joint of this name",
+                        model.name
+                    ),
+                ));
+            }
+        }
+        for (section, table) in [
+            ("hang_posture_rad", &self.hang_posture),
+            ("reach_posture_deg", &self.reach_posture),
+        ] {
+            for (j, _) in table {
+                if model.dof_index(j).is_err() {
+                    return Err(self.error(
+                        &format!("{section}.{j}"),
+                        format!(
+                            "the robot `{}` has no movable joint of this name",
+                            model.name
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The spec of a limb slot.
+    pub fn limb(&self, limb: Limb) -> &LimbSpec {
+        &self.limbs[limb.index()]
+    }
+
+    /// The slot of a limb by the robot's name for it, or by its slot name (`l_hand`, …).
+    pub fn limb_named(&self, name: &str) -> Option<Limb> {
+        self.limbs
+            .iter()
+            .position(|l| l.name == name)
+            .map(|i| Limb::ALL[i])
+            .or_else(|| Limb::from_name(name))
+    }
+
+    /// A posture table as a joint vector of `model` (joints not listed at 0).
+    fn posture_q(model: &Model, table: &[(String, f64)]) -> Vec<f64> {
+        let mut q = model.zero_q();
+        for (name, v) in table {
+            if let Ok(d) = model.dof_index(name) {
+                q[d] = *v;
+            }
+        }
+        q
+    }
+
+    /// The hang posture as a joint vector of `model`.
+    pub fn hang_q(&self, model: &Model) -> Vec<f64> {
+        Description::posture_q(model, &self.hang_posture)
+    }
+
+    /// The reach posture as a joint vector of `model`.
+    pub fn reach_q(&self, model: &Model) -> Vec<f64> {
+        Description::posture_q(model, &self.reach_posture)
+    }
+}
+
+impl fmt::Display for LimbSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name)
+    }
+}
