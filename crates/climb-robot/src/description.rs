@@ -349,8 +349,8 @@ impl Description {
         let mut chains: Vec<Vec<usize>> = Vec::new();
         for (i, l) in self.limbs.iter().enumerate() {
             let k = |f: &str| format!("limbs[{i}].{f}");
-            let root = link(k("root"), &l.root)?;
             let frame = link(k("frame"), &l.frame)?;
+            let root = link(k("root"), &l.root)?;
             link(k("reach_origin"), &l.reach_origin)?;
             if !model.is_ancestor(root, frame) {
                 return Err(self.error(

@@ -554,17 +554,19 @@ pub(crate) fn box_meshes(links: &[LinkSpec]) -> Vec<(String, TriMesh)> {
 /// origins, postures), built into the library: the default of a URDF without its own.
 pub const DESCRIPTION_TOML: &str = include_str!("../../../urdf/khr3hv.climb.toml");
 
-/// [`DESCRIPTION_TOML`], parsed once.
+/// [`DESCRIPTION_TOML`], parsed once, without its robot name: it is the fallback of any URDF
+/// that has no description of its own (a renamed or modified KHR-3HV among them), so its
+/// limbs' links are checked but not the URDF's robot name.
 pub fn description() -> std::sync::Arc<crate::Description> {
     static PARSED: std::sync::OnceLock<std::sync::Arc<crate::Description>> =
         std::sync::OnceLock::new();
     PARSED
         .get_or_init(|| {
             let path = std::path::Path::new("urdf/khr3hv.climb.toml");
-            std::sync::Arc::new(
-                crate::Description::parse(path, DESCRIPTION_TOML)
-                    .expect("the built-in KHR-3HV description parses (tested)"),
-            )
+            let mut d = crate::Description::parse(path, DESCRIPTION_TOML)
+                .expect("the built-in KHR-3HV description parses (tested)");
+            d.robot = None;
+            std::sync::Arc::new(d)
         })
         .clone()
 }

@@ -73,6 +73,9 @@ fn the_khr3hv_description_fits_its_urdf_and_keeps_its_postures() {
     let disk = Description::from_file(&repo().join("urdf/khr3hv.climb.toml")).unwrap();
     assert_eq!(disk.limbs, d.limbs);
     assert_eq!(disk.hang_posture, d.hang_posture);
+    // As the fallback of any URDF it checks links, not the robot's name.
+    assert_eq!(disk.robot.as_deref(), Some("khr3hv"));
+    assert_eq!(d.robot, None);
 }
 
 #[test]
