@@ -64,6 +64,135 @@ pub struct StanceSeed {
     pub below_upper_m: f64,
 }
 
+/// The contact planner's robot-scale settings (the `[planning]` table), m. Each defaults to
+/// the KHR-3HV's value, set on its walls (docs/robot.md says what each does).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanningScale {
+    /// The start stance's lower limbs stand level this far apart sideways, (least, most).
+    pub lower_spacing_m: [f64; 2],
+    /// Of the level lower-limb pairs, those nearest this spacing are tried first.
+    pub lower_spacing_preferred_m: f64,
+    /// The lower upper-limb hold is at least this far above the higher lower-limb hold.
+    pub upper_lower_span_m: f64,
+    /// The span of the search's second pass, run when none keeps the first.
+    pub relaxed_upper_lower_span_m: f64,
+    /// The stance solver's base seeds: distances off the holds' plane, tried nearest first.
+    pub base_distances_m: Vec<f64>,
+    /// ... and offsets up the face from where the hang posture puts the root, in order.
+    pub base_rises_m: Vec<f64>,
+    /// ... and offsets sideways from the holds' centroid, in order.
+    pub base_sides_m: Vec<f64>,
+    /// The longest single-limb move the search considers.
+    pub max_move_m: f64,
+    /// Height the goal limb gains per limb move on average: the search heuristic's unit.
+    pub climb_per_move_m: f64,
+    /// A limb being unloaded for its release keeps its position Jacobian's smallest singular
+    /// value at least this, m/rad (a nearly stretched limb sets the other grips chattering).
+    pub min_limb_sigma_m: f64,
+}
+
+impl Default for PlanningScale {
+    fn default() -> Self {
+        PlanningScale {
+            lower_spacing_m: [0.03, 0.16],
+            lower_spacing_preferred_m: 0.07,
+            upper_lower_span_m: 0.25,
+            relaxed_upper_lower_span_m: 0.21,
+            base_distances_m: vec![0.04, 0.05, 0.06, 0.075, 0.09],
+            base_rises_m: vec![0.0, -0.02, 0.02, -0.04, 0.04],
+            base_sides_m: vec![0.0, -0.025, 0.025],
+            max_move_m: 0.2,
+            climb_per_move_m: 0.035,
+            min_limb_sigma_m: 0.014,
+        }
+    }
+}
+
+impl PlanningScale {
+    /// The first value out of its range, as (key, value, why).
+    fn invalid(&self) -> Option<(&'static str, String, &'static str)> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let [lo, hi] = self.lower_spacing_m;
+        if !(pos(lo) && pos(hi) && lo <= hi) {
+            return Some((
+                "lower_spacing_m",
+                format!("{:?}", self.lower_spacing_m),
+                "two positive distances, least first",
+            ));
+        }
+        let scalars = [
+            ("lower_spacing_preferred_m", self.lower_spacing_preferred_m),
+            ("upper_lower_span_m", self.upper_lower_span_m),
+            (
+                "relaxed_upper_lower_span_m",
+                self.relaxed_upper_lower_span_m,
+            ),
+            ("max_move_m", self.max_move_m),
+            ("climb_per_move_m", self.climb_per_move_m),
+            ("min_limb_sigma_m", self.min_limb_sigma_m),
+        ];
+        for (k, v) in scalars {
+            if !pos(v) {
+                return Some((k, format!("{v}"), "must be positive"));
+            }
+        }
+        if self.relaxed_upper_lower_span_m > self.upper_lower_span_m {
+            return Some((
+                "relaxed_upper_lower_span_m",
+                format!("{}", self.relaxed_upper_lower_span_m),
+                "must not exceed upper_lower_span_m",
+            ));
+        }
+        let lists = [
+            ("base_distances_m", &self.base_distances_m, true),
+            ("base_rises_m", &self.base_rises_m, false),
+            ("base_sides_m", &self.base_sides_m, false),
+        ];
+        for (k, v, positive) in lists {
+            if v.is_empty() || v.iter().any(|&x| !x.is_finite() || (positive && x <= 0.0)) {
+                return Some((
+                    k,
+                    format!("{v:?}"),
+                    "a non-empty list of finite distances (positive for base_distances_m)",
+                ));
+            }
+        }
+        None
+    }
+}
+
+/// The robot's servos (the `[servos]` table): the figures a scene's `[servos]` takes when it
+/// does not set them itself (a scene without them simulates the robot's own actuators).
+/// Unset here, the scene's defaults (the KHR-3HV's KRS-2552HV) stand.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoDefaults {
+    /// The actuator's name and source, for the reader.
+    pub actuator: Option<String>,
+    pub stall_torque_nm: Option<f64>,
+    pub no_load_speed_rad_s: Option<f64>,
+    pub kp_nm_per_rad: Option<f64>,
+    pub kd_nm_s_per_rad: Option<f64>,
+    pub armature_kg_m2: Option<f64>,
+}
+
+impl ServoDefaults {
+    /// The figures it sets, by their `[servos]` key.
+    pub fn values(&self) -> Vec<(&'static str, f64)> {
+        [
+            ("stall_torque_nm", self.stall_torque_nm),
+            ("no_load_speed_rad_s", self.no_load_speed_rad_s),
+            ("kp_nm_per_rad", self.kp_nm_per_rad),
+            ("kd_nm_s_per_rad", self.kd_nm_s_per_rad),
+            ("armature_kg_m2", self.armature_kg_m2),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
+        .collect()
+    }
+}
+
 /// A robot's climbing description, parsed; [`Description::check`] ties it to a model. Two
 /// descriptions are equal when they say the same, wherever they were read from.
 #[derive(Debug, Clone)]
@@ -83,6 +212,10 @@ pub struct Description {
     pub imu_link: String,
     pub camera_link: String,
     pub stance_seed: StanceSeed,
+    /// The contact planner's robot-scale settings.
+    pub planning: PlanningScale,
+    /// The robot's servos, where the description says.
+    pub servos: ServoDefaults,
     /// The hang posture, rad by joint name.
     pub hang_posture: Vec<(String, f64)>,
     /// The local planner's reach posture, rad by joint name.
@@ -112,6 +245,10 @@ struct Raw {
     imu_link: Spanned<String>,
     camera_link: Spanned<String>,
     stance_seed: StanceSeed,
+    #[serde(default)]
+    planning: Option<Spanned<PlanningScale>>,
+    #[serde(default)]
+    servos: Option<Spanned<ServoDefaults>>,
     limbs: Spanned<Vec<RawLimb>>,
     #[serde(default)]
     hang_posture_rad: BTreeMap<Spanned<String>, f64>,
@@ -129,6 +266,8 @@ impl PartialEq for Description {
             && self.imu_link == o.imu_link
             && self.camera_link == o.camera_link
             && self.stance_seed == o.stance_seed
+            && self.planning == o.planning
+            && self.servos == o.servos
             && self.hang_posture == o.hang_posture
             && self.reach_posture == o.reach_posture
     }
@@ -282,6 +421,40 @@ impl Description {
             true,
             &mut places,
         );
+        let planning = match raw.planning {
+            None => PlanningScale::default(),
+            Some(sp) => {
+                let line = Some(line_of(text, sp.span().start));
+                let sp = sp.into_inner();
+                if let Some((key, value, why)) = sp.invalid() {
+                    return Err(err(
+                        line,
+                        &format!("planning.{key}"),
+                        value,
+                        why.to_string(),
+                    ));
+                }
+                sp
+            }
+        };
+        let servos = match raw.servos {
+            None => ServoDefaults::default(),
+            Some(sv) => {
+                let line = Some(line_of(text, sv.span().start));
+                let sv = sv.into_inner();
+                // Armature and damping gain may be zero; the rest must be positive.
+                let may_be_zero = |k: &str| k == "armature_kg_m2" || k == "kd_nm_s_per_rad";
+                let bad = sv
+                    .values()
+                    .into_iter()
+                    .find(|&(k, v)| !v.is_finite() || v < 0.0 || (v == 0.0 && !may_be_zero(k)));
+                if let Some((k, v)) = bad {
+                    let why = "must be a finite positive number".to_string();
+                    return Err(err(line, &format!("servos.{k}"), format!("{v}"), why));
+                }
+                sv
+            }
+        };
         let [r, p, y] = raw.facing_wall_rpy_deg;
         Ok(Description {
             path: path.to_path_buf(),
@@ -301,6 +474,8 @@ impl Description {
             imu_link: raw.imu_link.into_inner(),
             camera_link: raw.camera_link.into_inner(),
             stance_seed: raw.stance_seed,
+            planning,
+            servos,
             hang_posture,
             reach_posture,
             places,

@@ -19,7 +19,7 @@ pub mod quadruped;
 pub mod stance;
 pub mod start;
 
-pub use description::{Description, DescriptionError, LimbSpec};
+pub use description::{Description, DescriptionError, LimbSpec, PlanningScale, ServoDefaults};
 pub use stance::{HangRequest, STANCE_TOLERANCE_M, hang};
 pub use start::{StartRequest, solve_start};
 

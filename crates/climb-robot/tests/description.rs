@@ -219,4 +219,33 @@ fn other_bad_values_are_named() {
         e.contains("limbs[3].name = \"l_foot\"") && e.contains("same name"),
         "{e}"
     );
+    let e = khr_edited(
+        "lower_spacing_m = [0.03, 0.16]",
+        "lower_spacing_m = [0.16, 0.03]",
+    );
+    assert!(
+        e.contains("planning.lower_spacing_m = [0.16, 0.03]") && e.contains("least first"),
+        "{e}"
+    );
+    let e = khr_edited(
+        "relaxed_upper_lower_span_m = 0.21",
+        "relaxed_upper_lower_span_m = 0.3",
+    );
+    assert!(e.contains("must not exceed upper_lower_span_m"), "{e}");
+    let e = khr_edited("max_move_m = 0.2", "max_move_m = -0.2");
+    assert!(e.contains("planning.max_move_m = -0.2"), "{e}");
+}
+
+#[test]
+fn planning_scale_defaults_are_the_khr3hvs() {
+    // A description without `[planning]` plans at the KHR-3HV's scale, which its own file
+    // writes out in full.
+    let d = khr3hv::description();
+    assert_eq!(d.planning, climb_robot::PlanningScale::default());
+    let cut = khr3hv::DESCRIPTION_TOML;
+    let without = &cut[..cut
+        .find("\n# The contact planner's robot-scale settings")
+        .unwrap()];
+    let p = Description::parse(std::path::Path::new("t.climb.toml"), without).unwrap();
+    assert_eq!(p.planning, climb_robot::PlanningScale::default());
 }

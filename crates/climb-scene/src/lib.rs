@@ -789,8 +789,34 @@ impl Scene {
             toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, &e))?;
         scene.path = path.to_path_buf();
         scene.description = scene.read_description()?;
+        scene.take_robot_servos(text);
         scene.validate(text)?;
         Ok(scene)
+    }
+
+    /// The robot's servo figures (its description's `[servos]`) for the `[servos]` keys the
+    /// scene's text does not set.
+    fn take_robot_servos(&mut self, text: &str) {
+        let given: Vec<String> = toml::from_str::<toml::Table>(text)
+            .ok()
+            .and_then(|t| t.get("servos").and_then(|v| v.as_table()).cloned())
+            .map(|t| t.keys().cloned().collect())
+            .unwrap_or_default();
+        let d = self.description.clone();
+        for (key, v) in d.servos.values() {
+            if given.iter().any(|g| g == key) {
+                continue;
+            }
+            let s = &mut self.servos;
+            match key {
+                "stall_torque_nm" => s.stall_torque_nm = v,
+                "no_load_speed_rad_s" => s.no_load_speed_rad_s = v,
+                "kp_nm_per_rad" => s.kp_nm_per_rad = v,
+                "kd_nm_s_per_rad" => s.kd_nm_s_per_rad = v,
+                "armature_kg_m2" => s.armature_kg_m2 = v,
+                _ => unreachable!("ServoDefaults::values names these keys"),
+            }
+        }
     }
 
     /// The climbing description the scene names, or the one beside its URDF, or the KHR-3HV's.

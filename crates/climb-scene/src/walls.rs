@@ -37,7 +37,8 @@ pub const EDGE_MARGIN_HOLES: f64 = 1.0;
 /// Width of every ladder, mm: the pegboard's side (§6.2.2).
 pub const LADDER_WIDTH_MM: f64 = 910.0;
 
-/// Horizontal spacing of neighbouring holds in a ladder row, mm (the pegboard's row spacing).
+/// Horizontal spacing of neighbouring holds in a ladder row unless the caller gives one, mm
+/// (the pegboard's row spacing).
 pub const LADDER_HOLD_SPACING_MM: f64 = 70.0;
 
 /// Tallest wall a generator builds, mm: issue 10's goal of climbing walls up to 3 m.
@@ -130,7 +131,8 @@ impl Default for RandomWall {
     }
 }
 
-/// Row pattern of a [`ladder`]; `c` is the ladder's centre line.
+/// Row pattern of a [`ladder`]; `c` is the ladder's centre line and the spacing
+/// [`LADDER_HOLD_SPACING_MM`] (or [`ladder_spaced`]'s).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LadderPattern {
     /// Two holds a row, [`LADDER_HOLD_SPACING_MM`] apart: x = c ± 35 mm.
@@ -331,8 +333,16 @@ mod generator {
 /// Check the generated scene by the file's own rules (writing and reading it back).
 fn validated(scene: Scene) -> Result<Scene, WallError> {
     let text = to_toml(&scene)?;
-    Scene::from_str_at(&text, Path::new("<generated wall>"))?;
-    Ok(scene)
+    // Read at the scene's own path, so that a relative URDF finds its climbing description.
+    let at = if scene.path.as_os_str().is_empty() {
+        Path::new("<generated wall>")
+    } else {
+        scene.path.as_path()
+    };
+    let mut read = Scene::from_str_at(&text, at)?;
+    // As read back: the robot's climbing description and servos are the URDF's.
+    read.path = scene.path;
+    Ok(read)
 }
 
 /// The pegboard `base` with each hold, with probability `p_move`, moved by 1..=`max_holes`
@@ -638,10 +648,34 @@ fn finish_random(
 /// [`TOP_ROW_MM`] down to the lowest row at least [`BOTTOM_CLEARANCE_MM`] above the bottom
 /// edge, each row laid out by `pattern` about the centre line. The seed shifts the whole ladder
 /// sideways by −2..=2 holes and, for `staggered`, picks whether the top row is a pair or a triple.
+/// Neighbouring holds of a row are [`LADDER_HOLD_SPACING_MM`] apart ([`ladder_spaced`] takes
+/// another spacing).
 pub fn ladder(
     height_mm: f64,
     row_spacing_mm: f64,
     pattern: LadderPattern,
+    seed: u64,
+    urdf: &Path,
+) -> Result<Scene, WallError> {
+    ladder_spaced(
+        height_mm,
+        row_spacing_mm,
+        pattern,
+        LADDER_HOLD_SPACING_MM,
+        seed,
+        urdf,
+    )
+}
+
+/// [`ladder`] with neighbouring holds of a row `hold_spacing_mm` apart (an even number of
+/// 35 mm holes, so that a pair sits symmetric about the centre line; 70 mm suits the
+/// KHR-3HV's hands, 350 mm the quadruped's limbs). Every hold stays a grid hole inside the
+/// board's edges.
+pub fn ladder_spaced(
+    height_mm: f64,
+    row_spacing_mm: f64,
+    pattern: LadderPattern,
+    hold_spacing_mm: f64,
     seed: u64,
     urdf: &Path,
 ) -> Result<Scene, WallError> {
@@ -668,11 +702,29 @@ pub fn ladder(
             message: format!("must be a whole number of {p} mm grid holes"),
         });
     }
+    // A triple shifted two holes keeps the edge margin: 350 mm on the 35 mm grid.
+    let widest_mm = ((LADDER_WIDTH_MM / 2.0 / p).round() - 2.0 - EDGE_MARGIN_HOLES) * p;
+    in_range(
+        generator::LADDER,
+        "hold_spacing_mm",
+        hold_spacing_mm,
+        2.0 * p,
+        widest_mm,
+    )?;
+    let spacing_holes = (hold_spacing_mm / p).round();
+    if (spacing_holes * p - hold_spacing_mm).abs() > GRID_EPS_MM || spacing_holes as i64 % 2 != 0 {
+        return Err(WallError::Argument {
+            generator: generator::LADDER,
+            argument: "hold_spacing_mm",
+            value: hold_spacing_mm.to_string(),
+            message: format!("must be an even number of {p} mm grid holes"),
+        });
+    }
     let mut rng = SplitMix64::new(seed);
     let shift = rng.range_inclusive(0, 4) as i64 - 2;
     let phase = rng.below(2) as i64;
     let centre = (LADDER_WIDTH_MM / 2.0 / p).round() as i64 + shift;
-    let step = (LADDER_HOLD_SPACING_MM / p).round() as i64;
+    let step = spacing_holes as i64;
     let half = step / 2;
     let pair = [centre - half, centre + step - half];
     let triple = [centre - step, centre, centre + step];

@@ -25,66 +25,13 @@ pub const IK_TOL_M: f64 = 1e-5;
 pub const IK_ITERATIONS: usize = 200;
 pub const STANCE_IK_ITERATIONS: usize = 60;
 
-/// Base seeds of a stance's free-base IK, tried in order: pelvis distance in front of the
-/// rings' plane and height offset from where the posture puts it, m. Near the wall first: the
-/// hooks' pull then points up, and the shoulders and hips carry less torque.
-pub const STANCE_SEEDS_M: [(f64, f64); 25] = [
-    (0.04, 0.0),
-    (0.04, -0.02),
-    (0.04, 0.02),
-    (0.04, -0.04),
-    (0.04, 0.04),
-    (0.05, 0.0),
-    (0.05, -0.02),
-    (0.05, 0.02),
-    (0.05, -0.04),
-    (0.05, 0.04),
-    (0.06, 0.0),
-    (0.06, -0.02),
-    (0.06, 0.02),
-    (0.06, -0.04),
-    (0.06, 0.04),
-    (0.075, 0.0),
-    (0.075, -0.02),
-    (0.075, 0.02),
-    (0.075, -0.04),
-    (0.075, 0.04),
-    (0.09, 0.0),
-    (0.09, -0.02),
-    (0.09, 0.02),
-    (0.09, -0.04),
-    (0.09, 0.04),
-];
-
-/// The lower hand stays at least this far above the higher foot, m: below it the hands sit
-/// at or under the shoulders, where the hooks' pull loads the shoulder servos past their
-/// line (1.3 N·m with the hands 140 mm over the feet, 0.4 N·m at 350 mm) and a hand backing
-/// off its ring comes within the arm's shortest reach of its shoulder.
-pub const MIN_HAND_FOOT_SPAN_M: f64 = 0.25;
-
-/// The lower hand's least height above the higher foot in the search's second pass, m, run
-/// when no climb keeps [`MIN_HAND_FOOT_SPAN_M`]: on sparse random walls (CI seeds 3 and 10)
-/// the next foot holds lie a few mm inside that span. Only the second pass uses it, since
-/// climbs through such stances execute less reliably (with it in a single pass, one random
-/// wall and one staggered ladder that plan at the full span took plans whose grips missed
-/// their rings in the simulator, the body twisting 0.3 rad about the vertical while a foot
-/// swung); the stance, torque and clearance tests still judge each stance in full.
-pub const RELAXED_HAND_FOOT_SPAN_M: f64 = 0.21;
-
-/// Sideways offsets of a stance's base seeds from the holds' centroid, m, tried in order
-/// (a wall's holds need not sit symmetric about the body).
-pub const STANCE_SIDE_M: [f64; 3] = [0.0, -0.025, 0.025];
+// The base seeds of a stance (distances off the holds' plane, rises, sideways offsets), the
+// upper-lower span of the prefilter and the least limb singular value of a release are the
+// robot's: its description's `[planning]` (climb_robot::PlanningScale).
 
 /// A stance is given up after this many base seeds reached the holds but failed the contact
 /// tests (the rest rarely pass when these did not).
 pub const STANCE_MAX_TESTED: usize = 8;
-
-/// Smallest singular value the position Jacobian (its own joints) of a limb being unloaded
-/// for its release may have, m/rad. On a random wall (seed 3) a foot released from a nearly
-/// stretched leg (0.0097 m/rad) set the three remaining grips chattering in the simulator
-/// (a hook pulled out of its cone within 0.2 s); the released limbs of the climbs that
-/// executed stayed above 0.017 m/rad.
-pub const MIN_LIMB_SIGMA_M: f64 = 0.014;
 
 /// Base orientations of a stance's seeds, (roll, pitch, yaw) in the robot frame (x toward the
 /// wall, y left, z up), rad, tried in order; tilted ones give up sooner ([`TILT_MAX_TESTED`]).
@@ -202,6 +149,11 @@ impl<'a> Checker<'a> {
                 .all(|h| h.kind == HoldKind::Ring && h.grips == Hold::ring("", h.p).grips),
             unloaded: RefCell::new(HashMap::new()),
         })
+    }
+
+    /// The robot's planning scale (its description's `[planning]`).
+    pub fn scale(&self) -> &'a climb_robot::PlanningScale {
+        &self.robot.description().planning
     }
 
     pub(super) fn hold(&self, h: usize) -> Point3<f64> {
@@ -409,12 +361,14 @@ impl<'a> Checker<'a> {
             } else {
                 f64::INFINITY
             };
-            if sigma < MIN_LIMB_SIGMA_M {
+            if sigma < self.scale().min_limb_sigma_m {
                 return Err(Check {
                     test: FailedTest::Reach,
                     detail: format!(
                         "{} near a singular posture (smallest singular value {:.4} m/rad, needs {:.4})",
-                        l, sigma, MIN_LIMB_SIGMA_M
+                        l,
+                        sigma,
+                        self.scale().min_limb_sigma_m
                     ),
                 });
             }
@@ -528,9 +482,12 @@ impl<'a> Checker<'a> {
                 TILT_MAX_TESTED
             };
             let mut tested = 0;
-            let seeds = STANCE_SIDE_M
-                .iter()
-                .flat_map(|&dx| STANCE_SEEDS_M.iter().map(move |&(y, z)| (dx, y, z)));
+            let sc = self.scale();
+            let seeds = sc.base_sides_m.iter().flat_map(|&dx| {
+                sc.base_distances_m
+                    .iter()
+                    .flat_map(move |&y| sc.base_rises_m.iter().map(move |&z| (dx, y, z)))
+            });
             for (dx, off_y, dz) in seeds {
                 let seed = self.seed_point(c, dx, off_y, dz);
                 // Out of a limb's reach from this base: no IK needed.
@@ -618,7 +575,7 @@ impl<'a> Checker<'a> {
     /// feet, left and right not crossed, and one pelvis position (on a 1 cm grid) inside all
     /// four reach discs.
     pub fn prefilter(&self, s: &Stance) -> bool {
-        self.prefilter_span(s, MIN_HAND_FOOT_SPAN_M)
+        self.prefilter_span(s, self.scale().upper_lower_span_m)
     }
 
     /// [`Checker::prefilter`] with the lower hand at least `span` m above the higher foot.

@@ -9,10 +9,11 @@
 //!   geometric prefilters only (reach discs from the shoulders and hips, hands above feet, left
 //!   and right not crossed); the whole-body stance and the move to it are checked lazily, when
 //!   the search pops the neighbour, and cached by stance and by move. A wall with no climb
-//!   at [`MIN_HAND_FOOT_SPAN_M`] is searched again at [`RELAXED_HAND_FOOT_SPAN_M`].
+//!   at the robot's upper-lower span is searched again at its relaxed span (both in its
+//!   climbing description's `[planning]`, [`climb_robot::PlanningScale`]).
 //! - **Stance feasibility** ([`Checker`]): whole-body IK over the floating base — the base
-//!   placed at seeds in front of the holds (nearest the wall first, [`STANCE_SEEDS_M`],
-//!   [`STANCE_SIDE_M`]) and all four limbs solved there by `climb_model::ik::solve_stance`,
+//!   placed at seeds in front of the holds (nearest the wall first: the description's
+//!   `base_distances_m`, `base_rises_m`, `base_sides_m`) and all four limbs solved there by `climb_model::ik::solve_stance`,
 //!   pulled toward the posture the simulator holds with little torque. (The solver's own free
 //!   base drifts to 0.11 m off the rings, where the shoulders need 0.74–0.94 of their limit;
 //!   the seeds near the wall give 0.16–0.55.) Then the simulator's own contact model: the gravity compensation's weight

@@ -204,8 +204,9 @@ pub struct SearchParams {
     /// The most a limb may rise in one move, m (`None`: up to [`SearchParams::max_move_m`]);
     /// the scene's `planning.max_rise_mm`. A wall's row spacing makes the climb go row by row.
     pub max_rise_m: Option<f64>,
-    /// The goal needs the right hand on a top-row hold (the goal of the dissertation's Right
-    /// Hand Search, §6.4), not either hand: the scene's `planning.right_hand_goal`.
+    /// The goal needs one of the robot's goal limbs on a top-row hold (the KHR-3HV's right
+    /// hand: the goal of the dissertation's Right Hand Search, §6.4), not either upper limb:
+    /// the scene's `planning.right_hand_goal`.
     pub right_hand_goal: bool,
 }
 
@@ -225,11 +226,15 @@ impl Default for SearchParams {
 
 impl SearchParams {
     /// The search settings of a validated world: its hole pitch, rise limit and goal
-    /// (`planning.max_rise_mm`, `planning.right_hand_goal`), the rest the defaults. The first
-    /// plan and every re-plan of a world search with these.
+    /// (`planning.max_rise_mm`, `planning.right_hand_goal`), the robot's move length and
+    /// climb per move (its description's `[planning]`), the rest the defaults. The first plan
+    /// and every re-plan of a world search with these.
     pub fn from_world(world: &World) -> SearchParams {
+        let scale = &world.description.planning;
         SearchParams {
             hole_pitch_m: world.wall.hole_pitch_m,
+            max_move_m: scale.max_move_m,
+            climb_per_move_m: scale.climb_per_move_m,
             max_rise_m: world.planning.max_rise_m,
             right_hand_goal: world.planning.right_hand_goal,
             ..SearchParams::default()

@@ -6,7 +6,7 @@ use climb_scene::{Scene, World};
 use std::cmp::Ordering;
 use std::collections::{BTreeMap, BinaryHeap, HashMap};
 
-use super::checker::{Checker, MIN_HAND_FOOT_SPAN_M, Pose, RELAXED_HAND_FOOT_SPAN_M, Verdict};
+use super::checker::{Checker, Pose, Verdict};
 use super::moves::Move;
 use super::outcome::{Blocked, Check, ContactError, ContactFailure, ContactPlan, assemble};
 use super::rules::{ContactRules, Hold, SearchParams, Stance, hold_ids, top_row};
@@ -76,12 +76,13 @@ pub fn plan_from(
     let c = Checker::new(robot, holds, rules.clone())?;
     let mut search = Search::new(&c, holds, sp);
     let start = search.start(given_start)?;
-    // Weighted A* with lazy stance and move checks, first with the hands at least
-    // MIN_HAND_FOOT_SPAN_M above the feet, then (if that finds no climb) with the relaxed
-    // span; the checks made in the first pass are kept for the second.
-    let mut pass = search.pass(start, MIN_HAND_FOOT_SPAN_M);
+    // Weighted A* with lazy stance and move checks, first with the upper limbs at least the
+    // robot's upper-lower span above the lower ones, then (if that finds no climb) with its
+    // relaxed span; the checks made in the first pass are kept for the second.
+    let scale = c.scale();
+    let mut pass = search.pass(start, scale.upper_lower_span_m);
     if pass.goal.is_none() && pass.span_pruned {
-        pass = search.pass(start, RELAXED_HAND_FOOT_SPAN_M);
+        pass = search.pass(start, scale.relaxed_upper_lower_span_m);
     }
     let stance_checks = *c.stance_checks.borrow();
     if search.debug {
@@ -114,42 +115,46 @@ pub fn plan_from(
     )
 }
 
-/// The goal (a hand on the top row) and the height heuristic over the holds' heights.
+/// The goal (a goal limb on the top row) and the height heuristic over the holds' heights.
 struct Goal {
     /// Hold heights, m.
     z: Vec<f64>,
     top: Vec<usize>,
     top_z: f64,
-    right_hand: bool,
+    /// The limbs the goal counts: the description's goal limbs (`right_hand_goal`) or both
+    /// upper limbs.
+    limbs: Vec<Limb>,
     hole_pitch_m: f64,
     climb_per_move_m: f64,
 }
 
 impl Goal {
-    fn new(holds: &[Hold], sp: &SearchParams) -> Goal {
+    fn new(robot: &ClimbingRobot, holds: &[Hold], sp: &SearchParams) -> Goal {
         let z: Vec<f64> = holds.iter().map(|h| h.p.z).collect();
         Goal {
             top: top_row(&z, sp.hole_pitch_m),
             top_z: z.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
             z,
-            right_hand: sp.right_hand_goal,
+            limbs: if sp.right_hand_goal {
+                robot.description().goal_limbs.clone()
+            } else {
+                vec![Limb::LHand, Limb::RHand]
+            },
             hole_pitch_m: sp.hole_pitch_m,
             climb_per_move_m: sp.climb_per_move_m,
         }
     }
 
     fn reached(&self, s: &Stance) -> bool {
-        self.top.contains(&s[Limb::RHand])
-            || (!self.right_hand && self.top.contains(&s[Limb::LHand]))
+        self.limbs.iter().any(|&l| self.top.contains(&s[l]))
     }
 
-    /// Height of the hand the goal counts (the right one, or the higher), m.
+    /// Height of the highest limb the goal counts, m.
     fn hand_z(&self, s: &Stance) -> f64 {
-        if self.right_hand {
-            self.z[s[Limb::RHand]]
-        } else {
-            self.z[s[Limb::LHand]].max(self.z[s[Limb::RHand]])
-        }
+        self.limbs
+            .iter()
+            .map(|&l| self.z[s[l]])
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Limb moves still needed, estimated from the hand's height below the top row.
@@ -195,7 +200,7 @@ impl<'c, 'a> Search<'c, 'a> {
             c,
             holds,
             sp,
-            goal: Goal::new(holds, sp),
+            goal: Goal::new(c.robot, holds, sp),
             stances: HashMap::new(),
             moves: HashMap::new(),
             move_checks: 0,
@@ -314,18 +319,20 @@ impl<'c, 'a> Search<'c, 'a> {
         order
     }
 
-    /// Start foot holds (left, right) among the twelve lowest, level and a stride apart,
-    /// lowest and nearest a 70 mm stride first.
+    /// Start lower-limb holds (left, right) among the twelve lowest, level and the robot's
+    /// lower spacing apart, lowest and nearest its preferred spacing first.
     fn foot_pairs(&self, order: &[usize]) -> Vec<(usize, usize)> {
         let holds = self.holds;
+        let sc = self.c.scale();
+        let ([lo, hi], pref) = (sc.lower_spacing_m, sc.lower_spacing_preferred_m);
         let low: Vec<usize> = order.iter().copied().take(12).collect();
         let mut foot_pairs: Vec<(f64, usize, usize)> = Vec::new();
         for &lf in &low {
             for &rf in &low {
                 let (pl, pr) = (holds[lf].p, holds[rf].p);
                 let dx = pr.x - pl.x;
-                if (0.03..=0.16).contains(&dx) && (pl.z - pr.z).abs() < 0.05 {
-                    foot_pairs.push((pl.z + pr.z + 0.2 * (dx - 0.07).abs(), lf, rf));
+                if (lo..=hi).contains(&dx) && (pl.z - pr.z).abs() < 0.05 {
+                    foot_pairs.push((pl.z + pr.z + 0.2 * (dx - pref).abs(), lf, rf));
                 }
             }
         }
@@ -443,8 +450,8 @@ impl<'c, 'a> Search<'c, 'a> {
                     continue;
                 }
                 if !self.c.prefilter_span(&n, span) {
-                    p.span_pruned |= span > RELAXED_HAND_FOOT_SPAN_M
-                        && self.c.prefilter_span(&n, RELAXED_HAND_FOOT_SPAN_M);
+                    let relaxed = self.c.scale().relaxed_upper_lower_span_m;
+                    p.span_pruned |= span > relaxed && self.c.prefilter_span(&n, relaxed);
                     continue;
                 }
                 // Cost: one move, plus a little for its length and for going down.
