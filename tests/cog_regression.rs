@@ -220,3 +220,19 @@ fn slab_ladder_climb_cog_trace_matches_golden() {
     );
     assert_climbed(&summary);
 }
+
+/// The second robot, the HubRobo-type quadruped (`scenes/quadruped_wall.toml`: its own URDF,
+/// climbing description and servos), planned by the same contact planner and climbed to the
+/// top row with no fall, no missed or broken grip and every servo inside its line; its CoG
+/// trace matches its golden.
+#[test]
+fn quadruped_wall_climb_cog_trace_matches_golden() {
+    let summary = check_run("quadruped_wall", &["--no-frames"], Some(0));
+    assert_climbed(&summary);
+    assert!(summary["limb_moves"].as_u64().unwrap() >= 8, "{summary}");
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cog_regression_quadruped_wall");
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    for bad in ["\"break\"", "\"grip_missed\""] {
+        assert!(!events.contains(bad), "a {bad} event: {events}");
+    }
+}

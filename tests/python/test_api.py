@@ -238,6 +238,10 @@ def test_wall_generators(tmp_path):
     cli_out = tmp_path / "ladder.toml"
     run_cli("wall", "ladder", "--height-mm", 1500, "--row-mm", 140, "--pattern", "pairs", "--seed", 1, "--out", cli_out)
     assert climb.Scene.load(cli_out).holds == lad.holds
+    # A ladder sized to the quadruped: one ring per side, 350 mm apart.
+    q = climb.Scene.ladder(1500, 70, "pairs", seed=1, urdf=ROOT / "urdf/quadruped.urdf", spacing_mm=350)
+    xs = sorted({h[1] for h in q.holds})
+    assert len(xs) == 2 and xs[1] - xs[0] == 350
     fh = climb.Scene.from_holds([(350, 175), ("TOP", 420, 70)], urdf=URDF)
     assert "TOP" in fh.validate().hold_ids
 

@@ -1,6 +1,7 @@
 //! The contact planner on walls nobody tuned (issue 10): walls written by `climb_scene::walls`
 //! from seeds fixed here — perturbed pegboards, random walls of the pegboard's density and
-//! ladders of the three row patterns at 1.5 m. The planner must find a plan on at least 90 %
+//! ladders of the three row patterns at 1.5 m for the KHR-3HV, and random walls and 1.5 m
+//! ladders sized to its reach for the quadruped (issue 28). The planner must find a plan on at least 90 %
 //! of the perturbed and random walls and on every ladder, and every plan it returns must climb
 //! in the simulator from the lowest holds to a top-row hold with no fall, no missed grip, no
 //! broken grip and no servo past its torque–speed line. The walls without a plan are printed
@@ -60,6 +61,31 @@ fn urdf() -> PathBuf {
 fn model() -> ClimbingRobot {
     ClimbingRobot::new(Model::from_urdf_file(urdf(), &LoadOptions::default()).unwrap()).unwrap()
 }
+
+fn quadruped_urdf() -> PathBuf {
+    root().join("urdf/quadruped.urdf")
+}
+
+/// The quadruped with the climbing description beside its URDF.
+fn quadruped() -> ClimbingRobot {
+    let m = Model::from_urdf_file(quadruped_urdf(), &LoadOptions::default()).unwrap();
+    ClimbingRobot::for_model(std::sync::Arc::new(m)).unwrap()
+}
+
+/// Random walls sized to the quadruped's reach: its palms stand 0.35 m apart sideways, so the
+/// band is 600–800 mm wide and holds 40–55 (the pegboard's density over the wider band).
+/// Measured on 25 Dec 2026: 10/10 of these seeds and 40/40 of the held-out seeds 11–50 planned
+/// and climbed.
+fn quadruped_random_wall() -> RandomWall {
+    RandomWall {
+        holds: walls::HoldCount::Range { min: 40, max: 55 },
+        band_mm: [600.0, 800.0],
+        ..RandomWall::default()
+    }
+}
+
+/// Hold spacing in a row of the quadruped's ladders, mm: its palms' spacing in the hang posture.
+const QUADRUPED_LADDER_SPACING_MM: f64 = 350.0;
 
 /// What happened on one wall.
 enum Outcome {
@@ -141,9 +167,8 @@ fn tmp(tag: &str) -> PathBuf {
 
 /// Plan and climb every scene on worker threads; print a line per wall; return the outcomes
 /// in the scenes' order.
-fn survey(tag: &str, scenes: Vec<Scene>) -> Vec<(String, Outcome)> {
+fn survey(tag: &str, m: &ClimbingRobot, scenes: Vec<Scene>) -> Vec<(String, Outcome)> {
     let dir = tmp(tag);
-    let m = model();
     let threads = std::env::var("CLIMB_TEST_THREADS")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -163,7 +188,7 @@ fn survey(tag: &str, scenes: Vec<Scene>) -> Vec<(String, Outcome)> {
                         i
                     };
                     let Some(scene) = scenes.get(i) else { break };
-                    let o = climb(&m, scene, &dir);
+                    let o = climb(m, scene, &dir);
                     let line = match &o {
                         Outcome::Climbed {
                             moves,
@@ -242,7 +267,7 @@ fn perturbed_pegboards() {
         .collect();
     judge(
         "perturbed pegboards",
-        &survey("perturbed", scenes),
+        &survey("perturbed", &model(), scenes),
         MIN_PLANNED_FRACTION,
     );
 }
@@ -255,7 +280,7 @@ fn random_walls() {
         .collect();
     judge(
         "random walls",
-        &survey("random", scenes),
+        &survey("random", &model(), scenes),
         MIN_PLANNED_FRACTION,
     );
 }
@@ -270,7 +295,41 @@ fn ladders_1_5_m() {
     .iter()
     .map(|&p| walls::ladder(1500.0, 70.0, p, 1, &urdf()).unwrap())
     .collect();
-    judge("ladders at 1.5 m", &survey("ladder", scenes), 1.0);
+    judge("ladders at 1.5 m", &survey("ladder", &model(), scenes), 1.0);
+}
+
+#[test]
+fn quadruped_random_walls() {
+    let spec = quadruped_random_wall();
+    let scenes = seeds()
+        .into_iter()
+        .map(|seed| walls::random_wall(&spec, seed, &quadruped_urdf()).unwrap())
+        .collect();
+    judge(
+        "quadruped random walls",
+        &survey("q_random", &quadruped(), scenes),
+        MIN_PLANNED_FRACTION,
+    );
+}
+
+#[test]
+fn quadruped_ladders_1_5_m() {
+    let scenes = [
+        LadderPattern::Pairs,
+        LadderPattern::Staggered,
+        LadderPattern::Triples,
+    ]
+    .iter()
+    .map(|&p| {
+        let urdf = quadruped_urdf();
+        walls::ladder_spaced(1500.0, 70.0, p, QUADRUPED_LADDER_SPACING_MM, 1, &urdf).unwrap()
+    })
+    .collect();
+    judge(
+        "quadruped ladders at 1.5 m",
+        &survey("q_ladder", &quadruped(), scenes),
+        1.0,
+    );
 }
 
 /// Random walls whose start stance is a dead end at the full hand–foot span (before the

@@ -348,15 +348,16 @@ impl PyScene {
     }
 
     /// A periodic ladder 910 mm wide (``climb wall ladder``): ``pattern`` is ``pairs``,
-    /// ``staggered`` or ``triples``.
+    /// ``staggered`` or ``triples``; neighbouring holds of a row ``spacing_mm`` apart.
     #[staticmethod]
-    #[pyo3(signature = (height_mm, row_spacing_mm, pattern, seed, urdf))]
+    #[pyo3(signature = (height_mm, row_spacing_mm, pattern, seed, urdf, spacing_mm = walls::LADDER_HOLD_SPACING_MM))]
     fn ladder(
         height_mm: f64,
         row_spacing_mm: f64,
         pattern: &str,
         seed: u64,
         urdf: PathBuf,
+        spacing_mm: f64,
     ) -> PyResult<PyScene> {
         let p = match pattern {
             "pairs" => LadderPattern::Pairs,
@@ -368,7 +369,15 @@ impl PyScene {
                 )));
             }
         };
-        let s = walls::ladder(height_mm, row_spacing_mm, p, seed, &absolute(&urdf)).py_err()?;
+        let s = walls::ladder_spaced(
+            height_mm,
+            row_spacing_mm,
+            p,
+            spacing_mm,
+            seed,
+            &absolute(&urdf),
+        )
+        .py_err()?;
         Ok(PyScene { scene: s })
     }
 

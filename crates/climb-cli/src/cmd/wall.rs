@@ -164,6 +164,10 @@ struct Ladder {
     /// Row pattern: pairs, staggered or triples.
     #[arg(long, default_value = "pairs")]
     pattern: LadderPattern,
+    /// Spacing of neighbouring holds in a row, mm (an even number of 35 mm holes, at most
+    /// 350): 70 for the KHR-3HV's hands, 350 for the quadruped's limbs.
+    #[arg(long, default_value_t = climb_scene::walls::LADDER_HOLD_SPACING_MM)]
+    spacing_mm: f64,
     /// Seed of the generator (a sideways shift, and the phase of `staggered`).
     #[arg(long)]
     seed: u64,
@@ -247,7 +251,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }
         Kind::Ladder(a) => {
             let urdf = default_urdf(&a.output)?;
-            let s = walls::ladder(a.height_mm, a.row_mm, a.pattern, a.seed, &urdf)?;
+            let s = walls::ladder_spaced(
+                a.height_mm,
+                a.row_mm,
+                a.pattern,
+                a.spacing_mm,
+                a.seed,
+                &urdf,
+            )?;
             seed = a.seed;
             (s, a.output, format!("ladder (seed {})", a.seed))
         }

@@ -143,7 +143,12 @@ class Scene:
     ) -> Scene: ...
     @staticmethod
     def ladder(
-        height_mm: float, row_spacing_mm: float, pattern: str, seed: int, urdf: _Path
+        height_mm: float,
+        row_spacing_mm: float,
+        pattern: str,
+        seed: int,
+        urdf: _Path,
+        spacing_mm: float = 70.0,
     ) -> Scene: ...
     @staticmethod
     def random_wall(
