@@ -277,6 +277,26 @@ def test_plan_pegboard():
     assert p.start.q_rad.shape == (22,)
 
 
+def test_the_quadruped_plans_and_climbs_through_the_same_api():
+    """The second robot, from its scene: its own URDF, climbing description and servos."""
+    w = climb.World.load(ROOT / "scenes/quadruped_wall.toml")
+    assert w.model().dof == 12
+    m = w.model()
+    assert m.limb_joints("lf") == ["lf_hip_yaw", "lf_hip_pitch", "lf_knee_pitch"]
+    assert m.limb_joints("l_hand") == m.limb_joints("lf")  # its slot's name
+    tip = m.limb_fk("rh", [0.2, 0.4, -1.2])[:3, 3]
+    assert np.allclose(m.limb_fk("rh", m.limb_ik("rh", tip)[0])[:3, 3], tip, atol=1e-6)
+    with pytest.raises(KeyError, match="lf, rf, lh, rh"):
+        m.limb_joints("l_wing")
+    p = climb.plan(w)
+    assert p.planner == "contact" and p.limb_moves >= 8
+    assert p.start.q_rad.shape == (12,)
+    r = climb.simulate(w, start=p.start, trajectory=p.trajectory)
+    grips = r.summary["final_grips"]
+    assert not r.summary["fell"] and len(grips) == 4
+    assert {grips["l_hand"], grips["r_hand"]} & set(w.top_row), grips
+
+
 def test_release_gil_threads_run_in_parallel():
     """Two runs on two threads: the GIL is released, so both finish (and give equal traces)."""
     import threading

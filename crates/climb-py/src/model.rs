@@ -2,7 +2,7 @@
 //! kinematics, centre of mass, Jacobians, gravity torques and the analytic limb IK of the
 //! climbing robot (climb-robot).
 
-use crate::convert::{self, f64_vec, limb, point3, pose, pose_array, poses_array, vector};
+use crate::convert::{self, f64_vec, point3, pose, pose_array, poses_array, vector};
 use crate::errors::{PyResultExt, key_error};
 use climb_model::{LinkId, LoadOptions, Model};
 use climb_robot::ClimbingRobot;
@@ -46,6 +46,26 @@ impl PyModel {
 
     fn robot(&self) -> PyResult<ClimbingRobot> {
         ClimbingRobot::for_model(Arc::clone(&self.model)).py_err()
+    }
+
+    /// The climbing robot and the chain of its limb named `name` (the robot's own name for
+    /// it, as its climbing description says, or the slot's: ``l_hand``, …).
+    fn limb_chain(&self, name: &str) -> PyResult<climb_model::ik::Chain> {
+        let robot = self.robot()?;
+        let l = match robot.description().limb_named(name) {
+            Some(l) => l,
+            None => {
+                let names: Vec<&str> = climb_robot::Limb::ALL
+                    .iter()
+                    .map(|&l| robot.limb_name(l))
+                    .collect();
+                return Err(key_error(format!(
+                    "unknown limb `{name}` (this robot's limbs: {})",
+                    names.join(", ")
+                )));
+            }
+        };
+        robot.chain(l).py_err()
     }
 }
 
@@ -275,10 +295,11 @@ impl PyModel {
         Ok(vector(py, t.iter().copied().collect()))
     }
 
-    /// The joints of a limb's chain (``l_hand``, ``r_hand``, ``l_foot``, ``r_foot``), root to
-    /// tip: the order of the angles ``limb_ik`` returns.
+    /// The joints of a limb's chain, root to tip: the order of the angles ``limb_ik`` returns.
+    /// A limb is named by the robot's climbing description (``lf`` for the quadruped) or by
+    /// its slot (``l_hand``, ``r_hand``, ``l_foot``, ``r_foot``).
     fn limb_joints(&self, limb_name: &str) -> PyResult<Vec<String>> {
-        let chain = self.robot()?.chain(limb(limb_name)?).py_err()?;
+        let chain = self.limb_chain(limb_name)?;
         let names = self.model.dof_names();
         Ok(chain.dofs.iter().map(|d| names[*d].to_string()).collect())
     }
@@ -297,8 +318,7 @@ impl PyModel {
         target: &Bound<'py, PyAny>,
         yaw_rad: f64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let l = limb(limb_name)?;
-        let chain = self.robot()?.chain(l).py_err()?;
+        let chain = self.limb_chain(limb_name)?;
         use climb_model::ik::{ChainStructure, NumericOptions, Target, solve_limb};
         let branches = match chain.structure() {
             ChainStructure::Khr3hvArm => {
@@ -327,7 +347,7 @@ impl PyModel {
         limb_name: &str,
         angles_rad: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let chain = self.robot()?.chain(limb(limb_name)?).py_err()?;
+        let chain = self.limb_chain(limb_name)?;
         let a = f64_vec(angles_rad, "angles_rad", Some(chain.dofs.len()))?;
         Ok(pose_array(py, &chain.fk(&a)))
     }

@@ -1,7 +1,8 @@
 //! Limb IK benchmark (harness = false): per limb of the KHR-3HV, the median time per solve of
 //! the analytic solver (`arm_position` at the target's yaw, `leg_pose`) and of the numeric one
 //! (`solve_limb`, default seeds) stopping at its first branch and searching every seed, with
-//! the share of targets each solved. Targets are the FK of joint vectors drawn uniformly inside
+//! the share of targets each solved; then the same numeric figures for the quadruped's four
+//! 3-DOF limbs (position targets; no analytic solver). Targets are the FK of joint vectors drawn uniformly inside
 //! the limits (SplitMix64, seed 1): the hook's position for a hand, the sole's pose for a foot;
 //! the numeric solver is not seeded with the true angles. One thread.
 //! Run: `cargo bench -p climb-robot --bench limb_ik` (add `-- --quick` for 500 targets a limb).
@@ -83,6 +84,43 @@ fn main() {
             limb.name(),
             analytic.0,
             100.0 * analytic.1,
+            numeric_first.0,
+            100.0 * numeric_first.1,
+            numeric_all.0,
+            100.0 * numeric_all.1,
+            branches as f64 / count as f64,
+        );
+    }
+    let q = climb_model::Model::from_urdf_file(
+        common::repo().join("urdf/quadruped.urdf"),
+        &climb_model::LoadOptions::default(),
+    )
+    .expect("urdf/quadruped.urdf loads");
+    for name in climb_robot::quadruped::LIMBS {
+        let chain = climb_robot::quadruped::chain(&q, name).expect("the limb's chain");
+        let mut rng = Rng(1);
+        let targets: Vec<(Vec<f64>, Target)> = (0..count)
+            .map(|_| {
+                let a: Vec<f64> = chain
+                    .limits
+                    .iter()
+                    .map(|(lo, hi)| rng.uniform(*lo, *hi))
+                    .collect();
+                let t = Target::Position(chain.fk(&a).translation.vector.into());
+                (a, t)
+            })
+            .collect();
+        let numeric_first = run(&targets, |_, t| ik::solve_limb(&chain, t, &first).len());
+        let mut branches = 0;
+        let numeric_all = run(&targets, |_, t| {
+            let n = ik::solve_limb(&chain, t, &full).len();
+            branches += n;
+            n
+        });
+        println!(
+            "{name:<7} {count:>7}  {:>8} ({:>6} %)  {:>12.1} ({:>6.2} %)  {:>14.1} ({:>6.2} %, {:.1})",
+            "-",
+            "-",
             numeric_first.0,
             100.0 * numeric_first.1,
             numeric_all.0,

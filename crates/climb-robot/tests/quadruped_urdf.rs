@@ -11,12 +11,13 @@ use climb_model::{JointKind, LoadOptions, Model, Shape};
 use climb_robot::quadruped::{self, JOINT_NAMES, LIMBS};
 use common::{Rng, repo};
 
-/// Random reachable targets per limb (FK of random angles inside the limits).
-const SAMPLES: usize = 2_000;
+/// Random reachable targets per limb (FK of random angles inside the limits; the issue asks
+/// for 10,000).
+const SAMPLES: usize = 10_000;
 /// FK(IK) accuracy asked for, m.
 const ACCURACY: f64 = 1e-6;
 /// Least share of targets with a branch found (first branch, no seed of the true angles).
-/// Measured (seeds 51–54 of this file): 100 % on every limb (2,000/2,000); set a little below
+/// Measured (seeds 51–54 of this file): 100 % on every limb (10,000/10,000); set a little below
 /// the issue's 99.5 %.
 const MIN_CONVERGENCE: f64 = 0.995;
 
