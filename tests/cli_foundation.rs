@@ -73,6 +73,20 @@ fn check_accepts_the_pegboard_and_refuses_a_broken_scene() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("34 ring holds"));
+    // The second robot's limbs and servos come from its climbing description.
+    let out = climb(&["check", "scenes/quadruped_wall.toml"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("lf (hook), rf (hook), lh (foot), rh (foot)")
+            && text.contains("4.1 N·m stall")
+            && text.contains("XM430-W350"),
+        "{text}"
+    );
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     let bad = dir.join("broken_scene.toml");
     let text = std::fs::read_to_string(repo().join("scenes/pegboard_rhsa.toml"))

@@ -47,6 +47,17 @@ pub enum ContactKind {
     Pad,
 }
 
+impl ContactKind {
+    /// The kind as a description writes it (`hook`, `foot`, `pad`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactKind::Hook => "hook",
+            ContactKind::Foot => "foot",
+            ContactKind::Pad => "pad",
+        }
+    }
+}
+
 impl Limb {
     /// Every limb, in index order.
     pub const ALL: [Limb; 4] = [Limb::LHand, Limb::RHand, Limb::LFoot, Limb::RFoot];

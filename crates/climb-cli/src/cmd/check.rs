@@ -56,6 +56,27 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         model.total_mass(),
         scene.urdf_path().display()
     );
+    let d = &scene.description;
+    let limbs: Vec<String> = climb_robot::Limb::ALL
+        .iter()
+        .map(|&l| format!("{} ({})", d.limb(l).name, d.limb(l).contact.name()))
+        .collect();
+    println!("limbs      {} — {}", limbs.join(", "), d.path.display());
+    println!(
+        "servos     {} N·m stall, {} rad/s no-load{}",
+        scene.servos.stall_torque_nm,
+        scene.servos.no_load_speed_rad_s,
+        match &d.servos.actuator {
+            // Named only when the scene keeps the description's figures.
+            Some(a)
+                if d.servos.stall_torque_nm == Some(scene.servos.stall_torque_nm)
+                    && d.servos.no_load_speed_rad_s == Some(scene.servos.no_load_speed_rad_s) =>
+            {
+                format!(" ({a}, from the climbing description)")
+            }
+            _ => String::new(),
+        }
+    );
     println!("{}", wall_line(&scene));
     if !scene.robot.start_holds.is_empty() {
         let s: Vec<String> = scene
