@@ -294,3 +294,118 @@ fn a_fall_is_exit_code_1_with_outputs_written() {
     let _ = std::fs::remove_dir_all(&d);
     let _ = std::fs::remove_file(&traj);
 }
+
+/// Issue 28: a robot's files name its limbs by its own names. The quadruped's `climb run`
+/// writes `lf`, `rf`, `lh`, `rh` in `trace.csv`'s columns, `events.jsonl`, `summary.json`'s
+/// final grips and `plan.json`, never a slot's name; its `trajectory.json` and a scene whose
+/// start holds use those names read back (`climb check`, and `climb run` replaying them).
+#[test]
+fn the_quadrupeds_files_name_its_limbs_by_its_names_and_read_back() {
+    const NAMES: [&str; 4] = ["lf", "rf", "lh", "rh"];
+    const SLOTS: [&str; 4] = ["l_hand", "r_hand", "l_foot", "r_foot"];
+    let d = out_dir("quadruped-names");
+    let planned = d.join("planned");
+    // Planned in full, simulated for its first seconds (the start and the first limb moves).
+    let o = climb_run(&[
+        "scenes/quadruped_wall.toml",
+        "--out",
+        planned.to_str().unwrap(),
+        "--duration",
+        "8",
+        "--no-frames",
+    ]);
+    assert!(
+        planned.join("summary.json").exists(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let trace = std::fs::read_to_string(planned.join("trace.csv")).unwrap();
+    let header = trace.lines().next().unwrap();
+    for n in NAMES {
+        assert!(
+            header.contains(&format!(",{n}_active,{n}_fx_n")),
+            "{header}"
+        );
+    }
+    let read = |f: &str| std::fs::read_to_string(planned.join(f)).unwrap();
+    for (file, text) in [
+        ("trace.csv", header.to_string()),
+        ("events.jsonl", read("events.jsonl")),
+        ("summary.json", read("summary.json")),
+        ("plan.json", read("plan.json")),
+        ("trajectory.json", read("trajectory.json")),
+    ] {
+        for s in SLOTS {
+            assert!(!text.contains(s), "{file} names the slot {s}");
+        }
+    }
+    let mut limbs = std::collections::BTreeSet::new();
+    for line in read("events.jsonl").lines() {
+        let e: serde_json::Value = serde_json::from_str(line).unwrap();
+        if let Some(l) = e["limb"].as_str() {
+            limbs.insert(l.to_string());
+        }
+    }
+    assert!(limbs.len() >= 2, "{limbs:?}");
+    assert!(
+        limbs.iter().all(|l| NAMES.contains(&l.as_str())),
+        "{limbs:?}"
+    );
+    let grips = summary(&planned)["final_grips"].clone();
+    let grips = grips.as_object().unwrap();
+    assert!(
+        !grips.is_empty() && grips.keys().all(|k| NAMES.contains(&k.as_str())),
+        "{grips:?}"
+    );
+    let plan: serde_json::Value = serde_json::from_str(&read("plan.json")).unwrap();
+    let start = plan["start_holds"].as_object().unwrap();
+    let mut keys: Vec<&str> = start.keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(keys, ["lf", "lh", "rf", "rh"]);
+
+    // The plan's start and trajectory, as a scene would name them, replayed.
+    let urdf = repo().join("urdf/quadruped.urdf");
+    let holds: String = start.iter().map(|(l, h)| format!("{l} = {h}\n")).collect();
+    let text = std::fs::read_to_string(repo().join("scenes/quadruped_wall.toml"))
+        .unwrap()
+        .replace(
+            "\"../urdf/quadruped.urdf\"",
+            &format!("{:?}", urdf.to_str().unwrap()),
+        )
+        .replace(
+            "[simulation]\n",
+            &format!(
+                "[simulation]\ntrajectory = {:?}\n",
+                planned.join("trajectory.json").to_str().unwrap()
+            ),
+        )
+        .replace(
+            "[wall]\n",
+            &format!("[robot.start_holds]\n{holds}\n[wall]\n"),
+        );
+    let scene = d.join("replay.toml");
+    std::fs::write(&scene, text).unwrap();
+    let check = Command::new(env!("CARGO_BIN_EXE_climb"))
+        .args(["check", scene.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    let replayed = d.join("replayed");
+    let o = climb_run(&[
+        scene.to_str().unwrap(),
+        "--out",
+        replayed.to_str().unwrap(),
+        "--duration",
+        "8",
+        "--no-frames",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&replayed);
+    assert_eq!(s["fell"], false);
+    assert_eq!(s["final_grips"], summary(&planned)["final_grips"]);
+    let _ = std::fs::remove_dir_all(&d);
+}

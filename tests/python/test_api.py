@@ -294,7 +294,38 @@ def test_the_quadruped_plans_and_climbs_through_the_same_api():
     r = climb.simulate(w, start=p.start, trajectory=p.trajectory)
     grips = r.summary["final_grips"]
     assert not r.summary["fell"] and len(grips) == 4
-    assert {grips["l_hand"], grips["r_hand"]} & set(w.top_row), grips
+    assert {grips["lf"], grips["rf"]} & set(w.top_row), grips
+
+
+def test_the_quadrupeds_limbs_go_by_its_names(tmp_path):
+    """Its dicts, events, trace columns and plan name its limbs as its description does; its
+    slots' names (climb.LIMBS) are accepted as well."""
+    w = climb.World.load(ROOT / "scenes/quadruped_wall.toml")
+    names = ["lf", "rf", "lh", "rh"]
+    assert w.limb_names == names and climb.LIMBS == ["l_hand", "r_hand", "l_foot", "r_foot"]
+    p = climb.plan(w)
+    assert sorted(dict(p.start.grips)) == sorted(names)
+    assert sorted(p.to_dict()["start_holds"]) == sorted(names)
+    assert "l_hand" not in p.to_json() and '"lf"' in p.to_json()
+    assert {e["limb"] for e in p.trajectory.events} <= set(names)
+    path = tmp_path / "trajectory.json"
+    path.write_text(p.trajectory.to_json())
+    with pytest.raises(Exception, match="unknown limb `(lf|rf|lh|rh)`"):
+        climb.Trajectory.load(path)
+    again = climb.Trajectory.load(path, world=w)
+    assert again.events == p.trajectory.events
+    r = climb.simulate(w, start=p.start, trajectory=again, duration_s=4.0)
+    assert "lf_active" in r.trace and "l_hand_active" not in r.trace
+    assert {e.limb for e in r.events if e.limb} <= set(names)
+    assert set(r.summary["final_grips"]) <= set(names)
+    sim = climb.Simulator(w, start=p.start)
+    assert sim.limb_names == names and sim.state.limb_names == names
+    held = sim.gripping("lh")
+    assert held is not None and sim.gripping("l_foot") == held
+    st = climb.RobotState(p.start.root_pose, p.start.q_rad, dict(p.start.grips), world=w)
+    assert dict(st.grips) == dict(p.start.grips)
+    with pytest.raises(KeyError, match="unknown limb `lf`"):
+        climb.RobotState(p.start.root_pose, p.start.q_rad, {"lf": held})
 
 
 def test_release_gil_threads_run_in_parallel():

@@ -122,12 +122,14 @@ pub fn run(
     run_world(&world, options, progress)
 }
 
-/// [`run`] on a world value.
+/// [`run`] on a world value. Its files, events and messages name the limbs by the robot's
+/// names ([`climb_robot::LimbNames::scope`]).
 pub fn run_world(
     world: &World,
     options: &ClimbOptions,
     progress: &mut Progress<'_>,
 ) -> Result<Climb, PipelineError> {
+    let _names = world.description.limb_names().scope();
     // Everything is written into a staging folder and moved into `out_dir` only when the run
     // ends without an error or an interrupt (output::RunDir): runs never mix.
     let run_dir = output::RunDir::begin(&options.out_dir)?;

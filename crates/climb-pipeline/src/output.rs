@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use climb_model::Model;
-use climb_robot::Limb;
+use climb_robot::LimbNames;
 use climb_sim::{SimEvent, SimState};
 use serde::Serialize;
 
@@ -37,22 +37,23 @@ pub fn pretty<T: Serialize>(v: &T) -> Result<String, PipelineError> {
 }
 
 /// The header of `trace.csv`; with `sensors`, the sensor columns follow the simulator's (see
-/// [`trace_values`]).
+/// [`trace_values`]). Limb columns take the limb names in force ([`LimbNames::scope`]).
 pub fn trace_header(model: &Model, sensors: bool) -> String {
+    let limbs = LimbNames::current();
     let mut h = String::from(
         "t_s,cog_x_m,cog_y_m,cog_z_m,base_x_m,base_y_m,base_z_m,base_roll_rad,base_pitch_rad,base_yaw_rad",
     );
     for j in model.dof_names() {
         write!(h, ",{j}_q_rad,{j}_set_rad,{j}_qd_rad_s,{j}_tau_nm").expect("string write");
     }
-    for g in Limb::NAMES {
+    for g in limbs.all() {
         write!(h, ",{g}_active,{g}_fx_n,{g}_fy_n,{g}_fz_n").expect("string write");
     }
     if sensors {
         for j in model.dof_names() {
             write!(h, ",{j}_enc_rad").expect("string write");
         }
-        for g in Limb::NAMES {
+        for g in limbs.all() {
             for a in ["fx_n", "fy_n", "fz_n", "tx_nm", "ty_nm", "tz_nm"] {
                 write!(h, ",{g}_ft_{a}").expect("string write");
             }

@@ -184,7 +184,7 @@ impl Recovery<'_> {
     /// What happened, for the `replan` event; a missed ring has been felt, so the planner now
     /// has it where it is.
     fn reason(&mut self, trigger: &SimEvent) -> String {
-        let limb = trigger.limb.map(|l| l.name()).unwrap_or("a limb");
+        let limb = trigger.limb.map_or("a limb".to_string(), Limb::label);
         let hold = trigger.hold.clone().unwrap_or_default();
         let mut reason = match trigger.kind {
             SimEventKind::GripMissed => format!("the {limb} missed {hold}"),
@@ -302,13 +302,7 @@ fn replan_event(
 fn start_grips_text(grips: &[Option<String>; 4]) -> String {
     Limb::ALL
         .iter()
-        .map(|l| {
-            format!(
-                "{} {}",
-                l.name(),
-                grips[l.index()].as_deref().unwrap_or("free")
-            )
-        })
+        .map(|l| format!("{} {}", l, grips[l.index()].as_deref().unwrap_or("free")))
         .collect::<Vec<_>>()
         .join(", ")
 }

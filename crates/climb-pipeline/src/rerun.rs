@@ -464,7 +464,7 @@ fn log_grips(
     let arrow_rgb = srgb8(climb_render::frame::ARROW_RGB);
     for limb in Limb::ALL {
         let k = limb.index();
-        let name = limb.name();
+        let name = limb.label();
         // Arrows at the hold, one per sample while the limb grips (none while it is free).
         let mut lengths = Vec::with_capacity(samples.len());
         let (mut origins, mut vectors, mut labels) = (Vec::new(), Vec::new(), Vec::new());
@@ -590,7 +590,7 @@ fn log_events(rec: &RecordingStream, events: &[SimEvent]) -> LogResult {
         };
         let mut text = event_kind(e.kind).to_string();
         if let Some(l) = e.limb {
-            text.push_str(&format!(" {}", l.name()));
+            text.push_str(&format!(" {l}"));
         }
         if let Some(h) = &e.hold {
             text.push_str(&format!(" {h}"));
@@ -616,11 +616,10 @@ impl StanceView {
     /// from the holds' ([`describe`]).
     fn new<'a>(
         t_s: f64,
-        holds: impl Iterator<Item = (&'a str, &'a str)>,
+        holds: impl Iterator<Item = (&'a Limb, &'a str)>,
         text: impl FnOnce(&str) -> String,
     ) -> StanceView {
-        let holds: Vec<(String, String)> =
-            holds.map(|(l, h)| (l.to_string(), h.to_string())).collect();
+        let holds: Vec<(String, String)> = holds.map(|(l, h)| (l.label(), h.to_string())).collect();
         let text = text(&describe(&holds));
         StanceView { t_s, holds, text }
     }
@@ -633,7 +632,7 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
             .iter()
             .enumerate()
             .map(|(k, s)| {
-                let holds = s.holds.iter().map(|(l, h)| (l.name(), h.as_str()));
+                let holds = s.holds.iter().map(|(l, h)| (l, h.as_str()));
                 StanceView::new(s.t_s, holds, |holds| {
                     format!(
                         "stance {k}: {holds} (static torque ratio {:.2})",
@@ -651,10 +650,8 @@ fn stances(plan: &Plan) -> Vec<StanceView> {
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_string))
                 .unwrap_or_else(|| format!("{:?}", s.phase));
-            let free = s
-                .free_limb
-                .map_or(String::new(), |l| format!(", {} free", l.name()));
-            let holds = s.holds.iter().map(|(l, h)| (l.name(), h.as_str()));
+            let free = s.free_limb.map_or(String::new(), |l| format!(", {l} free"));
+            let holds = s.holds.iter().map(|(l, h)| (l, h.as_str()));
             StanceView::new(s.t_s, holds, |holds| {
                 format!(
                     "stance {k} ({phase}, {} contacts{free}): {holds}",

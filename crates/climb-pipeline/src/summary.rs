@@ -292,14 +292,16 @@ pub(crate) fn outcome(sim: &climb_sim::RunSummary, climb: &ClimbSummary) -> Outc
         ))
     } else if climb.planned && !climb.reached_top {
         Outcome::MissedTop(format!(
-            "{}no hand reached a top-row hold ({}); the hands end on {} and {}",
+            "{}no upper limb reached a top-row hold ({}); {} ends on {} and {} on {}",
             climb
                 .recovery_failed
                 .as_ref()
                 .map(|r| format!("{r}; "))
                 .unwrap_or_default(),
             climb.top_row.join(", "),
+            Limb::LHand,
             hand(Limb::LHand),
+            Limb::RHand,
             hand(Limb::RHand),
         ))
     } else {

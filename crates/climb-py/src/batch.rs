@@ -772,15 +772,21 @@ impl PyBatch {
 
     /// World ``i``'s state after its last step (a ``State``: render it with ``render_frame``).
     fn state(&self, i: isize) -> PyResult<PyState> {
+        let slot = &self.slots[self.index(i)?];
         Ok(PyState {
-            s: self.slots[self.index(i)?].last.clone(),
+            s: slot.last.clone(),
             names: Arc::clone(&self.names),
+            limbs: crate::sim::limb_names(&slot.model),
         })
     }
 
     /// The events of world ``i`` during the last ``step`` call (or since its reset).
     fn events(&self, i: isize) -> PyResult<Vec<PyEvent>> {
-        Ok(events_list(self.slots[self.index(i)?].events.clone()))
+        let slot = &self.slots[self.index(i)?];
+        Ok(events_list(
+            slot.events.clone(),
+            &crate::sim::limb_names(&slot.model),
+        ))
     }
 
     /// Why world ``i``'s simulator failed, or ``None``.

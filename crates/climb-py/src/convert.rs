@@ -2,7 +2,7 @@
 //! and values out (numpy arrays, dicts through the library's own serde forms).
 
 use crate::errors::{key_error, value_error};
-use climb_robot::Limb;
+use climb_robot::{Limb, LimbNames};
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{
@@ -139,12 +139,16 @@ pub fn vector<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_vec(py, v)
 }
 
-/// A limb by name; a `KeyError` naming it otherwise.
-pub fn limb(name: &str) -> PyResult<Limb> {
-    Limb::from_name(name).ok_or_else(|| {
-        key_error(format!(
-            "unknown limb `{name}` (use l_hand, r_hand, l_foot or r_foot)"
-        ))
+/// A limb by a robot's name for it or by its slot's; a `KeyError` naming it otherwise.
+pub fn limb_in(names: &LimbNames, name: &str) -> PyResult<Limb> {
+    names.limb(name).ok_or_else(|| {
+        let mut known = names.all().to_vec();
+        for s in Limb::NAMES {
+            if !known.iter().any(|k| k == s) {
+                known.push(s.to_string());
+            }
+        }
+        key_error(format!("unknown limb `{name}` (use {})", known.join(", ")))
     })
 }
 

@@ -129,6 +129,9 @@ pub fn run_climb(
         let model = climb_pipeline::load_robot(&w).py_err()?;
         Ok((climb, model))
     })?;
+    // The summary's final grips, as `summary.json` has them, by the robot's limb names.
+    let limbs = model.description().limb_names();
+    let _names = limbs.scope();
     let mut summary = serde_json::Map::new();
     if let Some(r) = &climb.run
         && let Ok(serde_json::Value::Object(m)) = serde_json::to_value(&r.summary)
@@ -153,6 +156,7 @@ pub fn run_climb(
                     record,
                     model: Arc::clone(model.shared_model()),
                     names: Arc::new(names.clone()),
+                    limbs: limbs.clone(),
                 },
             )
         })
@@ -165,6 +169,7 @@ pub fn run_climb(
                 PyPlan {
                     plan,
                     names: names.clone(),
+                    limbs: limbs.clone(),
                 },
             )
         })

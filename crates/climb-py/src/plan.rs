@@ -17,6 +17,8 @@ use std::path::PathBuf;
 pub struct PyPlan {
     pub plan: climb_plan::Plan,
     pub names: Vec<String>,
+    /// The robot's names for its limbs (those of its dicts and ``plan.json``).
+    pub limbs: climb_robot::LimbNames,
 }
 
 #[pymethods]
@@ -39,7 +41,8 @@ impl PyPlan {
     /// The configurations walked (holds by limb), one per limb move plus the start.
     #[getter]
     fn stances<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_value(py, &self.plan.family_groups)
+        self.limbs
+            .within(|| to_py_value(py, &self.plan.family_groups))
     }
 
     /// Number of limb moves.
@@ -54,6 +57,7 @@ impl PyPlan {
         PyRobotState {
             state: self.plan.start.clone(),
             joint_names: self.names.clone(),
+            limbs: self.limbs.clone(),
         }
     }
 
@@ -62,16 +66,18 @@ impl PyPlan {
     fn trajectory(&self) -> PyTrajectory {
         PyTrajectory {
             traj: self.plan.trajectory.clone(),
+            limbs: self.limbs.clone(),
         }
     }
 
     /// The whole plan as a dict: ``plan.json``'s keys and values.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_value(py, &self.plan)
+        self.limbs.within(|| to_py_value(py, &self.plan))
     }
 
     /// ``plan.json``'s text.
     fn to_json(&self) -> PyResult<String> {
+        let _names = self.limbs.scope();
         climb_pipeline::output::plan_json(&self.plan).py_err()
     }
 
@@ -119,7 +125,11 @@ pub fn plan(
             .map(|s| s.to_string())
             .collect();
         match climb_plan::plan(&w, &robot, test).py_err()? {
-            Ok(plan) => Ok(PyPlan { plan, names }),
+            Ok(plan) => Ok(PyPlan {
+                plan,
+                names,
+                limbs: w.description.limb_names(),
+            }),
             Err(no) => Err(NoPlan::new_err(no.0)),
         }
     })

@@ -3,7 +3,7 @@
 
 use crate::convert::{self, f64_array, pose, pose_array, to_py_value, vector};
 use crate::errors::{PyResultExt, SceneError, key_error, value_error};
-use climb_robot::{Limb, RobotState};
+use climb_robot::{Limb, LimbNames, RobotState};
 use climb_scene::trajectory::Trajectory;
 use climb_scene::walls::{self, HoldCount, LadderPattern, RandomWall};
 use climb_scene::{HoldSpec, Scene, World};
@@ -558,12 +558,21 @@ impl PyWorld {
     /// The start holds by limb.
     #[getter]
     fn start_holds(&self) -> Vec<(String, String)> {
+        let names = self.world.description.limb_names();
         self.world
             .start
             .hold_pairs()
             .into_iter()
-            .map(|(l, h)| (l.name().to_string(), h))
+            .map(|(l, h)| (names.name(l).to_string(), h))
             .collect()
+    }
+
+    /// The robot's names for its limbs (its climbing description's), the order of every
+    /// per-limb array; any function taking a limb of this world's robot takes one of them or
+    /// a slot's name from ``climb.LIMBS``.
+    #[getter]
+    fn limb_names(&self) -> Vec<String> {
+        self.world.description.limb_names().all().to_vec()
     }
 
     /// The robot where the scene starts it (hung on its start holds by the stance solver, or
@@ -580,6 +589,7 @@ impl PyWorld {
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
+            limbs: w.description.limb_names(),
         })
     }
 
@@ -650,25 +660,34 @@ pub fn world_arg(obj: &Bound<'_, PyAny>) -> PyResult<Arc<World>> {
 pub struct PyRobotState {
     pub state: RobotState,
     pub joint_names: Vec<String>,
+    /// The names of its robot's limbs (the slots' for a state made without a world).
+    pub limbs: LimbNames,
 }
 
 #[pymethods]
 impl PyRobotState {
     /// A state from a root pose (4x4), joint angles (rad, ``q`` order) and grips
-    /// ``{limb: hold}``. The joint count is checked against the model when it is used.
+    /// ``{limb: hold}``, limbs by the slots' names (``climb.LIMBS``) or, with ``world`` (a
+    /// ``World``, ``Scene`` or scene path), by its robot's too. The joint count is checked
+    /// against the model when it is used.
     #[new]
-    #[pyo3(signature = (root_pose, q_rad, grips = None))]
+    #[pyo3(signature = (root_pose, q_rad, grips = None, world = None))]
     fn new(
         root_pose: &Bound<'_, PyAny>,
         q_rad: &Bound<'_, PyAny>,
         grips: Option<&Bound<'_, PyDict>>,
+        world: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyRobotState> {
         let root = pose(root_pose, "root_pose")?;
         let q = convert::f64_vec(q_rad, "q_rad", None)?;
+        let limbs = match world {
+            Some(w) => world_arg(w)?.description.limb_names(),
+            None => LimbNames::slots(),
+        };
         let mut g: [Option<String>; 4] = Default::default();
         if let Some(d) = grips {
             for (k, v) in d.iter() {
-                let l = convert::limb(&k.extract::<String>()?)?;
+                let l = convert::limb_in(&limbs, &k.extract::<String>()?)?;
                 g[l.index()] = Some(v.extract::<String>()?);
             }
         }
@@ -679,6 +698,7 @@ impl PyRobotState {
                 grips: g,
             },
             joint_names: Vec::new(),
+            limbs,
         })
     }
 
@@ -694,7 +714,7 @@ impl PyRobotState {
         vector(py, self.state.q.clone())
     }
 
-    /// The hold each gripping limb holds: ``{limb: hold}``.
+    /// The hold each gripping limb holds: ``{limb: hold}``, by its robot's names for its limbs.
     #[getter]
     fn grips(&self) -> Vec<(String, String)> {
         Limb::ALL
@@ -702,7 +722,7 @@ impl PyRobotState {
             .filter_map(|l| {
                 self.state.grips[l.index()]
                     .clone()
-                    .map(|h| (l.name().to_string(), h))
+                    .map(|h| (self.limbs.name(*l).to_string(), h))
             })
             .collect()
     }
@@ -723,23 +743,38 @@ impl PyRobotState {
 #[derive(Clone)]
 pub struct PyTrajectory {
     pub traj: Trajectory,
+    /// The names of its robot's limbs (the slots' for a trajectory read without a world).
+    pub limbs: LimbNames,
+}
+
+/// The limb names of `world` (a `World`, `Scene` or scene path), the slots' without one.
+fn limbs_of(world: Option<&Bound<'_, PyAny>>) -> PyResult<LimbNames> {
+    Ok(match world {
+        Some(w) => world_arg(w)?.description.limb_names(),
+        None => LimbNames::slots(),
+    })
 }
 
 #[pymethods]
 impl PyTrajectory {
-    /// Read and validate a trajectory file (``.csv``: CSV, else JSON).
+    /// Read and validate a trajectory file (``.csv``: CSV, else JSON). Its events name limbs
+    /// by the slots' names (``climb.LIMBS``) or, with ``world`` (a ``World``, ``Scene`` or
+    /// scene path), by its robot's too.
     #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<PyTrajectory> {
+    #[pyo3(signature = (path, world = None))]
+    fn load(path: PathBuf, world: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrajectory> {
+        let limbs = limbs_of(world)?;
         Ok(PyTrajectory {
-            traj: Trajectory::from_file(&path).py_err()?,
+            traj: limbs.within(|| Trajectory::from_file(&path)).py_err()?,
+            limbs,
         })
     }
 
     /// A trajectory from arrays: ``t_s`` (n,), ``q_rad`` (n, joints) for the named joints,
     /// events as dicts ``{"t_s", "kind": "grip"|"release", "limb", "hold"}``; validated by the
-    /// trajectory file's reader.
+    /// trajectory file's reader. Limbs as for ``load``.
     #[staticmethod]
-    #[pyo3(signature = (joints, t_s, q_rad, events = None, interpolation = "cubic"))]
+    #[pyo3(signature = (joints, t_s, q_rad, events = None, interpolation = "cubic", world = None))]
     fn from_arrays(
         py: Python<'_>,
         joints: Vec<String>,
@@ -747,7 +782,9 @@ impl PyTrajectory {
         q_rad: &Bound<'_, PyAny>,
         events: Option<&Bound<'_, PyAny>>,
         interpolation: &str,
+        world: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyTrajectory> {
+        let limbs = limbs_of(world)?;
         let t = convert::f64_vec(t_s, "t_s", None)?;
         let (shape, q) = f64_array(q_rad, "q_rad")?;
         if shape != [t.len(), joints.len()] {
@@ -779,8 +816,12 @@ impl PyTrajectory {
             "events": events,
         });
         let _ = py;
+        let text = doc.to_string();
         Ok(PyTrajectory {
-            traj: Trajectory::from_str_at(&doc.to_string(), Path::new("<trajectory>")).py_err()?,
+            traj: limbs
+                .within(|| Trajectory::from_str_at(&text, Path::new("<trajectory>")))
+                .py_err()?,
+            limbs,
         })
     }
 
@@ -811,7 +852,7 @@ impl PyTrajectory {
     /// Grip and release events as dicts.
     #[getter]
     fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_value(py, &self.traj.events)
+        self.limbs.within(|| to_py_value(py, &self.traj.events))
     }
 
     /// The interpolated joint angles at time ``t_s``: shape (joints,).
@@ -830,7 +871,8 @@ impl PyTrajectory {
 
     /// The trajectory as JSON text (``trajectory.json``).
     fn to_json(&self) -> PyResult<String> {
-        serde_json::to_string_pretty(&self.traj)
+        self.limbs
+            .within(|| serde_json::to_string_pretty(&self.traj))
             .map_err(|e| crate::errors::OutputError::new_err(format!("encoding: {e}")))
     }
 

@@ -1,11 +1,11 @@
 //! The simulator (climb-sim): `climb.Simulator` stepped from Python, its `State` and `Event`
 //! values, and `climb.simulate`, a whole run returning its trace as numpy columns.
 
-use crate::convert::{self, f64_vec, limb, pose_array, poses_array, to_py_value, vector};
+use crate::convert::{self, f64_vec, limb_in, pose_array, poses_array, to_py_value, vector};
 use crate::errors::{PyResultExt, key_error, run_cancellable, value_error};
 use crate::scene::{PyRobotState, PyTrajectory, scene_start, world_arg};
 use climb_model::Model;
-use climb_robot::{Limb, RobotState};
+use climb_robot::{LimbNames, RobotState};
 use climb_sim::{RunRecord, Sim, SimEvent, SimModel, SimOptions, SimState};
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
@@ -21,6 +21,8 @@ const STEPS_PER_SIGNAL_CHECK: u64 = 200;
 pub struct PyState {
     pub s: SimState,
     pub names: Arc<Vec<String>>,
+    /// The robot's names for its limbs.
+    pub limbs: LimbNames,
 }
 
 #[pymethods]
@@ -112,21 +114,29 @@ impl PyState {
         vector(py, vec![self.s.cog.x, self.s.cog.y, self.s.cog.z])
     }
 
-    /// Force of each hold on the robot, world frame, N, rows in ``climb.LIMBS`` order
-    /// (l_hand, r_hand, l_foot, r_foot; zero when not gripping): shape (4, 3).
+    /// Force of each hold on the robot, world frame, N, rows in ``limb_names`` order (the
+    /// slots of ``climb.LIMBS``; zero when not gripping): shape (4, 3).
     #[getter]
     fn grip_forces_n<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let v = self.s.grips.iter().flat_map(|g| g.force_n).collect();
         convert::matrix(py, 4, 3, v)
     }
 
-    /// Whether each limb grips, ``climb.LIMBS`` order: shape (4,), bool.
+    /// The robot's names for its limbs, the order of every per-limb array (``l_hand``,
+    /// ``r_hand``, ``l_foot``, ``r_foot`` for the KHR-3HV; ``lf``, ``rf``, ``lh``, ``rh`` for
+    /// the quadruped).
+    #[getter]
+    fn limb_names(&self) -> Vec<String> {
+        self.limbs.all().to_vec()
+    }
+
+    /// Whether each limb grips, ``limb_names`` order: shape (4,), bool.
     #[getter]
     fn grips_active<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
         PyArray1::from_vec(py, self.s.grips.iter().map(|g| g.active).collect())
     }
 
-    /// The hold each limb grips (``None`` when free), ``climb.LIMBS`` order.
+    /// The hold each limb grips (``None`` when free), ``limb_names`` order.
     #[getter]
     fn grip_holds(&self) -> Vec<Option<String>> {
         self.s.grips.iter().map(|g| g.hold.clone()).collect()
@@ -134,7 +144,7 @@ impl PyState {
 
     /// What the robot's sensors read (the scene's ``[sensors]``), or ``None`` when it has
     /// none: a dict of numpy arrays, ``encoders_rad`` (dof,), ``limb_force_n`` and
-    /// ``limb_torque_nm`` (4, 3; each limb's engagement-link frame, ``climb.LIMBS`` order),
+    /// ``limb_torque_nm`` (4, 3; each limb's engagement-link frame, ``limb_names`` order),
     /// ``imu_quat_wxyz`` (4,), ``imu_rate_rad_s`` (3,) and ``imu_accel_m_s2`` (3,; specific
     /// force, +9.81 up at rest), the last two in the IMU's frame.
     #[getter]
@@ -165,6 +175,7 @@ impl PyState {
         PyRobotState {
             state: self.s.robot_state(),
             joint_names: self.names.as_ref().clone(),
+            limbs: self.limbs.clone(),
         }
     }
 
@@ -189,6 +200,8 @@ impl PyState {
 #[pyclass(name = "Event", module = "climb", frozen)]
 pub struct PyEvent {
     pub e: SimEvent,
+    /// The robot's names for its limbs.
+    pub limbs: LimbNames,
 }
 
 #[pymethods]
@@ -210,8 +223,8 @@ impl PyEvent {
 
     /// The limb, when the event has one.
     #[getter]
-    fn limb(&self) -> Option<&'static str> {
-        self.e.limb.map(Limb::name)
+    fn limb(&self) -> Option<String> {
+        self.e.limb.map(|l| self.limbs.name(l).to_string())
     }
 
     /// The hold, when the event has one.
@@ -228,7 +241,7 @@ impl PyEvent {
 
     /// The event as the dict ``events.jsonl`` holds.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_value(py, &self.e)
+        self.limbs.within(|| to_py_value(py, &self.e))
     }
 
     fn __repr__(&self) -> String {
@@ -236,14 +249,25 @@ impl PyEvent {
             "<climb.Event t = {:.3} s {} {} {}>",
             self.e.t_s,
             self.kind(),
-            self.limb().unwrap_or("-"),
+            self.limb().as_deref().unwrap_or("-"),
             self.e.hold.as_deref().unwrap_or("-")
         )
     }
 }
 
-pub fn events_list(events: Vec<SimEvent>) -> Vec<PyEvent> {
-    events.into_iter().map(|e| PyEvent { e }).collect()
+pub fn events_list(events: Vec<SimEvent>, limbs: &LimbNames) -> Vec<PyEvent> {
+    events
+        .into_iter()
+        .map(|e| PyEvent {
+            e,
+            limbs: limbs.clone(),
+        })
+        .collect()
+}
+
+/// The names a simulator model's robot gives its limbs.
+pub fn limb_names(model: &SimModel) -> LimbNames {
+    model.robot.description().limb_names()
 }
 
 /// Build the simulator's model of a world and the start state (given, or the scene's).
@@ -290,6 +314,7 @@ pub fn names(model: &Model) -> Arc<Vec<String>> {
 pub struct PySim {
     sim: Sim,
     names: Arc<Vec<String>>,
+    limbs: LimbNames,
 }
 
 #[pymethods]
@@ -307,8 +332,9 @@ impl PySim {
         let start = start.map(|s| s.state.clone());
         let (model, start) = py.detach(|| model_and_start(&w, start.as_ref()))?;
         let names = names(model.model());
+        let limbs = limb_names(&model);
         let sim = py.detach(|| Sim::new(model, &start)).py_err()?;
-        Ok(PySim { sim, names })
+        Ok(PySim { sim, names, limbs })
     }
 
     /// Time step, s.
@@ -327,6 +353,13 @@ impl PySim {
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.names.as_ref().clone()
+    }
+
+    /// The robot's names for its limbs (any method taking a limb takes one of them or a
+    /// slot's name from ``climb.LIMBS``), the order of every per-limb array.
+    #[getter]
+    fn limb_names(&self) -> Vec<String> {
+        self.limbs.all().to_vec()
     }
 
     /// Hold ids of the wall.
@@ -363,6 +396,7 @@ impl PySim {
         Ok(PyState {
             s: last.unwrap_or_else(|| self.sim.state()),
             names: Arc::clone(&self.names),
+            limbs: self.limbs.clone(),
         })
     }
 
@@ -372,6 +406,7 @@ impl PySim {
         PyState {
             s: self.sim.state(),
             names: Arc::clone(&self.names),
+            limbs: self.limbs.clone(),
         }
     }
 
@@ -407,13 +442,13 @@ impl PySim {
     /// the hold yet seeks it for 0.3 s of steps, then engages or misses.
     /// ``KeyError`` for an unknown limb or hold.
     fn grip(&mut self, limb_name: &str, hold: &str) -> PyResult<bool> {
-        let l = limb(limb_name)?;
+        let l = limb_in(&self.limbs, limb_name)?;
         self.sim.command_grip(l, hold).py_err()
     }
 
     /// Release a limb's grip (nothing when it holds nothing).
     fn release(&mut self, limb_name: &str) -> PyResult<()> {
-        self.sim.release(limb(limb_name)?);
+        self.sim.release(limb_in(&self.limbs, limb_name)?);
         Ok(())
     }
 
@@ -422,13 +457,17 @@ impl PySim {
         if !share.is_finite() {
             return Err(value_error(format!("`share` = {share}: not finite")));
         }
-        self.sim.set_load_share(limb(limb_name)?, share);
+        self.sim
+            .set_load_share(limb_in(&self.limbs, limb_name)?, share);
         Ok(())
     }
 
     /// The hold a limb grips, or ``None``.
     fn gripping(&self, limb_name: &str) -> PyResult<Option<String>> {
-        Ok(self.sim.gripping(limb(limb_name)?).map(str::to_string))
+        Ok(self
+            .sim
+            .gripping(limb_in(&self.limbs, limb_name)?)
+            .map(str::to_string))
     }
 
     /// World position of a limb's engagement frame, m: shape (3,).
@@ -437,13 +476,13 @@ impl PySim {
         py: Python<'py>,
         limb_name: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let p = self.sim.limb_point(limb(limb_name)?);
+        let p = self.sim.limb_point(limb_in(&self.limbs, limb_name)?);
         Ok(vector(py, vec![p.x, p.y, p.z]))
     }
 
     /// The events recorded since the last call.
     fn take_events(&mut self) -> Vec<PyEvent> {
-        events_list(self.sim.take_events())
+        events_list(self.sim.take_events(), &self.limbs)
     }
 
     fn __repr__(&self) -> String {
@@ -462,6 +501,8 @@ pub struct PyRunResult {
     pub record: RunRecord,
     pub model: Arc<Model>,
     pub names: Arc<Vec<String>>,
+    /// The robot's names for its limbs.
+    pub limbs: LimbNames,
 }
 
 /// The columns of `trace.csv` for a run's samples: its header's names, each with one value a
@@ -505,19 +546,20 @@ impl PyRunResult {
     /// values; ``*_active`` columns are bool), one value per sample.
     #[getter]
     fn trace<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        trace_dict(py, &self.model, &self.record.samples)
+        self.limbs
+            .within(|| trace_dict(py, &self.model, &self.record.samples))
     }
 
     /// The events, in order.
     #[getter]
     fn events(&self) -> Vec<PyEvent> {
-        events_list(self.record.events.clone())
+        events_list(self.record.events.clone(), &self.limbs)
     }
 
     /// The simulator's summary as a dict (``summary.json``'s simulator keys).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_value(py, &self.record.summary)
+        self.limbs.within(|| to_py_value(py, &self.record.summary))
     }
 
     /// Number of samples.
@@ -537,6 +579,7 @@ impl PyRunResult {
         Ok(PyState {
             s: self.record.samples[k as usize].clone(),
             names: Arc::clone(&self.names),
+            limbs: self.limbs.clone(),
         })
     }
 
@@ -620,6 +663,7 @@ pub fn simulate(
             record,
             model: Arc::clone(model.robot.shared_model()),
             names: names(model.model()),
+            limbs: limb_names(&model),
         })
     })
 }

@@ -278,6 +278,30 @@ fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
+/// Why a limb's name cannot be the name of slot `slot`'s limb, if it cannot: files use it as
+/// a column prefix and a JSON key, and read a slot's name (`l_hand`, …) as that slot's.
+fn name_problem(name: &str, slot: usize) -> Option<String> {
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Some(
+            "a limb's name is made of letters, digits, `_` and `-` (files use it as a column prefix)"
+                .into(),
+        );
+    }
+    match Limb::from_name(name) {
+        Some(l) if l.index() != slot => Some(format!(
+            "`{name}` is the name of slot {} in every robot's files; this limb fills slot {} ({}): name it otherwise",
+            l.index(),
+            slot,
+            Limb::ALL[slot].name()
+        )),
+        _ => None,
+    }
+}
+
 impl Description {
     /// Read and parse a description file (not yet checked against a model).
     pub fn from_file(path: &Path) -> Result<Description, DescriptionError> {
@@ -351,6 +375,14 @@ impl Description {
                     &k("name"),
                     format!("{:?}", l.name.get_ref()),
                     format!("limbs[{j}] has the same name"),
+                ));
+            }
+            if let Some(why) = name_problem(l.name.get_ref(), i) {
+                return Err(err(
+                    Some(line_of(text, l.name.span().start)),
+                    &k("name"),
+                    format!("{:?}", l.name.get_ref()),
+                    why,
                 ));
             }
             place(k("name"), &l.name);
@@ -601,11 +633,13 @@ impl Description {
 
     /// The slot of a limb by the robot's name for it, or by its slot name (`l_hand`, …).
     pub fn limb_named(&self, name: &str) -> Option<Limb> {
-        self.limbs
-            .iter()
-            .position(|l| l.name == name)
-            .map(|i| Limb::ALL[i])
-            .or_else(|| Limb::from_name(name))
+        self.limb_names().limb(name)
+    }
+
+    /// The robot's names for its limbs, by slot: those its files use (see
+    /// [`LimbNames::scope`](crate::LimbNames::scope)).
+    pub fn limb_names(&self) -> crate::LimbNames {
+        crate::LimbNames::new(std::array::from_fn(|i| self.limbs[i].name.clone()))
     }
 
     /// A posture table as a joint vector of `model` (joints not listed at 0).

@@ -15,20 +15,22 @@ use serde::{Deserialize, Serialize};
 
 pub mod description;
 pub mod khr3hv;
+pub mod names;
 pub mod quadruped;
 pub mod stance;
 pub mod start;
 
 pub use description::{Description, DescriptionError, LimbSpec, PlanningScale, ServoDefaults};
+pub use names::{LimbNames, NamesScope};
 pub use stance::{HangRequest, STANCE_TOLERANCE_M, hang};
 pub use start::{StartRequest, solve_start};
 
 /// A limb slot. A robot's [`Description`] fills the four slots with its limbs: upper left,
 /// upper right, lower left, lower right (the dissertation's LH, RH, LF, RF; a quadruped's
 /// front and hind limbs). The order is that of every per-limb array in the workspace (`[T; 4]`
-/// indexed by [`Limb::index`]); the slots' names (`l_hand`, …) are those files use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// indexed by [`Limb::index`]). Files and messages name a limb by its robot's name for it inside
+/// that robot's [`LimbNames::scope`], by its slot name (`l_hand`, …) otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Limb {
     LHand,
     RHand,
@@ -69,7 +71,8 @@ impl Limb {
         self as usize
     }
 
-    /// The name used in scene, trajectory and output files.
+    /// The slot's name (`l_hand`, …): every robot's files accept it; outside a robot's
+    /// [`LimbNames::scope`] files and messages use it (see [`names`]).
     pub fn name(self) -> &'static str {
         Limb::NAMES[self.index()]
     }
@@ -90,12 +93,6 @@ impl Limb {
     /// Whether the limb is on the robot's left.
     pub fn is_left(self) -> bool {
         matches!(self, Limb::LHand | Limb::LFoot)
-    }
-}
-
-impl fmt::Display for Limb {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
     }
 }
 

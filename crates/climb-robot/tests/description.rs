@@ -219,6 +219,17 @@ fn other_bad_values_are_named() {
         e.contains("limbs[3].name = \"l_foot\"") && e.contains("same name"),
         "{e}"
     );
+    // Files read a slot's name as that slot's, and use names as column prefixes.
+    let e = khr_edited("name = \"l_hand\"", "name = \"r_hand\"");
+    assert!(
+        e.contains("limbs[0].name = \"r_hand\"") && e.contains("name of slot 1"),
+        "{e}"
+    );
+    let e = khr_edited("name = \"r_foot\"", "name = \"right foot\"");
+    assert!(
+        e.contains("limbs[3].name = \"right foot\"") && e.contains("column prefix"),
+        "{e}"
+    );
     let e = khr_edited(
         "lower_spacing_m = [0.03, 0.16]",
         "lower_spacing_m = [0.16, 0.03]",

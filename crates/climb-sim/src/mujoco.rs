@@ -44,7 +44,7 @@ pub fn model_json(m: &SimModel, urdf: &Path, state: &SimState) -> Value {
         "root_quat_wxyz": [q.w, q.i, q.j, q.k],
         "gravity_m_s2": [g.x, g.y, g.z],
         "joints": joints,
-        "limbs": Limb::ALL.map(|l| l.name()),
+        "limbs": Limb::ALL.map(Limb::label),
     })
 }
 

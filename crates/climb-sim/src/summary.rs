@@ -2,8 +2,7 @@
 
 use std::fmt;
 
-use climb_robot::Limb;
-use serde::de::Error as _;
+use climb_robot::{Limb, LimbNames};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -63,12 +62,14 @@ pub fn f64_or_nan<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 }
 
 /// The hold each limb grips at the end of a run, if any (indexed by [`Limb::index`]). In
-/// `summary.json` it is an object of limb name → hold, the limbs in name order (`l_foot`,
-/// `l_hand`, `r_foot`, `r_hand`), a limb gripping nothing left out.
+/// `summary.json` it is an object of limb name → hold (the names in force,
+/// [`LimbNames::scope`]), in name order (`l_foot`, `l_hand`, `r_foot`, `r_hand` for the
+/// KHR-3HV), a limb gripping nothing left out.
 #[derive(Clone, Default, PartialEq, Eq)]
 pub struct FinalGrips([Option<String>; 4]);
 
-/// A limb to look up in [`FinalGrips`]: a [`Limb`], or its file name (`"r_hand"`).
+/// A limb to look up in [`FinalGrips`]: a [`Limb`], or its name (`"r_hand"`: a slot's name or
+/// one in force).
 pub trait LimbKey {
     /// The limb, `None` for a name that is no limb's.
     fn limb(&self) -> Option<Limb>;
@@ -82,14 +83,11 @@ impl LimbKey for Limb {
 
 impl LimbKey for &str {
     fn limb(&self) -> Option<Limb> {
-        Limb::from_name(self)
+        LimbNames::current().limb(self)
     }
 }
 
 impl FinalGrips {
-    /// The limbs in the file's order: by name.
-    const NAME_ORDER: [Limb; 4] = [Limb::LFoot, Limb::LHand, Limb::RFoot, Limb::RHand];
-
     /// The grips, indexed by [`Limb::index`].
     pub fn new(holds: [Option<String>; 4]) -> FinalGrips {
         FinalGrips(holds)
@@ -100,9 +98,13 @@ impl FinalGrips {
         self.0[limb.limb()?.index()].as_ref()
     }
 
-    /// Each limb gripping a hold, with the hold, in the file's order (by limb name).
+    /// Each limb gripping a hold, with the hold, in the file's order (by the limb names in
+    /// force).
     pub fn iter(&self) -> impl Iterator<Item = (Limb, &String)> {
-        Self::NAME_ORDER
+        let names = LimbNames::current();
+        let mut order = Limb::ALL;
+        order.sort_by(|a, b| names.name(*a).cmp(names.name(*b)));
+        order
             .into_iter()
             .filter_map(|l| self.0[l.index()].as_ref().map(|h| (l, h)))
     }
@@ -122,7 +124,7 @@ impl FinalGrips {
 impl fmt::Debug for FinalGrips {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_map()
-            .entries(self.iter().map(|(l, h)| (l.name(), h)))
+            .entries(self.iter().map(|(l, h)| (l.label(), h)))
             .finish()
     }
 }
@@ -131,7 +133,7 @@ impl Serialize for FinalGrips {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let mut map = s.serialize_map(Some(self.len()))?;
         for (l, h) in self.iter() {
-            map.serialize_entry(l.name(), h)?;
+            map.serialize_entry(&l, h)?;
         }
         map.end()
     }
@@ -139,11 +141,9 @@ impl Serialize for FinalGrips {
 
 impl<'de> Deserialize<'de> for FinalGrips {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<FinalGrips, D::Error> {
-        let map = std::collections::BTreeMap::<String, String>::deserialize(d)?;
+        let map = std::collections::BTreeMap::<Limb, String>::deserialize(d)?;
         let mut grips = FinalGrips::default();
-        for (name, hold) in map {
-            let limb = Limb::from_name(&name)
-                .ok_or_else(|| D::Error::unknown_variant(&name, &Limb::NAMES))?;
+        for (limb, hold) in map {
             grips.0[limb.index()] = Some(hold);
         }
         Ok(grips)
@@ -155,11 +155,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_file_order_is_by_name() {
-        let mut names = Limb::NAMES;
-        names.sort();
-        let order: Vec<&str> = FinalGrips::NAME_ORDER.iter().map(|l| l.name()).collect();
-        assert_eq!(order, names);
+    fn the_file_order_is_by_name_and_a_robots_names_read_back() {
+        let g = FinalGrips::new(["H1", "H2", "H3", "H4"].map(|h| Some(h.to_string())));
+        let json = serde_json::to_string(&g).unwrap();
+        assert_eq!(
+            json,
+            r#"{"l_foot":"H3","l_hand":"H1","r_foot":"H4","r_hand":"H2"}"#
+        );
+        let quadruped = LimbNames::new(["lf", "rf", "lh", "rh"].map(String::from));
+        let _names = quadruped.scope();
+        let json = serde_json::to_string(&g).unwrap();
+        assert_eq!(json, r#"{"lf":"H1","lh":"H3","rf":"H2","rh":"H4"}"#);
+        let back: FinalGrips = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, g);
+        assert_eq!(back.get("rh").map(String::as_str), Some("H4"));
+        assert_eq!(back.get("r_foot").map(String::as_str), Some("H4"));
+        let slots: FinalGrips = serde_json::from_str(r#"{"l_hand":"H1"}"#).unwrap();
+        assert_eq!(slots.get(Limb::LHand).map(String::as_str), Some("H1"));
     }
 
     #[test]
@@ -184,7 +196,7 @@ mod tests {
         assert_eq!(back.get("tail"), None);
         assert_eq!(back.len(), 3);
         let bad = serde_json::from_str::<FinalGrips>(r#"{"tail":"H1"}"#).unwrap_err();
-        assert!(bad.to_string().contains("unknown variant `tail`"), "{bad}");
+        assert!(bad.to_string().contains("unknown limb `tail`"), "{bad}");
     }
 
     #[test]

@@ -13,6 +13,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let scene = Scene::from_file(&args.scene)?;
+    // The trajectory and the messages name the limbs by the robot's names (or slots').
+    let _names = scene.description.limb_names().scope();
     let world = World::from_scene(&scene);
     // Every check `climb run` makes before it simulates: the robot and its grip frames, the
     // servo table (overrides name real joints), the start stance, the trajectory's joints,

@@ -36,6 +36,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let world = World::from_file(&args.scene)?;
+    // Output and messages name the limbs by the robot's names.
+    let _names = world.description.limb_names().scope();
     let robot = climb_pipeline::load_robot(&world)?;
     let equilibrium = match args.equilibrium.as_deref() {
         Some("spatial") => Equilibrium::Spatial,

@@ -58,6 +58,8 @@ pub fn quiet_device_select() {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     quiet_device_select();
     let world = World::from_file(&args.scene)?;
+    // A trajectory names the limbs by the robot's names (or slots').
+    let _names = world.description.limb_names().scope();
     if !(args.time.is_finite() && args.time >= 0.0) {
         anyhow::bail!(
             "`--time {}`: must be a time of zero or more seconds",

@@ -52,6 +52,12 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // Frames and the Kinect render through wgpu: keep Mesa's device-select layer quiet.
     super::render::quiet_device_select();
+    // The trajectory, the outputs and the messages name the limbs by the robot's names (a
+    // scene that does not read is the pipeline's to report).
+    let names = climb_scene::Scene::from_file(&args.scene)
+        .map(|s| s.description.limb_names())
+        .unwrap_or_default();
+    let _names = names.scope();
     let options = climb_options(&args)?;
     let mut bar = Bar::new();
     let result = climb_pipeline::run(&args.scene, &options, &mut |stage, done, total| {

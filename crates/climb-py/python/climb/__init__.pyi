@@ -9,7 +9,9 @@ import numpy.typing as npt
 
 __version__: str
 LIMBS: list[str]
-"""The limbs in the order of every per-limb array: l_hand, r_hand, l_foot, r_foot."""
+"""The limb slots in the order of every per-limb array: l_hand, r_hand, l_foot, r_foot. A
+robot names its limbs in its climbing description (``World.limb_names``); every function taking
+a limb takes either name."""
 
 _Path = Union[str, PathLike[str]]
 _F64 = npt.NDArray[np.float64]
@@ -202,6 +204,9 @@ class World:
     def trace_rate_hz(self) -> float: ...
     @property
     def start_holds(self) -> list[tuple[str, str]]: ...
+    @property
+    def limb_names(self) -> list[str]:
+        """The robot's names for its limbs, in LIMBS (slot) order."""
     def start_state(self) -> RobotState: ...
     def model(self) -> Model: ...
     def with_holds(self, holds: list[tuple[str, float, float]]) -> World: ...
@@ -210,7 +215,11 @@ class RobotState:
     """Root pose (4x4), joint angles (rad) and grips {limb: hold}."""
 
     def __init__(
-        self, root_pose: _ArrayLike, q_rad: _ArrayLike, grips: Optional[dict[str, str]] = None
+        self,
+        root_pose: _ArrayLike,
+        q_rad: _ArrayLike,
+        grips: Optional[dict[str, str]] = None,
+        world: Optional[_WorldLike] = None,
     ) -> None: ...
     @property
     def root_pose(self) -> _F64: ...
@@ -223,7 +232,7 @@ class Trajectory:
     """A timed joint-space trajectory with grip and release events."""
 
     @staticmethod
-    def load(path: _Path) -> Trajectory: ...
+    def load(path: _Path, world: Optional[_WorldLike] = None) -> Trajectory: ...
     @staticmethod
     def from_arrays(
         joints: list[str],
@@ -231,6 +240,7 @@ class Trajectory:
         q_rad: _ArrayLike,
         events: Optional[list[dict[str, Any]]] = None,
         interpolation: str = "cubic",
+        world: Optional[_WorldLike] = None,
     ) -> Trajectory: ...
     @property
     def joints(self) -> list[str]: ...
@@ -293,6 +303,8 @@ class State:
     def grip_forces_n(self) -> _F64:
         """Shape (4, 3), rows in LIMBS order."""
     @property
+    def limb_names(self) -> list[str]: ...
+    @property
     def grips_active(self) -> npt.NDArray[np.bool_]:
         """Shape (4,)."""
     @property
@@ -328,6 +340,8 @@ class Simulator:
     def time_s(self) -> float: ...
     @property
     def joint_names(self) -> list[str]: ...
+    @property
+    def limb_names(self) -> list[str]: ...
     @property
     def hold_ids(self) -> list[str]: ...
     def step(self, n: int = 1) -> State: ...

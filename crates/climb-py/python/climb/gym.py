@@ -534,7 +534,7 @@ def expert_actions(env, plan_=None, grip_lag_steps=1):
     grips = np.zeros((steps, 4), np.int64)
     ramp = 0.5  # climb_sim::replay::LOAD_RAMP_S
     for e in traj.events:
-        limb = LIMBS.index(e["limb"])
+        limb = _limb_index(env.unwrapped.world, e["limb"])
         if e["kind"] == "grip":
             k = int(np.ceil(e["t_s"] / dt - 1e-9)) + grip_lag_steps
             grips[min(k, steps - 1), limb] = GRIP_GRIP
@@ -558,10 +558,19 @@ def expert_actions(env, plan_=None, grip_lag_steps=1):
     return actions
 
 
+def _limb_index(world, limb):
+    """A limb's slot (its index in every per-limb array), by the robot's name or the slot's."""
+    names = world.limb_names
+    if limb in names:
+        return names.index(limb)
+    if limb in LIMBS:
+        return LIMBS.index(limb)
+    raise ValueError(f"`limb` = {limb!r}: use one of {', '.join(names)}")
+
+
 def _reach_setup(world, limb, hold):
     """The reach sub-task's start (the world's start with ``limb`` free) and target hold."""
-    if limb not in LIMBS:
-        raise ValueError(f"`limb` = {limb!r}: use one of {', '.join(LIMBS)}")
+    limb = world.limb_names[_limb_index(world, limb)]
     st = world.start_state()
     grips = dict(st.grips)
     if limb not in grips:
@@ -574,7 +583,7 @@ def _reach_setup(world, limb, hold):
         # chest as the start holds it) reaches: a reach the arm alone can make.
         if not limb.endswith("hand"):
             raise ValueError(f"`hold`: name the target hold of {limb} (a default exists for hands only)")
-        b = SimulatorBatch([world], [RobotState(st.root_pose, st.q_rad, grips)])
+        b = SimulatorBatch([world], [RobotState(st.root_pose, st.q_rad, grips, world=world)])
         chest = b.step(None, 0)["chest_pose"][0]
         model = world.model()
         local = (np.linalg.inv(chest) @ np.c_[pos, np.ones(len(pos))].T).T[:, :3]
@@ -585,11 +594,11 @@ def _reach_setup(world, limb, hold):
         hold = ids[reach[0]]
     elif hold not in ids:
         raise ValueError(f"`hold` = {hold!r}: not a hold of the wall ({len(ids)} holds)")
-    return RobotState(st.root_pose, st.q_rad, grips), hold
+    return RobotState(st.root_pose, st.q_rad, grips, world=world), hold
 
 
-def _reach_core(core, limb, hold):
-    core.reach = (LIMBS.index(limb), core.batch.hold_ids(0).index(hold))
+def _reach_core(core, world, limb, hold):
+    core.reach = (_limb_index(world, limb), core.batch.hold_ids(0).index(hold))
 
 
 class ReachEnv(ClimbEnv):
@@ -606,7 +615,7 @@ class ReachEnv(ClimbEnv):
         start, self.target_hold = _reach_setup(world, limb, hold)
         self.limb = limb
         super().__init__(scene=world, start=start, max_episode_s=max_episode_s, **kw)
-        _reach_core(self._core, limb, self.target_hold)
+        _reach_core(self._core, world, limb, self.target_hold)
 
 
 class ReachVectorEnv(ClimbVectorEnv):
@@ -617,7 +626,7 @@ class ReachVectorEnv(ClimbVectorEnv):
         start, self.target_hold = _reach_setup(world, limb, hold)
         self.limb = limb
         super().__init__(num_envs, scene=world, start=start, max_episode_s=max_episode_s, **kw)
-        _reach_core(self._core, limb, self.target_hold)
+        _reach_core(self._core, world, limb, self.target_hold)
 
 
 class WallEnv(ClimbEnv):
