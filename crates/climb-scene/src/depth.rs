@@ -10,6 +10,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
 
+/// The Kinect's depth noise σ at 1 m, mm (Khoshelham & Oude Elberink, Sensors 12(2), 2012:
+/// about 1.6 mm at 1 m, growing with the square of the depth).
+pub const KINECT_SIGMA_MM_AT_1M: f64 = 1.6;
+/// The Kinect's depth step at 1 m, mm (the same paper: about 2.8 mm at 1 m, 7 cm at 5 m).
+pub const KINECT_STEP_MM_AT_1M: f64 = 2.8;
+
 /// Largest depth image side decoded, px (a Kinect v1 image is 640 × 480).
 pub const DEPTH_IMAGE_MAX_SIDE_PX: u32 = 8192;
 /// Most memory the PNG decoder may allocate for one depth image, bytes (8192² × 2 bytes).

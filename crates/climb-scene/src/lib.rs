@@ -524,7 +524,7 @@ impl Default for Control {
         Control {
             feedback: Vec::new(),
             head_camera_link: None,
-            camera_sigma_mm_at_1m: 1.6,
+            camera_sigma_mm_at_1m: depth::KINECT_SIGMA_MM_AT_1M,
             seed: 0,
         }
     }

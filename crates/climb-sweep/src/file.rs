@@ -7,10 +7,18 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// The parameters a sweep may name besides dotted scene keys, with what each does.
-pub const NAMED_PARAMETERS: [(&str, &str); 6] = [
+pub const NAMED_PARAMETERS: [(&str, &str); 8] = [
     (
         "hold_noise_mm",
         "σ of Gaussian noise added to every hold's x and y, mm",
+    ),
+    (
+        "belief_error_mm",
+        "σ of the Gaussian error, per axis, of where the planner believes every hold is, mm",
+    ),
+    (
+        "kinect_noise_scale",
+        "factor on the Kinect's measured depth noise (1: σ 1.6 mm and step 2.8 mm at 1 m)",
     ),
     ("stall_torque_scale", "factor on every servo's stall torque"),
     ("no_load_speed_scale", "factor on the servos' no-load speed"),
@@ -465,7 +473,10 @@ impl Reader<'_> {
     ) -> Result<(), SweepError> {
         let name = p.name.get_ref().as_str();
         let positive = matches!(name, "stall_torque_scale" | "no_load_speed_scale" | "dt_s");
-        let nonnegative = matches!(name, "hold_noise_mm" | "kp_scale" | "kd_scale");
+        let nonnegative = matches!(
+            name,
+            "hold_noise_mm" | "belief_error_mm" | "kinect_noise_scale" | "kp_scale" | "kd_scale"
+        );
         let (lo, hi) = match variation {
             Variation::Values(v) => (
                 v.iter().copied().fold(f64::INFINITY, f64::min),

@@ -107,6 +107,34 @@ fn apply(
                 )?;
             }
         }
+        "belief_error_mm" if x > 0.0 => {
+            // Every hold believed off by its own draw: a `[[simulation.faults]]` offset each,
+            // after the scene's own faults (offsets on one hold add up).
+            let s = Stream::new(seed, index, "belief_error_mm.offsets");
+            let mut faults = match get_mut(v, "simulation.faults").and_then(|f| f.as_array_mut()) {
+                Some(f) => std::mem::take(f),
+                None => Vec::new(),
+            };
+            for (i, h) in scene.holds().iter().enumerate() {
+                let mut f = toml::Table::new();
+                f.insert("hold".into(), toml::Value::String(h.id.clone()));
+                let d = [0, 1].map(|c| toml::Value::Float(x * s.normal_at(2 * i as u64 + c)));
+                f.insert("offset_mm".into(), toml::Value::Array(d.to_vec()));
+                faults.push(toml::Value::Table(f));
+            }
+            set(v, "simulation.faults", toml::Value::Array(faults))?;
+        }
+        "belief_error_mm" => {}
+        "kinect_noise_scale" => {
+            use climb_scene::depth::{KINECT_SIGMA_MM_AT_1M, KINECT_STEP_MM_AT_1M};
+            let sigma = toml::Value::Float(x * KINECT_SIGMA_MM_AT_1M);
+            set(v, "camera.kinect_sigma_mm_at_1m", sigma)?;
+            let step = toml::Value::Float(x * KINECT_STEP_MM_AT_1M);
+            set(v, "camera.kinect_step_mm_at_1m", step)?;
+            // A fresh noise image per run (TOML integers are signed: 62 bits of the stream).
+            let noise = Stream::new(seed, index, "kinect_noise_scale.seed").u64_at(0) >> 2;
+            set(v, "camera.kinect_seed", toml::Value::Integer(noise as i64))?;
+        }
         "stall_torque_scale" => scale_servo(v, "stall_torque_nm", x)?,
         "kp_scale" => scale_servo(v, "kp_nm_per_rad", x)?,
         "kd_scale" => scale_servo(v, "kd_nm_s_per_rad", x)?,

@@ -335,3 +335,65 @@ fn shards_from_the_environment() {
     assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
     assert!(Shard::parse("3/3").is_err() && Shard::parse("x").is_err());
 }
+
+/// Issue 27's sweep parameters: `belief_error_mm` gives every hold its own believed offset (a
+/// `[[simulation.faults]]` entry, σ per axis), which the planner's world has and the true one
+/// not; `kinect_noise_scale` sets the Kinect's noise from its published figures, with a seed of
+/// the run's own.
+#[test]
+fn belief_error_and_kinect_noise_derive_per_run_scenes() {
+    let dir = tmp("belief");
+    let p = write_sweep(
+        &dir,
+        "draws = 2\nseed = 3\n\
+         [[parameter]]\nname = \"belief_error_mm\"\nvalues = [0, 6]\n\
+         [[parameter]]\nname = \"kinect_noise_scale\"\nvalues = [2]\n",
+    );
+    let sweep = Sweep::from_file(&p).unwrap();
+    let scene_of = |i: u64| {
+        let text = point::scene_text(&sweep, i, false).unwrap();
+        climb_scene::Scene::from_str_at(&text, &dir.join(format!("s{i}.toml"))).unwrap()
+    };
+    let base = climb_scene::Scene::from_file(&sweep.base_scene).unwrap();
+    assert!(base.simulation.faults.is_empty());
+    let mut seeds = Vec::new();
+    for i in 0..4 {
+        let sigma = point::values(&sweep, i)[0];
+        let s = scene_of(i);
+        assert_eq!(s.camera.kinect_sigma_mm_at_1m, 3.2, "run {i}");
+        assert_eq!(s.camera.kinect_step_mm_at_1m, 5.6, "run {i}");
+        seeds.push(s.camera.kinect_seed);
+        // The true holds stay; the believed ones move by about σ.
+        assert_eq!(s.holds(), base.holds(), "run {i}");
+        if sigma == 0.0 {
+            assert!(s.simulation.faults.is_empty(), "run {i}");
+            continue;
+        }
+        assert_eq!(s.simulation.faults.len(), base.holds().len());
+        let world = climb_scene::World::from_scene(&s);
+        let believed = world.believed();
+        let d: Vec<f64> = believed
+            .holds
+            .all()
+            .iter()
+            .zip(world.holds.all())
+            .flat_map(|(b, t)| [b.wall_mm[0] - t.wall_mm[0], b.wall_mm[1] - t.wall_mm[1]])
+            .collect();
+        let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+        // 68 offsets: the sample σ is within 30 % of the true one (about 2.5 standard errors).
+        assert!((rms / sigma - 1.0).abs() < 0.3, "rms {rms} for σ {sigma}");
+    }
+    seeds.sort();
+    seeds.dedup();
+    assert_eq!(seeds.len(), 4, "a Kinect noise seed per run");
+    // Two draws at the same σ believe the holds off differently.
+    let (a, b) = (scene_of(1), scene_of(3));
+    assert_ne!(a.simulation.faults, b.simulation.faults);
+    // Negative values are refused at the parameter's name.
+    let bad = write_sweep(
+        &dir,
+        "[[parameter]]\nname = \"belief_error_mm\"\nvalues = [-1]\n",
+    );
+    let e = Sweep::from_file(&bad).unwrap_err().to_string();
+    assert!(e.contains("must be zero or positive"), "{e}");
+}
