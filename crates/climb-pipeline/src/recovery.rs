@@ -17,6 +17,10 @@ use std::time::Instant;
 /// Most re-plans of one run: each is a search of the wall (up to about a second on a 3 m
 /// wall); more than this many faults in one climb means the plan's model of the wall is wrong.
 pub const MAX_REPLANS: usize = 8;
+/// Most re-plans after corrected grips in one run (a grip made where the head camera saw its
+/// hold far from the plan, `climb_sim::feedback::REPLAN_CORRECTION_M`): at most one a grip,
+/// and a climb of the 3 m ladder makes about 40 grips. Past it the plan goes on as it is.
+pub const MAX_CORRECTION_REPLANS: usize = 64;
 
 /// A simulated run and what its recovery did.
 pub(crate) struct Simulated {
@@ -81,6 +85,7 @@ pub(crate) fn simulate(
         sim_model,
         belief: believed_holds(world),
         replans: Vec::new(),
+        correction_replans: 0,
         failed: None,
         replanning_s: 0.0,
     };
@@ -127,20 +132,32 @@ struct Recovery<'a> {
     /// Where the planner believes the holds are (a missed ring moves to where it was felt).
     belief: Vec<Hold>,
     replans: Vec<Replan>,
+    /// How many of them followed a corrected grip.
+    correction_replans: usize,
     failed: Option<String>,
     replanning_s: f64,
 }
 
 impl Recovery<'_> {
     /// Answer a trigger (a missed or broken grip): a re-plan from the simulated state, or the
-    /// reason there is none (the robot then holds its pose).
+    /// reason there is none (the robot then holds its pose). A grip made on a hold the head
+    /// camera saw off the plan re-plans from the grip with the hold where it was seen; when
+    /// that finds nothing, the plan goes on.
     fn respond(
         &mut self,
         replayer: &mut Replayer,
         trigger: &SimEvent,
     ) -> Result<(), PipelineError> {
-        let reason = self.reason(trigger);
-        if self.replans.len() >= MAX_REPLANS {
+        let corrected = trigger.kind == SimEventKind::Grip;
+        let reason = match corrected {
+            true => self.seen(replayer, trigger),
+            false => self.reason(trigger),
+        };
+        if corrected && self.correction_replans >= MAX_CORRECTION_REPLANS {
+            return Ok(());
+        }
+        let replans = self.replans.len() - self.correction_replans;
+        if !corrected && replans >= MAX_REPLANS {
             let why = format!("{MAX_REPLANS} re-plans already (MAX_REPLANS)");
             self.failed = Some(self.give_up(replayer, trigger, &reason, why)?);
             return Ok(());
@@ -158,6 +175,7 @@ impl Recovery<'_> {
         self.replanning_s += t.elapsed().as_secs_f64();
         match r {
             Ok(r) => {
+                self.correction_replans += usize::from(corrected);
                 let event = replan_event(trigger, &reason, &start, &r, t.elapsed().as_secs_f64());
                 replayer.replan(event, &Resolved::in_model_order(r.trajectory))?;
                 self.replans.push(Replan {
@@ -174,11 +192,35 @@ impl Recovery<'_> {
                     stances: r.plan.stances,
                 });
             }
+            Err(no) if corrected => replayer.record(SimEvent {
+                t_s: replayer.time(),
+                kind: SimEventKind::Replan,
+                limb: trigger.limb,
+                hold: trigger.hold.clone(),
+                detail: Some(format!("{reason}: no re-plan, the plan goes on: {}", no.0)),
+            }),
             Err(no) => {
                 self.failed = Some(self.give_up(replayer, trigger, &reason, no.0)?);
             }
         }
         Ok(())
+    }
+
+    /// What a corrected grip saw, for the `replan` event; the planner now has the hold where
+    /// the camera saw it.
+    fn seen(&mut self, replayer: &Replayer, trigger: &SimEvent) -> String {
+        let limb = trigger.limb.map_or("a limb".to_string(), Limb::label);
+        let hold = trigger.hold.clone().unwrap_or_default();
+        let Some((seen, size)) = trigger.limb.and_then(|l| replayer.seen_hold(l)) else {
+            return format!("the {limb} gripped {hold}");
+        };
+        if let Some(b) = self.belief.iter_mut().find(|b| b.id.as_str() == hold) {
+            b.p = seen;
+        }
+        format!(
+            "the {limb} gripped {hold}, seen by the head camera {:.1} mm from where it was planned",
+            size * 1000.0
+        )
     }
 
     /// What happened, for the `replan` event; a missed ring has been felt, so the planner now

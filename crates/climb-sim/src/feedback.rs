@@ -26,6 +26,13 @@ pub const MAX_CORRECTION_M: f64 = 0.04;
 /// clearance in a ring (6.5 mm) and a sole's rest (14.5 mm) take it, and a correction that
 /// small near a straight elbow would turn joints by degrees for nothing.
 pub const MIN_CORRECTION_M: f64 = 0.0015;
+/// A grip made on a hold the camera saw at least this far from where the plan put the limb
+/// is a re-plan's trigger under `planning.recovery`, m: a correction is a constant offset of
+/// the limb's joints, right at the grip but not as the rest of the plan moves the body on the
+/// hold it believed, so larger errors compound over the next moves (measured: with every
+/// pegboard hold believed off by σ = 3 mm, 1 climb of 5 reached the top with corrections
+/// alone, corrections of 16–23 mm building up). Twice the smallest correction.
+pub const REPLAN_CORRECTION_M: f64 = 2.0 * MIN_CORRECTION_M;
 /// Damping of the least-squares step of a correction, m: near a stretched limb a millimetre
 /// costs at most 1/(2 × 0.01 m) rad a metre, 0.05 rad for 1 mm.
 const DAMPING_M: f64 = 0.01;
@@ -98,6 +105,10 @@ pub struct Correction {
     pub to_s: f64,
     /// Faded out from this time on (the limb's release), s.
     pub fade_from_s: Option<f64>,
+    /// The hold as the camera saw it (world frame, m) and how far that is from the plan's end
+    /// of the reach, m.
+    pub seen_m: Point3<f64>,
+    pub size_m: f64,
 }
 
 impl Correction {

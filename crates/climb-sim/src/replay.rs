@@ -11,12 +11,14 @@ use climb_scene::trajectory::{EventKind, Resolved};
 
 use crate::error::SimError;
 use crate::feedback::{
-    Correction, LOOK_LEAD_S, MAX_CORRECTION_M, MIN_CORRECTION_M, reach_correction,
+    Correction, LOOK_LEAD_S, MAX_CORRECTION_M, MIN_CORRECTION_M, REPLAN_CORRECTION_M,
+    reach_correction,
 };
 use crate::model::SimModel;
 use crate::sim::{Sim, SimEvent, SimEventKind, SimState};
 use crate::summary::{FinalGrips, RunSummary};
 use climb_scene::rng::SplitMix64;
+use nalgebra::Point3;
 
 /// The limb's load ramp before a release and after a grip, s; one definition, in climb-scene,
 /// read by the planner too.
@@ -99,8 +101,10 @@ pub enum Stop {
     End,
     /// The robot fell (a `fall` event was recorded; the run cannot go on).
     Fell,
-    /// A recovery trigger: a grip commanded but not made (`grip_missed`) or a held grip that
-    /// broke (`break`). The simulation stopped right after the step that recorded it.
+    /// A recovery trigger: a grip commanded but not made (`grip_missed`), a held grip that
+    /// broke (`break`), or a grip made where the head camera saw its hold far from the plan
+    /// (`grip`, see [`REPLAN_CORRECTION_M`]). The simulation stopped right after the step that
+    /// recorded it.
     Trigger(SimEvent),
 }
 
@@ -503,6 +507,8 @@ impl Replayer {
                         from_s: t_s,
                         to_s: grip_s,
                         fade_from_s: None,
+                        seen_m: camera * Point3::from(seen),
+                        size_m: size,
                     });
                     format!(
                         "head camera: {hold} seen {:.1} mm from the {limb}'s planned end; reach re-solved (largest joint change {:.2}°)",
@@ -528,18 +534,35 @@ impl Replayer {
         }
     }
 
-    /// Keep a step's events, clearing the grip time of broken grips; the first break or missed
-    /// grip among them is returned.
+    /// The hold `limb`'s correction aimed at, as the camera saw it (world frame, m), and the
+    /// correction's size (m), while the limb has one.
+    pub fn seen_hold(&self, limb: Limb) -> Option<(Point3<f64>, f64)> {
+        self.corrections[limb.index()]
+            .as_ref()
+            .map(|c| (c.seen_m, c.size_m))
+    }
+
+    /// Keep a step's events, clearing the grip time of broken grips; the first trigger among
+    /// them is returned: a break, a missed grip, or a grip made on a hold the camera saw at
+    /// least [`REPLAN_CORRECTION_M`] from where the plan put the limb.
     fn take_step_events(&mut self, evs: Vec<SimEvent>) -> Option<SimEvent> {
         let mut trigger = None;
         for e in &evs {
-            match (e.kind, e.limb) {
-                (SimEventKind::Break, Some(l)) => self.grip_time[l.index()] = None,
+            let corrected = match (e.kind, e.limb) {
+                (SimEventKind::Break, Some(l)) => {
+                    self.grip_time[l.index()] = None;
+                    false
+                }
                 // A geometric grip that engaged after seeking its hold.
-                (SimEventKind::Grip, Some(l)) => self.grip_time[l.index()] = Some(e.t_s),
-                _ => {}
-            }
-            if trigger.is_none() && matches!(e.kind, SimEventKind::Break | SimEventKind::GripMissed)
+                (SimEventKind::Grip, Some(l)) => {
+                    self.grip_time[l.index()] = Some(e.t_s);
+                    self.seen_hold(l)
+                        .is_some_and(|(_, size)| size >= REPLAN_CORRECTION_M)
+                }
+                _ => false,
+            };
+            if trigger.is_none()
+                && (corrected || matches!(e.kind, SimEventKind::Break | SimEventKind::GripMissed))
             {
                 trigger = Some(e.clone());
             }

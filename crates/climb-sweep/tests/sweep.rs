@@ -397,3 +397,64 @@ fn belief_error_and_kinect_noise_derive_per_run_scenes() {
     let e = Sweep::from_file(&bad).unwrap_err().to_string();
     assert!(e.contains("must be zero or positive"), "{e}");
 }
+
+/// Issue 27: with every pegboard hold believed off (run 5 of a `belief_error_mm` sweep:
+/// σ = 3 mm, draw 1), geometric grips and the head camera, the corrected grips re-plan from
+/// where the camera saw their holds (`planning.recovery`) and the climb reaches the top;
+/// the same run with the corrections alone (no re-plans) falls or misses the top.
+#[test]
+fn corrected_grips_replan_where_the_camera_saw_the_holds() {
+    let dir = tmp("corrected");
+    let urdf = repo().join("urdf/khr3hv.urdf");
+    let text = std::fs::read_to_string(repo().join("scenes/pegboard_noisy.toml"))
+        .unwrap()
+        .replace(
+            "\"../urdf/khr3hv.urdf\"",
+            &format!("{:?}", urdf.to_str().unwrap()),
+        )
+        .replace("[[simulation.faults]]\nhold = \"H17\"\n", "")
+        .replace("offset_mm = [7.0, -7.0]\n", "")
+        .replace("recovery = false", "recovery = true");
+    let base = dir.join("camera.toml");
+    std::fs::write(&base, &text).unwrap();
+    let sweep_file = dir.join("sweep.toml");
+    std::fs::write(
+        &sweep_file,
+        "base_scene = \"camera.toml\"\ndraws = 5\nseed = 1\n\
+         [[parameter]]\nname = \"belief_error_mm\"\nvalues = [0, 3, 6, 10]\n",
+    )
+    .unwrap();
+    let sweep = Sweep::from_file(&sweep_file).unwrap();
+    assert_eq!(point::values(&sweep, 5), [3.0]);
+    let run = |recovery: bool| {
+        let mut text = point::scene_text(&sweep, 5, false).unwrap();
+        if !recovery {
+            text = text.replace("recovery = true", "recovery = false");
+        }
+        let scene = dir.join(format!("run5-{recovery}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        let options = climb_pipeline::ClimbOptions {
+            out_dir: dir.join(format!("out-{recovery}")),
+            no_frames: true,
+            no_video: true,
+            ..Default::default()
+        };
+        climb_pipeline::run(&scene, &options, &mut |_, _, _| {}).unwrap()
+    };
+    let closed = run(true);
+    let out = closed.run.as_ref().unwrap();
+    let seen: Vec<&str> = out
+        .events
+        .iter()
+        .filter_map(|e| e.detail.as_deref())
+        .filter(|d| d.contains("seen by the head camera") && d.contains("re-planned"))
+        .collect();
+    assert!(
+        closed.summary.reached_top && !out.summary.fell && !seen.is_empty(),
+        "{:?}",
+        closed.outcome
+    );
+    let open = run(false);
+    let fell = open.run.as_ref().is_some_and(|r| r.summary.fell);
+    assert!(fell || !open.summary.reached_top, "{:?}", open.outcome);
+}
