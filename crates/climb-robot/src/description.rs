@@ -278,6 +278,177 @@ fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
+/// A description's text being read: where it came from, and the place (line, value as
+/// written) of every value read so far, for errors found later ([`Description::check`]).
+struct Reading<'a> {
+    path: &'a Path,
+    text: &'a str,
+    places: BTreeMap<String, (usize, String)>,
+}
+
+impl Reading<'_> {
+    /// An error at `line` about `key` = `value`.
+    fn err(
+        &self,
+        line: Option<usize>,
+        key: &str,
+        value: String,
+        message: String,
+    ) -> DescriptionError {
+        DescriptionError {
+            path: self.path.to_path_buf(),
+            line,
+            key: key.to_string(),
+            value,
+            message,
+        }
+    }
+
+    /// The line of a value read.
+    fn line<T>(&self, s: &Spanned<T>) -> Option<usize> {
+        Some(line_of(self.text, s.span().start))
+    }
+
+    /// Keep the place of the text value `s` under `key`.
+    fn place(&mut self, key: String, s: &Spanned<String>) {
+        let at = line_of(self.text, s.span().start);
+        self.places.insert(key, (at, format!("{:?}", s.get_ref())));
+    }
+
+    /// `[[limbs]]`: four, named apart, each name usable in files.
+    fn limbs(
+        &mut self,
+        raw: Spanned<Vec<RawLimb>>,
+    ) -> Result<[LimbSpec; LIMB_SLOTS], DescriptionError> {
+        let n = raw.get_ref().len();
+        if n != LIMB_SLOTS {
+            let why = if n < MIN_LIMBS {
+                format!(
+                    "a climber needs at least {MIN_LIMBS} limbs (it hangs on three while one moves)"
+                )
+            } else {
+                format!(
+                    "this workbench climbs with {LIMB_SLOTS} limbs (upper left, upper right, lower left, lower right); more or fewer is not supported yet"
+                )
+            };
+            return Err(self.err(self.line(&raw), "limbs", format!("{n} limbs"), why));
+        }
+        let mut limbs = Vec::new();
+        for (i, l) in raw.into_inner().into_iter().enumerate() {
+            let k = |f: &str| format!("limbs[{i}].{f}");
+            let same = limbs
+                .iter()
+                .position(|o: &LimbSpec| o.name == *l.name.get_ref())
+                .map(|j| format!("limbs[{j}] has the same name"));
+            if let Some(why) = same.or_else(|| name_problem(l.name.get_ref(), i)) {
+                let value = format!("{:?}", l.name.get_ref());
+                return Err(self.err(self.line(&l.name), &k("name"), value, why));
+            }
+            self.place(k("name"), &l.name);
+            self.place(k("root"), &l.root);
+            self.place(k("frame"), &l.frame);
+            self.place(k("reach_origin"), &l.reach_origin);
+            limbs.push(LimbSpec {
+                name: l.name.into_inner(),
+                root: l.root.into_inner(),
+                frame: l.frame.into_inner(),
+                reach_origin: l.reach_origin.into_inner(),
+                contact: l.contact.into_inner(),
+            });
+        }
+        Ok(limbs.try_into().expect("four limbs checked above"))
+    }
+
+    /// `goal_limbs`: at least one, each a limb's name.
+    fn goal_limbs(
+        &self,
+        raw: &Spanned<Vec<Spanned<String>>>,
+        limbs: &[LimbSpec; LIMB_SLOTS],
+    ) -> Result<Vec<Limb>, DescriptionError> {
+        let mut goal_limbs = Vec::new();
+        for g in raw.get_ref() {
+            let Some(i) = limbs.iter().position(|l| l.name == *g.get_ref()) else {
+                let names: Vec<&str> = limbs.iter().map(|l| l.name.as_str()).collect();
+                return Err(self.err(
+                    self.line(g),
+                    "goal_limbs",
+                    format!("{:?}", g.get_ref()),
+                    format!("no limb has this name (limbs: {})", names.join(", ")),
+                ));
+            };
+            goal_limbs.push(Limb::ALL[i]);
+        }
+        if goal_limbs.is_empty() {
+            return Err(self.err(
+                self.line(raw),
+                "goal_limbs",
+                "[]".into(),
+                "name at least one limb".into(),
+            ));
+        }
+        Ok(goal_limbs)
+    }
+
+    /// A posture table (joint → angle) in radians, its places kept under `section`.
+    fn posture(
+        &mut self,
+        table: BTreeMap<Spanned<String>, f64>,
+        section: &str,
+        degrees: bool,
+    ) -> Vec<(String, f64)> {
+        table
+            .into_iter()
+            .map(|(name, v)| {
+                self.places.insert(
+                    format!("{section}.{}", name.get_ref()),
+                    (line_of(self.text, name.span().start), format!("{v}")),
+                );
+                let v = if degrees { v.to_radians() } else { v };
+                (name.into_inner(), v)
+            })
+            .collect()
+    }
+
+    /// `[planning]`, checked ([`PlanningScale::invalid`]); the KHR-3HV's scale without one.
+    fn planning(
+        &self,
+        raw: Option<Spanned<PlanningScale>>,
+    ) -> Result<PlanningScale, DescriptionError> {
+        let Some(sp) = raw else {
+            return Ok(PlanningScale::default());
+        };
+        let line = self.line(&sp);
+        let sp = sp.into_inner();
+        if let Some((key, value, why)) = sp.invalid() {
+            return Err(self.err(line, &format!("planning.{key}"), value, why.to_string()));
+        }
+        Ok(sp)
+    }
+
+    /// `[servos]`: finite and positive (armature and damping gain may be zero); the KHR-3HV's
+    /// servo without one.
+    fn servos(
+        &self,
+        raw: Option<Spanned<ServoDefaults>>,
+    ) -> Result<ServoDefaults, DescriptionError> {
+        let Some(sv) = raw else {
+            return Ok(ServoDefaults::default());
+        };
+        let line = self.line(&sv);
+        let sv = sv.into_inner();
+        let may_be_zero = |k: &str| k == "armature_kg_m2" || k == "kd_nm_s_per_rad";
+        let bad = sv
+            .values()
+            .into_iter()
+            .find(|&(k, v)| !v.is_finite() || v < 0.0 || (v == 0.0 && !may_be_zero(k)));
+        if let Some((k, v)) = bad {
+            let why = "must be a finite positive number".to_string();
+            return Err(self.err(line, &format!("servos.{k}"), format!("{v}"), why));
+        }
+        Ok(sv)
+    }
+}
+
 /// Why a limb's name cannot be the name of slot `slot`'s limb, if it cannot: files use it as
 /// a column prefix and a JSON key, and read a slot's name (`l_hand`, …) as that slot's.
 fn name_problem(name: &str, slot: usize) -> Option<String> {
@@ -323,171 +494,31 @@ impl Description {
 
     /// Parse description text; `path` names it in errors.
     pub fn parse(path: &Path, text: &str) -> Result<Description, DescriptionError> {
-        let err = |line, key: &str, value: String, message: String| DescriptionError {
-            path: path.to_path_buf(),
-            line,
-            key: key.to_string(),
-            value,
-            message,
+        let mut r = Reading {
+            path,
+            text,
+            places: BTreeMap::new(),
         };
         let raw: Raw = toml::from_str(text).map_err(|e| {
-            err(
+            r.err(
                 e.span().map(|s| line_of(text, s.start)),
                 "toml",
                 String::new(),
                 e.message().to_string(),
             )
         })?;
-        let mut places = BTreeMap::new();
-        let mut place = |key: String, s: &Spanned<String>| {
-            places.insert(
-                key,
-                (line_of(text, s.span().start), format!("{:?}", s.get_ref())),
-            );
-        };
-        let n = raw.limbs.get_ref().len();
-        if n != LIMB_SLOTS {
-            let why = if n < MIN_LIMBS {
-                format!(
-                    "a climber needs at least {MIN_LIMBS} limbs (it hangs on three while one moves)"
-                )
-            } else {
-                format!(
-                    "this workbench climbs with {LIMB_SLOTS} limbs (upper left, upper right, lower left, lower right); more or fewer is not supported yet"
-                )
-            };
-            return Err(err(
-                Some(line_of(text, raw.limbs.span().start)),
-                "limbs",
-                format!("{n} limbs"),
-                why,
-            ));
-        }
-        let mut limbs = Vec::new();
-        for (i, l) in raw.limbs.into_inner().into_iter().enumerate() {
-            let k = |f: &str| format!("limbs[{i}].{f}");
-            if let Some(j) = limbs
-                .iter()
-                .position(|o: &LimbSpec| o.name == *l.name.get_ref())
-            {
-                return Err(err(
-                    Some(line_of(text, l.name.span().start)),
-                    &k("name"),
-                    format!("{:?}", l.name.get_ref()),
-                    format!("limbs[{j}] has the same name"),
-                ));
-            }
-            if let Some(why) = name_problem(l.name.get_ref(), i) {
-                return Err(err(
-                    Some(line_of(text, l.name.span().start)),
-                    &k("name"),
-                    format!("{:?}", l.name.get_ref()),
-                    why,
-                ));
-            }
-            place(k("name"), &l.name);
-            place(k("root"), &l.root);
-            place(k("frame"), &l.frame);
-            place(k("reach_origin"), &l.reach_origin);
-            limbs.push(LimbSpec {
-                name: l.name.into_inner(),
-                root: l.root.into_inner(),
-                frame: l.frame.into_inner(),
-                reach_origin: l.reach_origin.into_inner(),
-                contact: l.contact.into_inner(),
-            });
-        }
-        let limbs: [LimbSpec; LIMB_SLOTS] = limbs.try_into().expect("four limbs checked above");
-        let mut goal_limbs = Vec::new();
-        for g in raw.goal_limbs.get_ref() {
-            let Some(i) = limbs.iter().position(|l| l.name == *g.get_ref()) else {
-                return Err(err(
-                    Some(line_of(text, g.span().start)),
-                    "goal_limbs",
-                    format!("{:?}", g.get_ref()),
-                    format!(
-                        "no limb has this name (limbs: {})",
-                        limbs
-                            .iter()
-                            .map(|l| l.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                ));
-            };
-            goal_limbs.push(Limb::ALL[i]);
-        }
-        if goal_limbs.is_empty() {
-            return Err(err(
-                Some(line_of(text, raw.goal_limbs.span().start)),
-                "goal_limbs",
-                "[]".into(),
-                "name at least one limb".into(),
-            ));
-        }
+        let limbs = r.limbs(raw.limbs)?;
+        let goal_limbs = r.goal_limbs(&raw.goal_limbs, &limbs)?;
         for (i, j) in raw.locked_joints.iter().enumerate() {
-            place(format!("locked_joints[{i}]"), j);
+            r.place(format!("locked_joints[{i}]"), j);
         }
-        place("imu_link".into(), &raw.imu_link);
-        place("camera_link".into(), &raw.camera_link);
-        let posture = |table: BTreeMap<Spanned<String>, f64>,
-                       section: &str,
-                       degrees: bool,
-                       places: &mut BTreeMap<String, (usize, String)>| {
-            table
-                .into_iter()
-                .map(|(name, v)| {
-                    places.insert(
-                        format!("{section}.{}", name.get_ref()),
-                        (line_of(text, name.span().start), format!("{v}")),
-                    );
-                    let v = if degrees { v.to_radians() } else { v };
-                    (name.into_inner(), v)
-                })
-                .collect::<Vec<_>>()
-        };
-        let hang_posture = posture(raw.hang_posture_rad, "hang_posture_rad", false, &mut places);
-        let reach_posture = posture(
-            raw.reach_posture_deg,
-            "reach_posture_deg",
-            true,
-            &mut places,
-        );
-        let planning = match raw.planning {
-            None => PlanningScale::default(),
-            Some(sp) => {
-                let line = Some(line_of(text, sp.span().start));
-                let sp = sp.into_inner();
-                if let Some((key, value, why)) = sp.invalid() {
-                    return Err(err(
-                        line,
-                        &format!("planning.{key}"),
-                        value,
-                        why.to_string(),
-                    ));
-                }
-                sp
-            }
-        };
-        let servos = match raw.servos {
-            None => ServoDefaults::default(),
-            Some(sv) => {
-                let line = Some(line_of(text, sv.span().start));
-                let sv = sv.into_inner();
-                // Armature and damping gain may be zero; the rest must be positive.
-                let may_be_zero = |k: &str| k == "armature_kg_m2" || k == "kd_nm_s_per_rad";
-                let bad = sv
-                    .values()
-                    .into_iter()
-                    .find(|&(k, v)| !v.is_finite() || v < 0.0 || (v == 0.0 && !may_be_zero(k)));
-                if let Some((k, v)) = bad {
-                    let why = "must be a finite positive number".to_string();
-                    return Err(err(line, &format!("servos.{k}"), format!("{v}"), why));
-                }
-                sv
-            }
-        };
-        let [r, p, y] = raw.facing_wall_rpy_deg;
+        r.place("imu_link".into(), &raw.imu_link);
+        r.place("camera_link".into(), &raw.camera_link);
+        let hang_posture = r.posture(raw.hang_posture_rad, "hang_posture_rad", false);
+        let reach_posture = r.posture(raw.reach_posture_deg, "reach_posture_deg", true);
+        let planning = r.planning(raw.planning)?;
+        let servos = r.servos(raw.servos)?;
+        let [roll, pitch, yaw] = raw.facing_wall_rpy_deg;
         Ok(Description {
             path: path.to_path_buf(),
             robot: raw.robot,
@@ -499,9 +530,9 @@ impl Description {
                 .map(|j| j.into_inner())
                 .collect(),
             facing_wall: UnitQuaternion::from_euler_angles(
-                r.to_radians(),
-                p.to_radians(),
-                y.to_radians(),
+                roll.to_radians(),
+                pitch.to_radians(),
+                yaw.to_radians(),
             ),
             imu_link: raw.imu_link.into_inner(),
             camera_link: raw.camera_link.into_inner(),
@@ -510,7 +541,7 @@ impl Description {
             servos,
             hang_posture,
             reach_posture,
-            places,
+            places: r.places,
         })
     }
 
