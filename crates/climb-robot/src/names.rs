@@ -64,6 +64,14 @@ impl LimbNames {
         CURRENT.with(|c| c.borrow().clone()).unwrap_or_default()
     }
 
+    /// The limb of a name by the names in force on this thread ([`LimbNames::limb`]).
+    pub fn lookup(name: &str) -> Option<Limb> {
+        CURRENT.with(|c| match &*c.borrow() {
+            Some(n) => n.limb(name),
+            None => Limb::from_name(name),
+        })
+    }
+
     /// `f` on the name of `limb` in force on this thread.
     fn with_current<R>(limb: Limb, f: impl FnOnce(&str) -> R) -> R {
         CURRENT.with(|c| match &*c.borrow() {
@@ -132,8 +140,8 @@ impl<'de> Deserialize<'de> for Limb {
                 f.write_str("a limb's name")
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<Limb, E> {
-                let names = LimbNames::current();
-                names.limb(v).ok_or_else(|| {
+                LimbNames::lookup(v).ok_or_else(|| {
+                    let names = LimbNames::current();
                     let mut known: Vec<&str> = names.all().iter().map(String::as_str).collect();
                     for s in Limb::NAMES {
                         if !known.contains(&s) {

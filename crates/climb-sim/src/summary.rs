@@ -83,7 +83,7 @@ impl LimbKey for Limb {
 
 impl LimbKey for &str {
     fn limb(&self) -> Option<Limb> {
-        LimbNames::current().limb(self)
+        LimbNames::lookup(self)
     }
 }
 

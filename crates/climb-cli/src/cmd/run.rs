@@ -52,25 +52,25 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // Frames and the Kinect render through wgpu: keep Mesa's device-select layer quiet.
     super::render::quiet_device_select();
-    // The trajectory, the outputs and the messages name the limbs by the robot's names (a
-    // scene that does not read is the pipeline's to report).
-    let names = climb_scene::Scene::from_file(&args.scene)
-        .map(|s| s.description.limb_names())
-        .unwrap_or_default();
-    let _names = names.scope();
-    let options = climb_options(&args)?;
-    let mut bar = Bar::new();
-    let result = climb_pipeline::run(&args.scene, &options, &mut |stage, done, total| {
-        bar.show(stage, done, total)
-    });
-    bar.finish();
-    let climb = result.with_context(|| {
+    let nothing_written = || {
         format!(
             "climb run `{}`: nothing written to `{}` (an earlier run there is unchanged)",
             args.scene.display(),
             args.out.display()
         )
-    })?;
+    };
+    let world = climb_scene::World::from_file(&args.scene)
+        .map_err(climb_pipeline::PipelineError::from)
+        .with_context(nothing_written)?;
+    // The trajectory, the outputs and the messages name the limbs by the robot's names.
+    let _names = world.description.limb_names().scope();
+    let options = climb_options(&args)?;
+    let mut bar = Bar::new();
+    let result = climb_pipeline::run_world(&world, &options, &mut |stage, done, total| {
+        bar.show(stage, done, total)
+    });
+    bar.finish();
+    let climb = result.with_context(nothing_written)?;
     let dir = args.out.display();
     let Some(out) = &climb.run else {
         let why = match &climb.outcome {
